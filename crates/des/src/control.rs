@@ -1,0 +1,1 @@
+//! Controllability (with a witness string and event) and `supcon`, the supremal controllable nonblocking sublanguage (the paper's Lemma 1).

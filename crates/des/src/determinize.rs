@@ -1,0 +1,1 @@
+//! Determinization by subset construction (Cassandras & Lafortune, section 2.3.4).

@@ -1,0 +1,1 @@
+//! libFAUDES `.gen` token format, read and write (LIBFAUDES.md).

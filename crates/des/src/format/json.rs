@@ -1,0 +1,1 @@
+//! The project's own JSON format for automata (documented in the README).

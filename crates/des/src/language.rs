@@ -1,0 +1,1 @@
+//! Language inclusion and equality with shortest distinguishing strings.

@@ -1,0 +1,1 @@
+//! State minimization by Hopcroft's partition refinement.

@@ -1,0 +1,1 @@
+//! The paper's formation models: polar partition geometry, plants, supervisors, geometry monitor, scenarios.

@@ -27,6 +27,8 @@
 //! ```
 
 pub mod alphabet;
+#[cfg(feature = "arbitrary")]
+pub mod arbitrary;
 pub mod automaton;
 pub mod bisim;
 pub mod compose;

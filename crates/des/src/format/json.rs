@@ -1,1 +1,490 @@
-//! The project's own JSON format for automata (documented in the README).
+//! The project's own JSON format for automata (DESIGN.md section 8; documented in `docs/des.md`).
+//!
+//! ```json
+//! {
+//!   "name": "machine",
+//!   "events": [
+//!     {"name": "alpha", "controllable": true, "observable": true},
+//!     "beta"
+//!   ],
+//!   "states": [
+//!     {"name": "idle", "initial": true, "marked": true},
+//!     {"name": "busy"}
+//!   ],
+//!   "transitions": [["idle", "alpha", "busy"], [1, "beta", 0]]
+//! }
+//! ```
+//!
+//! - `name` (string, optional, default `"automaton"`).
+//! - `events`: each an object `{"name", "controllable" (default false), "observable" (default
+//!   true)}` or just its name (uncontrollable, observable). Names are unique.
+//! - `states`: either a list of objects `{"name"?, "initial"? (default false), "marked"? (default
+//!   false)}` (a state without `name` is anonymous), or the compact form, a number `n` of
+//!   anonymous states.
+//! - `initial`, `marked` (optional lists of state references), added to the flags above; they are
+//!   how the compact form gives initial and marked states.
+//! - `transitions`: triples `[source, event, target]`; an event is given by name, a state by
+//!   name (a string) or by its 0-based position in `states` (a number). A name shared by two
+//!   states cannot be used as a reference.
+//!
+//! Unknown fields are errors. Every error carries the line: serde's own for syntax and type
+//! errors, the line of the offending list element for unknown or ambiguous references.
+//!
+//! The writer uses the compact form when every state is anonymous, and refers to a state by its
+//! name when that name is unique, else by its position, so `parse(write(a)) == a`.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+use serde::Deserialize;
+
+use crate::alphabet::{Alphabet, Event};
+use crate::automaton::{Automaton, AutomatonBuilder};
+use crate::error::{DesError, Result};
+use crate::id::StateId;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    #[serde(default)]
+    name: Option<String>,
+    events: Vec<EventSpec>,
+    states: States,
+    #[serde(default)]
+    initial: Vec<Ref>,
+    #[serde(default)]
+    marked: Vec<Ref>,
+    #[serde(default)]
+    transitions: Vec<(Ref, String, Ref)>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum EventSpec {
+    Name(String),
+    Full(FullEvent),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FullEvent {
+    name: String,
+    #[serde(default)]
+    controllable: bool,
+    #[serde(default = "yes")]
+    observable: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum States {
+    Count(usize),
+    List(Vec<StateSpec>),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StateSpec {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    initial: bool,
+    #[serde(default)]
+    marked: bool,
+}
+
+#[derive(Deserialize, Clone)]
+#[serde(untagged)]
+enum Ref {
+    Index(usize),
+    Name(String),
+}
+
+/// Parses the project's JSON format into an automaton (see the module docs).
+pub fn parse(text: &str) -> Result<Automaton> {
+    let file: File = serde_json::from_str(text).map_err(|e| {
+        let full = e.to_string();
+        let message = match full.rfind(" at line ") {
+            Some(cut) => full[..cut].to_string(),
+            None => full,
+        };
+        DesError::Format {
+            line: Some(e.line().max(1)),
+            message,
+        }
+    })?;
+    let err = |key: &str, k: usize, message: String| DesError::Format {
+        line: element_line(text, key, k),
+        message,
+    };
+    let mut alphabet = Alphabet::new();
+    for (k, spec) in file.events.into_iter().enumerate() {
+        let event = match spec {
+            EventSpec::Name(name) => Event::uncontrollable(name),
+            EventSpec::Full(f) => Event {
+                name: f.name,
+                controllable: f.controllable,
+                observable: f.observable,
+            },
+        };
+        if alphabet.contains(&event.name) {
+            return Err(err(
+                "events",
+                k,
+                format!("event '{}' is declared twice", event.name),
+            ));
+        }
+        alphabet.insert(event);
+    }
+    let specs = match file.states {
+        States::Count(n) => (0..n)
+            .map(|_| StateSpec {
+                name: None,
+                initial: false,
+                marked: false,
+            })
+            .collect(),
+        States::List(list) => list,
+    };
+    if specs.len() > StateId::MAX {
+        return Err(err("states", 0, "too many states".into()));
+    }
+    // Names map to their state; `None` marks a name shared by several states.
+    let mut by_name: HashMap<String, Option<StateId>> = HashMap::new();
+    let mut b = AutomatonBuilder::new(file.name.unwrap_or_else(|| "automaton".into()), alphabet);
+    for spec in &specs {
+        let q = b.add_state(spec.name.clone());
+        if let Some(n) = &spec.name {
+            by_name
+                .entry(n.clone())
+                .and_modify(|slot| *slot = None)
+                .or_insert(Some(q));
+        }
+        if spec.initial {
+            b.add_initial(q);
+        }
+        b.set_marked(q, spec.marked);
+    }
+    let n = specs.len();
+    let resolve = |r: &Ref, key: &str, k: usize| -> Result<StateId> {
+        match r {
+            Ref::Index(i) if *i < n => Ok(StateId::new(*i)),
+            Ref::Index(i) => Err(err(
+                key,
+                k,
+                format!("unknown state {i} in '{key}' (there are {n} states, numbered from 0)"),
+            )),
+            Ref::Name(s) => match by_name.get(s) {
+                Some(Some(q)) => Ok(*q),
+                Some(None) => Err(err(
+                    key,
+                    k,
+                    format!(
+                        "state name '{s}' in '{key}' is ambiguous (several states have it): \
+                         refer to the state by its number"
+                    ),
+                )),
+                None => Err(err(key, k, format!("unknown state '{s}' in '{key}'"))),
+            },
+        }
+    };
+    for (k, r) in file.initial.iter().enumerate() {
+        let q = resolve(r, "initial", k)?;
+        b.add_initial(q);
+    }
+    for (k, r) in file.marked.iter().enumerate() {
+        let q = resolve(r, "marked", k)?;
+        b.set_marked(q, true);
+    }
+    for (k, (src, event, dst)) in file.transitions.iter().enumerate() {
+        let q = resolve(src, "transitions", k)?;
+        let t = resolve(dst, "transitions", k)?;
+        let e = b.alphabet().get(event).ok_or_else(|| {
+            err(
+                "transitions",
+                k,
+                format!("unknown event '{event}' in 'transitions' (not in 'events')"),
+            )
+        })?;
+        b.add_transition(q, e, t);
+    }
+    Ok(b.build())
+}
+
+/// Writes an automaton in the project's JSON format, one event, state and transition per line.
+pub fn write(a: &Automaton) -> String {
+    let js = |s: &str| serde_json::Value::from(s).to_string();
+    let mut out = String::new();
+    let _ = writeln!(out, "{{\n  \"name\": {},\n  \"events\": [", js(a.name()));
+    let events = a.alphabet().events();
+    for (i, e) in events.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "    {{\"name\": {}, \"controllable\": {}, \"observable\": {}}}{}",
+            js(&e.name),
+            e.controllable,
+            e.observable,
+            comma(i, events.len())
+        );
+    }
+    out.push_str("  ],\n");
+    let mut count: HashMap<&str, usize> = HashMap::new();
+    for q in a.states() {
+        if let Some(n) = a.state_name(q) {
+            *count.entry(n).or_default() += 1;
+        }
+    }
+    let refs: Vec<String> = a
+        .states()
+        .map(|q| match a.state_name(q) {
+            Some(n) if count[n] == 1 => js(n),
+            _ => q.index().to_string(),
+        })
+        .collect();
+    let list = |qs: &mut dyn Iterator<Item = StateId>| {
+        qs.map(|q| refs[q.index()].clone())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if count.is_empty() {
+        let _ = writeln!(out, "  \"states\": {},", a.num_states());
+        let _ = writeln!(
+            out,
+            "  \"initial\": [{}],",
+            list(&mut a.initial().iter().copied())
+        );
+        let _ = writeln!(out, "  \"marked\": [{}],", list(&mut a.marked_states()));
+    } else {
+        out.push_str("  \"states\": [\n");
+        for q in a.states() {
+            let mut fields = Vec::new();
+            if let Some(n) = a.state_name(q) {
+                fields.push(format!("\"name\": {}", js(n)));
+            }
+            if a.is_initial(q) {
+                fields.push("\"initial\": true".into());
+            }
+            if a.is_marked(q) {
+                fields.push("\"marked\": true".into());
+            }
+            let _ = writeln!(
+                out,
+                "    {{{}}}{}",
+                fields.join(", "),
+                comma(q.index(), a.num_states())
+            );
+        }
+        out.push_str("  ],\n");
+    }
+    out.push_str("  \"transitions\": [");
+    let total = a.num_transitions();
+    if total > 0 {
+        out.push('\n');
+    }
+    for (i, (q, e, t)) in a.transitions().enumerate() {
+        let _ = writeln!(
+            out,
+            "    [{}, {}, {}]{}",
+            refs[q.index()],
+            js(a.alphabet().name(e)),
+            refs[t.index()],
+            comma(i, total)
+        );
+    }
+    out.push_str(if total > 0 { "  ]\n}\n" } else { "]\n}\n" });
+    out
+}
+
+fn comma(i: usize, n: usize) -> &'static str {
+    if i + 1 < n { "," } else { "" }
+}
+
+/// The 1-based line where element `k` of the top-level array `key` starts, found by a small
+/// scan of the JSON text (serde reports positions only for its own errors).
+fn element_line(text: &str, key: &str, k: usize) -> Option<usize> {
+    let b = text.as_bytes();
+    let (mut line, mut depth, mut i) = (1, 0usize, 0);
+    let mut last_string: Option<&str> = None;
+    let mut in_target = false;
+    let mut expecting = false;
+    let mut count = 0;
+    while i < b.len() {
+        let c = b[i];
+        let starts_element = in_target && depth == 2 && expecting && !c.is_ascii_whitespace();
+        if starts_element && !matches!(c, b']' | b',') {
+            if count == k {
+                return Some(line);
+            }
+            count += 1;
+            expecting = false;
+        }
+        match c {
+            b'\n' => line += 1,
+            b'"' => {
+                let start = i + 1;
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    if b[i] == b'\\' {
+                        i += 1;
+                    }
+                    i += 1;
+                }
+                if depth == 1 {
+                    last_string = text.get(start..i.min(b.len()));
+                }
+            }
+            b'{' | b'[' => {
+                if c == b'[' && depth == 1 && last_string == Some(key) {
+                    in_target = true;
+                    expecting = true;
+                }
+                depth += 1;
+            }
+            b'}' | b']' => {
+                depth = depth.saturating_sub(1);
+                if in_target && depth == 1 {
+                    return None;
+                }
+            }
+            b',' if in_target && depth == 2 => expecting = true,
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::automaton::from_lists;
+
+    fn err_of(text: &str) -> (Option<usize>, String) {
+        match parse(text) {
+            Err(DesError::Format { line, message }) => (line, message),
+            other => panic!("expected a format error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn parses_the_documented_example() {
+        let a = parse(
+            r#"{
+  "name": "machine",
+  "events": [
+    {"name": "alpha", "controllable": true, "observable": true},
+    "beta"
+  ],
+  "states": [
+    {"name": "idle", "initial": true, "marked": true},
+    {"name": "busy"}
+  ],
+  "transitions": [["idle", "alpha", "busy"], [1, "beta", 0]]
+}"#,
+        )
+        .unwrap();
+        let expected = from_lists(
+            "machine",
+            &[("idle", "alpha", "busy"), ("busy", "beta", "idle")],
+            &["idle"],
+            &["idle"],
+            &["alpha"],
+        );
+        assert_eq!(a, expected);
+    }
+
+    #[test]
+    fn compact_form() {
+        let a = parse(
+            r#"{"events": [{"name": "u", "observable": false}], "states": 3,
+                "initial": [0], "marked": [2], "transitions": [[0, "u", 1], [1, "u", 2], [1, "u", 0]]}"#,
+        )
+        .unwrap();
+        assert_eq!(a.name(), "automaton");
+        assert_eq!((a.num_states(), a.num_transitions()), (3, 3));
+        assert!(!a.is_deterministic());
+        assert!(!a.alphabet().is_observable(a.alphabet().get("u").unwrap()));
+        assert!(a.is_marked(StateId::new(2)));
+        assert_eq!(parse(&write(&a)).unwrap(), a);
+        assert!(write(&a).contains("\"states\": 3,"));
+    }
+
+    #[test]
+    fn round_trip_with_duplicate_and_missing_names() {
+        let a = from_lists(
+            "d \"q\"",
+            &[("x", "a", "y"), ("y", "b", "z")],
+            &["x"],
+            &["z"],
+            &["a"],
+        );
+        let mut b = AutomatonBuilder::new(a.name(), a.alphabet().clone());
+        for q in a.states() {
+            let name = if q.index() == 2 {
+                None
+            } else {
+                Some("same".to_string())
+            };
+            let nq = b.add_state(name);
+            b.set_marked(nq, a.is_marked(q));
+        }
+        b.add_initial(StateId::new(0));
+        for (q, e, t) in a.transitions() {
+            b.add_transition(q, e, t);
+        }
+        let odd = b.build();
+        let text = write(&odd);
+        assert!(text.contains("[0, \"a\", 1]"), "{text}");
+        assert_eq!(parse(&text).unwrap(), odd);
+        assert_eq!(parse(&write(&a)).unwrap(), a);
+    }
+
+    #[test]
+    fn errors_carry_lines() {
+        let head = "{\n\"events\": [\"a\"],\n\"states\": [{\"name\": \"x\", \"initial\": true}, {\"name\": \"y\"}, {\"name\": \"y\"}],\n";
+        let cases: &[(&str, usize, &str)] = &[
+            (
+                "\"transitions\": [\n[\"x\", \"a\", \"x\"],\n[\"x\", \"b\", \"x\"]\n]}",
+                6,
+                "unknown event 'b'",
+            ),
+            (
+                "\"transitions\": [\n[\"x\", \"a\", \"q\"]]}",
+                5,
+                "unknown state 'q'",
+            ),
+            (
+                "\"transitions\": [[\"x\", \"a\", 7]]}",
+                4,
+                "unknown state 7",
+            ),
+            ("\"transitions\": [[\"x\", \"a\", \"y\"]]}", 4, "ambiguous"),
+            (
+                "\"marked\": [\"x\",\n\"z\"]}",
+                5,
+                "unknown state 'z' in 'marked'",
+            ),
+            ("\"transitions\": [[\"x\", \"a\"]]}", 4, "invalid length 2"),
+            (
+                "\"transitions\": [[\"x\", \"a\", \"x\"]],\n\"initail\": [0]}",
+                5,
+                "unknown field `initail`",
+            ),
+            ("\"transitions\": [[\"x\", \"a\", \"x\"]]", 4, "EOF"),
+        ];
+        for &(tail, line, msg) in cases {
+            let (l, m) = err_of(&format!("{head}{tail}"));
+            assert_eq!(l, Some(line), "{tail}: {m}");
+            assert!(m.contains(msg), "{tail}: '{m}' lacks '{msg}'");
+            assert!(!m.contains("at line"), "{m}");
+        }
+        let (l, m) = err_of("{\"events\": [\"a\",\n\"a\"], \"states\": 1}");
+        assert_eq!((l, m.contains("declared twice")), (Some(2), true));
+        let (l, m) = err_of("{\"states\": 1}");
+        assert_eq!((l, m.contains("missing field `events`")), (Some(1), true));
+    }
+}

@@ -1,1 +1,392 @@
-//! Language inclusion and equality with shortest distinguishing strings.
+//! Language inclusion and equality, with shortest distinguishing strings (Cassandras & Lafortune,
+//! section 2.2; DESIGN.md section 3).
+//!
+//! `L(A)` is the generated language (every string that has a path from an initial state), `Lm(A)`
+//! the marked language (strings with a path ending in a marked state); [`Lang`] selects one.
+//!
+//! **Events are matched by name**: languages are sets of strings of event *names*, so two
+//! automata over different alphabets can be compared. An event of the left automaton that the
+//! right one does not know simply cannot be matched by the right one (a string using it is not in
+//! the right language); the flags of events play no role here.
+//!
+//! Both operands may be nondeterministic. Inclusion `L(a) ⊆ L(b)` determinizes only `b` (the
+//! left side is explored as it is) and searches the product breadth first, so the witness is a
+//! shortest string of `L(a) \ L(b)`.
+
+use std::collections::HashMap;
+
+use serde::Serialize;
+
+use crate::automaton::Automaton;
+use crate::determinize::determinize_with;
+use crate::id::{EventId, StateId};
+use crate::verdict::Verdict;
+
+/// Which language of an automaton to compare.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Lang {
+    /// The generated (prefix-closed) language `L`.
+    Generated,
+    /// The marked language `Lm`.
+    Marked,
+}
+
+/// A string in exactly one of two languages: the witness of a failed inclusion or equality.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize)]
+pub struct WordWitness {
+    /// The language the string was checked against.
+    pub language: Lang,
+    /// The string, as event names (empty for the empty string).
+    pub word: Vec<String>,
+    /// `true` when the string is in the left operand's language and not the right's; `false`
+    /// for the other way round.
+    pub in_left: bool,
+}
+
+/// Whether `which` language of `a` is included in that of `b`; a violation carries a shortest
+/// string of `a`'s language that is not in `b`'s (`in_left` is `true`).
+pub fn is_included(a: &Automaton, b: &Automaton, which: Lang) -> Verdict<WordWitness> {
+    is_included_with(a, b, which, None)
+}
+
+/// [`is_included`] with a budget on the determinization of `b`: [`Verdict::Unknown`] when it
+/// would need more than `max_states` states.
+pub fn is_included_with(
+    a: &Automaton,
+    b: &Automaton,
+    which: Lang,
+    max_states: Option<usize>,
+) -> Verdict<WordWitness> {
+    let det;
+    let b = if b.is_deterministic() {
+        b
+    } else {
+        match determinize_with(b, max_states) {
+            Ok(d) => {
+                det = d;
+                &det
+            }
+            Err(e) => return Verdict::Unknown(format!("cannot determinize '{}': {e}", b.name())),
+        }
+    };
+    match shortest_excess(a, b, which) {
+        None => Verdict::Holds,
+        Some(word) => Verdict::Violated(WordWitness {
+            language: which,
+            word: word
+                .iter()
+                .map(|&e| a.alphabet().name(e).to_string())
+                .collect(),
+            in_left: true,
+        }),
+    }
+}
+
+/// Whether `which` languages of `a` and `b` are equal; a violation carries a shortest string of
+/// the symmetric difference and on which side it is (ties go to the left side).
+pub fn language_equal(a: &Automaton, b: &Automaton, which: Lang) -> Verdict<WordWitness> {
+    language_equal_with(a, b, which, None)
+}
+
+/// [`language_equal`] with a budget on each determinization (see [`is_included_with`]).
+pub fn language_equal_with(
+    a: &Automaton,
+    b: &Automaton,
+    which: Lang,
+    max_states: Option<usize>,
+) -> Verdict<WordWitness> {
+    let left = is_included_with(a, b, which, max_states);
+    let right = is_included_with(b, a, which, max_states).map(|mut w| {
+        w.in_left = false;
+        w
+    });
+    match (left, right) {
+        (Verdict::Violated(l), Verdict::Violated(r)) => {
+            Verdict::Violated(if r.word.len() < l.word.len() { r } else { l })
+        }
+        (Verdict::Violated(w), _) | (_, Verdict::Violated(w)) => Verdict::Violated(w),
+        (Verdict::Unknown(r), _) | (_, Verdict::Unknown(r)) => Verdict::Unknown(r),
+        (Verdict::Holds, Verdict::Holds) => Verdict::Holds,
+    }
+}
+
+/// Whether both the generated and the marked languages of `a` and `b` are equal (what `des
+/// equal` decides); a difference in the generated language is reported first.
+pub fn languages_equal(a: &Automaton, b: &Automaton) -> Verdict<WordWitness> {
+    match language_equal(a, b, Lang::Generated) {
+        Verdict::Holds => language_equal(a, b, Lang::Marked),
+        other => other,
+    }
+}
+
+/// The dead state of the right side: the string has left `L(b)`.
+const DEAD: u32 = u32::MAX;
+
+/// A shortest string of `which(a)` not in `which(b)`, for deterministic `b`, as events of `a`.
+fn shortest_excess(a: &Automaton, b: &Automaton, which: Lang) -> Option<Vec<EventId>> {
+    let to_b: Vec<Option<EventId>> = a.alphabet().names().map(|n| b.alphabet().get(n)).collect();
+    let b0 = b.initial_state().map_or(DEAD, |q| q.as_u32());
+    let mut seen = PairIndex::new(a.num_states(), b.num_states() + 1);
+    // Discovered pairs with their BFS parent and the event that led there.
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    let mut parent: Vec<(u32, EventId)> = Vec::new();
+    let root = (u32::MAX, EventId::new(0));
+    for &p in a.initial() {
+        if which == Lang::Generated && b0 == DEAD {
+            return Some(Vec::new());
+        }
+        if seen.insert(p.as_u32(), b0) {
+            pairs.push((p.as_u32(), b0));
+            parent.push(root);
+        }
+    }
+    let mut i = 0;
+    while i < pairs.len() {
+        let (p, r) = pairs[i];
+        let p = StateId::from_u32(p);
+        if which == Lang::Marked
+            && a.is_marked(p)
+            && (r == DEAD || !b.is_marked(StateId::from_u32(r)))
+        {
+            return Some(path_to(&parent, i));
+        }
+        for x in a.edges(p) {
+            let next = if r == DEAD {
+                DEAD
+            } else {
+                to_b[x.event.index()]
+                    .and_then(|e| b.successor(StateId::from_u32(r), e))
+                    .map_or(DEAD, |t| t.as_u32())
+            };
+            if next == DEAD && which == Lang::Generated {
+                let mut word = path_to(&parent, i);
+                word.push(x.event);
+                return Some(word);
+            }
+            if seen.insert(x.target.as_u32(), next) {
+                pairs.push((x.target.as_u32(), next));
+                parent.push((i as u32, x.event));
+            }
+        }
+        i += 1;
+    }
+    None
+}
+
+/// The events on the BFS tree path to discovered pair `i`.
+fn path_to(parent: &[(u32, EventId)], mut i: usize) -> Vec<EventId> {
+    let mut word = Vec::new();
+    while parent[i].0 != u32::MAX {
+        word.push(parent[i].1);
+        i = parent[i].0 as usize;
+    }
+    word.reverse();
+    word
+}
+
+/// The set of visited pairs `(p, r)`, `r` possibly [`DEAD`]: a bit per pair when the product
+/// space is small, hashed otherwise.
+enum PairIndex {
+    Dense { width: u64, bits: Vec<u64> },
+    Hashed(HashMap<(u32, u32), ()>),
+}
+
+const DENSE_PAIRS: u64 = 1 << 27;
+
+impl PairIndex {
+    fn new(left: usize, right: usize) -> Self {
+        let width = right as u64;
+        match (left as u64).checked_mul(width) {
+            Some(total) if total <= DENSE_PAIRS => PairIndex::Dense {
+                width,
+                bits: vec![0; total.div_ceil(64) as usize],
+            },
+            _ => PairIndex::Hashed(HashMap::new()),
+        }
+    }
+
+    /// Adds the pair; `true` when it was new.
+    fn insert(&mut self, p: u32, r: u32) -> bool {
+        match self {
+            PairIndex::Dense { width, bits } => {
+                // The dead state takes the last column.
+                let col = if r == DEAD { *width - 1 } else { r as u64 };
+                let k = p as u64 * *width + col;
+                let (w, bit) = ((k / 64) as usize, 1u64 << (k % 64));
+                let new = bits[w] & bit == 0;
+                bits[w] |= bit;
+                new
+            }
+            PairIndex::Hashed(map) => map.insert((p, r), ()).is_none(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::automaton::from_lists;
+
+    fn witness(v: Verdict<WordWitness>) -> (Vec<String>, bool) {
+        match v {
+            Verdict::Violated(w) => (w.word, w.in_left),
+            other => panic!("expected a violation, got {other:?}"),
+        }
+    }
+
+    fn words(w: &[&str]) -> Vec<String> {
+        w.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn inclusion_of_prefix_closed_languages() {
+        let ab = from_lists(
+            "AB",
+            &[("0", "a", "1"), ("1", "b", "2")],
+            &["0"],
+            &["2"],
+            &[],
+        );
+        let abc = from_lists(
+            "ABC",
+            &[("0", "a", "1"), ("1", "b", "2"), ("2", "c", "3")],
+            &["0"],
+            &["3"],
+            &[],
+        );
+        assert!(is_included(&ab, &abc, Lang::Generated).holds());
+        assert_eq!(
+            witness(is_included(&abc, &ab, Lang::Generated)),
+            (words(&["a", "b", "c"]), true)
+        );
+        // Marked: {ab} vs {abc}, both ways violated, by the shorter string first.
+        assert_eq!(
+            witness(is_included(&ab, &abc, Lang::Marked)),
+            (words(&["a", "b"]), true)
+        );
+        assert_eq!(
+            witness(language_equal(&abc, &ab, Lang::Marked)),
+            (words(&["a", "b"]), false)
+        );
+    }
+
+    #[test]
+    fn shortest_witness_is_found() {
+        // Left: a^* b; right: a a a b only. Shortest in left not right: "b".
+        let left = from_lists(
+            "L",
+            &[("0", "a", "0"), ("0", "b", "1")],
+            &["0"],
+            &["1"],
+            &[],
+        );
+        let right = from_lists(
+            "R",
+            &[
+                ("0", "a", "1"),
+                ("1", "a", "2"),
+                ("2", "a", "3"),
+                ("3", "b", "4"),
+            ],
+            &["0"],
+            &["4"],
+            &[],
+        );
+        assert_eq!(
+            witness(is_included(&left, &right, Lang::Marked)),
+            (words(&["b"]), true)
+        );
+        assert_eq!(
+            witness(is_included(&left, &right, Lang::Generated)),
+            (words(&["b"]), true)
+        );
+        assert!(is_included(&right, &left, Lang::Marked).holds());
+    }
+
+    #[test]
+    fn events_unknown_to_the_right_cannot_be_matched() {
+        let a = from_lists("A", &[("0", "x", "1")], &["0"], &[], &[]);
+        let b = from_lists("B", &[("0", "y", "1")], &["0"], &[], &[]);
+        assert_eq!(
+            witness(is_included(&a, &b, Lang::Generated)),
+            (words(&["x"]), true)
+        );
+        // Marked languages are both empty.
+        assert!(language_equal(&a, &b, Lang::Marked).holds());
+    }
+
+    #[test]
+    fn nondeterministic_operands() {
+        // a.b + a.c (nondeterministic) has the same languages as a.(b + c).
+        let nd = from_lists(
+            "ND",
+            &[
+                ("0", "a", "1"),
+                ("0", "a", "2"),
+                ("1", "b", "3"),
+                ("2", "c", "4"),
+            ],
+            &["0"],
+            &["3", "4"],
+            &[],
+        );
+        let d = from_lists(
+            "D",
+            &[("0", "a", "1"), ("1", "b", "2"), ("1", "c", "3")],
+            &["0"],
+            &["2", "3"],
+            &[],
+        );
+        assert!(languages_equal(&nd, &d).holds());
+        assert!(languages_equal(&d, &nd).holds());
+        let d2 = from_lists(
+            "D2",
+            &[("0", "a", "1"), ("1", "b", "2")],
+            &["0"],
+            &["2"],
+            &[],
+        );
+        assert_eq!(
+            witness(languages_equal(&nd, &d2)),
+            (words(&["a", "c"]), true)
+        );
+    }
+
+    #[test]
+    fn empty_string_and_missing_initial_state() {
+        let none = from_lists("N", &[("0", "a", "1")], &[], &["0"], &[]);
+        let one = from_lists("O", &[], &["0"], &["0"], &[]);
+        assert_eq!(
+            witness(is_included(&one, &none, Lang::Generated)),
+            (words(&[]), true)
+        );
+        assert_eq!(
+            witness(is_included(&one, &none, Lang::Marked)),
+            (words(&[]), true)
+        );
+        assert!(is_included(&none, &one, Lang::Generated).holds());
+    }
+
+    #[test]
+    fn budget_gives_unknown() {
+        let nd = from_lists(
+            "ND",
+            &[
+                ("0", "a", "1"),
+                ("0", "a", "2"),
+                ("1", "b", "3"),
+                ("2", "c", "4"),
+            ],
+            &["0"],
+            &["3", "4"],
+            &[],
+        );
+        let d = determinize_with(&nd, None).unwrap();
+        assert!(matches!(
+            is_included_with(&d, &nd, Lang::Generated, Some(2)),
+            Verdict::Unknown(_)
+        ));
+        assert!(is_included_with(&d, &nd, Lang::Generated, Some(10)).holds());
+    }
+}

@@ -71,23 +71,23 @@ pub fn product_with(a: &Automaton, b: &Automaton, options: &ComposeOptions) -> R
     explore(&[a, b], alphabet, &events, options, "product")
 }
 
-/// Index of visited tuples: dense over the mixed-radix space when it is small, hashed otherwise.
+/// Index of visited tuples: dense over the mixed-radix space when it is small, hashed by the
+/// packed mixed-radix key when that fits in a `u64`, hashed by the whole tuple otherwise.
 enum Visited {
-    Dense {
-        radix: Vec<u64>,
-        slots: Vec<u32>,
-    },
-    Packed {
-        radix: Vec<u64>,
-        map: HashMap<u64, u32>,
-    },
+    Dense(Vec<u32>),
+    Packed(HashMap<u64, u32>),
     Wide(HashMap<Box<[u32]>, u32>),
 }
 
+/// Largest mixed-radix space indexed densely (4 bytes per potential state).
 const DENSE_LIMIT: u64 = 1 << 24;
 
+const UNSEEN: u32 = u32::MAX;
+
 impl Visited {
-    fn new(sizes: &[usize]) -> Self {
+    /// The visited index for operands of these sizes, and the radix of each digit when the
+    /// mixed-radix key fits in a `u64`.
+    fn new(sizes: &[usize]) -> (Self, Option<Vec<u64>>) {
         let mut space: Option<u64> = Some(1);
         let mut radix = Vec::with_capacity(sizes.len());
         for &s in sizes {
@@ -95,43 +95,35 @@ impl Visited {
             space = space.and_then(|x| x.checked_mul(s.max(1) as u64));
         }
         match space {
-            Some(total) if total <= DENSE_LIMIT => Visited::Dense {
-                radix,
-                slots: vec![u32::MAX; total as usize],
-            },
-            Some(_) => Visited::Packed {
-                radix,
-                map: HashMap::new(),
-            },
-            None => Visited::Wide(HashMap::new()),
+            Some(total) if total <= DENSE_LIMIT => {
+                (Visited::Dense(vec![UNSEEN; total as usize]), Some(radix))
+            }
+            Some(_) => (Visited::Packed(HashMap::new()), Some(radix)),
+            None => (Visited::Wide(HashMap::new()), None),
         }
     }
 
-    fn key(radix: &[u64], tuple: &[u32]) -> u64 {
-        tuple.iter().zip(radix).map(|(&q, &r)| q as u64 * r).sum()
-    }
-
-    /// The id of `tuple`, inserting it with `next` when new; returns `(id, inserted)`.
-    fn get_or_insert(&mut self, tuple: &[u32], next: u32) -> (u32, bool) {
+    /// The id of the tuple with this key (or this tuple), inserting `next` when new; returns
+    /// `(id, inserted)`.
+    #[inline]
+    fn get_or_insert(&mut self, key: u64, tuple: &[u32], next: u32) -> (u32, bool) {
         match self {
-            Visited::Dense { radix, slots } => {
-                let slot = &mut slots[Self::key(radix, tuple) as usize];
-                if *slot == u32::MAX {
+            Visited::Dense(slots) => {
+                let slot = &mut slots[key as usize];
+                if *slot == UNSEEN {
                     *slot = next;
                     (next, true)
                 } else {
                     (*slot, false)
                 }
             }
-            Visited::Packed { radix, map } => {
-                let k = Self::key(radix, tuple);
-                let mut inserted = false;
-                let id = *map.entry(k).or_insert_with(|| {
-                    inserted = true;
-                    next
-                });
-                (id, inserted)
-            }
+            Visited::Packed(map) => match map.entry(key) {
+                std::collections::hash_map::Entry::Occupied(o) => (*o.get(), false),
+                std::collections::hash_map::Entry::Vacant(v) => {
+                    v.insert(next);
+                    (next, true)
+                }
+            },
             Visited::Wide(map) => {
                 if let Some(&id) = map.get(tuple) {
                     (id, false)
@@ -144,6 +136,109 @@ impl Visited {
     }
 }
 
+/// The product states found so far: their tuples (row-major), marking and names.
+struct States<'a> {
+    operands: &'a [&'a Automaton],
+    name_states: bool,
+    limit: usize,
+    what: &'a str,
+    visited: Visited,
+    tuples: Vec<u32>,
+    marked: Vec<bool>,
+    names: Vec<Option<String>>,
+}
+
+impl States<'_> {
+    fn len(&self) -> usize {
+        self.marked.len()
+    }
+
+    /// The id of `tuple` (with mixed-radix `key`), adding it when new.
+    #[inline]
+    fn add(&mut self, key: u64, tuple: &[u32]) -> Result<u32> {
+        let next = self.marked.len() as u32;
+        let (id, inserted) = self.visited.get_or_insert(key, tuple, next);
+        if inserted {
+            if self.marked.len() >= self.limit {
+                return Err(DesError::TooLarge {
+                    what: format!("{} states", self.what),
+                    given: self.marked.len() + 1,
+                    limit: self.limit,
+                });
+            }
+            self.tuples.extend_from_slice(tuple);
+            let ops = self.operands;
+            self.marked.push(
+                tuple
+                    .iter()
+                    .zip(ops)
+                    .all(|(&q, a)| a.is_marked(StateId::from_u32(q))),
+            );
+            if self.name_states {
+                self.names.push(Some(
+                    tuple
+                        .iter()
+                        .zip(ops)
+                        .map(|(&q, a)| a.state_label(StateId::from_u32(q)))
+                        .collect::<Vec<_>>()
+                        .join("|"),
+                ));
+            }
+        }
+        Ok(id)
+    }
+}
+
+/// Per-operand successor lookup: for every `(state, local event)` the range of that state's
+/// edges under the event, so a step needs no binary search. Operands whose table would be too
+/// large fall back to [`Automaton::edges_on`].
+struct Lookup<'a> {
+    automaton: &'a Automaton,
+    events: usize,
+    ranges: Vec<(u32, u32)>,
+}
+
+/// Largest lookup table built per operand (entries of 8 bytes).
+const LOOKUP_LIMIT: usize = 1 << 22;
+
+impl<'a> Lookup<'a> {
+    fn new(automaton: &'a Automaton) -> Self {
+        let events = automaton.alphabet().len();
+        let mut ranges = Vec::new();
+        if automaton.num_states().saturating_mul(events) <= LOOKUP_LIMIT {
+            ranges = vec![(0, 0); automaton.num_states() * events];
+            for q in automaton.states() {
+                let out = automaton.edges(q);
+                let mut i = 0;
+                while i < out.len() {
+                    let e = out[i].event;
+                    let mut j = i;
+                    while j < out.len() && out[j].event == e {
+                        j += 1;
+                    }
+                    ranges[q.index() * events + e.index()] = (i as u32, j as u32);
+                    i = j;
+                }
+            }
+        }
+        Lookup {
+            automaton,
+            events,
+            ranges,
+        }
+    }
+
+    #[inline]
+    fn successors(&self, q: u32, e: EventId) -> &'a [Edge] {
+        let q = StateId::from_u32(q);
+        if self.ranges.is_empty() {
+            return self.automaton.edges_on(q, e);
+        }
+        let (lo, hi) = self.ranges[q.index() * self.events + e.index()];
+        &self.automaton.edges(q)[lo as usize..hi as usize]
+    }
+}
+
 fn explore(
     operands: &[&Automaton],
     alphabet: Alphabet,
@@ -152,124 +247,187 @@ fn explore(
     what: &str,
 ) -> Result<Automaton> {
     let n = operands.len();
-    let limit = options.max_states.unwrap_or(StateId::MAX).min(StateId::MAX);
     let sizes: Vec<usize> = operands.iter().map(|a| a.num_states()).collect();
-    let mut visited = Visited::new(&sizes);
-    let mut tuples: Vec<u32> = Vec::new();
-    let mut marked = Vec::new();
-    let mut names = Vec::new();
-    let mut initial = Vec::new();
-
-    let mut add = |tuple: &[u32],
-                   tuples: &mut Vec<u32>,
-                   marked: &mut Vec<bool>,
-                   names: &mut Vec<Option<String>>|
-     -> Result<u32> {
-        let next = marked.len() as u32;
-        let (id, inserted) = visited.get_or_insert(tuple, next);
-        if inserted {
-            if marked.len() >= limit {
-                return Err(DesError::TooLarge {
-                    what: format!("{what} states"),
-                    given: marked.len() + 1,
-                    limit,
-                });
-            }
-            tuples.extend_from_slice(tuple);
-            marked.push(
-                tuple
-                    .iter()
-                    .zip(operands)
-                    .all(|(&q, a)| a.is_marked(StateId::from_u32(q))),
-            );
-            names.push(options.name_states.then(|| {
-                tuple
-                    .iter()
-                    .zip(operands)
-                    .map(|(&q, a)| a.state_label(StateId::from_u32(q)))
-                    .collect::<Vec<_>>()
-                    .join("|")
-            }));
-        }
-        Ok(id)
+    let (visited, radix) = Visited::new(&sizes);
+    // A dense index bounds the number of states: reserve for it up front (at most 64 MiB).
+    let reserve = match &visited {
+        Visited::Dense(slots) => slots.len().min((16 << 20) / n.max(1)),
+        _ => 0,
+    };
+    let radix = radix.unwrap_or_else(|| vec![0; n]);
+    let key_of = |t: &[u32]| -> u64 {
+        t.iter()
+            .zip(&radix)
+            .fold(0u64, |k, (&q, &r)| k.wrapping_add(q as u64 * r))
+    };
+    let mut states = States {
+        operands,
+        name_states: options.name_states,
+        limit: options.max_states.unwrap_or(StateId::MAX).min(StateId::MAX),
+        what,
+        visited,
+        tuples: Vec::with_capacity(reserve * n),
+        marked: Vec::with_capacity(reserve),
+        names: Vec::new(),
     };
 
     // Initial tuples: every combination of the operands' initial states.
-    let mut combos: Vec<Vec<u32>> = vec![Vec::new()];
-    for a in operands {
-        let mut next = Vec::new();
-        for c in &combos {
-            for q in a.initial() {
-                let mut c2 = c.clone();
-                c2.push(q.as_u32());
-                next.push(c2);
-            }
-        }
-        combos = next;
-    }
+    let mut initial = Vec::new();
     if n > 0 {
+        let mut combos: Vec<Vec<u32>> = vec![Vec::new()];
+        for a in operands {
+            combos = combos
+                .iter()
+                .flat_map(|c| {
+                    a.initial().iter().map(move |q| {
+                        let mut c2 = c.clone();
+                        c2.push(q.as_u32());
+                        c2
+                    })
+                })
+                .collect();
+        }
         for c in &combos {
-            let id = add(c, &mut tuples, &mut marked, &mut names)?;
-            initial.push(StateId::from_u32(id));
+            initial.push(StateId::from_u32(states.add(key_of(c), c)?));
         }
     }
 
+    let lookups: Vec<Lookup> = operands.iter().map(|a| Lookup::new(a)).collect();
+    // For every operand state, the union events it takes part in but cannot do there, as a
+    // bitset: an event is enabled at a tuple iff no participant disables it.
+    let words = events.len().div_ceil(64).max(1);
+    let mut position = vec![usize::MAX; alphabet.len()];
+    for (k, (g, _)) in events.iter().enumerate() {
+        position[g.index()] = k;
+    }
+    let mut participates = vec![false; events.len()];
+    let mut globals: Vec<Vec<(usize, EventId)>> = vec![Vec::new(); n];
+    for (k, (_, parts)) in events.iter().enumerate() {
+        participates[k] = !parts.is_empty();
+        for &(i, local) in parts {
+            globals[i].push((k, local));
+        }
+    }
+    // One flat table: operand `i`'s state `q` has its bitset at `(base[i] + q) * words`.
+    let mut base = Vec::with_capacity(n);
+    let mut disabled: Vec<u64> = Vec::new();
+    for (a, own) in operands.iter().zip(&globals) {
+        base.push(disabled.len() / words);
+        let start = disabled.len();
+        disabled.resize(start + a.num_states() * words, 0);
+        for q in a.states() {
+            for &(k, local) in own {
+                if !a.enables(q, local) {
+                    disabled[start + q.index() * words + k / 64] |= 1 << (k % 64);
+                }
+            }
+        }
+    }
+    let mut all = vec![0u64; words];
+    for (k, &p) in participates.iter().enumerate() {
+        all[k / 64] |= (p as u64) << (k % 64);
+    }
+    let mut enabled = vec![0u64; words];
     let mut offsets = vec![0u32];
-    let mut edges: Vec<Edge> = Vec::new();
+    let mut edges: Vec<Edge> = Vec::with_capacity(states.len() * 4);
     let mut current = vec![0u32; n];
+    let mut next = vec![0u32; n];
     let mut row: Vec<Edge> = Vec::new();
     // Successor lists of the participants of one event, and a cursor over their combinations.
     let mut choice: Vec<&[Edge]> = Vec::new();
     let mut cursor: Vec<usize> = Vec::new();
     let mut state = 0usize;
-    while state < marked.len() {
-        current.copy_from_slice(&tuples[state * n..(state + 1) * n]);
+    while state < states.len() {
+        current.copy_from_slice(&states.tuples[state * n..(state + 1) * n]);
+        next.copy_from_slice(&current);
+        let key = key_of(&current);
         row.clear();
-        'events: for (g, parts) in events {
-            choice.clear();
-            for &(i, local) in parts {
-                let succ = operands[i].edges_on(StateId::from_u32(current[i]), local);
-                if succ.is_empty() {
-                    continue 'events;
-                }
-                choice.push(succ);
-            }
-            if parts.is_empty() {
-                continue;
-            }
-            cursor.clear();
-            cursor.resize(parts.len(), 0);
-            let mut next = current.clone();
-            loop {
-                for (k, &(i, _)) in parts.iter().enumerate() {
-                    next[i] = choice[k][cursor[k]].target.as_u32();
-                }
-                let id = add(&next, &mut tuples, &mut marked, &mut names)?;
-                row.push(Edge {
-                    event: *g,
-                    target: StateId::from_u32(id),
-                });
-                // Advance the odometer over the combinations.
-                let mut k = 0;
-                loop {
-                    if k == parts.len() {
-                        break;
-                    }
-                    cursor[k] += 1;
-                    if cursor[k] < choice[k].len() {
-                        break;
-                    }
-                    cursor[k] = 0;
-                    k += 1;
-                }
-                if k == parts.len() {
-                    break;
+        enabled.copy_from_slice(&all);
+        if words == 1 {
+            let blocked = current
+                .iter()
+                .zip(&base)
+                .fold(0u64, |m, (&q, &b)| m | disabled[b + q as usize]);
+            enabled[0] &= !blocked;
+        } else {
+            for (&q, &b) in current.iter().zip(&base) {
+                let at = (b + q as usize) * words;
+                for (word, &d) in enabled.iter_mut().zip(&disabled[at..at + words]) {
+                    *word &= !d;
                 }
             }
         }
-        // Events are visited in id order; only nondeterministic targets need sorting.
-        row.sort_unstable();
-        row.dedup();
+        for (w, &word) in enabled.iter().enumerate() {
+            let mut word = word;
+            while word != 0 {
+                let k = w * 64 + word.trailing_zeros() as usize;
+                word &= word - 1;
+                let (g, parts) = &events[k];
+                choice.clear();
+                for &(i, local) in parts {
+                    choice.push(lookups[i].successors(current[i], local));
+                }
+                if choice.iter().all(|c| c.len() == 1) {
+                    // Deterministic participants: one successor tuple.
+                    let mut k2 = key;
+                    for (c, &(i, _)) in choice.iter().zip(parts) {
+                        let t = c[0].target.as_u32();
+                        next[i] = t;
+                        k2 = k2
+                            .wrapping_add(t as u64 * radix[i])
+                            .wrapping_sub(current[i] as u64 * radix[i]);
+                    }
+                    let id = states.add(k2, &next)?;
+                    row.push(Edge {
+                        event: *g,
+                        target: StateId::from_u32(id),
+                    });
+                    for &(i, _) in parts {
+                        next[i] = current[i];
+                    }
+                    continue;
+                }
+                cursor.clear();
+                cursor.resize(parts.len(), 0);
+                loop {
+                    let mut k2 = key;
+                    for (c, &(i, _)) in parts.iter().enumerate() {
+                        let t = choice[c][cursor[c]].target.as_u32();
+                        next[i] = t;
+                        k2 = k2
+                            .wrapping_add(t as u64 * radix[i])
+                            .wrapping_sub(current[i] as u64 * radix[i]);
+                    }
+                    let id = states.add(k2, &next)?;
+                    row.push(Edge {
+                        event: *g,
+                        target: StateId::from_u32(id),
+                    });
+                    // Advance the odometer over the combinations.
+                    let mut c = 0;
+                    while c < parts.len() {
+                        cursor[c] += 1;
+                        if cursor[c] < choice[c].len() {
+                            break;
+                        }
+                        cursor[c] = 0;
+                        c += 1;
+                    }
+                    if c == parts.len() {
+                        break;
+                    }
+                }
+                for &(i, _) in parts {
+                    next[i] = current[i];
+                }
+            }
+        }
+        // Events are visited in id order, so rows are sorted unless an operand was
+        // nondeterministic.
+        if row.windows(2).any(|w| w[0] >= w[1]) {
+            row.sort_unstable();
+            row.dedup();
+        }
         edges.extend_from_slice(&row);
         offsets.push(edges.len() as u32);
         state += 1;
@@ -279,7 +437,153 @@ fn explore(
         .map(|a| a.name())
         .collect::<Vec<_>>()
         .join(if what == "sync" { "||" } else { "x" });
+    let States {
+        mut names, marked, ..
+    } = states;
+    if !options.name_states {
+        names = vec![None; marked.len()];
+    }
     Ok(Automaton::from_rows(
         name, alphabet, names, initial, marked, offsets, edges,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::automaton::from_lists;
+
+    fn machine(i: usize) -> Automaton {
+        let (s, f) = (format!("s{i}"), format!("f{i}"));
+        from_lists(
+            &format!("M{i}"),
+            &[("I", &s, "W"), ("W", &f, "I")],
+            &["I"],
+            &["I"],
+            &[&s],
+        )
+    }
+
+    fn buffer(i: usize) -> Automaton {
+        let (f, s) = (format!("f{i}"), format!("s{}", i + 1));
+        from_lists(
+            &format!("B{i}"),
+            &[("E", &f, "F"), ("F", &s, "E")],
+            &["E"],
+            &["E"],
+            &[&s],
+        )
+    }
+
+    #[test]
+    fn private_events_interleave() {
+        let p = sync(&[&machine(1), &machine(2)]);
+        assert_eq!(
+            (p.num_states(), p.num_transitions(), p.num_marked()),
+            (4, 8, 1)
+        );
+        assert_eq!(p.alphabet().len(), 4);
+    }
+
+    #[test]
+    fn shared_events_synchronize() {
+        // M1 || B1 || M2: f1 and s2 are shared with the buffer.
+        let p = sync_with(
+            &[&machine(1), &buffer(1), &machine(2)],
+            &ComposeOptions {
+                name_states: true,
+                max_states: None,
+            },
+        )
+        .unwrap();
+        assert_eq!(p.num_states(), 8);
+        assert_eq!(p.state_name(p.initial()[0]), Some("I|E|I"));
+        // s2 needs a full buffer.
+        assert_eq!(p.run_names(&["s2"]), None);
+        assert!(p.run_names(&["s1", "f1", "s2"]).is_some());
+        assert!(p.run_names(&["s1", "f1", "s1", "f1"]).is_none());
+    }
+
+    #[test]
+    fn transfer_line_has_the_pinned_size() {
+        let mut ops: Vec<Automaton> = (1..=10).map(machine).collect();
+        ops.extend((1..=9).map(buffer));
+        let refs: Vec<&Automaton> = ops.iter().collect();
+        let p = sync(&refs);
+        assert_eq!(p.num_states(), 524_288);
+        assert_eq!(p.num_transitions(), 2_883_584);
+    }
+
+    #[test]
+    fn nondeterministic_operands_take_every_combination() {
+        let a = from_lists(
+            "A",
+            &[("0", "x", "1"), ("0", "x", "2"), ("1", "y", "0")],
+            &["0"],
+            &["0"],
+            &[],
+        );
+        let b = from_lists(
+            "B",
+            &[("p", "x", "q"), ("p", "x", "r")],
+            &["p"],
+            &["q"],
+            &[],
+        );
+        let p = sync(&[&a, &b]);
+        // (0,p) -x-> (1,q) (1,r) (2,q) (2,r); y only from states with a at 1.
+        assert_eq!(p.num_states(), 7);
+        assert_eq!(p.edges(p.initial()[0]).len(), 4);
+        assert!(!p.is_deterministic());
+        assert_eq!(p.num_marked(), 1);
+    }
+
+    #[test]
+    fn several_initial_states_multiply() {
+        let a = from_lists("A", &[("0", "x", "1")], &["0", "1"], &[], &[]);
+        let b = from_lists("B", &[("p", "z", "q")], &["p", "q"], &[], &[]);
+        let p = sync(&[&a, &b]);
+        assert_eq!(p.initial().len(), 4);
+        assert_eq!(p.num_states(), 4);
+    }
+
+    #[test]
+    fn product_keeps_only_common_events() {
+        let a = from_lists(
+            "A",
+            &[("0", "x", "1"), ("1", "y", "0")],
+            &["0"],
+            &["0"],
+            &[],
+        );
+        let b = from_lists(
+            "B",
+            &[("p", "x", "q"), ("q", "z", "p")],
+            &["p"],
+            &["p"],
+            &[],
+        );
+        let p = product(&a, &b);
+        assert_eq!(p.alphabet().names().collect::<Vec<_>>(), vec!["x"]);
+        assert_eq!((p.num_states(), p.num_transitions()), (2, 1));
+    }
+
+    #[test]
+    fn state_budget_is_an_error() {
+        let err = sync_with(
+            &[&machine(1), &machine(2), &machine(3)],
+            &ComposeOptions {
+                name_states: false,
+                max_states: Some(5),
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(err, DesError::TooLarge { limit: 5, .. }), "{err}");
+    }
+
+    #[test]
+    fn empty_composition_is_empty() {
+        let p = sync(&[]);
+        assert_eq!(p.num_states(), 0);
+    }
 }

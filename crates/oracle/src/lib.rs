@@ -28,7 +28,7 @@
 //! assert_eq!(outcomes[0].result, Some(true));
 //! ```
 
-mod genfile;
+pub mod models;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -72,6 +72,14 @@ pub enum OracleError {
         status: String,
         /// What it printed on standard error.
         stderr: String,
+    },
+    /// An automaton cannot be written as a `.gen` file (an event name libFAUDES cannot read).
+    #[error("cannot write automaton '{automaton}' as .gen: {message}")]
+    Unwritable {
+        /// The automaton's name.
+        automaton: String,
+        /// Why.
+        message: String,
     },
     /// The oracle's answers could not be read.
     #[error("cannot read the oracle's results {path}: {message}")]
@@ -217,9 +225,9 @@ impl Oracle {
             if let (None, Some(path)) = (&o.error, &files.output) {
                 let text = std::fs::read_to_string(path)
                     .map_err(io_err(format!("cannot read {}", path.display())))?;
-                let a = genfile::read(&text).map_err(|m| OracleError::Results {
+                let a = des::format::faudes::parse(&text).map_err(|e| OracleError::Results {
                     path: path.display().to_string(),
-                    message: m,
+                    message: e.to_string(),
                 })?;
                 o.output = Some(a);
             }
@@ -413,8 +421,11 @@ impl Batch {
         a: &Automaton,
     ) -> Result<PathBuf, OracleError> {
         let path = self.dir.join(format!("job{job:05}-{role}.gen"));
-        std::fs::write(&path, genfile::write(a))
-            .map_err(io_err(format!("cannot write {}", path.display())))?;
+        let text = des::format::faudes::write(a).map_err(|e| OracleError::Unwritable {
+            automaton: a.name().to_string(),
+            message: e.to_string(),
+        })?;
+        std::fs::write(&path, text).map_err(io_err(format!("cannot write {}", path.display())))?;
         Ok(path)
     }
 

@@ -187,7 +187,7 @@ fn path_to(parent: &[(u32, EventId)], mut i: usize) -> Vec<EventId> {
 
 /// The set of visited pairs `(p, r)`, `r` possibly [`DEAD`]: a bit per pair when the product
 /// space is small, hashed otherwise.
-enum PairIndex {
+pub(crate) enum PairIndex {
     Dense { width: u64, bits: Vec<u64> },
     Hashed(HashMap<(u32, u32), ()>),
 }
@@ -195,7 +195,7 @@ enum PairIndex {
 const DENSE_PAIRS: u64 = 1 << 27;
 
 impl PairIndex {
-    fn new(left: usize, right: usize) -> Self {
+    pub(crate) fn new(left: usize, right: usize) -> Self {
         let width = right as u64;
         match (left as u64).checked_mul(width) {
             Some(total) if total <= DENSE_PAIRS => PairIndex::Dense {
@@ -207,7 +207,7 @@ impl PairIndex {
     }
 
     /// Adds the pair; `true` when it was new.
-    fn insert(&mut self, p: u32, r: u32) -> bool {
+    pub(crate) fn insert(&mut self, p: u32, r: u32) -> bool {
         match self {
             PairIndex::Dense { width, bits } => {
                 // The dead state takes the last column.

@@ -8,7 +8,8 @@
 //! paper's Lemma 2 needs, since the conjunction of supervisors `S_1 || S_2 || A` of nonblocking
 //! modular supervisors is nonblocking exactly when they do not conflict.
 //!
-//! The decision costs one forward and one backward search, linear in states plus transitions.
+//! The decision costs one forward and one backward search, linear in states plus transitions
+//! (MATH.md 3.4's algorithmic check).
 //! Only when the property fails is a witness built: a breadth-first search with parent links from
 //! the initial states gives a *shortest* path to an accessible state from which no marked state
 //! can be reached.
@@ -19,7 +20,6 @@ use crate::automaton::Automaton;
 use crate::compose::{ComposeOptions, sync_with};
 use crate::error::DesError;
 use crate::id::{EventId, StateId};
-use crate::reach::{accessible_mask, coaccessible_mask};
 use crate::verdict::Verdict;
 
 /// A shortest path from an initial state to a blocking state (accessible, not coaccessible).
@@ -60,13 +60,10 @@ impl std::fmt::Display for BlockingWitness {
 /// An automaton without initial states generates the empty language and is nonblocking.
 /// When violated, the witness is a shortest path (fewest events) to a blocking state.
 pub fn is_nonblocking(a: &Automaton) -> Verdict<BlockingWitness> {
-    let acc = accessible_mask(a);
-    let co = coaccessible_mask(a);
-    let blocking: Vec<bool> = acc.iter().zip(&co).map(|(&x, &y)| x && !y).collect();
-    if !blocking.iter().any(|&b| b) {
-        return Verdict::Holds;
+    match blocking_states(a) {
+        None => Verdict::Holds,
+        Some(blocking) => Verdict::Violated(shortest_path_to(a, &blocking)),
     }
-    Verdict::Violated(shortest_path_to(a, &blocking))
 }
 
 /// Whether the parallel composition of `operands` is nonblocking (nonconflict, MATH.md 3.4).
@@ -109,6 +106,85 @@ pub fn nonconflicting_with(
 
 fn unknown(e: DesError) -> Verdict<BlockingWitness> {
     Verdict::Unknown(format!("the composition was not built: {e}"))
+}
+
+/// The blocking states of `a` (accessible and not coaccessible) as a mask, or `None` when there
+/// are none.
+///
+/// Breadth-first search forward from the initial states, counting in-degrees on the way; a
+/// compact reverse table (sources only) of the accessible part; breadth-first search backward
+/// from the accessible marked states. Queues rather than stacks, and rows filled in forward
+/// search order, keep the memory access close to sequential on automata numbered breadth first
+/// (every composition): on the 524,288-state transfer line this is several times faster than
+/// depth-first search. A path from an accessible state to a mark stays in the accessible part,
+/// so leaving out the other edges loses nothing.
+fn blocking_states(a: &Automaton) -> Option<Vec<bool>> {
+    let n = a.num_states();
+    let mut accessible = vec![false; n];
+    let mut queue: Vec<u32> = Vec::new();
+    for &q in a.initial() {
+        if !accessible[q.index()] {
+            accessible[q.index()] = true;
+            queue.push(q.as_u32());
+        }
+    }
+    // offsets[t + 1] counts the edges entering t from accessible states, then is summed.
+    let mut offsets = vec![0u32; n + 1];
+    let mut head = 0;
+    while head < queue.len() {
+        let q = queue[head];
+        head += 1;
+        for x in a.edges(StateId::from_u32(q)) {
+            let t = x.target.index();
+            offsets[t + 1] += 1;
+            if !accessible[t] {
+                accessible[t] = true;
+                queue.push(t as u32);
+            }
+        }
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut sources = vec![0u32; offsets[n] as usize];
+    for &q in &queue {
+        for x in a.edges(StateId::from_u32(q)) {
+            let slot = &mut fill[x.target.index()];
+            sources[*slot as usize] = q;
+            *slot += 1;
+        }
+    }
+    drop(fill);
+    let mut coaccessible = vec![false; n];
+    let mut back: Vec<u32> = Vec::new();
+    for &q in &queue {
+        if a.is_marked(StateId::from_u32(q)) {
+            coaccessible[q as usize] = true;
+            back.push(q);
+        }
+    }
+    let mut head = 0;
+    while head < back.len() {
+        let q = back[head] as usize;
+        head += 1;
+        for &p in &sources[offsets[q] as usize..offsets[q + 1] as usize] {
+            if !coaccessible[p as usize] {
+                coaccessible[p as usize] = true;
+                back.push(p);
+            }
+        }
+    }
+    if back.len() == queue.len() {
+        return None;
+    }
+    Some(
+        accessible
+            .iter()
+            .zip(&coaccessible)
+            .map(|(&x, &y)| x && !y)
+            .collect(),
+    )
 }
 
 /// A shortest path from an initial state of `a` to some state where `target` is true; `target`

@@ -1,1 +1,10 @@
-//! Shared code of the binaries: file loading by extension, error reporting with exit codes, JSON output.
+//! Shared code of the binaries: file loading and saving by extension ([`files`]), one-line input
+//! errors with file and line ([`files::InputError`]), JSON verdict reports ([`report`]), and the
+//! subcommands of `des` ([`commands`], one module per subcommand).
+//!
+//! Exit codes (DESIGN.md section 8): 0 the command ran, 1 an expectation was not met (`verify`,
+//! `simulate`), 2 bad input or a usage error.
+
+pub mod commands;
+pub mod files;
+pub mod report;

@@ -39,7 +39,7 @@ pub fn write(a: &Automaton) -> String {
     let ab = a.alphabet();
     for q in a.states() {
         // Edges leave `q` sorted by (event, target): group by (target, style) in first-seen order.
-        let mut groups: Vec<((usize, bool, bool), Vec<&str>)> = Vec::new();
+        let mut groups: Vec<(EdgeStyle, Vec<&str>)> = Vec::new();
         for x in a.edges(q) {
             let key = (
                 x.target.index(),
@@ -65,6 +65,9 @@ pub fn write(a: &Automaton) -> String {
     out.push_str("}\n");
     out
 }
+
+/// What merges parallel edges: target state, controllable, observable.
+type EdgeStyle = (usize, bool, bool);
 
 /// A DOT double-quoted string: backslashes, quotes and line breaks escaped.
 fn quote(s: &str) -> String {

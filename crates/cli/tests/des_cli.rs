@@ -1,0 +1,401 @@
+//! End-to-end tests of the `des` binary: every command on small files with known answers, the
+//! `--json` shapes, and the bad-input contract (exit 2, one line on stderr naming the file and
+//! line, no output file).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// A fresh path in the temporary directory, unique to this process and test.
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("des-e2e-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+fn des(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_des"))
+        .args(args)
+        .output()
+        .expect("the des binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8(o.stderr.clone()).unwrap()
+}
+
+/// Runs a command that must succeed and returns its standard output.
+fn ok(args: &[&str]) -> String {
+    let o = des(args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "des {args:?} failed: {}",
+        stderr(&o)
+    );
+    stdout(&o)
+}
+
+/// Runs a command with `--json` that must succeed and returns the one JSON object it prints.
+fn ok_json(args: &[&str]) -> Value {
+    let mut all = args.to_vec();
+    all.push("--json");
+    let out = ok(&all);
+    assert_eq!(out.lines().count(), 1, "one JSON object on one line: {out}");
+    serde_json::from_str(&out).unwrap()
+}
+
+/// Runs a command that must fail as bad input: exit 2, one line on stderr containing `needle`.
+fn bad(args: &[&str], needle: &str) -> String {
+    let o = des(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "des {args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(err.starts_with("des: "), "{err}");
+    assert!(err.contains(needle), "'{err}' lacks '{needle}'");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(stdout(&o).is_empty(), "nothing on stdout: {}", stdout(&o));
+    err
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn info_text_and_json() {
+    let text = ok(&["info", &data("m1.gen")]);
+    assert_eq!(
+        text,
+        "name: M1\nstates: 2\nevents: 2 (1 controllable, 0 unobservable)\ntransitions: 2\n\
+         initial: 1\nmarked: 1\naccessible: 2\ncoaccessible: 2\ndeterministic: yes\n"
+    );
+    let v = ok_json(&["info", &data("branching.json")]);
+    assert_eq!(v["states"], 5);
+    assert_eq!(v["events"], 3);
+    assert_eq!(v["transitions"], 4);
+    assert_eq!(v["initial"], 1);
+    assert_eq!(v["marked"], 2);
+    assert_eq!(v["deterministic"], false);
+    assert!(
+        v["nondeterminism"]
+            .as_str()
+            .unwrap()
+            .contains("two successors")
+    );
+    // A file without an initial state is a valid file: info describes it.
+    let v = ok_json(&["info", &data("no_initial.gen")]);
+    assert_eq!(
+        (v["initial"].as_u64(), v["deterministic"].as_bool()),
+        (Some(0), Some(false))
+    );
+}
+
+#[test]
+fn sync_of_the_two_machines() {
+    let out = temp("m1m2.gen");
+    let text = ok(&["sync", &data("m1.gen"), &data("m2.gen"), "-o", s(&out)]);
+    assert_eq!(
+        text,
+        format!(
+            "wrote {}: 4 states, 4 events, 8 transitions\n",
+            out.display()
+        )
+    );
+    let v = ok_json(&["info", s(&out)]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(4), Some(8))
+    );
+    assert_eq!(v["marked"], 1);
+    let gen_text = std::fs::read_to_string(&out).unwrap();
+    assert!(gen_text.contains("I|I s1 W|I"), "{gen_text}");
+    // Three operands, and --json on an output command.
+    let out3 = temp("m1m2b.json");
+    let v = ok_json(&[
+        "sync",
+        &data("m1.gen"),
+        &data("m2.gen"),
+        &data("buffer.gen"),
+        "-o",
+        s(&out3),
+    ]);
+    assert_eq!(v["output"], s(&out3));
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(8), Some(12))
+    );
+    assert_eq!(v["deterministic"], true);
+}
+
+#[test]
+fn product_keeps_common_events_only() {
+    let out = temp("prod.json");
+    let v = ok_json(&[
+        "product",
+        &data("m1.gen"),
+        &data("buffer.gen"),
+        "-o",
+        s(&out),
+    ]);
+    // Common events: f1 only; M1 cannot do f1 from I, so the product is one state.
+    assert_eq!(
+        (v["states"].as_u64(), v["events"].as_u64()),
+        (Some(1), Some(1))
+    );
+    assert_eq!(v["transitions"], 0);
+}
+
+#[test]
+fn trim_removes_the_blocking_state() {
+    let out = temp("trimmed.json");
+    let v = ok_json(&["trim", &data("blocking.json"), "-o", s(&out)]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(2), Some(2))
+    );
+    assert_eq!(ok(&["nonblocking", s(&out)]), "true\n");
+}
+
+#[test]
+fn determinize_and_minimize() {
+    let det = temp("det.gen");
+    let v = ok_json(&["determinize", &data("branching.json"), "-o", s(&det)]);
+    assert_eq!(v["deterministic"], true);
+    assert_eq!(v["states"], 4);
+    assert_eq!(ok(&["equal", &data("branching.json"), s(&det)]), "true\n");
+    let min = temp("min.json");
+    let v = ok_json(&["minimize", &data("loop.json"), "-o", s(&min)]);
+    // a* with every state marked: one state with a self-loop.
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(1), Some(1))
+    );
+    assert_eq!(ok(&["equal", &data("loop.json"), s(&min)]), "true\n");
+}
+
+#[test]
+fn project_observer_and_quotient() {
+    let plant = temp("plant.gen");
+    ok(&["sync", &data("m1.gen"), &data("m2.gen"), "-o", s(&plant)]);
+    let p1 = temp("p1.json");
+    let v = ok_json(&["project", s(&plant), "--events", "s1,f1", "-o", s(&p1)]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(2), Some(2))
+    );
+    assert_eq!(v["projection"], "observer");
+    assert_eq!(v["forms_agree"], true);
+    assert_eq!(ok(&["equal", s(&p1), &data("m1.gen")]), "true\n");
+    // Where the forms differ: erasing u merges 0, 1 and 2 (0 -u-> 1 <-u- 2), so the quotient
+    // generates 'c' at once; the observer needs 'a' first.
+    let q = temp("q.json");
+    let v = ok_json(&[
+        "project",
+        &data("diverge.json"),
+        "--events",
+        "a,c",
+        "--quotient",
+        "-o",
+        s(&q),
+    ]);
+    assert_eq!(v["projection"], "quotient");
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(2), Some(2))
+    );
+    assert_eq!(v["forms_agree"], false);
+    assert_eq!(v["difference"]["word"], serde_json::json!(["c"]));
+    let o = temp("o.json");
+    let text = ok(&[
+        "project",
+        &data("diverge.json"),
+        "--events",
+        "a,c",
+        "-o",
+        s(&o),
+    ]);
+    assert!(text.contains("forms_agree: false"), "{text}");
+    assert!(text.contains("3 states, 2 events, 2 transitions"), "{text}");
+    let eq = ok(&["equal", s(&q), s(&o)]);
+    assert!(eq.starts_with("false\n"), "{eq}");
+}
+
+#[test]
+fn nonblocking_with_a_path() {
+    assert_eq!(ok(&["nonblocking", &data("m1.gen")]), "true\n");
+    let text = ok(&["nonblocking", &data("blocking.json")]);
+    assert_eq!(
+        text,
+        "false\nstate 'stuck' is reachable and no marked state is reachable from it\n\
+         path: home -go-> away -fail-> stuck\n"
+    );
+    let v = ok_json(&["nonblocking", &data("blocking.json")]);
+    assert_eq!(v["result"], false);
+    assert_eq!(v["verdict"], "violated");
+    assert_eq!(v["witness"]["events"], serde_json::json!(["go", "fail"]));
+    assert!(v["reason"].as_str().unwrap().contains("stuck"));
+    let v = ok_json(&["nonblocking", &data("m1.gen")]);
+    assert_eq!(
+        v,
+        serde_json::json!({"result": true, "verdict": "holds", "witness": null, "reason": null})
+    );
+}
+
+#[test]
+fn equal_with_a_shortest_witness() {
+    assert_eq!(ok(&["equal", &data("m1.gen"), &data("m1.gen")]), "true\n");
+    let text = ok(&["equal", &data("branching.json"), &data("merged.json")]);
+    assert_eq!(text, "true\n");
+    let v = ok_json(&["equal", &data("m1.gen"), &data("m2.gen")]);
+    assert_eq!(v["result"], false);
+    assert_eq!(v["verdict"], "violated");
+    assert_eq!(v["witness"]["language"], "generated");
+    assert_eq!(v["witness"]["word"].as_array().unwrap().len(), 1);
+    let text = ok(&["equal", &data("m1.gen"), &data("m2.gen")]);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "false");
+    assert!(lines.iter().any(|l| l.starts_with("witness: s")), "{text}");
+}
+
+#[test]
+fn convert_round_trips() {
+    let json = temp("m1.json");
+    let gen_file = temp("m1-back.gen");
+    let dot = temp("m1.dot");
+    ok(&["convert", &data("m1.gen"), "-o", s(&json)]);
+    ok(&["convert", s(&json), "-o", s(&gen_file)]);
+    ok(&["convert", &data("m1.gen"), "-o", s(&dot)]);
+    assert_eq!(
+        std::fs::read_to_string(&gen_file).unwrap(),
+        std::fs::read_to_string(&json)
+            .map(|j| des::format::faudes::write(&des::format::json::parse(&j).unwrap()).unwrap())
+            .unwrap()
+    );
+    assert_eq!(ok(&["equal", &data("m1.gen"), s(&gen_file)]), "true\n");
+    let dot_text = std::fs::read_to_string(&dot).unwrap();
+    assert!(dot_text.starts_with("digraph \"M1\""), "{dot_text}");
+    // Conversion keeps an automaton without initial state as it is.
+    let noinit = temp("noinit.json");
+    ok(&["convert", &data("no_initial.gen"), "-o", s(&noinit)]);
+    assert_eq!(ok_json(&["info", s(&noinit)])["initial"], 0);
+}
+
+#[test]
+fn bad_input_contract() {
+    let out = temp("never.gen");
+    let cases: Vec<(Vec<String>, String)> = vec![
+        (
+            vec!["trim".into(), data("bad_syntax.gen")],
+            format!("{}:3: ", data("bad_syntax.gen")),
+        ),
+        (
+            vec!["trim".into(), data("unknown_state.gen")],
+            format!("{}:6: unknown state 'z'", data("unknown_state.gen")),
+        ),
+        (
+            vec!["trim".into(), data("unknown_event.gen")],
+            format!("{}:6: unknown event 'b'", data("unknown_event.gen")),
+        ),
+        (
+            vec!["trim".into(), data("no_initial.gen")],
+            format!(
+                "{}: automaton 'noinit' has no initial state",
+                data("no_initial.gen")
+            ),
+        ),
+        (
+            vec!["minimize".into(), data("branching.json")],
+            format!(
+                "{}: automaton 'branching' is not deterministic",
+                data("branching.json")
+            ),
+        ),
+        (
+            vec!["trim".into(), data("bad_syntax.json")],
+            format!("{}:4: ", data("bad_syntax.json")),
+        ),
+        (
+            vec!["trim".into(), data("unknown_state.json")],
+            format!("{}:6: unknown state 'w'", data("unknown_state.json")),
+        ),
+        (
+            vec![
+                "project".into(),
+                data("m1.gen"),
+                "--events".into(),
+                "s1,zz".into(),
+            ],
+            format!("{}: --events names unknown event 'zz'", data("m1.gen")),
+        ),
+        (
+            vec!["sync".into(), data("m1.gen"), data("no_initial.gen")],
+            format!("{}: ", data("no_initial.gen")),
+        ),
+        (
+            vec!["trim".into(), data("missing.gen")],
+            format!("{}: cannot read", data("missing.gen")),
+        ),
+        (
+            vec!["trim".into(), data("m1.gen").replace(".gen", ".txt")],
+            "unknown file extension".into(),
+        ),
+    ];
+    for (args, needle) in cases {
+        let mut all: Vec<&str> = args.iter().map(String::as_str).collect();
+        if all[0] != "sync" || all.len() > 2 {
+            all.extend(["-o", s(&out)]);
+        }
+        bad(&all, &needle);
+        assert!(!out.exists(), "des {all:?} left an output file");
+    }
+    // Boolean commands obey the same contract.
+    bad(
+        &["nonblocking", &data("unknown_event.gen")],
+        &format!("{}:6:", data("unknown_event.gen")),
+    );
+    bad(
+        &["nonblocking", &data("no_initial.gen"), "--json"],
+        "no initial state",
+    );
+    bad(&["equal", &data("bad_syntax.json"), &data("m1.gen")], ":4:");
+    // An unwritable output format, and a .dot input.
+    bad(
+        &["trim", &data("m1.gen"), "-o", s(&temp("x.svg"))],
+        "unknown file extension",
+    );
+    bad(
+        &["info", &data("m1.gen").replace(".gen", ".dot")],
+        "output-only",
+    );
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    for args in [
+        vec!["sync", "a.gen"],
+        vec!["trim"],
+        vec!["trim", "a.gen"],
+        vec!["frobnicate"],
+        vec!["project", "a.gen", "-o", "b.gen"],
+    ] {
+        let o = des(&args);
+        assert_eq!(o.status.code(), Some(2), "des {args:?}");
+    }
+    assert_eq!(des(&["--help"]).status.code(), Some(0));
+}

@@ -6,7 +6,7 @@ Usage: faudes_oracle.py JOBS.json RESULTS.json
 JOBS.json is a list of jobs; each job is an object with
   "op":      one of the operations in OPS below,
   "inputs":  paths of .gen files (operands, in order),
-  "events":  event names (for "project"),
+  "events":  event names (for "project", "project_statemin"),
   "event_sets": lists of event names (for "decomposable_direct"),
   "output":  path of a .gen file to write the resulting generator to (optional),
   "compare": path of a .gen file (our result) to compare with libFAUDES's result (optional).
@@ -132,6 +132,12 @@ def op_project(job):
     return project(load(job["inputs"][0]), job["events"]), {}
 
 
+def op_project_statemin(job):
+    r = faudes.Generator()
+    faudes.StateMin(project(load(job["inputs"][0]), job["events"]), r)
+    return r, {}
+
+
 def op_supcon(job):
     plant = load(job["inputs"][0], system=True)
     spec = lift(load(job["inputs"][1]), plant)
@@ -195,6 +201,7 @@ OPS = {
     "parallel": op_parallel,
     "product": op_product,
     "project": op_project,
+    "project_statemin": op_project_statemin,
     "supcon": op_supcon,
     "is_controllable": op_is_controllable,
     "is_nonblocking": op_is_nonblocking,

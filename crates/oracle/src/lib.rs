@@ -246,6 +246,10 @@ pub enum Op {
     Product,
     /// `Project` (deterministic: the observer) onto these events.
     Project(Vec<String>),
+    /// `Project` onto these events, then `StateMin`: the minimal projection, whose size is
+    /// canonical (libFAUDES's `Project` alone may number more or fewer states than a plain
+    /// observer subset construction).
+    ProjectStateMin(Vec<String>),
     /// `SupCon(plant, spec)` with the plant's controllable events, after `InvProject` of the
     /// spec to the plant's alphabet.
     SupCon,
@@ -279,6 +283,7 @@ impl Op {
             Op::Parallel => "parallel",
             Op::Product => "product",
             Op::Project(_) => "project",
+            Op::ProjectStateMin(_) => "project_statemin",
             Op::SupCon => "supcon",
             Op::IsControllable => "is_controllable",
             Op::IsNonblocking => "is_nonblocking",
@@ -493,7 +498,7 @@ impl Batch {
             spec["output"] = json!(p);
         }
         match &op {
-            Op::Project(events) => spec["events"] = json!(events),
+            Op::Project(events) | Op::ProjectStateMin(events) => spec["events"] = json!(events),
             Op::DecomposableDirect(sets) => spec["event_sets"] = json!(sets),
             _ => {}
         }

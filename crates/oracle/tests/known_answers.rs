@@ -175,3 +175,47 @@ fn oracle_operations_give_textbook_answers() {
     // Product: a or b, then nothing shared (choice is stuck), 3 states.
     assert_eq!((o[10].states, o[10].transitions), (Some(3), Some(2)));
 }
+
+#[test]
+fn comparison_detects_a_wrong_result() {
+    let Some(faudes) = Oracle::for_tests() else {
+        return;
+    };
+    let a = from_lists("a", &[("0", "a", "1")], &["0"], &["1"], &[]);
+    let b = from_lists("b", &[("0", "b", "1")], &["0"], &["1"], &[]);
+    let right = sync(&[&a, &b]);
+    let mut batch = Batch::new("wrong").unwrap();
+    batch
+        .push_compared(Op::Parallel, &[&a, &b], &right)
+        .unwrap();
+    // Same generated language as the parallel composition's, but only "ab" marked, not "ba".
+    let wrong = from_lists(
+        "wrong",
+        &[
+            ("0", "a", "1"),
+            ("1", "b", "2"),
+            ("0", "b", "3"),
+            ("3", "a", "4"),
+        ],
+        &["0"],
+        &["2"],
+        &[],
+    );
+    batch
+        .push_compared(Op::Parallel, &[&a, &b], &wrong)
+        .unwrap();
+    batch.push_compared(Op::Parallel, &[&a, &b], &a).unwrap();
+    let o = run(&faudes, &mut batch);
+    assert_eq!(
+        (o[0].marked_equal, o[0].generated_equal),
+        (Some(true), Some(true))
+    );
+    assert_eq!(
+        (o[1].marked_equal, o[1].generated_equal),
+        (Some(false), Some(true))
+    );
+    assert_eq!(
+        (o[2].marked_equal, o[2].generated_equal),
+        (Some(false), Some(false))
+    );
+}

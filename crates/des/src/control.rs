@@ -23,10 +23,12 @@
 //!   without an initial state generates the empty language and is accepted: the empty
 //!   specification is controllable, and `supcon` with an empty plant or specification is empty.
 
+use std::collections::HashMap;
+
 use serde::Serialize;
 
 use crate::automaton::{Automaton, AutomatonBuilder, Edge};
-use crate::compose::{ComposeOptions, sync_with};
+use crate::compose::ComposeOptions;
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
 use crate::verdict::Verdict;
@@ -73,9 +75,10 @@ impl std::fmt::Display for ControllabilityWitness {
 /// for `pr(K)`. For `K = Lm(H)` with a specification that is not trim, pass
 /// [`crate::reach::trim`]`(spec)` so that `L(H) = pr(Lm(H))`.
 ///
-/// When violated, the witness is a shortest string `s` (fewest events) after which the plant can
+/// The closed loop is explored breadth first (MATH.md 3.2) and the search stops at the first
+/// violation, so the witness is a shortest string `s` (fewest events) after which the plant can
 /// do an uncontrollable event the specification disables; among strings of that length, the one
-/// found first in breadth-first order (events in the plant's alphabet order).
+/// found first with events in the plant's alphabet order.
 ///
 /// # Errors
 /// [`DesError::NotDeterministic`] when plant or specification is nondeterministic,
@@ -84,20 +87,44 @@ pub fn is_controllable(
     plant: &Automaton,
     spec: &Automaton,
 ) -> Result<Verdict<ControllabilityWitness>> {
-    let Some(closed) = Closed::new(plant, spec, &ComposeOptions::default())? else {
+    let Some(mut lp) = ClosedLoop::new(plant, spec, None)? else {
         return Ok(Verdict::Holds);
     };
-    let uc = uncontrollable(plant);
-    for &x in &closed.order {
-        let g = closed.plant_state[x.index()];
-        if let Some(sigma) = disabled_uncontrollable(plant.edges(g), closed.product.edges(x), &uc) {
-            return Ok(Verdict::Violated(ControllabilityWitness {
-                string: closed.path_to(x, plant),
-                event: plant.alphabet().name(sigma).to_string(),
-                plant_state: plant.state_label(g),
-                spec_state: spec.state_label(closed.spec_state[x.index()]),
-            }));
+    // parent[x] = (predecessor, event) on the breadth-first tree; the root has no event.
+    let mut parent: Vec<(u32, u32)> = vec![(0, NO_EVENT)];
+    let mut x = 0usize;
+    while x < lp.len() {
+        let (g, h) = lp.pair(x);
+        for edge in plant.edges(g) {
+            match lp.spec_step(h, edge.event) {
+                Some(h2) => {
+                    let before = lp.len();
+                    lp.add(edge.target, h2)?;
+                    if lp.len() > before {
+                        parent.push((x as u32, edge.event.as_u32()));
+                    }
+                }
+                None if lp.uc[edge.event.index()] => {
+                    let mut string = Vec::new();
+                    let mut y = x;
+                    while let (p, e) = parent[y]
+                        && e != NO_EVENT
+                    {
+                        string.push(plant.alphabet().name(EventId::from_u32(e)).to_string());
+                        y = p as usize;
+                    }
+                    string.reverse();
+                    return Ok(Verdict::Violated(ControllabilityWitness {
+                        string,
+                        event: plant.alphabet().name(edge.event).to_string(),
+                        plant_state: plant.state_label(g),
+                        spec_state: spec.state_label(h),
+                    }));
+                }
+                None => {}
+            }
         }
+        x += 1;
     }
     Ok(Verdict::Holds)
 }
@@ -117,149 +144,228 @@ pub fn supcon(plant: &Automaton, spec: &Automaton) -> Result<Automaton> {
     supcon_with(plant, spec, &ComposeOptions::default())
 }
 
-/// [`supcon`] with options for the product of plant and specification: `name_states` names each
-/// state of the result `g|h` after its plant and specification states, and `max_states` bounds
-/// the product ([`DesError::TooLarge`] beyond it).
+/// [`supcon`] with options for the closed loop of plant and specification: `name_states` names
+/// each state of the result `g|h` after its plant and specification states, and `max_states`
+/// bounds the closed loop ([`DesError::TooLarge`] beyond it).
 ///
-/// The algorithm is the fixpoint of MATH.md 3.3 in its worklist form: in the product, a state
-/// where the plant enables an uncontrollable event that the product lacks is removed, and every
-/// removal is propagated backwards along uncontrollable transitions (their sources become bad in
-/// turn, libFAUDES `TraverseUncontrollableBackwards`); then the states that can no longer reach a
-/// marked state are removed the same way, until nothing changes; last, the part reachable from
-/// the initial state is kept. Each wave costs `O(states + transitions)`.
+/// The algorithm is the fixpoint of MATH.md 3.3 in its worklist form: in the closed loop, a state
+/// where the plant enables an uncontrollable event that the specification disables is removed,
+/// and every removal is propagated backwards along uncontrollable transitions (their sources
+/// would have to disable an uncontrollable event in turn, libFAUDES
+/// `TraverseUncontrollableBackwards`); then the states that can no longer reach a marked state
+/// are removed the same way, until nothing changes; last, the part reachable from the initial
+/// state is kept. Each wave costs `O(states + transitions)`.
+///
+/// # Errors
+/// As [`is_controllable`], and [`DesError::TooLarge`] when the closed loop exceeds `max_states`.
 pub fn supcon_with(
     plant: &Automaton,
     spec: &Automaton,
     options: &ComposeOptions,
 ) -> Result<Automaton> {
     let name = format!("supcon({},{})", plant.name(), spec.name());
-    let Some(closed) = Closed::new(plant, spec, options)? else {
+    let Some(mut lp) = ClosedLoop::new(plant, spec, options.max_states)? else {
         return Ok(AutomatonBuilder::new(name, plant.alphabet().clone()).build());
     };
-    let product = &closed.product;
-    let n = product.num_states();
-    let uc = uncontrollable(plant);
-    let rev = product.reverse();
 
-    let mut alive = vec![true; n];
-    let mut removed: Vec<StateId> = Vec::new();
-    for x in product.states() {
-        let g = closed.plant_state[x.index()];
-        if disabled_uncontrollable(plant.edges(g), product.edges(x), &uc).is_some() {
-            alive[x.index()] = false;
-            removed.push(x);
+    // The closed loop, explored breadth first: rows of (plant event, target), and the states
+    // where the specification disables an uncontrollable event the plant enables.
+    let mut offsets: Vec<u32> = vec![0];
+    let mut edges: Vec<Edge> = Vec::new();
+    let mut alive: Vec<bool> = Vec::new();
+    let mut indegree: Vec<u32> = vec![0];
+    let mut x = 0usize;
+    while x < lp.len() {
+        let (g, h) = lp.pair(x);
+        let mut good = true;
+        for edge in plant.edges(g) {
+            match lp.spec_step(h, edge.event) {
+                Some(h2) => {
+                    let y = lp.add(edge.target, h2)?;
+                    edges.push(Edge {
+                        event: edge.event,
+                        target: StateId::from_u32(y),
+                    });
+                    if indegree.len() <= y as usize + 1 {
+                        indegree.resize(y as usize + 2, 0);
+                    }
+                    indegree[y as usize + 1] += 1;
+                }
+                None => good &= !lp.uc[edge.event.index()],
+            }
+        }
+        offsets.push(edges.len() as u32);
+        alive.push(good);
+        x += 1;
+    }
+    let n = lp.len();
+    let marked: Vec<bool> = (0..n)
+        .map(|x| {
+            let (g, h) = lp.pair(x);
+            plant.is_marked(g) && spec.is_marked(h)
+        })
+        .collect();
+
+    // Incoming edges `(event, source)` per state, by counting sort.
+    indegree.resize(n + 1, 0);
+    for i in 0..n {
+        indegree[i + 1] += indegree[i];
+    }
+    let in_offsets = indegree;
+    let mut fill = in_offsets.clone();
+    let mut incoming = vec![
+        Edge {
+            event: EventId::new(0),
+            target: StateId::new(0),
+        };
+        edges.len()
+    ];
+    for src in 0..n {
+        for e in &edges[offsets[src] as usize..offsets[src + 1] as usize] {
+            let slot = &mut fill[e.target.index()];
+            incoming[*slot as usize] = Edge {
+                event: e.event,
+                target: StateId::new(src),
+            };
+            *slot += 1;
         }
     }
+    drop(fill);
+    let into = |q: usize| &incoming[in_offsets[q] as usize..in_offsets[q + 1] as usize];
+
+    let mut removed: Vec<u32> = (0..n as u32).filter(|&x| !alive[x as usize]).collect();
     let mut coaccessible = vec![false; n];
-    let mut stack: Vec<StateId> = Vec::new();
+    let mut queue: Vec<u32> = Vec::new();
     loop {
         // A state with an uncontrollable transition into a removed state would have to disable
         // it, which it cannot: it goes too.
         while let Some(x) = removed.pop() {
-            for inc in rev.incoming(x) {
-                let y = inc.target;
-                if uc[inc.event.index()] && alive[y.index()] {
-                    alive[y.index()] = false;
-                    removed.push(y);
+            for e in into(x as usize) {
+                let y = e.target.index();
+                if lp.uc[e.event.index()] && alive[y] {
+                    alive[y] = false;
+                    removed.push(y as u32);
                 }
             }
         }
-        // Coaccessibility within the surviving states.
+        // Coaccessibility within the surviving states, breadth first backwards.
         coaccessible.iter_mut().for_each(|c| *c = false);
-        for x in product.marked_states() {
-            if alive[x.index()] {
-                coaccessible[x.index()] = true;
-                stack.push(x);
-            }
+        queue.clear();
+        queue.extend((0..n as u32).filter(|&x| alive[x as usize] && marked[x as usize]));
+        for &x in &queue {
+            coaccessible[x as usize] = true;
         }
-        while let Some(x) = stack.pop() {
-            for inc in rev.incoming(x) {
-                let y = inc.target.index();
+        let mut head = 0;
+        while head < queue.len() {
+            let x = queue[head] as usize;
+            head += 1;
+            for e in into(x) {
+                let y = e.target.index();
                 if alive[y] && !coaccessible[y] {
                     coaccessible[y] = true;
-                    stack.push(inc.target);
+                    queue.push(y as u32);
                 }
             }
         }
-        for x in product.states() {
-            if alive[x.index()] && !coaccessible[x.index()] {
-                alive[x.index()] = false;
-                removed.push(x);
-            }
-        }
+        removed.extend((0..n as u32).filter(|&x| alive[x as usize] && !coaccessible[x as usize]));
         if removed.is_empty() {
             break;
         }
-    }
-
-    // Keep what the initial state still reaches: removals can cut states off, and a cut-off
-    // state cannot make a reachable one bad (its predecessors are cut off too).
-    let mut keep = vec![false; n];
-    for &q in product.initial() {
-        if alive[q.index()] && !keep[q.index()] {
-            keep[q.index()] = true;
-            stack.push(q);
+        for &x in &removed {
+            alive[x as usize] = false;
         }
     }
-    while let Some(x) = stack.pop() {
-        for e in product.edges(x) {
+
+    // Keep what the initial state still reaches, renumbered in breadth-first order. Removals can
+    // cut states off; a cut-off state cannot make a reachable one bad (its predecessors are cut
+    // off too).
+    const DROPPED: u32 = u32::MAX;
+    let mut renumber = vec![DROPPED; n];
+    let mut order: Vec<u32> = Vec::new();
+    if alive[0] {
+        renumber[0] = 0;
+        order.push(0);
+    }
+    let mut head = 0;
+    while head < order.len() {
+        let x = order[head] as usize;
+        head += 1;
+        for e in &edges[offsets[x] as usize..offsets[x + 1] as usize] {
             let t = e.target.index();
-            if alive[t] && !keep[t] {
-                keep[t] = true;
-                stack.push(e.target);
+            if alive[t] && renumber[t] == DROPPED {
+                renumber[t] = order.len() as u32;
+                order.push(t as u32);
             }
         }
     }
-    let (result, _) = product.restrict(&keep);
-    Ok(result.with_flags_from(plant.alphabet()).with_name(name))
-}
-
-/// The uncontrollable events of the plant, as a mask over its event ids.
-fn uncontrollable(plant: &Automaton) -> Vec<bool> {
-    plant
-        .alphabet()
-        .ids()
-        .map(|e| !plant.alphabet().is_controllable(e))
-        .collect()
-}
-
-/// The first uncontrollable event the plant enables (`plant_edges`, from a deterministic plant)
-/// that the product state (`product_edges`, a subset by event) lacks. Both lists are sorted by
-/// event and use the plant's event ids.
-fn disabled_uncontrollable(
-    plant_edges: &[Edge],
-    product_edges: &[Edge],
-    uc: &[bool],
-) -> Option<EventId> {
-    let mut j = 0;
-    for p in plant_edges {
-        while j < product_edges.len() && product_edges[j].event < p.event {
-            j += 1;
+    let mut out_offsets = Vec::with_capacity(order.len() + 1);
+    out_offsets.push(0u32);
+    let mut out_edges = Vec::new();
+    for &x in &order {
+        let x = x as usize;
+        for e in &edges[offsets[x] as usize..offsets[x + 1] as usize] {
+            let t = renumber[e.target.index()];
+            if t != DROPPED {
+                out_edges.push(Edge {
+                    event: e.event,
+                    target: StateId::from_u32(t),
+                });
+            }
         }
-        let present = j < product_edges.len() && product_edges[j].event == p.event;
-        if !present && uc[p.event.index()] {
-            return Some(p.event);
-        }
+        out_offsets.push(out_edges.len() as u32);
     }
-    None
+    let names = order
+        .iter()
+        .map(|&x| {
+            options.name_states.then(|| {
+                let (g, h) = lp.pair(x as usize);
+                format!("{}|{}", plant.state_label(g), spec.state_label(h))
+            })
+        })
+        .collect();
+    let out_marked = order.iter().map(|&x| marked[x as usize]).collect();
+    let initial = if order.is_empty() {
+        Vec::new()
+    } else {
+        vec![StateId::new(0)]
+    };
+    Ok(Automaton::from_rows(
+        name,
+        plant.alphabet().clone(),
+        names,
+        initial,
+        out_marked,
+        out_offsets,
+        out_edges,
+    ))
 }
 
-/// The closed loop `plant || spec` with, for each of its states, the plant and specification
-/// states it pairs, and a breadth-first tree from the initial state.
-struct Closed {
-    product: Automaton,
-    plant_state: Vec<StateId>,
-    spec_state: Vec<StateId>,
-    /// `(parent, event)` on a shortest path from the initial state (the root has no event).
-    parent: Vec<(StateId, Option<EventId>)>,
-    /// The states in breadth-first order (nondecreasing distance from the initial state).
-    order: Vec<StateId>,
+/// The marker for "no event" in parent links.
+const NO_EVENT: u32 = u32::MAX;
+
+/// The closed loop `plant || spec` of two deterministic automata, explored pair by pair: state
+/// `x` of the loop is the pair `(g, h)` of a plant and a specification state, numbered in order
+/// of discovery. Transitions follow the plant's edges; the specification moves on its events and
+/// stays put on the plant's other events (the lifting).
+struct ClosedLoop<'a> {
+    spec: &'a Automaton,
+    /// For every plant event, the specification's event of that name, if any.
+    spec_ids: Vec<Option<EventId>>,
+    /// Whether each plant event is uncontrollable.
+    uc: Vec<bool>,
+    /// `spec_step` as a dense table (target plus one, 0 when disabled) over specification
+    /// states times plant events, when that is small: it replaces two binary searches per step.
+    spec_table: Option<Vec<u32>>,
+    index: PairIndex,
+    plant_state: Vec<u32>,
+    spec_state: Vec<u32>,
+    limit: usize,
 }
 
-impl Closed {
-    /// Checks the arguments and builds the closed loop; `None` when either generates the empty
-    /// language.
-    fn new(plant: &Automaton, spec: &Automaton, options: &ComposeOptions) -> Result<Option<Self>> {
+impl<'a> ClosedLoop<'a> {
+    /// Checks the arguments and starts the loop at the pair of initial states; `None` when plant
+    /// or specification generates the empty language.
+    fn new(plant: &Automaton, spec: &'a Automaton, limit: Option<usize>) -> Result<Option<Self>> {
         for e in spec.alphabet().names() {
             if !plant.alphabet().contains(e) {
                 return Err(DesError::Invalid(format!(
@@ -270,89 +376,152 @@ impl Closed {
                 )));
             }
         }
-        let plant_empty = plant.initial().is_empty();
-        let spec_empty = spec.initial().is_empty();
-        if !plant_empty {
-            plant.require_deterministic()?;
-        }
-        if !spec_empty {
-            spec.require_deterministic()?;
-        }
-        if plant_empty || spec_empty {
+        let (Some(g0), Some(h0)) = (initial_of(plant)?, initial_of(spec)?) else {
             return Ok(None);
-        }
-        let product = sync_with(&[plant, spec], options)?;
-        // `Alphabet::union` lists the plant's events first, in order, and the spec adds none:
-        // product event ids are the plant's.
-        debug_assert!(
-            plant
-                .alphabet()
-                .names()
-                .eq(product.alphabet().names().take(plant.alphabet().len()))
-                && product.alphabet().len() == plant.alphabet().len()
-        );
+        };
         let spec_ids: Vec<Option<EventId>> = plant
             .alphabet()
             .names()
             .map(|e| spec.alphabet().get(e))
             .collect();
-
-        let n = product.num_states();
-        let unset = StateId::from_u32(u32::MAX);
-        let mut plant_state = vec![unset; n];
-        let mut spec_state = vec![unset; n];
-        let mut parent = vec![(unset, None); n];
-        let mut order = Vec::with_capacity(n);
-        // Invariants of `sync` on deterministic operands, checked above: one initial tuple, and
-        // every closed-loop transition is a plant transition and (when the spec has the event) a
-        // spec transition.
-        const INVARIANT: &str = "sync of deterministic operands";
-        let x0 = product.initial_state().expect(INVARIANT);
-        let g0 = plant.initial_state().expect(INVARIANT);
-        let h0 = spec.initial_state().expect(INVARIANT);
-        plant_state[x0.index()] = g0;
-        spec_state[x0.index()] = h0;
-        parent[x0.index()] = (x0, None);
-        order.push(x0);
-        let mut head = 0;
-        while head < order.len() {
-            let x = order[head];
-            head += 1;
-            let (g, h) = (plant_state[x.index()], spec_state[x.index()]);
-            for edge in product.edges(x) {
-                let y = edge.target;
-                if plant_state[y.index()] != unset {
-                    continue;
-                }
-                let gy = plant.successor(g, edge.event).expect(INVARIANT);
-                let hy = match spec_ids[edge.event.index()] {
-                    Some(se) => spec.successor(h, se).expect(INVARIANT),
-                    None => h,
-                };
-                plant_state[y.index()] = gy;
-                spec_state[y.index()] = hy;
-                parent[y.index()] = (x, Some(edge.event));
-                order.push(y);
-            }
-        }
-        Ok(Some(Closed {
-            product,
-            plant_state,
-            spec_state,
-            parent,
-            order,
-        }))
+        let uc = plant
+            .alphabet()
+            .ids()
+            .map(|e| !plant.alphabet().is_controllable(e))
+            .collect();
+        let spec_table = spec_table(spec, &spec_ids);
+        let mut lp = ClosedLoop {
+            spec,
+            spec_ids,
+            uc,
+            spec_table,
+            index: PairIndex::new(plant.num_states(), spec.num_states()),
+            plant_state: Vec::new(),
+            spec_state: Vec::new(),
+            limit: limit.unwrap_or(StateId::MAX).min(StateId::MAX),
+        };
+        lp.add(g0, h0)?;
+        Ok(Some(lp))
     }
 
-    /// The events of the breadth-first path from the initial state to `x`, by (plant) name.
-    fn path_to(&self, mut x: StateId, plant: &Automaton) -> Vec<String> {
-        let mut events = Vec::new();
-        while let (p, Some(e)) = self.parent[x.index()] {
-            events.push(plant.alphabet().name(e).to_string());
-            x = p;
+    /// The number of pairs discovered so far.
+    fn len(&self) -> usize {
+        self.plant_state.len()
+    }
+
+    /// The plant and specification states of pair `x`.
+    fn pair(&self, x: usize) -> (StateId, StateId) {
+        (
+            StateId::from_u32(self.plant_state[x]),
+            StateId::from_u32(self.spec_state[x]),
+        )
+    }
+
+    /// The id of pair `(g, h)`, numbering it next when it is new.
+    fn add(&mut self, g: StateId, h: StateId) -> Result<u32> {
+        let next = self.plant_state.len() as u32;
+        let id = self.index.get_or_insert(g.as_u32(), h.as_u32(), next);
+        if id == next {
+            if self.plant_state.len() >= self.limit {
+                return Err(DesError::TooLarge {
+                    what: "closed-loop states".into(),
+                    given: self.plant_state.len() + 1,
+                    limit: self.limit,
+                });
+            }
+            self.plant_state.push(g.as_u32());
+            self.spec_state.push(h.as_u32());
         }
-        events.reverse();
-        events
+        Ok(id)
+    }
+
+    /// Where the specification goes from `h` when the plant does event `e` (a plant event id):
+    /// `None` when the specification disables it.
+    #[inline]
+    fn spec_step(&self, h: StateId, e: EventId) -> Option<StateId> {
+        if let Some(table) = &self.spec_table {
+            let t = table[h.index() * self.spec_ids.len() + e.index()];
+            return (t != 0).then(|| StateId::from_u32(t - 1));
+        }
+        match self.spec_ids[e.index()] {
+            Some(se) => self.spec.successor(h, se),
+            None => Some(h),
+        }
+    }
+}
+
+/// Specification tables up to this many entries are built (`u32` each).
+const SPEC_TABLE: usize = 1 << 22;
+
+/// The dense form of [`ClosedLoop::spec_step`], when it has at most [`SPEC_TABLE`] entries.
+fn spec_table(spec: &Automaton, spec_ids: &[Option<EventId>]) -> Option<Vec<u32>> {
+    let width = spec_ids.len();
+    let size = spec.num_states().checked_mul(width)?;
+    if size > SPEC_TABLE {
+        return None;
+    }
+    // Plant events the specification does not know are self-loops.
+    let mut table = vec![0u32; size];
+    for h in spec.states() {
+        let row = &mut table[h.index() * width..(h.index() + 1) * width];
+        for (slot, id) in row.iter_mut().zip(spec_ids) {
+            *slot = match id {
+                Some(se) => spec.successor(h, *se).map_or(0, |t| t.as_u32() + 1),
+                None => h.as_u32() + 1,
+            };
+        }
+    }
+    Some(table)
+}
+
+/// The initial state of a deterministic automaton, `None` when it has none (the empty
+/// language), or the error when it is nondeterministic.
+fn initial_of(a: &Automaton) -> Result<Option<StateId>> {
+    if a.initial().is_empty() {
+        return Ok(None);
+    }
+    a.require_deterministic()?;
+    Ok(a.initial_state())
+}
+
+/// Ids of visited `(plant, spec)` pairs: a dense table over the pair space when it is small
+/// (zero-initialized, so untouched pages cost nothing), hashed otherwise.
+enum PairIndex {
+    /// `slots[g * width + h]` is the pair's id plus one, or 0 when unvisited.
+    Dense {
+        width: usize,
+        slots: Vec<u32>,
+    },
+    Hashed(HashMap<u64, u32>),
+}
+
+/// Pair spaces up to this size get a dense table (`u32` each).
+const DENSE_PAIRS: usize = 1 << 25;
+
+impl PairIndex {
+    fn new(plant_states: usize, spec_states: usize) -> Self {
+        match plant_states.checked_mul(spec_states) {
+            Some(space) if space <= DENSE_PAIRS => PairIndex::Dense {
+                width: spec_states,
+                slots: vec![0; space],
+            },
+            _ => PairIndex::Hashed(HashMap::new()),
+        }
+    }
+
+    /// The id of `(g, h)`; a new pair gets `next`.
+    #[inline]
+    fn get_or_insert(&mut self, g: u32, h: u32, next: u32) -> u32 {
+        match self {
+            PairIndex::Dense { width, slots } => {
+                let slot = &mut slots[g as usize * *width + h as usize];
+                if *slot == 0 {
+                    *slot = next + 1;
+                }
+                *slot - 1
+            }
+            PairIndex::Hashed(map) => *map.entry((g as u64) << 32 | h as u64).or_insert(next),
+        }
     }
 }
 
@@ -360,7 +529,7 @@ impl Closed {
 mod tests {
     use super::*;
     use crate::automaton::from_lists;
-    use crate::compose::sync;
+    use crate::compose::{sync, sync_with};
     use crate::nonblocking::is_nonblocking;
     use crate::reach::is_trim;
 

@@ -1,11 +1,10 @@
 //! Times `sync` of `.gen` files plus `is_nonblocking` of the result: our side of
 //! `benches/compare_faudes.py`, which runs libFAUDES on the same files in the same run.
 //!
-//! Usage: `sync_nonblocking [--repeat N] [--write-transfer-line DIR] FILE.gen...`
-//! Prints one JSON object: `states`, `transitions`, `nonblocking`, and `seconds` (one entry per
-//! repetition, the composition and the verdict together; reading the files is not timed).
-//! `--write-transfer-line DIR` writes the ten-machine transfer line's 19 `.gen` files to `DIR`
-//! first and adds them to the inputs.
+//! Usage: `sync_nonblocking [--repeat N] FILE.gen...`
+//! Prints one JSON object: `states`, `transitions`, `nonblocking`, and per repetition `seconds`
+//! (composition and verdict together), `sync_seconds` and `nonblocking_seconds`; reading the
+//! files is not timed.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -23,23 +22,11 @@ fn main() -> Result<()> {
                 let n = args.next().context("--repeat needs a number")?;
                 repeat = n.parse().with_context(|| format!("bad --repeat '{n}'"))?;
             }
-            "--write-transfer-line" => {
-                let dir = PathBuf::from(args.next().context("--write-transfer-line needs DIR")?);
-                std::fs::create_dir_all(&dir)
-                    .with_context(|| format!("cannot create {}", dir.display()))?;
-                for a in oracle::models::transfer_line(10) {
-                    let path = dir.join(format!("{}.gen", a.name()));
-                    let text = des::format::faudes::write(&a)?;
-                    std::fs::write(&path, text)
-                        .with_context(|| format!("cannot write {}", path.display()))?;
-                    files.push(path);
-                }
-            }
             _ => files.push(PathBuf::from(a)),
         }
     }
     if files.is_empty() {
-        bail!("usage: sync_nonblocking [--repeat N] [--write-transfer-line DIR] FILE.gen...");
+        bail!("usage: sync_nonblocking [--repeat N] FILE.gen...");
     }
     let operands = files
         .iter()
@@ -50,25 +37,29 @@ fn main() -> Result<()> {
         })
         .collect::<Result<Vec<Automaton>>>()?;
     let refs: Vec<&Automaton> = operands.iter().collect();
-    let mut seconds = Vec::with_capacity(repeat);
+    let (mut sync_s, mut nonblocking_s, mut total_s) = (Vec::new(), Vec::new(), Vec::new());
     let mut last = None;
     for _ in 0..repeat.max(1) {
-        let t = Instant::now();
+        let t0 = Instant::now();
         let product = des::compose::sync(&refs);
+        let t1 = Instant::now();
         let nonblocking = des::nonblocking::is_nonblocking(&product).holds();
-        seconds.push(t.elapsed().as_secs_f64());
+        let t2 = Instant::now();
+        sync_s.push((t1 - t0).as_secs_f64());
+        nonblocking_s.push((t2 - t1).as_secs_f64());
+        total_s.push((t2 - t0).as_secs_f64());
         last = Some((product.num_states(), product.num_transitions(), nonblocking));
     }
     let (states, transitions, nonblocking) = last.expect("at least one repetition");
-    let files: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     println!(
         "{}",
         serde_json::json!({
             "states": states,
             "transitions": transitions,
             "nonblocking": nonblocking,
-            "seconds": seconds,
-            "files": files,
+            "seconds": total_s,
+            "sync_seconds": sync_s,
+            "nonblocking_seconds": nonblocking_s,
         })
     );
     Ok(())

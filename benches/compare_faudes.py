@@ -1,0 +1,193 @@
+#!/usr/bin/env python3
+"""The transfer line, ours against libFAUDES, on the same files in one run (issue 2, DESIGN.md
+section 9).
+
+Writes the transfer line's .gen files (ten machines `I -s_i-> W -f_i-> I`, `s_i` controllable, and
+nine one-slot buffers `E -f_i-> F -s_{i+1}-> E`) to benches/out/transfer_line/, then times on
+those files
+  * ours: the release build of `crates/oracle/examples/sync_nonblocking.rs` (`des::compose::sync`
+    of the 19 files, then `des::nonblocking::is_nonblocking`);
+  * libFAUDES: `Parallel` of the 19 files left to right, then `IsNonblocking`, with
+    `StateNamesOff()`;
+checks that both find the same state and transition counts and the same verdict, and prints the
+medians and the ratio (also written to benches/out/compare_faudes.json).
+
+Run it with the oracle's Python: `cargo xtask bench-compare [--repeat N] [--faudes-repeat M]`
+(or `.venv/bin/python benches/compare_faudes.py` after `cargo xtask oracle-setup`).
+"""
+
+import argparse
+import contextlib
+import io
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def gen_text(name, alphabet, transitions, init, marked):
+    """A System .gen file: alphabet as (event, controllable) pairs, named states."""
+    states = []
+    for x1, _, x2 in transitions:
+        for q in (x1, x2):
+            if q not in states:
+                states.append(q)
+    flags = " ".join(e + (" +C+" if c else "") for e, c in alphabet)
+    rel = "\n".join("%s %s %s" % t for t in transitions)
+    return (
+        '<Generator name="%s" ftype="System">\n<Alphabet>\n%s\n</Alphabet>\n'
+        "<States>\n%s\n</States>\n<TransRel>\n%s\n</TransRel>\n"
+        "<InitStates>\n%s\n</InitStates>\n<MarkedStates>\n%s\n</MarkedStates>\n"
+        "</Generator>\n" % (name, flags, " ".join(states), rel, init, marked)
+    )
+
+
+def write_transfer_line(directory, machines):
+    directory.mkdir(parents=True, exist_ok=True)
+    for old in directory.glob("*.gen"):
+        old.unlink()
+    files = []
+    for i in range(1, machines + 1):
+        s, f = "s%d" % i, "f%d" % i
+        files.append(("M%d" % i, gen_text("M%d" % i, [(s, True), (f, False)],
+                                          [("I", s, "W"), ("W", f, "I")], "I", "I")))
+        if i < machines:
+            nxt = "s%d" % (i + 1)
+            files.append(("B%d" % i, gen_text("B%d" % i, [(f, False), (nxt, True)],
+                                              [("E", f, "F"), ("F", nxt, "E")], "E", "E")))
+    paths = []
+    for name, text in files:
+        p = directory / ("%s.gen" % name)
+        p.write_text(text)
+        paths.append(p)
+    return paths
+
+
+def build_ours():
+    cargo = os.environ.get("CARGO", "cargo")
+    cmd = [cargo, "build", "--release", "--quiet", "-p", "oracle", "--example", "sync_nonblocking"]
+    print("building ours: %s" % " ".join(cmd), flush=True)
+    subprocess.run(cmd, cwd=ROOT, check=True)
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    if not target.is_absolute():
+        target = ROOT / target
+    return target / "release" / "examples" / "sync_nonblocking"
+
+
+def run_ours(binary, paths, repeat):
+    out = subprocess.run([str(binary), "--repeat", str(repeat)] + [str(p) for p in paths],
+                         check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
+def run_faudes(paths, repeat):
+    with contextlib.redirect_stdout(io.StringIO()):
+        import faudes
+    faudes.StateNamesOff()
+    gens = []
+    for p in paths:
+        g = faudes.System()
+        g.Read(str(p))
+        gens.append(g)
+    par, nb, total = [], [], []
+    result = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        r = faudes.Generator(gens[0])
+        for g in gens[1:]:
+            out = faudes.Generator()
+            faudes.Parallel(r, g, out)
+            r = out
+        t1 = time.perf_counter()
+        nonblocking = bool(faudes.IsNonblocking(r))
+        t2 = time.perf_counter()
+        par.append(t1 - t0)
+        nb.append(t2 - t1)
+        total.append(t2 - t0)
+        result = (r.Size(), r.TransRelSize(), nonblocking)
+        print("  libFAUDES run: %.2f s (Parallel %.2f s, IsNonblocking %.2f s)"
+              % (t2 - t0, t1 - t0, t2 - t1), flush=True)
+    return {
+        "version": faudes.Version(),
+        "states": result[0],
+        "transitions": result[1],
+        "nonblocking": result[2],
+        "seconds": total,
+        "parallel_seconds": par,
+        "nonblocking_seconds": nb,
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--machines", type=int, default=10)
+    ap.add_argument("--repeat", type=int, default=11, help="runs of ours (default 11)")
+    ap.add_argument("--faudes-repeat", type=int, default=3, help="runs of libFAUDES (default 3)")
+    ap.add_argument("--ours", help="our sync_nonblocking binary (default: build it)")
+    ap.add_argument("--out", default=str(ROOT / "benches" / "out"))
+    args = ap.parse_args()
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            import faudes  # noqa: F401
+    except ImportError:
+        sys.exit("compare_faudes.py: this Python cannot import faudes; run `cargo xtask "
+                 "bench-compare` (it sets up .venv) or use .venv/bin/python")
+
+    out = pathlib.Path(args.out)
+    paths = write_transfer_line(out / "transfer_line", args.machines)
+    print("transfer line of %d machines: %d files in %s"
+          % (args.machines, len(paths), out / "transfer_line"))
+    binary = pathlib.Path(args.ours) if args.ours else build_ours()
+
+    print("ours: %d runs" % args.repeat, flush=True)
+    ours = run_ours(binary, paths, args.repeat)
+    print("libFAUDES: %d runs" % args.faudes_repeat, flush=True)
+    theirs = run_faudes(paths, args.faudes_repeat)
+
+    agree = all(ours[k] == theirs[k] for k in ("states", "transitions", "nonblocking"))
+    med = statistics.median
+    o, t = med(ours["seconds"]), med(theirs["seconds"])
+    summary = {
+        "machines": args.machines,
+        "states": ours["states"],
+        "transitions": ours["transitions"],
+        "nonblocking": ours["nonblocking"],
+        "agree": agree,
+        "ours_median_seconds": o,
+        "ours_sync_median_seconds": med(ours["sync_seconds"]),
+        "ours_nonblocking_median_seconds": med(ours["nonblocking_seconds"]),
+        "faudes_median_seconds": t,
+        "faudes_parallel_median_seconds": med(theirs["parallel_seconds"]),
+        "faudes_nonblocking_median_seconds": med(theirs["nonblocking_seconds"]),
+        "ratio": t / o,
+        "faudes_version": theirs["version"],
+        "ours_runs": len(ours["seconds"]),
+        "faudes_runs": len(theirs["seconds"]),
+    }
+    (out / "compare_faudes.json").write_text(json.dumps(summary, indent=2) + "\n")
+
+    print()
+    print("transfer line, %d machines: %d states, %d transitions, nonblocking: %s"
+          % (args.machines, ours["states"], ours["transitions"], ours["nonblocking"]))
+    print("  %-10s %12s %14s %16s" % ("", "median (s)", "compose (s)", "nonblocking (s)"))
+    print("  %-10s %12.4f %14.4f %16.4f" % ("ours", o, summary["ours_sync_median_seconds"],
+                                            summary["ours_nonblocking_median_seconds"]))
+    print("  %-10s %12.4f %14.4f %16.4f" % ("libFAUDES", t,
+                                            summary["faudes_parallel_median_seconds"],
+                                            summary["faudes_nonblocking_median_seconds"]))
+    print("  ratio (libFAUDES / ours): %.1f" % summary["ratio"])
+    if not agree:
+        print("DISAGREEMENT: ours %s, libFAUDES %s"
+              % ({k: ours[k] for k in ("states", "transitions", "nonblocking")},
+                 {k: theirs[k] for k in ("states", "transitions", "nonblocking")}))
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -399,3 +399,126 @@ fn usage_errors_exit_2() {
     }
     assert_eq!(des(&["--help"]).status.code(), Some(0));
 }
+
+#[test]
+fn supcon_of_the_small_factory() {
+    let plant = temp("factory-plant.gen");
+    ok(&["sync", &data("m1.gen"), &data("m2.gen"), "-o", s(&plant)]);
+    let sup = temp("factory-sup.gen");
+    let v = ok_json(&["supcon", s(&plant), &data("buffer.gen"), "-o", s(&sup)]);
+    // The known answer (libFAUDES's syn_1_simple protocol): 6 states, 8 transitions.
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(6), Some(8))
+    );
+    assert_eq!(v["supervisor_exists"], true);
+    assert_eq!(ok(&["controllable", s(&plant), s(&sup)]), "true\n");
+    assert_eq!(ok(&["nonblocking", s(&sup)]), "true\n");
+    // A spec that forbids f1 for ever: with M1 the supervisor disables s1 (one state, no
+    // transition); with the buffer as plant, f1 is uncontrollable at once: no supervisor.
+    let never = temp("never-f1.json");
+    std::fs::write(
+        &never,
+        r#"{"events": ["f1"], "states": [{"initial": true, "marked": true}]}"#,
+    )
+    .unwrap();
+    let idle = temp("idle-sup.json");
+    let v = ok_json(&["supcon", &data("m1.gen"), s(&never), "-o", s(&idle)]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(1), Some(0))
+    );
+    let empty = temp("empty-sup.json");
+    let text = ok(&["supcon", &data("buffer.gen"), s(&never), "-o", s(&empty)]);
+    assert!(
+        text.contains(": 0 states") && text.contains("supervisor_exists: false"),
+        "{text}"
+    );
+    // A spec event the plant lacks is bad input about the spec.
+    let out = temp("never-written.gen");
+    bad(
+        &["supcon", s(&plant), &data("blocking.json"), "-o", s(&out)],
+        &format!("{}: event 'go'", data("blocking.json")),
+    );
+    bad(
+        &[
+            "supcon",
+            &data("branching.json"),
+            &data("buffer.gen"),
+            "-o",
+            s(&out),
+        ],
+        "is not deterministic",
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn controllable_with_a_witness() {
+    let plant = temp("ctrl-plant.gen");
+    ok(&["sync", &data("m1.gen"), &data("m2.gen"), "-o", s(&plant)]);
+    let text = ok(&["controllable", s(&plant), &data("buffer.gen")]);
+    assert_eq!(
+        text,
+        "false\nafter 's1 f1 s1' the plant (at W|I) can do the uncontrollable 'f1', which the \
+         specification (at F) disables\nstring: s1 f1 s1\nevent: f1\n"
+    );
+    let v = ok_json(&["controllable", s(&plant), &data("buffer.gen")]);
+    assert_eq!(v["result"], false);
+    assert_eq!(v["verdict"], "violated");
+    assert_eq!(
+        v["witness"]["string"],
+        serde_json::json!(["s1", "f1", "s1"])
+    );
+    assert_eq!(v["witness"]["event"], "f1");
+    assert!(v["reason"].is_string());
+    bad(
+        &["controllable", &data("m1.gen"), &data("unknown_event.gen")],
+        &format!("{}:6:", data("unknown_event.gen")),
+    );
+    bad(
+        &["controllable", &data("branching.json"), &data("m1.gen")],
+        &format!(
+            "{}: automaton 'branching' is not deterministic",
+            data("branching.json")
+        ),
+    );
+}
+
+#[test]
+fn bisim_tells_branching_from_language() {
+    // a.b + a.c and a.(b + c): the same languages, not bisimilar.
+    assert_eq!(
+        ok(&["equal", &data("branching.json"), &data("merged.json")]),
+        "true\n"
+    );
+    let text = ok(&["bisim", &data("branching.json"), &data("merged.json")]);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "false");
+    assert!(lines[1].starts_with("not bisimilar: "), "{text}");
+    assert!(
+        lines.contains(&"trace: a c") || lines.contains(&"trace: a b"),
+        "{text}"
+    );
+    let v = ok_json(&["bisim", &data("branching.json"), &data("merged.json")]);
+    assert_eq!(
+        (v["result"].as_bool(), v["verdict"].as_str()),
+        (Some(false), Some("violated"))
+    );
+    assert_eq!(v["witness"]["trace"].as_array().unwrap().len(), 2);
+    assert_eq!(ok(&["bisim", &data("m1.gen"), &data("m1.gen")]), "true\n");
+    // The determinized automaton is bisimilar to the merged one.
+    let det = temp("bisim-det.json");
+    ok(&["determinize", &data("branching.json"), "-o", s(&det)]);
+    assert_eq!(ok(&["bisim", s(&det), &data("merged.json")]), "true\n");
+    // Marking: loop.json marks every state; an unmarked copy is bisimilar only without --marking.
+    let unmarked = temp("loop-unmarked.json");
+    let text = std::fs::read_to_string(data("loop.json")).unwrap();
+    std::fs::write(&unmarked, text.replace(", \"marked\": true", "")).unwrap();
+    assert_eq!(ok(&["bisim", &data("loop.json"), s(&unmarked)]), "true\n");
+    let text = ok(&["bisim", "--marking", &data("loop.json"), s(&unmarked)]);
+    assert!(
+        text.starts_with("false\n") && text.contains("marked"),
+        "{text}"
+    );
+}

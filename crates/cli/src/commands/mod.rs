@@ -18,7 +18,10 @@ use des::Automaton;
 use crate::files;
 use crate::report::{self, BooleanReport};
 
+pub mod bisim;
+pub mod controllable;
 pub mod convert;
+pub mod decompose;
 pub mod determinize;
 pub mod equal;
 pub mod info;
@@ -26,6 +29,7 @@ pub mod minimize;
 pub mod nonblocking;
 pub mod product;
 pub mod project;
+pub mod supcon;
 pub mod sync;
 pub mod trim;
 
@@ -58,12 +62,20 @@ pub enum Command {
     Determinize(determinize::Args),
     /// Natural projection onto some events (the observer by default, the paper's quotient with --quotient).
     Project(project::Args),
+    /// The supremal controllable nonblocking sublanguage of SPEC with respect to PLANT.
+    Supcon(supcon::Args),
+    /// Whether SPEC is controllable with respect to PLANT (controllable events are the plant's).
+    Controllable(controllable::Args),
     /// Whether every reachable state can reach a marked state.
     Nonblocking(nonblocking::Args),
     /// Whether A and B have the same marked and generated languages.
     Equal(equal::Args),
+    /// Whether A and B are strongly bisimilar.
+    Bisim(bisim::Args),
     /// Convert between formats (.gen, .json; .dot for output).
     Convert(convert::Args),
+    /// Whether A is decomposable into its agents' projections (DC1-DC4 with witnesses, and the direct test).
+    Decompose(decompose::Args),
 }
 
 /// Runs a parsed command line.
@@ -77,9 +89,13 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Minimize(a) => minimize::run(a, &ctx),
         Command::Determinize(a) => determinize::run(a, &ctx),
         Command::Project(a) => project::run(a, &ctx),
+        Command::Supcon(a) => supcon::run(a, &ctx),
+        Command::Controllable(a) => controllable::run(a, &ctx),
         Command::Nonblocking(a) => nonblocking::run(a, &ctx),
         Command::Equal(a) => equal::run(a, &ctx),
+        Command::Bisim(a) => bisim::run(a, &ctx),
         Command::Convert(a) => convert::run(a, &ctx),
+        Command::Decompose(a) => decompose::run(a, &ctx),
     }
 }
 

@@ -92,6 +92,13 @@ mod tests {
     use crate::automaton::from_lists;
 
     #[test]
+    fn snapshots_of_textbook_automata() {
+        for (name, a) in super::super::faudes::textbook() {
+            insta::assert_snapshot!(format!("dot_{name}"), write(&a));
+        }
+    }
+
+    #[test]
     fn renders_marking_initial_styles_and_escapes() {
         let a = from_lists(
             "say \"hi\"",

@@ -798,6 +798,63 @@ impl Parser {
     }
 }
 
+/// Textbook automata whose renderings in every format are pinned by snapshots.
+#[cfg(test)]
+pub(super) fn textbook() -> Vec<(&'static str, Automaton)> {
+    use crate::automaton::from_lists;
+    let machine = from_lists(
+        "machine",
+        &[("I", "s1", "W"), ("W", "f1", "I")],
+        &["I"],
+        &["I"],
+        &["s1"],
+    );
+    let buffer = from_lists(
+        "buffer",
+        &[("E", "f1", "F"), ("F", "s2", "E")],
+        &["E"],
+        &["E"],
+        &["s2"],
+    );
+    // Cassandras & Lafortune's machine with breakdowns: the breakdown 'b' is neither
+    // controllable nor observable, the repair 'r' is controllable.
+    let breakdown = from_lists(
+        "breakdown",
+        &[
+            ("I", "s", "W"),
+            ("W", "f", "I"),
+            ("W", "b", "D"),
+            ("D", "r", "I"),
+        ],
+        &["I"],
+        &["I"],
+        &["s", "r"],
+    );
+    let mut flags = breakdown.alphabet().clone();
+    flags.set_observable(flags.get("b").expect("b is an event"), false);
+    let breakdown = breakdown.with_flags_from(&flags);
+    // a.b + a.c with anonymous states: nondeterministic on 'a'.
+    let branching = from_lists(
+        "branching",
+        &[
+            ("0", "a", "1"),
+            ("0", "a", "2"),
+            ("1", "b", "3"),
+            ("2", "c", "4"),
+        ],
+        &["0"],
+        &["3", "4"],
+        &[],
+    )
+    .anonymous();
+    vec![
+        ("machine", machine),
+        ("buffer", buffer),
+        ("breakdown", breakdown),
+        ("branching", branching),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -846,6 +903,15 @@ idle
         match parse(text) {
             Err(DesError::Format { line, message }) => (line, message),
             other => panic!("expected a format error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn snapshots_of_textbook_automata() {
+        for (name, a) in textbook() {
+            let text = write(&a).unwrap();
+            assert_eq!(parse(&text).unwrap(), a, "{name} round-trips");
+            insta::assert_snapshot!(format!("gen_{name}"), text);
         }
     }
 

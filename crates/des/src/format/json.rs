@@ -371,6 +371,15 @@ mod tests {
     }
 
     #[test]
+    fn snapshots_of_textbook_automata() {
+        for (name, a) in super::super::faudes::textbook() {
+            let text = write(&a);
+            assert_eq!(parse(&text).unwrap(), a, "{name} round-trips");
+            insta::assert_snapshot!(format!("json_{name}"), text);
+        }
+    }
+
+    #[test]
     fn parses_the_documented_example() {
         let a = parse(
             r#"{

@@ -1,0 +1,339 @@
+//! The checker: one exploration, then every requested property as a three-valued verdict
+//! (DESIGN.md sections 2 and 6; STYLE.md, after kani and stateright).
+//!
+//! - invariants: no reachable state satisfies a bad predicate; witness: a shortest trace to one;
+//! - deadlock freedom: every reachable state has a successor; witness: a shortest trace to a
+//!   deadlock;
+//! - nonblocking: every reachable state can reach a marked state (backward search over the
+//!   inverse transition table); witness: a shortest trace to a state that cannot;
+//! - convergence: no reachable cycle of unmarked states other than self-loops of exempt labels;
+//!   witness: a lasso (a trace into the cycle, then the cycle).
+//!
+//! A run that hits its state or memory budget reports what it found so far: a violation found
+//! is a real reachable violation with a real trace, every other property is unknown with the
+//! reason. Nothing is reported as holding that was not explored exhaustively.
+
+use des::Verdict;
+use serde::Serialize;
+
+use crate::error::CheckError;
+use crate::explore::{Config, Exploration, Invariant, Progress, Stats, explore};
+use crate::graph::Graph;
+use crate::model::Model;
+
+/// A replayable counterexample: the events of a path and the states it visits.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Counterexample {
+    /// The events (transition labels), by name.
+    pub events: Vec<String>,
+    /// The states visited, by name, from an initial state (one more than `events`).
+    pub states: Vec<String>,
+    /// For a lasso: the index in `states` where the cycle begins; the last state equals it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loop_start: Option<usize>,
+    /// What is wrong at the last state, when there is more to say than the property's name.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+    /// The packed states of the path, for replay.
+    #[serde(skip)]
+    pub raw_states: Vec<u64>,
+    /// The labels of the path, for replay.
+    #[serde(skip)]
+    pub raw_labels: Vec<u32>,
+}
+
+impl Counterexample {
+    fn new<M: Model>(model: &M, raw_states: Vec<u64>, raw_labels: Vec<u32>) -> Self {
+        Self {
+            events: raw_labels.iter().map(|&l| model.label_name(l)).collect(),
+            states: raw_states.iter().map(|&s| model.state_name(s)).collect(),
+            loop_start: None,
+            detail: None,
+            raw_states,
+            raw_labels,
+        }
+    }
+
+    /// The number of events.
+    pub fn len(&self) -> usize {
+        self.events.len()
+    }
+
+    /// Whether the trace has no event (the violation is at an initial state).
+    pub fn is_empty(&self) -> bool {
+        self.events.is_empty()
+    }
+}
+
+impl std::fmt::Display for Counterexample {
+    /// `s0 --e1--> s1 --e2--> s2`, with the cycle start marked `[loop]`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, s) in self.states.iter().enumerate() {
+            if i > 0 {
+                write!(f, " --{}--> ", self.events[i - 1])?;
+            }
+            if self.loop_start == Some(i) {
+                write!(f, "[loop] ")?;
+            }
+            write!(f, "({s})")?;
+        }
+        if let Some(d) = &self.detail {
+            write!(f, ": {d}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The verdict of one property.
+pub type PropertyVerdict = Verdict<Counterexample>;
+
+/// The outcome of a run.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Statistics of the exploration.
+    pub stats: Stats,
+    /// Why the exploration stopped early, when it did.
+    pub incomplete: Option<String>,
+    /// Deadlock freedom.
+    pub deadlock: PropertyVerdict,
+    /// Every invariant, by name, in the order given.
+    pub invariants: Vec<(String, PropertyVerdict)>,
+    /// Nonblocking, when requested.
+    pub nonblocking: Option<PropertyVerdict>,
+    /// Convergence, when requested.
+    pub convergence: Option<PropertyVerdict>,
+}
+
+impl Report {
+    /// The verdict of the invariant called `name`.
+    pub fn invariant(&self, name: &str) -> Option<&PropertyVerdict> {
+        self.invariants
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v)
+    }
+}
+
+/// A configured run over one model; build it, then [`Checker::run`].
+#[must_use = "a checker does nothing until run"]
+pub struct Checker<'a, M: Model> {
+    model: &'a M,
+    config: Config,
+    invariants: Vec<Invariant<'a>>,
+    nonblocking: bool,
+    convergence: Option<Vec<u32>>,
+    progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
+}
+
+impl<'a, M: Model> Checker<'a, M> {
+    /// A checker of `model` with the default [`Config`]; deadlock freedom is always checked.
+    pub fn new(model: &'a M) -> Self {
+        Self {
+            model,
+            config: Config::default(),
+            invariants: Vec::new(),
+            nonblocking: false,
+            convergence: None,
+            progress: None,
+        }
+    }
+
+    /// Replaces the configuration.
+    pub fn config(mut self, config: Config) -> Self {
+        self.config = config;
+        self
+    }
+
+    /// Sets the number of worker threads (0: one per core).
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.config.threads = threads;
+        self
+    }
+
+    /// Sets the state budget.
+    pub fn max_states(mut self, max_states: Option<u64>) -> Self {
+        self.config.max_states = max_states;
+        self
+    }
+
+    /// Adds an invariant.
+    pub fn invariant(mut self, invariant: Invariant<'a>) -> Self {
+        self.invariants.push(invariant);
+        self
+    }
+
+    /// Also decides nonblocking.
+    pub fn nonblocking(mut self) -> Self {
+        self.nonblocking = true;
+        self
+    }
+
+    /// Also decides convergence; self-loops labelled by `exempt` do not count as cycles.
+    pub fn convergence(mut self, exempt: Vec<u32>) -> Self {
+        self.convergence = Some(exempt);
+        self
+    }
+
+    /// Reports progress after every BFS level.
+    pub fn progress(mut self, callback: &'a (dyn Fn(&Progress) + Sync)) -> Self {
+        self.progress = Some(callback);
+        self
+    }
+
+    /// Explores the model and decides every property.
+    pub fn run(self) -> Result<Report, CheckError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.config.threads)
+            .build()
+            .map_err(|e| CheckError::ThreadPool(e.to_string()))?;
+        let threads = pool.current_num_threads();
+        Ok(pool.install(|| self.run_in_pool(threads)))
+    }
+
+    fn run_in_pool(self, threads: usize) -> Report {
+        let model = self.model;
+        let x = explore(
+            model,
+            &self.config,
+            &self.invariants,
+            self.progress,
+            threads,
+        );
+        let mut stats = x.stats.clone();
+        let unknown = |what: &str| match &x.incomplete {
+            Some(r) => Verdict::Unknown(format!("{what}: {r}")),
+            None => Verdict::Holds,
+        };
+        let trace = |pos: usize| {
+            let (s, l) = x.path_to(model, pos);
+            Counterexample::new(model, s, l)
+        };
+        let deadlock = match x.deadlock {
+            Some(p) => {
+                let mut c = trace(p);
+                c.detail = Some("no event is enabled".into());
+                Verdict::Violated(c)
+            }
+            None => unknown("deadlock freedom"),
+        };
+        let invariants = self
+            .invariants
+            .iter()
+            .zip(&x.hits)
+            .map(|(inv, hit)| {
+                let v = match hit {
+                    Some(p) => {
+                        let mut c = trace(*p);
+                        c.detail = inv.explain.as_ref().map(|f| f(x.states[*p]));
+                        Verdict::Violated(c)
+                    }
+                    None => unknown(&inv.name),
+                };
+                (inv.name.clone(), v)
+            })
+            .collect();
+        let mut nonblocking = None;
+        let mut convergence = None;
+        if self.nonblocking || self.convergence.is_some() {
+            let graph = if x.incomplete.is_some() {
+                Err("the exploration is incomplete".to_string())
+            } else {
+                let need = Graph::estimate_bytes(&x);
+                let have = self.config.memory_budget.saturating_sub(stats.peak_bytes);
+                if need > have {
+                    Err(format!(
+                        "the transition graph needs about {need} bytes, more than the {have} \
+                         left in the memory budget"
+                    ))
+                } else {
+                    let exempt = self.convergence.clone().unwrap_or_default();
+                    Ok(Graph::build(model, &x, &exempt))
+                }
+            };
+            match graph {
+                Err(reason) => {
+                    let u = |what: &str| Some(Verdict::Unknown(format!("{what}: {reason}")));
+                    if self.nonblocking {
+                        nonblocking = u("nonblocking");
+                    }
+                    if self.convergence.is_some() {
+                        convergence = u("convergence");
+                    }
+                }
+                Ok(g) => {
+                    let t0 = std::time::Instant::now();
+                    stats.peak_bytes += g.bytes();
+                    if self.nonblocking {
+                        nonblocking = Some(decide_nonblocking(model, &x, &g));
+                    }
+                    if self.convergence.is_some() {
+                        convergence = Some(decide_convergence(
+                            model,
+                            &x,
+                            &g,
+                            self.convergence.as_deref().unwrap_or_default(),
+                        ));
+                    }
+                    stats.seconds += t0.elapsed().as_secs_f64();
+                }
+            }
+            if stats.states > 0 {
+                stats.bytes_per_state = stats.peak_bytes as f64 / stats.states as f64;
+            }
+        }
+        Report {
+            stats,
+            incomplete: x.incomplete.clone(),
+            deadlock,
+            invariants,
+            nonblocking,
+            convergence,
+        }
+    }
+}
+
+fn decide_nonblocking<M: Model>(model: &M, x: &Exploration, g: &Graph) -> PropertyVerdict {
+    let co = g.coreachable();
+    match co.first_zero() {
+        None => Verdict::Holds,
+        Some(p) => {
+            let (s, l) = x.path_to(model, p);
+            let mut c = Counterexample::new(model, s, l);
+            c.detail = Some("no marked state is reachable from here".into());
+            Verdict::Violated(c)
+        }
+    }
+}
+
+fn decide_convergence<M: Model>(
+    model: &M,
+    x: &Exploration,
+    g: &Graph,
+    exempt: &[u32],
+) -> PropertyVerdict {
+    let core = g.cyclic_core();
+    let Some(start) = core.first_one() else {
+        return Verdict::Holds;
+    };
+    let (mut states, mut labels) = x.path_to(model, start);
+    let (walk, cycle_at) = g.walk_to_cycle(&core, start);
+    let loop_start = states.len() - 1 + cycle_at;
+    let mut buf = Vec::new();
+    for w in walk.windows(2) {
+        let (from, to) = (x.states[w[0]], x.states[w[1]]);
+        buf.clear();
+        model.successors(from, &mut buf);
+        // A self-loop step of the cycle takes a label that is not exempt.
+        let l = buf
+            .iter()
+            .find(|&&(l, t)| t == to && (from != to || !exempt.contains(&l)))
+            .map(|&(l, _)| l)
+            .expect("graph edges come from the model's successors");
+        states.push(to);
+        labels.push(l);
+    }
+    let mut c = Counterexample::new(model, states, labels);
+    c.loop_start = Some(loop_start);
+    c.detail = Some("a cycle of unmarked states".into());
+    Verdict::Violated(c)
+}

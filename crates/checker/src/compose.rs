@@ -1,0 +1,622 @@
+//! Compositions: component automata synchronized on shared events by name (the paper's
+//! Definition 2, as in `des::compose::sync`, but explored on the fly), Rust components whose
+//! enabled events may depend on the whole tuple (the geometry monitor of DESIGN.md section 4),
+//! named predicates over the tuple of component states, plant and supervisor roles for
+//! closed-loop controllability, and several initial states.
+//!
+//! A product state is the mixed-radix index `sum_i q_i * mul_i` of the tuple `(q_1, ..., q_n)`.
+//! The digits are ordered so that the component with the most events (the one that changes most
+//! often) is the lowest digit: successors then land near their parent in the visited bitmap.
+
+use std::cell::RefCell;
+
+use des::{Alphabet, Automaton, Event, EventId, StateId};
+
+use crate::check::Checker;
+use crate::error::CheckError;
+use crate::explore::Invariant;
+use crate::model::Model;
+
+/// The most components a composition may have.
+pub const MAX_COMPONENTS: usize = 64;
+
+/// What a component is, for closed-loop controllability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Role {
+    /// Part of the plant: it generates the events.
+    Plant,
+    /// Part of a supervisor: it may disable controllable events only.
+    Supervisor,
+    /// Neither (for example an environment monitor).
+    #[default]
+    Other,
+}
+
+/// A component written in Rust, with a small state space of its own whose enabled events and
+/// successors may depend on the states of all the other components.
+///
+/// Like an automaton, it takes part in exactly the events of [`Component::events`] (shared with
+/// other components by name): such an event occurs only when every participant has a successor.
+pub trait Component: Send + Sync {
+    /// The component's name.
+    fn name(&self) -> &str;
+    /// The number of its own states (at least one).
+    fn num_states(&self) -> u32;
+    /// Its initial states.
+    fn initial(&self) -> Vec<u32>;
+    /// Its events, with their flags; [`Component::step`] receives indices into this list.
+    fn events(&self) -> Vec<Event>;
+    /// Whether its own state is marked.
+    fn is_marked(&self, _own: u32) -> bool {
+        true
+    }
+    /// A printable label of its own state.
+    fn state_label(&self, own: u32) -> String {
+        format!("#{}", own + 1)
+    }
+    /// Appends to `out` its successors under `event` from its state `own`, when all
+    /// components are in `global` (indexed like the composition's components; `global` holds
+    /// `own` at this component's index). Must be deterministic.
+    fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>);
+}
+
+/// The transition table of an automaton component: row `q * events + e` lists the targets.
+struct Table {
+    events: usize,
+    offsets: Vec<u32>,
+    targets: Vec<u32>,
+}
+
+impl Table {
+    fn new(a: &Automaton) -> Self {
+        let events = a.alphabet().len();
+        let mut offsets = Vec::with_capacity(a.num_states() * events + 1);
+        let mut targets = Vec::with_capacity(a.num_transitions());
+        offsets.push(0);
+        for q in a.states() {
+            let edges = a.edges(q);
+            let mut k = 0;
+            for e in 0..events {
+                while k < edges.len() && edges[k].event.index() == e {
+                    targets.push(edges[k].target.as_u32());
+                    k += 1;
+                }
+                offsets.push(targets.len() as u32);
+            }
+        }
+        Self {
+            events,
+            offsets,
+            targets,
+        }
+    }
+
+    #[inline]
+    fn row(&self, q: u32, e: u32) -> &[u32] {
+        let r = q as usize * self.events + e as usize;
+        &self.targets[self.offsets[r] as usize..self.offsets[r + 1] as usize]
+    }
+}
+
+enum Kind {
+    Automaton(Box<(Automaton, Table)>),
+    Rust(Box<dyn Component>),
+}
+
+struct Part {
+    kind: Kind,
+    role: Role,
+    name: String,
+    alphabet: Alphabet,
+    size: u64,
+    mul: u64,
+    shift: u32,
+}
+
+/// A named predicate over the tuple of component states.
+type TuplePredicate = Box<dyn Fn(&[u32]) -> bool + Send + Sync>;
+
+/// Builds a [`Composition`].
+#[derive(Default)]
+#[must_use]
+pub struct CompositionBuilder {
+    parts: Vec<(Kind, Role)>,
+    predicates: Vec<(String, TuplePredicate)>,
+    initial: Option<Vec<Vec<u32>>>,
+}
+
+impl CompositionBuilder {
+    /// An empty builder.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds an automaton component.
+    pub fn automaton(mut self, a: Automaton, role: Role) -> Self {
+        let table = Table::new(&a);
+        self.parts
+            .push((Kind::Automaton(Box::new((a, table))), role));
+        self
+    }
+
+    /// Adds a Rust component.
+    pub fn component(mut self, c: Box<dyn Component>, role: Role) -> Self {
+        self.parts.push((Kind::Rust(c), role));
+        self
+    }
+
+    /// Adds a named predicate over the tuple of component states (in the order added); the
+    /// composition checks it as an invariant: no reachable tuple may satisfy it.
+    pub fn predicate(
+        mut self,
+        name: impl Into<String>,
+        bad: impl Fn(&[u32]) -> bool + Send + Sync + 'static,
+    ) -> Self {
+        self.predicates.push((name.into(), Box::new(bad)));
+        self
+    }
+
+    /// Replaces the initial states (by default every combination of the components' initial
+    /// states) by this set of tuples.
+    pub fn initial_tuples(mut self, tuples: Vec<Vec<u32>>) -> Self {
+        self.initial = Some(tuples);
+        self
+    }
+
+    /// Checks the sizes and builds the composition.
+    pub fn build(self) -> Result<Composition, CheckError> {
+        let n = self.parts.len();
+        if n > MAX_COMPONENTS {
+            return Err(CheckError::TooManyComponents {
+                given: n,
+                limit: MAX_COMPONENTS,
+            });
+        }
+        let mut parts: Vec<Part> = Vec::with_capacity(n);
+        for (kind, role) in self.parts {
+            let (name, alphabet, size) = match &kind {
+                Kind::Automaton(b) => (
+                    b.0.name().to_string(),
+                    b.0.alphabet().clone(),
+                    b.0.num_states() as u64,
+                ),
+                Kind::Rust(c) => (
+                    c.name().to_string(),
+                    Alphabet::from_events(c.events()),
+                    c.num_states() as u64,
+                ),
+            };
+            if size == 0 {
+                return Err(CheckError::EmptyComponent(name));
+            }
+            if let Kind::Rust(c) = &kind
+                && c.events().len() != alphabet.len()
+            {
+                return Err(CheckError::Invalid(format!(
+                    "component '{name}' declares an event twice"
+                )));
+            }
+            parts.push(Part {
+                kind,
+                role,
+                name,
+                alphabet,
+                size,
+                mul: 0,
+                shift: 0,
+            });
+        }
+        // Digit order: most events first (lowest digit), ties in input order.
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(parts[i].alphabet.len()));
+        let mut space: u64 = 1;
+        for &i in &order {
+            parts[i].mul = space;
+            parts[i].shift = space.trailing_zeros();
+            space =
+                space
+                    .checked_mul(parts[i].size)
+                    .ok_or_else(|| CheckError::IndexSpaceTooLarge {
+                        sizes: parts
+                            .iter()
+                            .map(|p| p.size.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    })?;
+        }
+        let pow2 = parts.iter().all(|p| p.size.is_power_of_two());
+        let (alphabet, maps) = Alphabet::union(parts.iter().map(|p| &p.alphabet));
+        let mut participants: Vec<Vec<(u32, u32)>> = vec![Vec::new(); alphabet.len()];
+        for (i, map) in maps.iter().enumerate() {
+            for (local, global) in map.iter().enumerate() {
+                participants[global.index()].push((i as u32, local as u32));
+            }
+        }
+        let rust_events: Vec<bool> = participants
+            .iter()
+            .map(|ps| {
+                ps.iter()
+                    .any(|&(c, _)| matches!(parts[c as usize].kind, Kind::Rust(_)))
+            })
+            .collect();
+        let mut comp = Composition {
+            parts,
+            alphabet,
+            participants,
+            rust_events,
+            pow2,
+            space,
+            initial: Vec::new(),
+            predicates: self.predicates,
+        };
+        let tuples = match self.initial {
+            Some(t) => t,
+            None => {
+                let mut combos: Vec<Vec<u32>> = vec![Vec::new()];
+                for p in &comp.parts {
+                    let init: Vec<u32> = match &p.kind {
+                        Kind::Automaton(b) => b.0.initial().iter().map(|q| q.as_u32()).collect(),
+                        Kind::Rust(c) => c.initial(),
+                    };
+                    combos = combos
+                        .iter()
+                        .flat_map(|c| {
+                            init.iter().map(move |&q| {
+                                let mut c2 = c.clone();
+                                c2.push(q);
+                                c2
+                            })
+                        })
+                        .collect();
+                }
+                if n == 0 { Vec::new() } else { combos }
+            }
+        };
+        for t in &tuples {
+            comp.initial.push(comp.encode(t)?);
+        }
+        Ok(comp)
+    }
+}
+
+/// Targets of the participants of one event, their ranges, and the combination cursor.
+type Scratch = (Vec<u32>, Vec<(usize, usize)>, Vec<usize>);
+
+thread_local! {
+    /// Targets of the participants of one event, and their ranges (Rust components append
+    /// their successors here).
+    static SCRATCH: RefCell<Scratch> =
+        const { RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+}
+
+/// A composition of components, explored on the fly; it implements [`Model`].
+pub struct Composition {
+    parts: Vec<Part>,
+    alphabet: Alphabet,
+    participants: Vec<Vec<(u32, u32)>>,
+    rust_events: Vec<bool>,
+    pow2: bool,
+    space: u64,
+    initial: Vec<u64>,
+    predicates: Vec<(String, TuplePredicate)>,
+}
+
+impl Composition {
+    /// The composition of automata (all with [`Role::Other`]).
+    pub fn of(automata: &[&Automaton]) -> Result<Composition, CheckError> {
+        automata
+            .iter()
+            .fold(CompositionBuilder::new(), |b, a| {
+                b.automaton((*a).clone(), Role::Other)
+            })
+            .build()
+    }
+
+    /// The number of components.
+    pub fn len(&self) -> usize {
+        self.parts.len()
+    }
+
+    /// Whether there are no components.
+    pub fn is_empty(&self) -> bool {
+        self.parts.is_empty()
+    }
+
+    /// The union alphabet; transition labels are its event ids.
+    pub fn alphabet(&self) -> &Alphabet {
+        &self.alphabet
+    }
+
+    /// The component names in order.
+    pub fn component_names(&self) -> impl Iterator<Item = &str> {
+        self.parts.iter().map(|p| p.name.as_str())
+    }
+
+    /// The automaton of component `i`, when it is one.
+    pub fn automaton(&self, i: usize) -> Option<&Automaton> {
+        match &self.parts.get(i)?.kind {
+            Kind::Automaton(b) => Some(&b.0),
+            Kind::Rust(_) => None,
+        }
+    }
+
+    /// The size of the mixed-radix index space (the product of the component sizes).
+    pub fn space(&self) -> u64 {
+        self.space
+    }
+
+    /// The initial packed states.
+    pub fn initial_states(&self) -> &[u64] {
+        &self.initial
+    }
+
+    /// Packs a tuple of component states.
+    pub fn encode(&self, tuple: &[u32]) -> Result<u64, CheckError> {
+        if tuple.len() != self.parts.len() {
+            return Err(CheckError::Invalid(format!(
+                "a tuple of {} states for {} components",
+                tuple.len(),
+                self.parts.len()
+            )));
+        }
+        let mut s = 0u64;
+        for (p, &q) in self.parts.iter().zip(tuple) {
+            if q as u64 >= p.size {
+                return Err(CheckError::Invalid(format!(
+                    "state {q} of component '{}' is out of range (it has {} states)",
+                    p.name, p.size
+                )));
+            }
+            s += q as u64 * p.mul;
+        }
+        Ok(s)
+    }
+
+    /// Unpacks a state into `out` (one entry per component).
+    #[inline]
+    pub fn decode_into(&self, s: u64, out: &mut [u32]) {
+        if self.pow2 {
+            for (o, p) in out.iter_mut().zip(&self.parts) {
+                *o = ((s >> p.shift) & (p.size - 1)) as u32;
+            }
+        } else {
+            for (o, p) in out.iter_mut().zip(&self.parts) {
+                *o = ((s / p.mul) % p.size) as u32;
+            }
+        }
+    }
+
+    /// Unpacks a state into a tuple.
+    pub fn decode(&self, s: u64) -> Vec<u32> {
+        let mut t = vec![0; self.parts.len()];
+        self.decode_into(s, &mut t);
+        t
+    }
+
+    /// A checker of this composition with its named predicates as invariants.
+    pub fn checker(&self) -> Checker<'_, Composition> {
+        self.invariants()
+            .into_iter()
+            .fold(Checker::new(self), |c, inv| c.invariant(inv))
+    }
+
+    /// The named predicates as invariants of the packed state.
+    pub fn invariants(&self) -> Vec<Invariant<'_>> {
+        self.predicates
+            .iter()
+            .map(|(name, f)| {
+                Invariant::new(name.clone(), move |s| {
+                    let mut t = [0u32; MAX_COMPONENTS];
+                    let t = &mut t[..self.parts.len()];
+                    self.decode_into(s, t);
+                    f(t)
+                })
+            })
+            .collect()
+    }
+
+    /// The ids of the events called `names` (for convergence's exempt self-loops).
+    pub fn event_ids(&self, names: &[&str]) -> Result<Vec<u32>, CheckError> {
+        names
+            .iter()
+            .map(|n| {
+                self.alphabet
+                    .get(n)
+                    .map(|e| e.as_u32())
+                    .ok_or_else(|| CheckError::Invalid(format!("unknown event '{n}'")))
+            })
+            .collect()
+    }
+
+    /// Whether component `c` enables its local event `le` at the tuple `t`.
+    fn enables(&self, c: usize, le: u32, t: &[u32]) -> bool {
+        match &self.parts[c].kind {
+            Kind::Automaton(b) => !b.1.row(t[c], le).is_empty(),
+            Kind::Rust(r) => {
+                let mut out = Vec::new();
+                r.step(t[c], t, le as usize, &mut out);
+                !out.is_empty()
+            }
+        }
+    }
+
+    /// The first closed-loop controllability violation at `s`: an uncontrollable event that
+    /// every plant component taking part in it enables and some supervisor component disables.
+    /// Returns the event and the supervisor.
+    fn uncontrollable_disabled(&self, s: u64) -> Option<(EventId, usize)> {
+        let t = self.decode(s);
+        for (g, parts) in self.participants.iter().enumerate() {
+            let id = EventId::new(g);
+            if self.alphabet.is_controllable(id) {
+                continue;
+            }
+            let mut plants = parts
+                .iter()
+                .filter(|&&(c, _)| self.parts[c as usize].role == Role::Plant)
+                .peekable();
+            if plants.peek().is_none() {
+                continue;
+            }
+            if !plants.all(|&(c, le)| self.enables(c as usize, le, &t)) {
+                continue;
+            }
+            if let Some(&(c, _)) = parts.iter().find(|&&(c, le)| {
+                self.parts[c as usize].role == Role::Supervisor && !self.enables(c as usize, le, &t)
+            }) {
+                return Some((id, c as usize));
+            }
+        }
+        None
+    }
+
+    /// Closed-loop controllability as an invariant named `controllability`: no reachable state
+    /// where the plant enables an uncontrollable event that a supervisor disables.
+    pub fn controllability(&self) -> Invariant<'_> {
+        Invariant {
+            name: "controllability".into(),
+            bad: Box::new(move |s| self.uncontrollable_disabled(s).is_some()),
+            explain: Some(Box::new(move |s| match self.uncontrollable_disabled(s) {
+                Some((e, c)) => format!(
+                    "the plant enables the uncontrollable event '{}' but supervisor '{}' \
+                     disables it",
+                    self.alphabet.name(e),
+                    self.parts[c].name
+                ),
+                None => String::new(),
+            })),
+        }
+    }
+
+    /// Successors of one event through the scratch buffers (events with a Rust participant or
+    /// several successors in some participant).
+    fn general_step(&self, g: usize, t: &[u32], s: u64, out: &mut Vec<(u32, u64)>) {
+        SCRATCH.with(|cell| {
+            let mut cell = cell.borrow_mut();
+            let (targets, ranges, cursor) = &mut *cell;
+            targets.clear();
+            ranges.clear();
+            let parts = &self.participants[g];
+            let mut base = s;
+            for &(c, le) in parts {
+                let c = c as usize;
+                let start = targets.len();
+                match &self.parts[c].kind {
+                    Kind::Automaton(b) => targets.extend_from_slice(b.1.row(t[c], le)),
+                    Kind::Rust(r) => {
+                        r.step(t[c], t, le as usize, targets);
+                        targets[start..].sort_unstable();
+                        let mut k = start;
+                        for i in start..targets.len() {
+                            if i == start || targets[i] != targets[k - 1] {
+                                targets[k] = targets[i];
+                                k += 1;
+                            }
+                        }
+                        targets.truncate(k);
+                    }
+                }
+                if targets.len() == start {
+                    return;
+                }
+                ranges.push((start, targets.len()));
+                base -= t[c] as u64 * self.parts[c].mul;
+            }
+            cursor.clear();
+            cursor.extend(ranges.iter().map(|r| r.0));
+            loop {
+                let mut next = base;
+                for (k, &(c, _)) in parts.iter().enumerate() {
+                    next += targets[cursor[k]] as u64 * self.parts[c as usize].mul;
+                }
+                out.push((g as u32, next));
+                let mut k = 0;
+                while k < parts.len() {
+                    cursor[k] += 1;
+                    if cursor[k] < ranges[k].1 {
+                        break;
+                    }
+                    cursor[k] = ranges[k].0;
+                    k += 1;
+                }
+                if k == parts.len() {
+                    break;
+                }
+            }
+        });
+    }
+}
+
+impl Model for Composition {
+    fn init_states(&self, out: &mut Vec<u64>) {
+        out.extend_from_slice(&self.initial);
+    }
+
+    fn successors(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+        let mut t = [0u32; MAX_COMPONENTS];
+        let t = &mut t[..self.parts.len()];
+        self.decode_into(s, t);
+        'events: for (g, parts) in self.participants.iter().enumerate() {
+            if parts.is_empty() {
+                continue;
+            }
+            if self.rust_events[g] {
+                self.general_step(g, t, s, out);
+                continue;
+            }
+            // Deterministic fast path: one successor per participant.
+            let mut next = s;
+            for &(c, le) in parts {
+                let c = c as usize;
+                let Kind::Automaton(b) = &self.parts[c].kind else {
+                    unreachable!("events with a Rust participant take the general path")
+                };
+                match b.1.row(t[c], le) {
+                    [] => continue 'events,
+                    [q] => {
+                        let mul = self.parts[c].mul;
+                        next = next - t[c] as u64 * mul + *q as u64 * mul;
+                    }
+                    _ => {
+                        self.general_step(g, t, s, out);
+                        continue 'events;
+                    }
+                }
+            }
+            out.push((g as u32, next));
+        }
+    }
+
+    fn index_space(&self) -> Option<u64> {
+        Some(self.space)
+    }
+
+    fn is_marked(&self, s: u64) -> bool {
+        let mut t = [0u32; MAX_COMPONENTS];
+        let t = &mut t[..self.parts.len()];
+        self.decode_into(s, t);
+        self.parts
+            .iter()
+            .zip(t.iter())
+            .all(|(p, &q)| match &p.kind {
+                Kind::Automaton(b) => b.0.is_marked(StateId::from_u32(q)),
+                Kind::Rust(r) => r.is_marked(q),
+            })
+    }
+
+    fn label_name(&self, label: u32) -> String {
+        self.alphabet.name(EventId::from_u32(label)).to_string()
+    }
+
+    fn state_name(&self, s: u64) -> String {
+        let t = self.decode(s);
+        self.parts
+            .iter()
+            .zip(&t)
+            .map(|(p, &q)| match &p.kind {
+                Kind::Automaton(b) => b.0.state_label(StateId::from_u32(q)),
+                Kind::Rust(r) => r.state_label(q),
+            })
+            .collect::<Vec<_>>()
+            .join("|")
+    }
+}

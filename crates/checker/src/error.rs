@@ -1,0 +1,32 @@
+//! The error type of the checker: models that cannot be built or runs that cannot start. A run
+//! that exceeds its budget is not an error: it ends with verdict unknown.
+
+use thiserror::Error;
+
+/// What prevents a model from being built or a run from starting.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum CheckError {
+    /// A composition has more components than a packed state can address.
+    #[error("{given} components exceed the limit of {limit}")]
+    TooManyComponents {
+        /// The number of components given.
+        given: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// The product of the component sizes does not fit a 64-bit packed state.
+    #[error("the product of the component sizes ({sizes}) exceeds 2^64 packed states")]
+    IndexSpaceTooLarge {
+        /// The component sizes, comma separated.
+        sizes: String,
+    },
+    /// A component has no state.
+    #[error("component '{0}' has no state")]
+    EmptyComponent(String),
+    /// An initial tuple or a component declaration does not fit the composition.
+    #[error("{0}")]
+    Invalid(String),
+    /// The worker thread pool could not be created.
+    #[error("cannot start the worker threads: {0}")]
+    ThreadPool(String),
+}

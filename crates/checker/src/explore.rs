@@ -1,0 +1,490 @@
+//! The exploration engine: level-synchronous breadth-first search parallelized with `rayon`
+//! (DESIGN.md section 6).
+//!
+//! Every level is expanded by the worker threads in chunks; new states go into the visited set
+//! with an atomic test-and-set. A level is then numbered in increasing state order (read back
+//! from the level bitmap in dense mode, sorted otherwise), so state numbers, counts and
+//! counterexamples do not depend on the thread count or on scheduling. No parent link is
+//! stored: a counterexample is rebuilt backwards by finding, level by level, the first state of
+//! the previous level that has the current one as a successor, which is the same predecessor a
+//! sequential search would keep.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::model::Model;
+use crate::visited::{AtomicBitmap, ShardedSet, Visited};
+
+/// How the visited set is chosen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VisitedMode {
+    /// A bitmap when the model has an index space whose bitmaps fit [`Config::dense_limit`],
+    /// else a hash set.
+    #[default]
+    Auto,
+    /// Always a bitmap (falls back to a hash set when the model has no index space or the
+    /// bitmaps would exceed the memory budget).
+    Dense,
+    /// Always a hash set.
+    Sparse,
+}
+
+/// Limits and resources of one run.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Worker threads; 0 means rayon's default (one per core).
+    pub threads: usize,
+    /// Stop with verdict unknown when the model has more reachable states than this.
+    pub max_states: Option<u64>,
+    /// Stop with verdict unknown (never allocate) when the estimated memory exceeds this many
+    /// bytes.
+    pub memory_budget: u64,
+    /// The largest dense visited set (both bitmaps together) chosen automatically, in bytes.
+    pub dense_limit: u64,
+    /// Which visited set to use.
+    pub visited: VisitedMode,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            threads: 0,
+            max_states: None,
+            memory_budget: 4 << 30,
+            dense_limit: 512 << 20,
+            visited: VisitedMode::Auto,
+        }
+    }
+}
+
+/// A snapshot reported to the progress callback after every level.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// The BFS depth reached.
+    pub depth: usize,
+    /// States found so far.
+    pub states: u64,
+    /// Transitions explored so far.
+    pub transitions: u64,
+    /// States in the frontier about to be expanded.
+    pub frontier: u64,
+    /// Seconds since the start.
+    pub seconds: f64,
+}
+
+/// Statistics of a run (complete or not).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Stats {
+    /// Reachable states found (all of them when the run is complete).
+    pub states: u64,
+    /// Transitions leaving the expanded states.
+    pub transitions: u64,
+    /// The largest BFS distance from an initial state.
+    pub depth: usize,
+    /// Wall-clock seconds of the exploration.
+    pub seconds: f64,
+    /// States per second.
+    pub states_per_second: f64,
+    /// Peak memory of the visited set, the state table and (when built) the transition graph.
+    pub peak_bytes: u64,
+    /// `peak_bytes / states`.
+    pub bytes_per_state: f64,
+    /// Bytes of the visited set alone.
+    pub visited_bytes: u64,
+    /// Whether the visited set was a bitmap.
+    pub dense: bool,
+    /// Worker threads used.
+    pub threads: usize,
+    /// Whether every reachable state was explored.
+    pub complete: bool,
+}
+
+/// One named invariant: the states satisfying `bad` must be unreachable.
+pub struct Invariant<'a> {
+    /// The property's name.
+    pub name: String,
+    /// The predicate of the bad states.
+    pub bad: Box<dyn Fn(u64) -> bool + Send + Sync + 'a>,
+    /// An optional explanation of why a bad state is bad (shown with the counterexample).
+    pub explain: Option<Box<dyn Fn(u64) -> String + Send + Sync + 'a>>,
+}
+
+impl<'a> Invariant<'a> {
+    /// An invariant "no reachable state satisfies `bad`".
+    pub fn new(name: impl Into<String>, bad: impl Fn(u64) -> bool + Send + Sync + 'a) -> Self {
+        Self {
+            name: name.into(),
+            bad: Box::new(bad),
+            explain: None,
+        }
+    }
+}
+
+/// The result of the forward search: every reachable state in level order, plus what was found
+/// while expanding them.
+pub(crate) struct Exploration {
+    /// Reachable states, level by level, each level in increasing order.
+    pub(crate) states: Vec<u64>,
+    /// `states[level_starts[d]..level_starts[d + 1]]` is level `d`.
+    pub(crate) level_starts: Vec<usize>,
+    /// The first expanded state without successors.
+    pub(crate) deadlock: Option<usize>,
+    /// For every invariant, the first state violating it.
+    pub(crate) hits: Vec<Option<usize>>,
+    /// Why the run stopped early, when it did.
+    pub(crate) incomplete: Option<String>,
+    /// Statistics.
+    pub(crate) stats: Stats,
+    /// The visited bitmap in dense mode (used to number states for the graph).
+    pub(crate) bitmap: Option<AtomicBitmap>,
+}
+
+impl Exploration {
+    /// The level of the state at position `pos`.
+    pub(crate) fn level_of(&self, pos: usize) -> usize {
+        self.level_starts.partition_point(|&s| s <= pos) - 1
+    }
+
+    /// A shortest path from an initial state to the state at `pos`: the states and the labels.
+    /// The predecessor chosen at each step is the first state of the previous level (in state
+    /// order) that has the current state as a successor, and the label the first one leading
+    /// there.
+    pub(crate) fn path_to<M: Model>(&self, model: &M, pos: usize) -> (Vec<u64>, Vec<u32>) {
+        let mut states = vec![self.states[pos]];
+        let mut labels = Vec::new();
+        let mut level = self.level_of(pos);
+        while level > 0 {
+            let target = *states.last().expect("nonempty");
+            let prev = &self.states[self.level_starts[level - 1]..self.level_starts[level]];
+            let found = prev.par_iter().find_map_first(|&s| {
+                let mut buf = Vec::new();
+                model.successors(s, &mut buf);
+                buf.iter()
+                    .find(|&&(_, t)| t == target)
+                    .map(|&(l, _)| (s, l))
+            });
+            let (s, l) = found.expect("a state of level d has a predecessor in level d-1");
+            states.push(s);
+            labels.push(l);
+            level -= 1;
+        }
+        states.reverse();
+        labels.reverse();
+        (states, labels)
+    }
+}
+
+const CHUNK: usize = 1024;
+
+/// Per-worker accumulator of one level.
+struct Acc {
+    new: Vec<u64>,
+    transitions: u64,
+    deadlock: Option<usize>,
+    hits: Vec<Option<usize>>,
+    outside: Option<u64>,
+    buf: Vec<(u32, u64)>,
+}
+
+fn min_opt(a: Option<usize>, b: Option<usize>) -> Option<usize> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(x.min(y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// Inserts the successors in `acc.buf` into the dense visited set; returns how many were new.
+/// A first pass only loads the bitmap words (independent loads, no read-modify-write, so the
+/// processor overlaps the cache misses); the second pass sets the bits that were clear.
+#[inline]
+fn insert_dense(
+    seen: &AtomicBitmap,
+    next: &AtomicBitmap,
+    scan: bool,
+    space_end: u64,
+    acc: &mut Acc,
+) -> u64 {
+    let mut clear = 0u64;
+    for (k, &(_, t)) in acc.buf.iter().enumerate().take(64) {
+        if t >= space_end {
+            acc.outside = Some(t);
+        } else if !seen.get(t) {
+            clear |= 1 << k;
+        }
+    }
+    let mut fresh = 0;
+    for (k, &(_, t)) in acc.buf.iter().enumerate() {
+        if (k < 64 && clear & (1 << k) == 0) || t >= space_end {
+            continue;
+        }
+        if seen.test_and_set(t) {
+            if scan {
+                next.test_and_set(t);
+            } else {
+                acc.new.push(t);
+            }
+            fresh += 1;
+        }
+    }
+    fresh
+}
+
+/// Explores `model` breadth first. Must run inside the thread pool of the run.
+pub(crate) fn explore<M: Model>(
+    model: &M,
+    config: &Config,
+    invariants: &[Invariant<'_>],
+    progress: Option<&(dyn Fn(&Progress) + Sync)>,
+    threads: usize,
+) -> Exploration {
+    let t0 = Instant::now();
+    let mut init = Vec::new();
+    model.init_states(&mut init);
+    init.sort_unstable();
+    init.dedup();
+
+    let space = model.index_space();
+    let bitmap_bytes = space.map(|n| 2 * AtomicBitmap::bytes_for(n));
+    let dense = match (config.visited, bitmap_bytes) {
+        (VisitedMode::Sparse, _) | (_, None) => false,
+        (VisitedMode::Dense, Some(b)) => b <= config.memory_budget,
+        (VisitedMode::Auto, Some(b)) => b <= config.dense_limit.min(config.memory_budget),
+    };
+    let visited = if dense {
+        let n = space.expect("dense implies an index space");
+        Visited::Dense {
+            seen: AtomicBitmap::new(n),
+            next: AtomicBitmap::new(n),
+        }
+    } else {
+        Visited::Sparse(ShardedSet::new())
+    };
+    let fixed_bytes = if dense { visited.bytes() } else { 0 };
+    // Bytes per state besides the bitmap: the state table, plus the hash set in sparse mode.
+    let per_state: u64 = if dense { 8 } else { 8 + 18 };
+
+    let mut incomplete = None;
+    let mut states: Vec<u64> = Vec::with_capacity(init.len());
+    for &s in &init {
+        if space.is_some_and(|n| s >= n) {
+            incomplete = Some(format!(
+                "the model's initial state {s} lies outside its index space"
+            ));
+            break;
+        }
+        if match &visited {
+            Visited::Dense { seen, .. } => seen.test_and_set(s),
+            Visited::Sparse(set) => set.insert(s),
+        } {
+            states.push(s);
+        }
+    }
+    let mut level_starts = vec![0, states.len()];
+    let mut transitions = 0u64;
+    let mut deadlock = None;
+    let mut hits: Vec<Option<usize>> = vec![None; invariants.len()];
+    let max_states = config.max_states.unwrap_or(u64::MAX);
+    if states.len() as u64 > max_states {
+        incomplete = Some(format!(
+            "state budget exceeded: more than {max_states} states"
+        ));
+    }
+    let space_end = space.unwrap_or(u64::MAX);
+    let discovered = AtomicU64::new(states.len() as u64);
+    let stop = AtomicBool::new(false);
+    let mut peak = fixed_bytes + states.capacity() as u64 * 8;
+
+    while incomplete.is_none() {
+        let d = level_starts.len() - 2;
+        let (lo, hi) = (level_starts[d], level_starts[d + 1]);
+        if lo == hi {
+            level_starts.pop();
+            break;
+        }
+        if let Some(cb) = progress {
+            cb(&Progress {
+                depth: d,
+                states: states.len() as u64,
+                transitions,
+                frontier: (hi - lo) as u64,
+                seconds: t0.elapsed().as_secs_f64(),
+            });
+        }
+        // Read the next level back from its bitmap when scanning the words costs less than
+        // sorting, judged by the size of the current level.
+        let scan = match &visited {
+            Visited::Dense { seen, .. } => seen.words().len() as u64 <= 8 * (hi - lo) as u64,
+            Visited::Sparse(_) => false,
+        };
+        let n_inv = invariants.len();
+        let accs: Vec<Acc> = states[lo..hi]
+            .par_chunks(CHUNK)
+            .enumerate()
+            .fold(
+                || Acc {
+                    new: Vec::new(),
+                    transitions: 0,
+                    deadlock: None,
+                    hits: vec![None; n_inv],
+                    outside: None,
+                    buf: Vec::new(),
+                },
+                |mut acc, (ci, chunk)| {
+                    if stop.load(Ordering::Relaxed) {
+                        return acc;
+                    }
+                    let base = lo + ci * CHUNK;
+                    let mut fresh = 0u64;
+                    for (k, &s) in chunk.iter().enumerate() {
+                        let pos = base + k;
+                        acc.buf.clear();
+                        model.successors(s, &mut acc.buf);
+                        if acc.buf.is_empty() && acc.deadlock.is_none() {
+                            acc.deadlock = Some(pos);
+                        }
+                        acc.transitions += acc.buf.len() as u64;
+                        fresh += match &visited {
+                            Visited::Dense { seen, next } => {
+                                insert_dense(seen, next, scan, space_end, &mut acc)
+                            }
+                            Visited::Sparse(set) => {
+                                let mut fresh = 0;
+                                for &(_, t) in &acc.buf {
+                                    if set.insert(t) {
+                                        acc.new.push(t);
+                                        fresh += 1;
+                                    }
+                                }
+                                fresh
+                            }
+                        };
+                        for (i, inv) in invariants.iter().enumerate() {
+                            if acc.hits[i].is_none() && (inv.bad)(s) {
+                                acc.hits[i] = Some(pos);
+                            }
+                        }
+                    }
+                    let total = discovered.fetch_add(fresh, Ordering::Relaxed) + fresh;
+                    if total > max_states || fixed_bytes + total * per_state > config.memory_budget
+                    {
+                        stop.store(true, Ordering::Relaxed);
+                    }
+                    acc
+                },
+            )
+            .collect();
+
+        let total = discovered.load(Ordering::Relaxed);
+        if let Some(t) = accs.iter().find_map(|a| a.outside) {
+            incomplete = Some(format!(
+                "the model produced state {t} outside its index space {}",
+                space.unwrap_or(0)
+            ));
+        } else if stop.load(Ordering::Relaxed) {
+            incomplete = Some(if total > max_states {
+                format!("state budget exceeded: more than {max_states} states")
+            } else {
+                format!(
+                    "memory budget of {} bytes exceeded after {total} states",
+                    config.memory_budget
+                )
+            });
+        }
+        if incomplete.is_some() {
+            // The partial level is dropped: what is reported stays independent of scheduling.
+            break;
+        }
+        for a in &accs {
+            transitions += a.transitions;
+            deadlock = min_opt(deadlock, a.deadlock);
+            for (h, x) in hits.iter_mut().zip(&a.hits) {
+                *h = min_opt(*h, *x);
+            }
+        }
+        match &visited {
+            Visited::Dense { next, .. } if scan => {
+                let parts: Vec<Vec<u64>> = next
+                    .words()
+                    .par_chunks(4096)
+                    .enumerate()
+                    .map(|(ci, words)| {
+                        let mut out = Vec::new();
+                        for (k, w) in words.iter().enumerate() {
+                            let mut bits = w.swap(0, Ordering::Relaxed);
+                            let base = ((ci * 4096 + k) as u64) << 6;
+                            while bits != 0 {
+                                out.push(base + bits.trailing_zeros() as u64);
+                                bits &= bits - 1;
+                            }
+                        }
+                        out
+                    })
+                    .collect();
+                for p in parts {
+                    states.extend_from_slice(&p);
+                }
+            }
+            _ => {
+                let start = states.len();
+                for a in accs {
+                    states.extend_from_slice(&a.new);
+                }
+                states[start..].par_sort_unstable();
+            }
+        }
+        level_starts.push(states.len());
+        peak = peak.max(visited.bytes() + states.capacity() as u64 * 8);
+    }
+    if incomplete.is_some() {
+        // Invariants of the discovered but unexpanded level are still decided exactly.
+        let d = level_starts.len() - 2;
+        let (lo, hi) = (level_starts[d], level_starts[d + 1]);
+        for (i, inv) in invariants.iter().enumerate() {
+            if hits[i].is_none() {
+                hits[i] = states[lo..hi]
+                    .par_iter()
+                    .position_first(|&s| (inv.bad)(s))
+                    .map(|k| lo + k);
+            }
+        }
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    let n = states.len() as u64;
+    let visited_bytes = visited.bytes();
+    peak = peak.max(visited_bytes + states.capacity() as u64 * 8);
+    let stats = Stats {
+        states: n,
+        transitions,
+        depth: level_starts.len().saturating_sub(2),
+        seconds,
+        states_per_second: if seconds > 0.0 {
+            n as f64 / seconds
+        } else {
+            0.0
+        },
+        peak_bytes: peak,
+        bytes_per_state: if n > 0 { peak as f64 / n as f64 } else { 0.0 },
+        visited_bytes,
+        dense,
+        threads,
+        complete: incomplete.is_none(),
+    };
+    let bitmap = match visited {
+        Visited::Dense { seen, .. } => Some(seen),
+        Visited::Sparse(_) => None,
+    };
+    Exploration {
+        states,
+        level_starts,
+        deadlock,
+        hits,
+        incomplete,
+        stats,
+        bitmap,
+    }
+}

@@ -1,0 +1,1 @@
+//! Promela export (to be written).

@@ -1,0 +1,165 @@
+//! Visited sets of the breadth-first search (DESIGN.md section 6): a bitmap over the mixed-radix
+//! index with atomic test-and-set when the index space fits the memory budget, else an exact
+//! sharded hash set. Both are exact: a proof needs every state, never a lossy fingerprint.
+
+use std::collections::HashSet;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// A concurrent bitmap of `len` bits.
+pub(crate) struct AtomicBitmap {
+    words: Vec<AtomicU64>,
+}
+
+impl AtomicBitmap {
+    /// A zeroed bitmap of `len` bits.
+    pub(crate) fn new(len: u64) -> Self {
+        let n = len.div_ceil(64) as usize;
+        Self {
+            words: (0..n).map(|_| AtomicU64::new(0)).collect(),
+        }
+    }
+
+    /// The bytes the bitmap of `len` bits takes.
+    pub(crate) fn bytes_for(len: u64) -> u64 {
+        len.div_ceil(64) * 8
+    }
+
+    /// Sets bit `i` and returns whether it was clear. A plain load first keeps the common
+    /// "already visited" case free of read-modify-write traffic.
+    #[inline]
+    pub(crate) fn test_and_set(&self, i: u64) -> bool {
+        let w = &self.words[(i >> 6) as usize];
+        let bit = 1u64 << (i & 63);
+        if w.load(Ordering::Relaxed) & bit != 0 {
+            return false;
+        }
+        w.fetch_or(bit, Ordering::Relaxed) & bit == 0
+    }
+
+    /// Whether bit `i` is set.
+    #[inline]
+    pub(crate) fn get(&self, i: u64) -> bool {
+        self.words[(i >> 6) as usize].load(Ordering::Relaxed) & (1u64 << (i & 63)) != 0
+    }
+
+    /// The words, for scans.
+    pub(crate) fn words(&self) -> &[AtomicU64] {
+        &self.words
+    }
+
+    /// The memory taken, in bytes.
+    pub(crate) fn bytes(&self) -> u64 {
+        self.words.len() as u64 * 8
+    }
+}
+
+/// A multiplicative hasher for `u64` keys (the keys are already well spread mixed-radix
+/// indices; SipHash would cost more than the rest of an insert).
+#[derive(Default, Clone, Copy)]
+pub(crate) struct MixHasher(u64);
+
+impl Hasher for MixHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        let h = (x ^ (x >> 29)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        self.0 = h ^ (h >> 32);
+    }
+}
+
+/// The hasher builder of the hash sets and maps of this crate.
+pub(crate) type Mix = BuildHasherDefault<MixHasher>;
+
+const SHARDS: usize = 64;
+
+/// An exact concurrent set of `u64` keys: 64 mutex-guarded shards chosen by hash.
+pub(crate) struct ShardedSet {
+    shards: Vec<Mutex<HashSet<u64, Mix>>>,
+}
+
+impl ShardedSet {
+    pub(crate) fn new() -> Self {
+        Self {
+            shards: (0..SHARDS)
+                .map(|_| Mutex::new(HashSet::default()))
+                .collect(),
+        }
+    }
+
+    /// Inserts `x`; returns whether it was new.
+    #[inline]
+    pub(crate) fn insert(&self, x: u64) -> bool {
+        let mut h = MixHasher::default();
+        h.write_u64(x);
+        let shard = (h.finish() >> 58) as usize % SHARDS;
+        // A poisoned shard only means another worker panicked; the set itself is intact.
+        let mut set = self.shards[shard].lock().unwrap_or_else(|p| p.into_inner());
+        set.insert(x)
+    }
+
+    /// The memory taken by the tables, in bytes (capacity times key size, plus control bytes).
+    pub(crate) fn bytes(&self) -> u64 {
+        self.shards
+            .iter()
+            .map(|s| {
+                let set = s.lock().unwrap_or_else(|p| p.into_inner());
+                set.capacity() as u64 * 9
+            })
+            .sum()
+    }
+}
+
+/// The visited set of one run.
+pub(crate) enum Visited {
+    /// One bit per potential state; `next` holds the states found in the current level so
+    /// that a level is read back in index order without sorting.
+    Dense {
+        seen: AtomicBitmap,
+        next: AtomicBitmap,
+    },
+    /// Exact hash set of keys.
+    Sparse(ShardedSet),
+}
+
+impl Visited {
+    /// The memory taken, in bytes.
+    pub(crate) fn bytes(&self) -> u64 {
+        match self {
+            Visited::Dense { seen, next } => seen.bytes() + next.bytes(),
+            Visited::Sparse(set) => set.bytes(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bitmap_test_and_set_reports_first_insert_only() {
+        let b = AtomicBitmap::new(130);
+        assert!(b.test_and_set(129));
+        assert!(!b.test_and_set(129));
+        assert!(b.test_and_set(128));
+        assert_eq!(b.bytes(), 24);
+    }
+
+    #[test]
+    fn sharded_set_is_exact() {
+        let s = ShardedSet::new();
+        for x in 0..10_000u64 {
+            assert!(s.insert(x * 7919));
+        }
+        for x in 0..10_000u64 {
+            assert!(!s.insert(x * 7919));
+        }
+    }
+}

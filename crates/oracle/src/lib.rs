@@ -34,6 +34,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Once, OnceLock};
 
 use des::Automaton;
 use serde::Deserialize;
@@ -160,17 +161,22 @@ impl Oracle {
     }
 
     /// The oracle for a test: `None` (after printing [`SKIP_MESSAGE`] on standard error, past
-    /// the test harness's capture) when it is not set up.
+    /// the test harness's capture, once per test binary) when it is not set up. The search runs
+    /// once per process.
     ///
     /// # Panics
     /// Panics when the oracle is unavailable and `AVIARY_REQUIRE_ORACLE=1`.
     pub fn for_tests() -> Option<Oracle> {
-        match Oracle::locate() {
-            Ok(o) => Some(o),
+        static FOUND: OnceLock<Result<Oracle, String>> = OnceLock::new();
+        static SKIPPED: Once = Once::new();
+        match FOUND.get_or_init(|| Oracle::locate().map_err(|e| e.to_string())) {
+            Ok(o) => Some(o.clone()),
             Err(e) if required() => panic!("{REQUIRE_VAR}=1 but {e}"),
             Err(e) => {
-                // Written to the handle directly so that it shows even for passing tests.
-                let _ = writeln!(std::io::stderr(), "{SKIP_MESSAGE} ({e})");
+                SKIPPED.call_once(|| {
+                    // Written to the handle directly so that it shows even for passing tests.
+                    let _ = writeln!(std::io::stderr(), "{SKIP_MESSAGE} ({e})");
+                });
                 None
             }
         }

@@ -855,6 +855,55 @@ pub(super) fn textbook() -> Vec<(&'static str, Automaton)> {
     ]
 }
 
+/// Random automata with a mix of named (some unwritable or duplicated), anonymous states and
+/// unobservable events, for the round-trip properties of the formats.
+#[cfg(test)]
+pub(super) fn named_automata() -> impl proptest::strategy::Strategy<Value = Automaton> {
+    use crate::arbitrary::{Params, automaton};
+    use proptest::prelude::*;
+    const NAMES: [&str; 8] = [
+        "q",
+        "x y",
+        "12",
+        "a#2",
+        "\u{e9}t\u{e9}",
+        "ok|1",
+        "dup",
+        "3b",
+    ];
+    automaton(Params::nondeterministic(5, 12)).prop_flat_map(|a| {
+        let n = a.num_states();
+        let k = a.alphabet().len();
+        (
+            Just(a),
+            proptest::collection::vec(proptest::option::of(0..NAMES.len() + 3), n),
+            proptest::collection::vec(any::<bool>(), k),
+        )
+            .prop_map(|(a, names, hidden)| {
+                let mut ab = a.alphabet().clone();
+                for (e, h) in ab.ids().zip(&hidden) {
+                    ab.set_observable(e, !h);
+                }
+                let mut b = AutomatonBuilder::new(a.name(), ab);
+                for (q, choice) in a.states().zip(&names) {
+                    let name = choice.map(|c| match NAMES.get(c) {
+                        Some(fixed) => fixed.to_string(),
+                        None => format!("s{}", q.index()),
+                    });
+                    let nq = b.add_state(name);
+                    b.set_marked(nq, a.is_marked(q));
+                }
+                for &q in a.initial() {
+                    b.add_initial(q);
+                }
+                for (q, e, t) in a.transitions() {
+                    b.add_transition(q, e, t);
+                }
+                b.build()
+            })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -903,6 +952,25 @@ idle
         match parse(text) {
             Err(DesError::Format { line, message }) => (line, message),
             other => panic!("expected a format error, got {other:?}"),
+        }
+    }
+
+    proptest::proptest! {
+        /// Writing and reading back keeps everything but the state names that libFAUDES cannot
+        /// take (invalid symbols, or shared by several states), which become numbers.
+        #[test]
+        fn round_trip_on_random_automata(a in named_automata()) {
+            let b = parse(&write(&a).unwrap()).unwrap();
+            proptest::prop_assert_eq!(b.alphabet(), a.alphabet());
+            proptest::prop_assert_eq!(b.initial(), a.initial());
+            proptest::prop_assert_eq!(b.marking(), a.marking());
+            proptest::prop_assert!(b.transitions().eq(a.transitions()));
+            for q in a.states() {
+                let kept = a.state_name(q).filter(|n| {
+                    valid_symbol(n) && a.states().filter(|&r| a.state_name(r) == Some(n)).count() == 1
+                });
+                proptest::prop_assert_eq!(b.state_name(q), kept);
+            }
         }
     }
 

@@ -370,6 +370,14 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// The JSON format keeps everything, including duplicated and odd state names.
+        #[test]
+        fn round_trip_on_random_automata(a in super::super::faudes::named_automata()) {
+            proptest::prop_assert_eq!(parse(&write(&a)).unwrap(), a);
+        }
+    }
+
     #[test]
     fn snapshots_of_textbook_automata() {
         for (name, a) in super::super::faudes::textbook() {

@@ -19,6 +19,7 @@ use crate::files;
 use crate::report::{self, BooleanReport};
 
 pub mod bisim;
+pub mod check;
 pub mod controllable;
 pub mod convert;
 pub mod decompose;
@@ -76,6 +77,8 @@ pub enum Command {
     Convert(convert::Args),
     /// Whether A is decomposable into its agents' projections (DC1-DC4 with witnesses, and the direct test).
     Decompose(decompose::Args),
+    /// Explore the composition A || B || ... on the fly: states, transitions, deadlock and nonblocking with shortest witnesses.
+    Check(check::Args),
 }
 
 /// Runs a parsed command line.
@@ -96,6 +99,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Bisim(a) => bisim::run(a, &ctx),
         Command::Convert(a) => convert::run(a, &ctx),
         Command::Decompose(a) => decompose::run(a, &ctx),
+        Command::Check(a) => check::run(a, &ctx),
     }
 }
 

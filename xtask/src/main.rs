@@ -2,7 +2,7 @@
 //!
 //! - `cargo xtask test [ARGS...]`: sets up the libFAUDES oracle (a Python venv `.venv` at the
 //!   repository root with `faudes` installed, created when missing), then runs every test of the
-//!   workspace (`cargo test --workspace --all-targets`, then the doc tests) with
+//!   workspace (`cargo test --workspace --no-fail-fast --all-targets`, then the doc tests) with
 //!   `AVIARY_FAUDES_PYTHON` pointing at the venv and `AVIARY_REQUIRE_ORACLE=1`, so that the
 //!   differential tests run and cannot silently skip. `ARGS` go to both `cargo test` runs.
 //! - `cargo xtask oracle-setup`: only the venv part.
@@ -157,7 +157,7 @@ fn test(args: &[String]) -> Result<bool> {
         let ok = run(
             Command::new(cargo())
                 .current_dir(&root)
-                .args(["test", "--workspace", selection])
+                .args(["test", "--workspace", "--no-fail-fast", selection])
                 .args(args)
                 .env("AVIARY_FAUDES_PYTHON", &python)
                 .env("AVIARY_REQUIRE_ORACLE", "1"),

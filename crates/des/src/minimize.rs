@@ -2,6 +2,11 @@
 //! smaller half" strategy, in the form of Valmari & Lehtinen, "Efficient minimization of DFAs
 //! with partial transition functions", STACS 2008), `O(m log n)` for `m` transitions.
 //!
+//! A few rounds of Moore's refinement (hashed signatures) run first: they are cheap linear
+//! passes, and when they reach a partition that is verified stable, that partition is the answer
+//! and the Hopcroft loop (bound by chains of cache misses) is skipped; otherwise the Hopcroft loop
+//! starts from them, which keeps the `O(m log n)` bound for inputs that need many rounds.
+//!
 //! Two states are equivalent when they have the same future generated language and the same
 //! future marked language; an undefined move behaves as a move to an implicit sink that is
 //! distinguished from every real state, so the automaton is never completed. The quotient of the
@@ -83,7 +88,6 @@ pub fn minimize(a: &Automaton) -> Result<Automaton> {
 /// Class ids are dense, numbered in order of their first state. Needs at most one successor per
 /// state and event (initial states do not matter), else [`DesError::NotDeterministic`].
 pub fn language_classes(a: &Automaton, respect_marking: bool) -> Result<Vec<u32>> {
-    let n = a.num_states();
     for q in a.states() {
         if a.edges(q).windows(2).any(|w| w[0].event == w[1].event) {
             return Err(DesError::NotDeterministic {
@@ -95,6 +99,34 @@ pub fn language_classes(a: &Automaton, respect_marking: bool) -> Result<Vec<u32>
             });
         }
     }
+    let (initial, count, stable) = moore_rounds(a, respect_marking);
+    if stable {
+        return Ok(first_seen_numbering(&initial));
+    }
+    Ok(first_seen_numbering(&hopcroft(a, &initial, count)))
+}
+
+/// The classes numbered in order of their first element.
+fn first_seen_numbering(class: &[u32]) -> Vec<u32> {
+    let mut renumber = vec![u32::MAX; class.len()];
+    let mut next = 0u32;
+    class
+        .iter()
+        .map(|&c| {
+            let slot = &mut renumber[c as usize];
+            if *slot == u32::MAX {
+                *slot = next;
+                next += 1;
+            }
+            *slot
+        })
+        .collect()
+}
+
+/// The coarsest stable refinement of the partition `initial` (with `count` classes, class 0 a
+/// largest): Valmari & Lehtinen's loop. Returns a block id per state.
+fn hopcroft(a: &Automaton, initial: &[u32], count: usize) -> Vec<u32> {
+    let n = a.num_states();
     // Transitions as parallel arrays: tail, label, head.
     let m = a.num_transitions();
     let mut tail = Vec::with_capacity(m);
@@ -106,13 +138,7 @@ pub fn language_classes(a: &Automaton, respect_marking: bool) -> Result<Vec<u32>
         head.push(t.as_u32());
     }
 
-    let mut blocks = Partition::new(n);
-    if respect_marking {
-        for q in a.marked_states() {
-            blocks.mark(q.as_u32());
-        }
-        blocks.split();
-    }
+    let mut blocks = Partition::from_classes(initial, count);
 
     // Cords: transitions grouped by label (a counting sort), the splitters `(Q, e)`.
     let mut cords = Partition::new(m);
@@ -129,17 +155,20 @@ pub fn language_classes(a: &Automaton, respect_marking: bool) -> Result<Vec<u32>
         for (t, &l) in label.iter().enumerate() {
             let slot = &mut fill[l as usize];
             cords.elems[*slot] = t as u32;
-            cords.loc[t] = *slot as u32;
+            cords.slot[t].loc = *slot as u32;
             *slot += 1;
         }
         cords.sets = 0;
         for e in 0..k {
             if start[e + 1] > start[e] {
                 let c = cords.sets;
-                cords.first[c] = start[e] as u32;
-                cords.past[c] = start[e + 1] as u32;
+                cords.range[c] = Range {
+                    first: start[e] as u32,
+                    past: start[e + 1] as u32,
+                    marks: 0,
+                };
                 for i in start[e]..start[e + 1] {
-                    cords.set_of[cords.elems[i] as usize] = c as u32;
+                    cords.slot[cords.elems[i] as usize].set = c as u32;
                 }
                 cords.sets += 1;
             }
@@ -166,13 +195,13 @@ pub fn language_classes(a: &Automaton, respect_marking: bool) -> Result<Vec<u32>
     let mut b = 1;
     let mut c = 0;
     while c < cords.sets {
-        for i in cords.first[c]..cords.past[c] {
+        for i in cords.range[c].first..cords.range[c].past {
             blocks.mark(tail[cords.elems[i as usize] as usize]);
         }
         blocks.split();
         c += 1;
         while b < blocks.sets {
-            for i in blocks.first[b]..blocks.past[b] {
+            for i in blocks.range[b].first..blocks.range[b].past {
                 let q = blocks.elems[i as usize] as usize;
                 for &t in &incoming[in_off[q]..in_off[q + 1]] {
                     cords.mark(t);
@@ -183,93 +212,241 @@ pub fn language_classes(a: &Automaton, respect_marking: bool) -> Result<Vec<u32>
         }
     }
 
-    // Renumber classes in order of their first state.
-    let mut renumber = vec![u32::MAX; blocks.sets.max(1)];
-    let mut next = 0u32;
-    Ok((0..n)
-        .map(|q| {
-            let s = blocks.set_of[q] as usize;
-            if renumber[s] == u32::MAX {
-                renumber[s] = next;
-                next += 1;
+    (0..n).map(|q| blocks.set_of(q) as u32).collect()
+}
+
+/// Rounds of Moore's refinement run before the Hopcroft loop. Each is one pass over the
+/// transitions whose memory accesses are independent (so they overlap), where the Hopcroft loop
+/// chains several cache misses per mark; most automata stabilize within a few rounds and skip the
+/// Hopcroft loop, and the loop keeps the worst case (long chains) at `O(m log n)`.
+const MOORE_ROUNDS: usize = 32;
+
+/// A partition coarser than language equivalence that respects the marking (so a valid start for
+/// the Hopcroft loop, whose result is the coarsest stable refinement of its start): the marking
+/// (or nothing), refined by at most [`MOORE_ROUNDS`] rounds of "same block, and the same block
+/// under every event".
+///
+/// Signatures are compared by a 64-bit hash only. Equivalent states always get equal hashes, so a
+/// collision can only merge inequivalent states, which the Hopcroft loop then separates: the
+/// result stays exact. Returns the class of every state, the number of classes, and whether the
+/// partition is already stable (then it is language equivalence and the Hopcroft loop is not
+/// needed); when it is not, class 0 is a largest one (the one the Hopcroft loop never processes).
+fn moore_rounds(a: &Automaton, respect_marking: bool) -> (Vec<u32>, usize, bool) {
+    let n = a.num_states();
+    let mut block: Vec<u32> = if respect_marking {
+        a.marking().iter().map(|&m| u32::from(m)).collect()
+    } else {
+        vec![0; n]
+    };
+    let mut count = block.iter().map(|&b| b as usize + 1).max().unwrap_or(0);
+    let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(n);
+    let mut next = vec![0u32; n];
+    for _ in 0..MOORE_ROUNDS {
+        keyed.clear();
+        for q in a.states() {
+            let mut h = mix(u64::from(block[q.index()]));
+            for x in a.edges(q) {
+                h =
+                    mix(h
+                        ^ (u64::from(x.event.as_u32()) << 32 | u64::from(block[x.target.index()])));
             }
-            renumber[s]
-        })
-        .collect())
+            // The lowest bit is the marking itself, so that no collision mixes marked and
+            // unmarked states.
+            let low = respect_marking && a.is_marked(q);
+            keyed.push(((h & !1) | u64::from(low), q.as_u32()));
+        }
+        keyed.sort_unstable();
+        let mut classes = 0u32;
+        for (i, &(h, q)) in keyed.iter().enumerate() {
+            if i == 0 || keyed[i - 1].0 != h {
+                classes += 1;
+            }
+            next[q as usize] = classes - 1;
+        }
+        std::mem::swap(&mut block, &mut next);
+        let unchanged = classes as usize == count;
+        count = classes as usize;
+        if unchanged {
+            break;
+        }
+    }
+    if is_stable(a, &block, count) {
+        return (block, count, true);
+    }
+    // Make a largest class number 0.
+    let mut size = vec![0usize; count];
+    for &b in &block {
+        size[b as usize] += 1;
+    }
+    if let Some(big) = (0..count).max_by_key(|&c| size[c])
+        && big != 0
+    {
+        for b in &mut block {
+            if *b == 0 {
+                *b = big as u32;
+            } else if *b == big as u32 {
+                *b = 0;
+            }
+        }
+    }
+    (block, count, false)
+}
+
+/// Whether every class of `block` is stable: its states agree on marking (when the classes come
+/// from a marking-respecting start, they do by construction) and on `(event, class of target)`
+/// for every event. A stable partition coarser than language equivalence is language
+/// equivalence.
+fn is_stable(a: &Automaton, block: &[u32], count: usize) -> bool {
+    let mut rep = vec![u32::MAX; count];
+    a.states().all(|q| {
+        let r = &mut rep[block[q.index()] as usize];
+        if *r == u32::MAX {
+            *r = q.as_u32();
+            return true;
+        }
+        let (x, y) = (a.edges(StateId::from_u32(*r)), a.edges(q));
+        x.len() == y.len()
+            && x.iter().zip(y).all(|(u, v)| {
+                u.event == v.event && block[u.target.index()] == block[v.target.index()]
+            })
+    })
+}
+
+/// A 64-bit mixing step (the finalizer of splitmix64).
+fn mix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
 }
 
 /// A refinable partition of `0..n` (Valmari & Lehtinen): the elements of set `s` are
-/// `elems[first[s]..past[s]]`; marked elements are moved to the front of their set, and
-/// [`Partition::split`] makes the marked (or the unmarked) part a new set, whichever is smaller.
+/// `elems[range[s].first..range[s].past]`; marked elements are moved to the front of their set,
+/// and [`Partition::split`] makes the marked (or the unmarked) part a new set, whichever is
+/// smaller. Per-element and per-set fields are packed together: `mark` is memory bound.
 struct Partition {
     sets: usize,
     elems: Vec<u32>,
-    loc: Vec<u32>,
-    set_of: Vec<u32>,
-    first: Vec<u32>,
-    past: Vec<u32>,
-    marks: Vec<u32>,
+    slot: Vec<Slot>,
+    range: Vec<Range>,
     touched: Vec<u32>,
+}
+
+/// Where an element is: its index in `elems` and its set.
+#[derive(Clone, Copy)]
+struct Slot {
+    loc: u32,
+    set: u32,
+}
+
+/// A set's run in `elems` and how many of its elements are marked.
+#[derive(Clone, Copy)]
+struct Range {
+    first: u32,
+    past: u32,
+    marks: u32,
 }
 
 impl Partition {
     fn new(n: usize) -> Self {
-        let mut first = vec![0; n.max(1)];
-        let mut past = vec![0; n.max(1)];
-        first[0] = 0;
-        past[0] = n as u32;
+        let mut range = vec![
+            Range {
+                first: 0,
+                past: 0,
+                marks: 0
+            };
+            n.max(1)
+        ];
+        range[0].past = n as u32;
         Partition {
             sets: usize::from(n > 0),
             elems: (0..n as u32).collect(),
-            loc: (0..n as u32).collect(),
-            set_of: vec![0; n],
-            first,
-            past,
-            marks: vec![0; n.max(1)],
+            slot: (0..n as u32).map(|loc| Slot { loc, set: 0 }).collect(),
+            range,
             touched: Vec::new(),
         }
     }
 
+    /// The partition of `0..class.len()` into the `count` given classes, numbered as given.
+    fn from_classes(class: &[u32], count: usize) -> Self {
+        let n = class.len();
+        let mut p = Partition::new(n);
+        if n == 0 {
+            return p;
+        }
+        let mut start = vec![0u32; count + 1];
+        for &c in class {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..count {
+            start[c + 1] += start[c];
+            p.range[c] = Range {
+                first: start[c],
+                past: start[c + 1],
+                marks: 0,
+            };
+        }
+        let mut fill = start;
+        for (e, &c) in class.iter().enumerate() {
+            let at = fill[c as usize];
+            p.elems[at as usize] = e as u32;
+            p.slot[e] = Slot { loc: at, set: c };
+            fill[c as usize] += 1;
+        }
+        p.sets = count;
+        p
+    }
+
+    fn set_of(&self, e: usize) -> usize {
+        self.slot[e].set as usize
+    }
+
     fn mark(&mut self, e: u32) {
-        let s = self.set_of[e as usize] as usize;
-        let i = self.loc[e as usize] as usize;
-        let j = (self.first[s] + self.marks[s]) as usize;
-        if i < j {
+        let Slot { loc, set } = self.slot[e as usize];
+        let r = &mut self.range[set as usize];
+        let j = r.first + r.marks;
+        if loc < j {
             return; // already marked
         }
-        let other = self.elems[j];
-        self.elems[i] = other;
-        self.loc[other as usize] = i as u32;
-        self.elems[j] = e;
-        self.loc[e as usize] = j as u32;
-        if self.marks[s] == 0 {
-            self.touched.push(s as u32);
+        if r.marks == 0 {
+            self.touched.push(set);
         }
-        self.marks[s] += 1;
+        r.marks += 1;
+        let other = self.elems[j as usize];
+        self.elems[loc as usize] = other;
+        self.slot[other as usize].loc = loc;
+        self.elems[j as usize] = e;
+        self.slot[e as usize].loc = j;
     }
 
     fn split(&mut self) {
         while let Some(s) = self.touched.pop() {
             let s = s as usize;
-            let j = self.first[s] + self.marks[s];
-            self.marks[s] = 0;
-            if j == self.past[s] {
+            let r = self.range[s];
+            let j = r.first + r.marks;
+            self.range[s].marks = 0;
+            if j == r.past {
                 continue;
             }
             let z = self.sets;
-            if j - self.first[s] <= self.past[s] - j {
-                self.first[z] = self.first[s];
-                self.past[z] = j;
-                self.first[s] = j;
+            let (old, new) = if j - r.first <= r.past - j {
+                ((j, r.past), (r.first, j))
             } else {
-                self.past[z] = self.past[s];
-                self.first[z] = j;
-                self.past[s] = j;
+                ((r.first, j), (j, r.past))
+            };
+            self.range[s] = Range {
+                first: old.0,
+                past: old.1,
+                marks: 0,
+            };
+            self.range[z] = Range {
+                first: new.0,
+                past: new.1,
+                marks: 0,
+            };
+            for i in new.0..new.1 {
+                self.slot[self.elems[i as usize] as usize].set = z as u32;
             }
-            for i in self.first[z]..self.past[z] {
-                self.set_of[self.elems[i as usize] as usize] = z as u32;
-            }
-            self.marks[z] = 0;
             self.sets += 1;
         }
     }
@@ -352,6 +529,56 @@ mod tests {
             language_classes(&a, true),
             Err(DesError::NotDeterministic { .. })
         ));
+    }
+
+    /// The Hopcroft loop alone, from the marking partition, agrees with the Moore rounds on
+    /// random automata (most of which the Moore rounds settle, so this tests the loop itself).
+    fn hopcroft_from_marking(a: &Automaton) -> Vec<u32> {
+        let mut class: Vec<u32> = a.marking().iter().map(|&m| u32::from(m)).collect();
+        let marked = a.num_marked();
+        let count = usize::from(marked > 0) + usize::from(marked < a.num_states());
+        if count == 1 {
+            class.iter_mut().for_each(|c| *c = 0);
+        } else if marked > a.num_states() - marked {
+            class.iter_mut().for_each(|c| *c = 1 - *c);
+        }
+        first_seen_numbering(&hopcroft(a, &class, count))
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn hopcroft_loop_agrees_with_moore_rounds(
+            a in crate::arbitrary::automaton(crate::arbitrary::Params::deterministic(3, 12))
+        ) {
+            let (moore, _, stable) = moore_rounds(&a, true);
+            proptest::prop_assert!(stable || a.num_states() > MOORE_ROUNDS);
+            proptest::prop_assert_eq!(hopcroft_from_marking(&a), first_seen_numbering(&moore));
+        }
+    }
+
+    #[test]
+    fn long_chain_needs_the_hopcroft_loop() {
+        // a^n with only the end marked: Moore's rounds separate one state per round.
+        let names: Vec<String> = (0..=80).map(|i| i.to_string()).collect();
+        let t: Vec<(&str, &str, &str)> = (0..80)
+            .map(|i| (names[i].as_str(), "a", names[i + 1].as_str()))
+            .collect();
+        let a = from_lists("L", &t, &["0"], &["80"], &[]);
+        let (_, _, stable) = moore_rounds(&a, true);
+        assert!(!stable);
+        assert_eq!(minimize(&a).unwrap().num_states(), 81);
+        // Closing it into a cycle makes every state equivalent when nothing is marked.
+        let mut t2 = t.clone();
+        t2.push(("80", "a", "0"));
+        let c = from_lists("C", &t2, &["0"], &[], &[]);
+        assert_eq!(language_classes(&c, true).unwrap(), vec![0; 81]);
+        // With one marked state on the cycle, all 81 are distinct again.
+        let c = from_lists("C", &t2, &["0"], &["40"], &[]);
+        assert_eq!(minimize(&c).unwrap().num_states(), 81);
+        let mut u = language_classes(&c, true).unwrap();
+        u.sort_unstable();
+        u.dedup();
+        assert_eq!(u.len(), 81);
     }
 
     #[test]

@@ -791,4 +791,97 @@ mod tests {
         let plant2 = sync(&[&machine(1), &machine(2)]);
         assert_eq!(supcon(&plant2, &buffer).expect("valid").num_states(), 6);
     }
+
+    /// The `n`-machine transfer line: machines in a row, a one-slot buffer between neighbours
+    /// (`f_i` fills buffer `i`, `s_{i+1}` empties it). Returns the plant and the specification.
+    fn transfer_line(n: u32) -> (Automaton, Automaton) {
+        let machines: Vec<Automaton> = (1..=n).map(machine).collect();
+        let buffers: Vec<Automaton> = (1..n)
+            .map(|i| {
+                let (f, s) = (format!("f{i}"), format!("s{}", i + 1));
+                from_lists(
+                    &format!("B{i}"),
+                    &[("E", &f, "F"), ("F", &s, "E")],
+                    &["E"],
+                    &["E"],
+                    &[],
+                )
+            })
+            .collect();
+        (
+            sync(&machines.iter().collect::<Vec<_>>()),
+            sync(&buffers.iter().collect::<Vec<_>>()),
+        )
+    }
+
+    #[test]
+    fn transfer_line_supervisors_have_the_counted_size() {
+        // The supervisor keeps exactly the states where no machine works in front of a full
+        // buffer: 3 legal (machine, buffer) pairs per buffer, 2 states of the last machine. Its
+        // transitions: s_1 needs (I, E) at buffer 1; f_i (i < n) needs (W, E) at buffer i; f_n
+        // needs the last machine working; s_i (1 < i < n) needs (I, F) at buffer i - 1 and
+        // (I, E) at buffer i; s_n needs (I, F) at buffer n - 1 and the last machine idle.
+        for n in 2..=7u32 {
+            let (plant, spec) = transfer_line(n);
+            let p = |k: u32| 3usize.pow(k);
+            let states = 2 * p(n - 1);
+            let transitions = 2 * p(n - 2)
+                + (n as usize - 1) * 2 * p(n - 2)
+                + p(n - 1)
+                + if n > 2 {
+                    (n as usize - 2) * 2 * p(n - 3)
+                } else {
+                    0
+                }
+                + p(n - 2);
+            let s = supcon(&plant, &spec).expect("valid");
+            assert_eq!((s.num_states(), s.num_transitions()), (states, transitions));
+            assert!(is_controllable(&plant, &s).expect("valid").holds());
+            assert!(is_nonblocking(&s).holds());
+            let w = is_controllable(&plant, &spec).expect("valid");
+            assert_eq!(
+                w.witness().map(|w| w.string.len()),
+                Some(3),
+                "s1 f1 s1, then f1"
+            );
+        }
+    }
+
+    /// A readable listing of an automaton with named states, sorted, for snapshots.
+    fn listing(a: &Automaton) -> String {
+        let label = |q| a.state_label(q);
+        let mut lines: Vec<String> = a
+            .transitions()
+            .map(|(q, e, t)| format!("{} --{}--> {}", label(q), a.alphabet().name(e), label(t)))
+            .collect();
+        lines.sort();
+        let initial: Vec<String> = a.initial().iter().map(|&q| label(q)).collect();
+        let marked: Vec<String> = a.marked_states().map(label).collect();
+        format!(
+            "states: {}, transitions: {}\ninitial: {}\nmarked: {}\n{}\n",
+            a.num_states(),
+            a.num_transitions(),
+            initial.join(", "),
+            marked.join(", "),
+            lines.join("\n")
+        )
+    }
+
+    #[test]
+    fn small_factory_snapshot() {
+        let (plant, buffer) = factory();
+        let named = ComposeOptions {
+            name_states: true,
+            max_states: None,
+        };
+        let s = supcon_with(&plant, &buffer, &named).expect("valid");
+        let witness = is_controllable(&plant, &buffer).expect("valid");
+        insta::assert_snapshot!(format!(
+            "{}\nbuffer controllable: {}\n{}\n{}",
+            listing(&s),
+            witness.word(),
+            witness.witness().expect("violated"),
+            serde_json::to_string(&witness).expect("serializable")
+        ));
+    }
 }

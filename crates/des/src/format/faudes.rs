@@ -48,15 +48,17 @@ use std::fmt::Write as _;
 use crate::alphabet::{Alphabet, Event};
 use crate::automaton::{Automaton, AutomatonBuilder};
 use crate::error::{DesError, Result};
-use crate::id::StateId;
+use crate::id::{EventId, StateId};
 
 /// Parses a libFAUDES `.gen` text into an automaton (see the module docs for what is accepted).
 pub fn parse(text: &str) -> Result<Automaton> {
-    let tokens = tokenize(text)?;
     Parser {
-        tokens,
-        pos: 0,
-        last_line: text.lines().count().max(1),
+        lexer: Lexer {
+            text,
+            i: 0,
+            line: 1,
+        },
+        peeked: None,
     }
     .generator()
 }
@@ -164,26 +166,26 @@ fn state_tokens(a: &Automaton) -> Vec<String> {
         .collect()
 }
 
-/// One lexical token of a `.gen` file.
+/// One lexical token of a `.gen` file, borrowing from the text.
 #[derive(Clone, Debug, PartialEq, Eq)]
-enum Tok {
+enum Tok<'a> {
     /// `<Name attr="v" ...>`, or `<Name .../>` when `empty`.
     Begin {
-        name: String,
-        attrs: Vec<(String, String)>,
+        name: &'a str,
+        attrs: Vec<(&'a str, &'a str)>,
         empty: bool,
     },
     /// `</Name>`.
-    End(String),
+    End(&'a str),
     /// A symbol, bare or quoted.
-    Name(String),
+    Name(&'a str),
     /// A bare unsigned integer (a state index).
     Int(u64),
     /// A flag token `+...+`.
-    Flags(String),
+    Flags(&'a str),
 }
 
-impl Tok {
+impl Tok<'_> {
     fn describe(&self) -> String {
         match self {
             Tok::Begin { name, .. } => format!("<{name}>"),
@@ -202,70 +204,86 @@ fn format_err(line: usize, message: impl Into<String>) -> DesError {
     }
 }
 
-/// Splits the text into tokens with their 1-based line numbers.
-fn tokenize(text: &str) -> Result<Vec<(Tok, usize)>> {
-    let bytes = text.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0;
-    let mut line = 1;
-    while i < bytes.len() {
-        let c = bytes[i];
-        if c == b'\n' {
-            line += 1;
-            i += 1;
-        } else if c.is_ascii_whitespace() {
-            i += 1;
-        } else if c == b'%' {
-            while i < bytes.len() && bytes[i] != b'\n' {
-                i += 1;
-            }
-        } else if c == b'"' {
-            let start = i + 1;
-            let Some(len) = text[start..].find('"') else {
-                return Err(format_err(line, "unterminated quoted name"));
-            };
-            let s = &text[start..start + len];
-            if s.contains('\n') {
-                return Err(format_err(
-                    line,
-                    "quoted name runs past the end of the line",
-                ));
-            }
-            out.push((Tok::Name(s.to_string()), line));
-            i = start + len + 1;
-        } else if c == b'<' {
-            let (tok, next) = tag(text, i, line)?;
-            out.push((tok, line));
-            i = next;
-        } else if c == b'>' {
-            return Err(format_err(line, "unexpected '>'"));
+/// Splits the text into tokens on demand (files of millions of transitions are read without
+/// materializing their tokens), with 1-based line numbers.
+struct Lexer<'a> {
+    text: &'a str,
+    i: usize,
+    line: usize,
+}
+
+impl<'a> Lexer<'a> {
+    /// The last line of the file, for errors at its end.
+    fn eof_line(&self) -> usize {
+        if self.text.ends_with('\n') && self.line > 1 {
+            self.line - 1
         } else {
-            let start = i;
-            while i < bytes.len()
-                && !bytes[i].is_ascii_whitespace()
-                && !matches!(bytes[i], b'<' | b'>' | b'"')
-            {
-                i += 1;
-            }
-            let word = &text[start..i];
-            let tok = if word.bytes().all(|b| b.is_ascii_digit()) {
-                Tok::Int(
-                    word.parse()
-                        .map_err(|_| format_err(line, format!("number '{word}' is too large")))?,
-                )
-            } else if word.len() >= 2 && word.starts_with('+') && word.ends_with('+') {
-                Tok::Flags(word[1..word.len() - 1].to_string())
-            } else {
-                Tok::Name(word.to_string())
-            };
-            out.push((tok, line));
+            self.line
         }
     }
-    Ok(out)
+
+    fn lex(&mut self) -> Result<Option<(Tok<'a>, usize)>> {
+        let text = self.text;
+        let bytes = text.as_bytes();
+        while self.i < bytes.len() {
+            let c = bytes[self.i];
+            let line = self.line;
+            if c == b'\n' {
+                self.line += 1;
+                self.i += 1;
+            } else if c.is_ascii_whitespace() {
+                self.i += 1;
+            } else if c == b'%' {
+                while self.i < bytes.len() && bytes[self.i] != b'\n' {
+                    self.i += 1;
+                }
+            } else if c == b'"' {
+                let start = self.i + 1;
+                let Some(len) = text[start..].find(['"', '\n']) else {
+                    return Err(format_err(line, "unterminated quoted name"));
+                };
+                if bytes[start + len] == b'\n' {
+                    return Err(format_err(
+                        line,
+                        "quoted name runs past the end of the line",
+                    ));
+                }
+                self.i = start + len + 1;
+                return Ok(Some((Tok::Name(&text[start..start + len]), line)));
+            } else if c == b'<' {
+                let (tok, next) = tag(text, self.i, line)?;
+                self.i = next;
+                return Ok(Some((tok, line)));
+            } else if c == b'>' {
+                return Err(format_err(line, "unexpected '>'"));
+            } else {
+                let start = self.i;
+                while self.i < bytes.len()
+                    && !bytes[self.i].is_ascii_whitespace()
+                    && !matches!(bytes[self.i], b'<' | b'>' | b'"')
+                {
+                    self.i += 1;
+                }
+                let word = &text[start..self.i];
+                let tok =
+                    if word.bytes().all(|b| b.is_ascii_digit()) {
+                        Tok::Int(word.parse().map_err(|_| {
+                            format_err(line, format!("number '{word}' is too large"))
+                        })?)
+                    } else if word.len() >= 2 && word.starts_with('+') && word.ends_with('+') {
+                        Tok::Flags(&word[1..word.len() - 1])
+                    } else {
+                        Tok::Name(word)
+                    };
+                return Ok(Some((tok, line)));
+            }
+        }
+        Ok(None)
+    }
 }
 
 /// Reads one `<...>` tag starting at byte `start`; returns the token and the byte after it.
-fn tag(text: &str, start: usize, line: usize) -> Result<(Tok, usize)> {
+fn tag(text: &str, start: usize, line: usize) -> Result<(Tok<'_>, usize)> {
     let bytes = text.as_bytes();
     let mut i = start + 1;
     let closing = bytes.get(i) == Some(&b'/');
@@ -276,7 +294,7 @@ fn tag(text: &str, start: usize, line: usize) -> Result<(Tok, usize)> {
     while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
         i += 1;
     }
-    let name = text[name_start..i].to_string();
+    let name = &text[name_start..i];
     if name.is_empty() {
         return Err(format_err(line, "a '<' not followed by an element name"));
     }
@@ -322,7 +340,7 @@ fn tag(text: &str, start: usize, line: usize) -> Result<(Tok, usize)> {
                 {
                     i += 1;
                 }
-                let key = text[key_start..i].to_string();
+                let key = &text[key_start..i];
                 if bytes.get(i) != Some(&b'=') || bytes.get(i + 1) != Some(&b'"') {
                     return Err(format_err(
                         line,
@@ -336,7 +354,7 @@ fn tag(text: &str, start: usize, line: usize) -> Result<(Tok, usize)> {
                         format!("unterminated value of attribute '{key}'"),
                     ));
                 };
-                attrs.push((key, text[vstart..vstart + len].to_string()));
+                attrs.push((key, &text[vstart..vstart + len]));
                 i = vstart + len + 1;
             }
             Some(&c) => {
@@ -351,9 +369,9 @@ fn tag(text: &str, start: usize, line: usize) -> Result<(Tok, usize)> {
 
 /// A reference to a state in `<TransRel>`, `<InitStates>` or `<MarkedStates>`.
 #[derive(Clone, Debug)]
-enum StateRef {
+enum StateRef<'a> {
     Index(u64),
-    Name(String),
+    Name(&'a str),
 }
 
 /// Where the declared states are found by name and index.
@@ -365,12 +383,15 @@ struct StateTable {
 }
 
 impl StateTable {
-    fn declare(&mut self, index: u64, name: Option<String>, line: usize) -> Result<()> {
+    fn declare(&mut self, index: u64, name: Option<&str>, line: usize) -> Result<()> {
         if index == 0 {
             return Err(format_err(
                 line,
                 "state index 0 is invalid (libFAUDES numbers states from 1)",
             ));
+        }
+        if self.names.len() >= StateId::MAX {
+            return Err(format_err(line, "too many states"));
         }
         let id = StateId::new(self.names.len());
         if self.by_index.insert(index, id).is_some() {
@@ -379,31 +400,31 @@ impl StateTable {
                 format!("state index {index} is declared twice in <States>"),
             ));
         }
-        if let Some(n) = &name
-            && self.by_name.insert(n.clone(), id).is_some()
+        if let Some(n) = name
+            && self.by_name.insert(n.to_string(), id).is_some()
         {
             return Err(format_err(
                 line,
                 format!("state '{n}' is declared twice in <States>"),
             ));
         }
-        self.names.push(name);
+        self.names.push(name.map(str::to_string));
         Ok(())
     }
 
-    fn resolve(&self, r: &StateRef, line: usize, section: &str) -> Result<StateId> {
+    fn resolve(&self, r: &StateRef<'_>, line: usize, section: &str) -> Result<StateId> {
         let found = match r {
             StateRef::Index(i) => self.by_index.get(i).copied(),
             StateRef::Name(n) => self
                 .by_name
-                .get(n)
+                .get(*n)
                 .copied()
                 .or_else(|| split_index(n).and_then(|(_, i)| self.by_index.get(&i).copied())),
         };
         found.ok_or_else(|| {
             let shown = match r {
                 StateRef::Index(i) => i.to_string(),
-                StateRef::Name(n) => n.clone(),
+                StateRef::Name(n) => n.to_string(),
             };
             format_err(
                 line,
@@ -422,33 +443,45 @@ fn split_index(word: &str) -> Option<(&str, u64)> {
     Some((name, idx.parse().ok()?))
 }
 
-struct Parser {
-    tokens: Vec<(Tok, usize)>,
-    pos: usize,
-    last_line: usize,
+/// The transitions of `<TransRel>`: resolved while reading when `<Alphabet>` and `<States>` came
+/// first (as libFAUDES writes them), else kept as references until the end.
+enum Transitions<'a> {
+    Resolved(Vec<(StateId, EventId, StateId)>),
+    Pending(Vec<(StateRef<'a>, &'a str, StateRef<'a>, usize)>),
 }
 
-impl Parser {
-    fn peek(&self) -> Option<&Tok> {
-        self.tokens.get(self.pos).map(|(t, _)| t)
+struct Parser<'a> {
+    lexer: Lexer<'a>,
+    peeked: Option<(Tok<'a>, usize)>,
+}
+
+impl<'a> Parser<'a> {
+    fn peek(&mut self) -> Result<Option<&Tok<'a>>> {
+        if self.peeked.is_none() {
+            self.peeked = self.lexer.lex()?;
+        }
+        Ok(self.peeked.as_ref().map(|(t, _)| t))
     }
 
-    fn line(&self) -> usize {
-        self.tokens
-            .get(self.pos)
-            .map(|&(_, l)| l)
-            .unwrap_or(self.last_line)
+    /// The line of the next token (or of the end of the file).
+    fn line(&mut self) -> Result<usize> {
+        self.peek()?;
+        Ok(self
+            .peeked
+            .as_ref()
+            .map_or(self.lexer.eof_line(), |&(_, l)| l))
     }
 
-    fn next(&mut self) -> Option<(Tok, usize)> {
-        let t = self.tokens.get(self.pos).cloned();
-        self.pos += 1;
-        t
+    fn next(&mut self) -> Result<Option<(Tok<'a>, usize)>> {
+        match self.peeked.take() {
+            Some(t) => Ok(Some(t)),
+            None => self.lexer.lex(),
+        }
     }
 
     fn generator(mut self) -> Result<Automaton> {
-        let line = self.line();
-        let (root, attrs, empty) = match self.next() {
+        let line = self.line()?;
+        let (root, attrs, empty) = match self.next()? {
             Some((Tok::Begin { name, attrs, empty }, _)) => (name, attrs, empty),
             Some((t, l)) => {
                 return Err(format_err(
@@ -469,21 +502,21 @@ impl Parser {
         }
         let mut name = attrs
             .iter()
-            .find(|(k, _)| k == "name")
-            .map(|(_, v)| v.clone());
-        if let Some(Tok::Name(n)) = self.peek() {
+            .find(|(k, _)| *k == "name")
+            .map(|(_, v)| v.to_string());
+        if let Some(&Tok::Name(n)) = self.peek()? {
             // The old format: the name as the first string inside the root element.
-            name = Some(n.clone());
-            self.pos += 1;
+            name = Some(n.to_string());
+            self.next()?;
         }
         let mut alphabet: Option<Alphabet> = None;
         let mut states: Option<StateTable> = None;
-        let mut trans: Option<Vec<(StateRef, String, StateRef, usize)>> = None;
-        let mut init: Option<Vec<(StateRef, usize)>> = None;
-        let mut marked: Option<Vec<(StateRef, usize)>> = None;
+        let mut trans: Option<Transitions<'a>> = None;
+        let mut init: Option<Vec<(StateRef<'a>, usize)>> = None;
+        let mut marked: Option<Vec<(StateRef<'a>, usize)>> = None;
         let end_line = loop {
-            let line = self.line();
-            match self.next() {
+            let line = self.line()?;
+            match self.next()? {
                 None => {
                     return Err(format_err(
                         line,
@@ -493,7 +526,7 @@ impl Parser {
                 Some((Tok::End(n), l)) if n == root => break l,
                 Some((Tok::Begin { name, empty, .. }, l)) => {
                     let twice = || format_err(l, format!("section <{name}> appears twice"));
-                    match name.as_str() {
+                    match name {
                         "Alphabet" => {
                             if alphabet.is_some() {
                                 return Err(twice());
@@ -510,10 +543,11 @@ impl Parser {
                             if trans.is_some() {
                                 return Err(twice());
                             }
-                            trans = Some(self.transitions(empty)?);
+                            let known = alphabet.as_ref().zip(states.as_ref());
+                            trans = Some(self.transitions(empty, known)?);
                         }
                         "InitStates" | "MarkedStates" => {
-                            let set = self.state_set(&name, empty)?;
+                            let set = self.state_set(name, empty)?;
                             let slot = if name == "InitStates" {
                                 &mut init
                             } else {
@@ -524,7 +558,7 @@ impl Parser {
                             }
                             *slot = Some(set);
                         }
-                        _ => self.skip_element(&name, empty, l)?,
+                        _ => self.skip_element(name, empty, l)?,
                     }
                 }
                 Some((t, l)) => {
@@ -539,19 +573,18 @@ impl Parser {
         let alphabet = alphabet.ok_or_else(|| missing("Alphabet"))?;
         let table = states.ok_or_else(|| missing("States"))?;
         let trans = trans.ok_or_else(|| missing("TransRel"))?;
+        let resolved = match trans {
+            Transitions::Resolved(v) => v,
+            Transitions::Pending(refs) => refs
+                .iter()
+                .map(|(q, e, t, line)| resolve_transition(&alphabet, &table, q, e, t, *line))
+                .collect::<Result<_>>()?,
+        };
         let mut b = AutomatonBuilder::new(name.unwrap_or_else(|| "Generator".into()), alphabet);
-        for n in &table.names {
+        for n in table.names.iter() {
             b.add_state(n.clone());
         }
-        for (q, e, t, line) in &trans {
-            let q = table.resolve(q, *line, "TransRel")?;
-            let t = table.resolve(t, *line, "TransRel")?;
-            let e = b.alphabet().get(e).ok_or_else(|| {
-                format_err(
-                    *line,
-                    format!("unknown event '{e}' in <TransRel> (not declared in <Alphabet>)"),
-                )
-            })?;
+        for (q, e, t) in resolved {
             b.add_transition(q, e, t);
         }
         for (r, line) in init.unwrap_or_default() {
@@ -572,14 +605,14 @@ impl Parser {
         }
         let mut stack = vec![name.to_string()];
         while let Some(open) = stack.last().cloned() {
-            match self.next() {
+            match self.next()? {
                 None => {
                     return Err(format_err(
                         line,
                         format!("element <{open}> is never closed"),
                     ));
                 }
-                Some((Tok::Begin { name, empty, .. }, _)) if !empty => stack.push(name),
+                Some((Tok::Begin { name, empty, .. }, _)) if !empty => stack.push(name.into()),
                 Some((Tok::End(n), l)) => {
                     if n != open {
                         return Err(format_err(
@@ -595,8 +628,8 @@ impl Parser {
         Ok(())
     }
 
-    /// Consumes the end tag of `section`, or reports what was found instead.
-    fn expect_end(&mut self, section: &str, found: Option<(Tok, usize)>) -> Result<()> {
+    /// Checks that `found` is the end tag of `section`, or reports what was found instead.
+    fn expect_end(&mut self, section: &str, found: Option<(Tok<'a>, usize)>) -> Result<()> {
         match found {
             Some((Tok::End(n), _)) if n == section => Ok(()),
             Some((t, l)) => Err(format_err(
@@ -604,7 +637,7 @@ impl Parser {
                 format!("unexpected {} in <{section}>", t.describe()),
             )),
             None => Err(format_err(
-                self.last_line,
+                self.lexer.eof_line(),
                 format!("unexpected end of file: missing </{section}>"),
             )),
         }
@@ -615,11 +648,11 @@ impl Parser {
         if empty {
             return Ok(alphabet);
         }
-        let mut last: Option<crate::id::EventId> = None;
+        let mut last: Option<EventId> = None;
         loop {
-            match self.next() {
+            match self.next()? {
                 Some((Tok::Name(n), l)) => {
-                    if alphabet.contains(&n) {
+                    if alphabet.contains(n) {
                         return Err(format_err(
                             l,
                             format!("event '{n}' is declared twice in <Alphabet>"),
@@ -650,7 +683,7 @@ impl Parser {
                         format!("'{i}' is not a valid event name (event names are not numbers)"),
                     ));
                 }
-                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(&name, empty, l)?,
+                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(name, empty, l)?,
                 other => {
                     self.expect_end("Alphabet", other)?;
                     return Ok(alphabet);
@@ -666,10 +699,10 @@ impl Parser {
         }
         loop {
             let position = table.names.len() as u64 + 1;
-            match self.next() {
+            match self.next()? {
                 Some((Tok::Int(i), l)) => table.declare(i, None, l)?,
-                Some((Tok::Name(n), l)) => match split_index(&n) {
-                    Some((base, i)) => table.declare(i, Some(base.to_string()), l)?,
+                Some((Tok::Name(n), l)) => match split_index(n) {
+                    Some((base, i)) => table.declare(i, Some(base), l)?,
                     None => table.declare(position, Some(n), l)?,
                 },
                 Some((Tok::Flags(_), _)) => {}
@@ -679,7 +712,7 @@ impl Parser {
                         table.declare(i, None, l)?;
                     }
                 }
-                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(&name, empty, l)?,
+                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(name, empty, l)?,
                 other => {
                     self.expect_end("States", other)?;
                     return Ok(table);
@@ -690,7 +723,7 @@ impl Parser {
 
     /// Reads `first last </Consecutive>` after `<Consecutive>`.
     fn consecutive(&mut self, line: usize) -> Result<(u64, u64)> {
-        let range = match (self.next(), self.next(), self.next()) {
+        let range = match (self.next()?, self.next()?, self.next()?) {
             (Some((Tok::Int(a), _)), Some((Tok::Int(b), _)), Some((Tok::End(e), _)))
                 if e == "Consecutive" && a <= b =>
             {
@@ -703,19 +736,19 @@ impl Parser {
                 ));
             }
         };
-        if range.1 - range.0 >= u64::from(u32::MAX) {
+        if range.1 - range.0 >= StateId::MAX as u64 {
             return Err(format_err(line, "<Consecutive> range is too large"));
         }
         Ok(range)
     }
 
-    fn state_set(&mut self, section: &str, empty: bool) -> Result<Vec<(StateRef, usize)>> {
+    fn state_set(&mut self, section: &str, empty: bool) -> Result<Vec<(StateRef<'a>, usize)>> {
         let mut out = Vec::new();
         if empty {
             return Ok(out);
         }
         loop {
-            match self.next() {
+            match self.next()? {
                 Some((Tok::Int(i), l)) => out.push((StateRef::Index(i), l)),
                 Some((Tok::Name(n), l)) => out.push((StateRef::Name(n), l)),
                 Some((Tok::Flags(_), _)) => {}
@@ -723,7 +756,7 @@ impl Parser {
                     let (first, last) = self.consecutive(l)?;
                     out.extend((first..=last).map(|i| (StateRef::Index(i), l)));
                 }
-                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(&name, empty, l)?,
+                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(name, empty, l)?,
                 other => {
                     self.expect_end(section, other)?;
                     return Ok(out);
@@ -732,8 +765,8 @@ impl Parser {
         }
     }
 
-    fn state_ref(&mut self, what: &str, line: usize) -> Result<StateRef> {
-        match self.next() {
+    fn state_ref(&mut self, what: &str, line: usize) -> Result<StateRef<'a>> {
+        match self.next()? {
             Some((Tok::Int(i), _)) => Ok(StateRef::Index(i)),
             Some((Tok::Name(n), _)) => Ok(StateRef::Name(n)),
             Some((t, l)) => Err(format_err(
@@ -747,33 +780,43 @@ impl Parser {
         }
     }
 
-    fn transitions(&mut self, empty: bool) -> Result<Vec<(StateRef, String, StateRef, usize)>> {
-        let mut out = Vec::new();
+    fn transitions(
+        &mut self,
+        empty: bool,
+        known: Option<(&Alphabet, &StateTable)>,
+    ) -> Result<Transitions<'a>> {
+        let mut resolved = Vec::new();
+        let mut pending = Vec::new();
+        let finish = |resolved, pending| match known {
+            Some(_) => Transitions::Resolved(resolved),
+            None => Transitions::Pending(pending),
+        };
         if empty {
-            return Ok(out);
+            return Ok(finish(resolved, pending));
         }
+        let mut any = false;
         loop {
-            let line = self.line();
-            let source = match self.peek() {
+            let line = self.line()?;
+            let source = match self.peek()? {
                 Some(Tok::Int(_) | Tok::Name(_)) => self.state_ref("source", line)?,
                 Some(Tok::Flags(_)) => {
-                    self.pos += 1;
+                    self.next()?;
                     continue;
                 }
-                Some(Tok::Begin { name, empty, .. }) if !out.is_empty() => {
+                Some(Tok::Begin { .. }) if any => {
                     // Transition attributes follow their transition.
-                    let (name, empty) = (name.clone(), *empty);
-                    self.pos += 1;
-                    self.skip_element(&name, empty, line)?;
+                    if let Some((Tok::Begin { name, empty, .. }, l)) = self.next()? {
+                        self.skip_element(name, empty, l)?;
+                    }
                     continue;
                 }
                 _ => {
-                    let t = self.next();
+                    let t = self.next()?;
                     self.expect_end("TransRel", t)?;
-                    return Ok(out);
+                    return Ok(finish(resolved, pending));
                 }
             };
-            let event = match self.next() {
+            let event = match self.next()? {
                 Some((Tok::Name(n), _)) => n,
                 Some((Tok::Int(i), l)) => {
                     return Err(format_err(
@@ -793,9 +836,35 @@ impl Parser {
                 None => return Err(format_err(line, "unexpected end of file in <TransRel>")),
             };
             let target = self.state_ref("target", line)?;
-            out.push((source, event, target, line));
+            any = true;
+            match known {
+                Some((alphabet, table)) => resolved.push(resolve_transition(
+                    alphabet, table, &source, event, &target, line,
+                )?),
+                None => pending.push((source, event, target, line)),
+            }
         }
     }
+}
+
+/// Looks up the states and the event of one transition.
+fn resolve_transition(
+    alphabet: &Alphabet,
+    table: &StateTable,
+    source: &StateRef<'_>,
+    event: &str,
+    target: &StateRef<'_>,
+    line: usize,
+) -> Result<(StateId, EventId, StateId)> {
+    let q = table.resolve(source, line, "TransRel")?;
+    let t = table.resolve(target, line, "TransRel")?;
+    let e = alphabet.get(event).ok_or_else(|| {
+        format_err(
+            line,
+            format!("unknown event '{event}' in <TransRel> (not declared in <Alphabet>)"),
+        )
+    })?;
+    Ok((q, e, t))
 }
 
 /// Textbook automata whose renderings in every format are pinned by snapshots.
@@ -1083,6 +1152,23 @@ idle
         assert_eq!(a.name(), "s");
         assert_eq!(a.num_transitions(), 1);
         assert!(a.initial().is_empty(), "a file without InitStates is valid");
+    }
+
+    #[test]
+    fn sections_in_any_order() {
+        let a = parse(
+            "<Generator>\n<TransRel> x a y y b x </TransRel>\n<MarkedStates> y </MarkedStates>\n\
+             <States> x y </States>\n<Alphabet> a b +C+ </Alphabet>\n<InitStates> x </InitStates>\n\
+             </Generator>",
+        )
+        .unwrap();
+        assert_eq!(a.num_transitions(), 2);
+        assert_eq!(a.run_names(&["a", "b", "a"]), Some(StateId::new(1)));
+        let (l, m) = err_of(
+            "<Generator>\n<TransRel>\nx a y\ny c x\n</TransRel>\n<States> x y </States>\n\
+             <Alphabet> a </Alphabet>\n</Generator>",
+        );
+        assert_eq!((l, m.contains("unknown event 'c'")), (Some(4), true), "{m}");
     }
 
     #[test]

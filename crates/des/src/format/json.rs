@@ -36,7 +36,10 @@
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
+use std::borrow::Cow;
+
 use serde::Deserialize;
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
 
 use crate::alphabet::{Alphabet, Event};
 use crate::automaton::{Automaton, AutomatonBuilder};
@@ -45,17 +48,17 @@ use crate::id::StateId;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct File {
+struct File<'a> {
     #[serde(default)]
     name: Option<String>,
     events: Vec<EventSpec>,
     states: States,
-    #[serde(default)]
-    initial: Vec<Ref>,
-    #[serde(default)]
-    marked: Vec<Ref>,
-    #[serde(default)]
-    transitions: Vec<(Ref, String, Ref)>,
+    #[serde(default, borrow)]
+    initial: Vec<Ref<'a>>,
+    #[serde(default, borrow)]
+    marked: Vec<Ref<'a>>,
+    #[serde(default, borrow)]
+    transitions: Vec<(Ref<'a>, Text<'a>, Ref<'a>)>,
 }
 
 #[derive(Deserialize)]
@@ -79,11 +82,39 @@ fn yes() -> bool {
     true
 }
 
-#[derive(Deserialize)]
-#[serde(untagged)]
+/// `states`: a count of anonymous states or a list. Deserialized by hand, without serde's
+/// untagged buffering, because it can hold millions of entries.
 enum States {
     Count(usize),
     List(Vec<StateSpec>),
+}
+
+impl<'de> Deserialize<'de> for States {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = States;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a list of states or a number of anonymous states")
+            }
+            fn visit_u64<E: de::Error>(self, n: u64) -> std::result::Result<States, E> {
+                usize::try_from(n)
+                    .map(States::Count)
+                    .map_err(|_| E::custom("too many states"))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<States, A::Error> {
+                let mut list = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(1 << 16));
+                while let Some(s) = seq.next_element()? {
+                    list.push(s);
+                }
+                Ok(States::List(list))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Deserialize)]
@@ -97,11 +128,52 @@ struct StateSpec {
     marked: bool,
 }
 
-#[derive(Deserialize, Clone)]
-#[serde(untagged)]
-enum Ref {
+/// A string borrowed from the input when it has no escapes.
+struct Text<'a>(Cow<'a, str>);
+
+impl<'de: 'a, 'a> Deserialize<'de> for Text<'a> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        match Ref::deserialize(d)? {
+            Ref::Name(s) => Ok(Text(s)),
+            Ref::Index(_) => Err(de::Error::custom(
+                "an event is given by its name (a string)",
+            )),
+        }
+    }
+}
+
+/// A state reference: a name or a 0-based position.
+#[derive(Clone)]
+enum Ref<'a> {
     Index(usize),
-    Name(String),
+    Name(Cow<'a, str>),
+}
+
+impl<'de: 'a, 'a> Deserialize<'de> for Ref<'a> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V<'a>(std::marker::PhantomData<&'a ()>);
+        impl<'de: 'a, 'a> Visitor<'de> for V<'a> {
+            type Value = Ref<'a>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a name (string) or a 0-based state position (number)")
+            }
+            fn visit_u64<E: de::Error>(self, n: u64) -> std::result::Result<Ref<'a>, E> {
+                usize::try_from(n)
+                    .map(Ref::Index)
+                    .map_err(|_| E::custom("state position too large"))
+            }
+            fn visit_borrowed_str<E: de::Error>(
+                self,
+                s: &'de str,
+            ) -> std::result::Result<Ref<'a>, E> {
+                Ok(Ref::Name(Cow::Borrowed(s)))
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> std::result::Result<Ref<'a>, E> {
+                Ok(Ref::Name(Cow::Owned(s.to_string())))
+            }
+        }
+        d.deserialize_any(V(std::marker::PhantomData))
+    }
 }
 
 /// Parses the project's JSON format into an automaton (see the module docs).
@@ -178,7 +250,7 @@ pub fn parse(text: &str) -> Result<Automaton> {
                 k,
                 format!("unknown state {i} in '{key}' (there are {n} states, numbered from 0)"),
             )),
-            Ref::Name(s) => match by_name.get(s) {
+            Ref::Name(s) => match by_name.get(s.as_ref()) {
                 Some(Some(q)) => Ok(*q),
                 Some(None) => Err(err(
                     key,
@@ -203,6 +275,7 @@ pub fn parse(text: &str) -> Result<Automaton> {
     for (k, (src, event, dst)) in file.transitions.iter().enumerate() {
         let q = resolve(src, "transitions", k)?;
         let t = resolve(dst, "transitions", k)?;
+        let event = &event.0;
         let e = b.alphabet().get(event).ok_or_else(|| {
             err(
                 "transitions",
@@ -412,6 +485,25 @@ mod tests {
             &["alpha"],
         );
         assert_eq!(a, expected);
+    }
+
+    #[test]
+    fn escaped_names_in_references() {
+        let a = parse(
+            r#"{"events": ["ab"], "states": [{"name": "x\"y", "initial": true}],
+                "transitions": [["x\u0022y", "a\u0062", 0]]}"#,
+        )
+        .unwrap();
+        assert_eq!(a.num_transitions(), 1);
+        assert_eq!(a.state_name(StateId::new(0)), Some("x\"y"));
+        let (l, m) = err_of(r#"{"events": ["a"], "states": 1, "transitions": [[0, 5, 0]]}"#);
+        assert_eq!(
+            (l, m.contains("event is given by its name")),
+            (Some(1), true),
+            "{m}"
+        );
+        let (_, m) = err_of(r#"{"events": ["a"], "states": 1, "transitions": [[-1, "a", 0]]}"#);
+        assert!(m.contains("0-based state position"), "{m}");
     }
 
     #[test]

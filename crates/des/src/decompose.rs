@@ -1245,31 +1245,36 @@ fn observer_labels(acc: &Automaton, mask: &[bool], o: &Automaton) -> Vec<String>
             }
         }
     };
+    // Breadth first along a spanning tree of `o`: a state's set is the closed successor set of
+    // its parent's (the observer's own construction, replayed once per state).
     let tree = Tree::new(o);
+    let mut sets: Vec<Vec<bool>> = vec![Vec::new(); o.num_states()];
     let mut labels = vec![String::new(); o.num_states()];
     for &x in &tree.order {
         let mut set = vec![false; acc.num_states()];
-        for &q in acc.initial() {
-            set[q.index()] = true;
-        }
-        closure(&mut set);
-        for e in tree.path(x) {
-            let ea = to_acc[e.index()];
-            let mut next = vec![false; acc.num_states()];
-            for q in acc.states().filter(|q| set[q.index()]) {
-                for y in acc.edges_on(q, ea) {
-                    next[y.target.index()] = true;
+        match tree.parent[x.index()] {
+            None => {
+                for &q in acc.initial() {
+                    set[q.index()] = true;
                 }
             }
-            closure(&mut next);
-            set = next;
+            Some((p, e)) => {
+                let ea = to_acc[e.index()];
+                for q in acc.states().filter(|q| sets[p.index()][q.index()]) {
+                    for y in acc.edges_on(q, ea) {
+                        set[y.target.index()] = true;
+                    }
+                }
+            }
         }
+        closure(&mut set);
         let members: Vec<String> = acc
             .states()
             .filter(|q| set[q.index()])
             .map(|q| acc.state_label(q))
             .collect();
         labels[x.index()] = set_label(&members);
+        sets[x.index()] = set;
     }
     labels
 }

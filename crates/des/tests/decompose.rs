@@ -156,6 +156,10 @@ fn interleaving_through_a_shared_event_fails_dc3_and_quotient_dc4() {
     assert_eq!(w4.successors, ["{q2}".to_string(), "{q3}".to_string()]);
     assert_eq!(w4.separating, strings(&["y"]));
     assert_eq!(w4.defined_from, 1);
+    // Observer states are named by the states of A they stand for.
+    let o2 = &r.observer.locals[1];
+    let labels: Vec<String> = o2.states().map(|q| o2.state_label(q)).collect();
+    assert_eq!(labels, ["{q0,q1}", "{q2,q3}", "{q4}"]);
     let p2 = &r.quotient.locals[1];
     assert_eq!(p2.name(), "P2(A)");
     assert!(!p2.is_deterministic());

@@ -6,15 +6,25 @@
 //! - [`partition`]: the polar partition `(R_m, n_r, n_theta)` of section III (MATH.md 1.1),
 //!   regions `R_ij` as [`partition::Region`], neighbours, centroids, point lookup;
 //! - [`geometry`]: the exact minimum distance between regions of two followers, collision and
-//!   alarm pairs, the front / not-in-front classification of alarms.
+//!   alarm pairs, the front / not-in-front classification of alarms;
+//! - [`scenario`]: TOML scenarios with validation, the built-in paper scenario;
+//! - [`models`]: event names and the automata `A_k`, `G_k`, `K_Fk`, `K_C`;
+//! - [`corrected`]: the corrected collision avoidance `K_C'` and its plans;
+//! - [`closedloop`]: the refined closed loop with the geometry monitor, a `checker::Model`;
+//! - [`obligations`]: the proof obligations of DESIGN.md section 5 as a report.
 //!
 //! This crate does no IO: scenarios are parsed from strings.
 
 #![deny(missing_docs)]
 
+pub mod closedloop;
+pub mod corrected;
 pub mod error;
 pub mod geometry;
+pub mod models;
+pub mod obligations;
 pub mod partition;
+pub mod scenario;
 
 pub use error::FormationError;
 pub use geometry::Geometry;

@@ -1,16 +1,17 @@
-//! `verify`: the proof obligations of DESIGN.md section 5 as a table of verdicts.
-fn main() {
-    println!("verify will prove, for the paper's two-follower model and a corrected design:");
-    for o in [
-        "1. K_Fk controllable w.r.t. L(A_k) and L(G_k)",
-        "2. K_C controllable w.r.t. L(A_1 || A_2)",
-        "3. A_C satisfies DC1-DC4 and A_C ≅ P_1(A_C) || P_2(A_C)",
-        "4. A_F1, A_F2, A_C nonconflicting with the plants",
-        "5. decentralized closed loop bisimilar to the centralized one",
-        "6. no collision, no deadlock, nonblocking, convergence from every initial pair",
-        "7. region controllers satisfy their vertex conditions",
-    ] {
-        println!("  {o}");
-    }
-    println!("(the models are not built yet: nothing is proved by this build)");
+//! `verify`: the proof obligations of DESIGN.md section 5 as a table of verdicts, for the
+//! paper's design and the corrected one (see `docs/verify.md`).
+//!
+//! ```text
+//! verify [MODEL.toml ...] [--threads N] [--max-states N] [--json] [--only NAME] [--write-proofs DIR]
+//! ```
+//! Without a file it verifies the built-in paper scenario (`models/paper.toml`). Exit codes: 0
+//! every verdict matches the model's expectations, 1 one does not, 2 bad input.
+
+#[path = "../verify/mod.rs"]
+mod verify;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    verify::main()
 }

@@ -1,0 +1,205 @@
+//! The `verify` binary's code: arguments, loading, the run with its progress line, and the
+//! outputs (table, JSON, proof files).
+
+mod render;
+
+use std::io::{IsTerminal as _, Write as _};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context as _, Result, anyhow};
+use clap::Parser;
+use formation::obligations::{self, Options, Witness};
+use formation::scenario::Scenario;
+
+/// Verifies the proof obligations of a formation scenario.
+#[derive(Parser, Debug)]
+#[command(name = "verify", version, about)]
+struct Args {
+    /// Scenario files (TOML); the built-in paper scenario when none is given.
+    models: Vec<PathBuf>,
+    /// Worker threads of the closed-loop explorations (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// State budget of each exploration; beyond it the verdict is unknown.
+    #[arg(long)]
+    max_states: Option<u64>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Only these obligations (repeatable or comma-separated), e.g. `collision-free`.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
+    /// Write each model's JSON report, times redacted, to DIR/<file stem>.json.
+    #[arg(long, value_name = "DIR")]
+    write_proofs: Option<PathBuf>,
+}
+
+/// Bad input: exit code 2.
+#[derive(Debug)]
+struct BadInput(String);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+/// Runs `verify` and returns its exit code.
+pub fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match run(&args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            let message = format!("{e:#}").replace(['\n', '\r'], " ");
+            let _ = writeln!(std::io::stderr(), "verify: {message}");
+            let bad = e.chain().any(|c| c.downcast_ref::<BadInput>().is_some());
+            ExitCode::from(if bad { 2 } else { 1 })
+        }
+    }
+}
+
+fn load(path: &Path) -> Result<Scenario> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    Scenario::parse(&text).map_err(|e| BadInput(format!("{}: {e}", path.display())).into())
+}
+
+fn validate_only(only: &[String]) -> Result<()> {
+    for o in only {
+        if !obligations::NAMES.contains(&o.as_str()) {
+            return Err(BadInput(format!(
+                "--only {o}: unknown obligation (known: {})",
+                obligations::NAMES.join(", ")
+            ))
+            .into());
+        }
+    }
+    Ok(())
+}
+
+fn vertex_check(s: &Scenario) -> (des::Verdict<Witness>, u64) {
+    let Ok(p) = s.partition() else {
+        return (des::Verdict::Unknown("invalid partition".into()), 0);
+    };
+    // The simulator's default gains (margin 0.9 of u_max, MATH.md 1.6).
+    let gains = sim::Gains::with_margin(&p, s.safety.u_max, 0.9);
+    let r = sim::check_all(&p, s.safety.u_max, &gains);
+    let verdict = r.verdict.map(|v| Witness {
+        summary: v.to_string(),
+        initial: None,
+        steps: Vec::new(),
+        loop_start: None,
+        last_state: None,
+    });
+    (verdict, r.conditions as u64)
+}
+
+fn run(args: &Args) -> Result<bool> {
+    validate_only(&args.only)?;
+    let models: Vec<(String, Scenario)> = if args.models.is_empty() {
+        vec![("paper".to_string(), Scenario::paper())]
+    } else {
+        args.models
+            .iter()
+            .map(|p| {
+                let stem = p
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .ok_or_else(|| {
+                        anyhow!(BadInput(format!("{}: not a file name", p.display())))
+                    })?;
+                Ok((stem, load(p)?))
+            })
+            .collect::<Result<_>>()?
+    };
+    if let Some(dir) = &args.write_proofs {
+        if !dir.is_dir() {
+            return Err(
+                BadInput(format!("--write-proofs {}: not a directory", dir.display())).into(),
+            );
+        }
+    }
+    let bar = progress_bar(args.json);
+    let tick = |what: &str, states: u64| {
+        if let Some(b) = &bar {
+            b.set_message(format!("{what}: {states} states"));
+            b.tick();
+        }
+    };
+    let mut all_met = true;
+    let mut reports = Vec::new();
+    for (stem, scenario) in &models {
+        let options = Options {
+            threads: args.threads,
+            max_states: args.max_states,
+            only: args.only.clone(),
+            progress: Some(&tick),
+            vertex_conditions: Some(&vertex_check),
+        };
+        let report = obligations::run(scenario, &options)
+            .with_context(|| format!("verifying {}", scenario.name))?;
+        all_met &= report.meets_expectations();
+        reports.push((stem.clone(), report));
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    if let Some(dir) = &args.write_proofs {
+        for (stem, report) in &reports {
+            let path = dir.join(format!("{stem}.json"));
+            let text = render::proof_text(report);
+            // Write to a temporary file first: no partial output on failure.
+            let tmp = dir.join(format!(".{stem}.json.tmp"));
+            std::fs::write(&tmp, &text).with_context(|| format!("writing {}", tmp.display()))?;
+            std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        let value = if reports.len() == 1 {
+            render::json(&reports[0].1, false)
+        } else {
+            serde_json::json!({
+                "result": all_met,
+                "models": reports.iter().map(|(_, r)| render::json(r, false)).collect::<Vec<_>>(),
+            })
+        };
+        writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
+    } else {
+        for (_, report) in &reports {
+            write!(out, "{}", render::table(report))?;
+        }
+        writeln!(
+            out,
+            "{}",
+            if all_met {
+                "every verdict matches the model's expectations"
+            } else {
+                "SOME VERDICTS DO NOT MATCH THE MODEL'S EXPECTATIONS"
+            }
+        )?;
+    }
+    Ok(all_met)
+}
+
+fn progress_bar(json: bool) -> Option<indicatif::ProgressBar> {
+    if json || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new_spinner();
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    Some(b)
+}

@@ -1,0 +1,200 @@
+//! The outputs of `verify`: the table with its counterexamples, the JSON report (issue 2's
+//! conventions) and the proof files (JSON with times redacted).
+
+use std::fmt::Write as _;
+
+use des::Verdict;
+use formation::obligations::{Report, Row, Witness};
+use serde_json::{Value, json};
+
+fn verdict_json(v: &Verdict<Witness>) -> Value {
+    match v {
+        Verdict::Holds => json!({"verdict": "holds", "witness": null, "reason": null}),
+        Verdict::Violated(w) => json!({
+            "verdict": "violated",
+            "witness": serde_json::to_value(w).unwrap_or(Value::Null),
+            "reason": w.summary,
+        }),
+        Verdict::Unknown(r) => json!({"verdict": "unknown", "witness": null, "reason": r}),
+    }
+}
+
+fn row_json(r: &Row, redact: bool) -> Value {
+    json!({
+        "number": r.number,
+        "obligation": r.obligation,
+        "design": r.design,
+        "formation": r.formation,
+        "verdict": verdict_json(&r.verdict),
+        "expected": r.expected.map(|e| e.word()),
+        "meets_expectation": r.meets_expectation(),
+        "states": r.states,
+        "transitions": r.transitions,
+        "seconds": if redact { json!("[redacted]") } else { json!(r.seconds) },
+        "note": r.note,
+    })
+}
+
+/// The JSON report; `redact` replaces every time by `"[redacted]"`.
+pub fn json(report: &Report, redact: bool) -> Value {
+    json!({
+        "scenario": report.scenario,
+        "parameters": report.parameters,
+        "result": report.meets_expectations(),
+        "warnings": report.warnings,
+        "rows": report.rows.iter().map(|r| row_json(r, redact)).collect::<Vec<_>>(),
+    })
+}
+
+/// The committed proof file of a report: pretty JSON, times redacted, newline-terminated.
+pub fn proof_text(report: &Report) -> String {
+    let mut s = serde_json::to_string_pretty(&json(report, true)).unwrap_or_default();
+    s.push('\n');
+    s
+}
+
+/// The table and, below it, every counterexample and every reason for an unknown verdict.
+pub fn table(report: &Report) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "scenario {}: {}", report.scenario, report.parameters);
+    for w in &report.warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    let header = [
+        "#",
+        "obligation",
+        "design",
+        "formation",
+        "verdict",
+        "expected",
+        "states",
+        "transitions",
+        "seconds",
+    ];
+    let mut cells: Vec<Vec<String>> = Vec::new();
+    let mut notes = Vec::new();
+    for r in &report.rows {
+        let mut verdict = r.verdict.word().to_string();
+        if !matches!(r.verdict, Verdict::Holds) {
+            notes.push(r);
+            verdict = format!("{verdict} [{}]", notes.len());
+        }
+        let expected = match r.expected {
+            None => "-".to_string(),
+            Some(e) if r.meets_expectation() => e.word().to_string(),
+            Some(e) => format!("{} (MISMATCH)", e.word()),
+        };
+        cells.push(vec![
+            r.number.to_string(),
+            r.obligation.clone(),
+            r.design.clone(),
+            r.formation.clone().unwrap_or_else(|| "-".into()),
+            verdict,
+            expected,
+            r.states.to_string(),
+            r.transitions.to_string(),
+            format!("{:.2}", r.seconds),
+        ]);
+    }
+    let widths: Vec<usize> = (0..header.len())
+        .map(|i| {
+            cells
+                .iter()
+                .map(|c| c[i].chars().count())
+                .chain([header[i].len()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let line = |out: &mut String, c: &[String]| {
+        let parts: Vec<String> = c
+            .iter()
+            .enumerate()
+            .map(|(i, x)| {
+                if i >= 6 {
+                    format!("{x:>w$}", w = widths[i])
+                } else {
+                    format!("{x:<w$}", w = widths[i])
+                }
+            })
+            .collect();
+        let _ = writeln!(out, "{}", parts.join("  ").trim_end());
+    };
+    line(&mut out, &header.map(String::from));
+    line(
+        &mut out,
+        &widths.iter().map(|&w| "-".repeat(w)).collect::<Vec<_>>(),
+    );
+    for c in &cells {
+        line(&mut out, c);
+    }
+    for (i, r) in notes.iter().enumerate() {
+        let _ = writeln!(out);
+        let place = r
+            .formation
+            .as_ref()
+            .map(|f| format!(", {f}"))
+            .unwrap_or_default();
+        match &r.verdict {
+            Verdict::Violated(w) => {
+                let _ = writeln!(
+                    out,
+                    "[{}] {} ({}{}) violated: {}",
+                    i + 1,
+                    r.obligation,
+                    r.design,
+                    place,
+                    w.summary
+                );
+                out.push_str(&witness_text(w));
+            }
+            Verdict::Unknown(reason) => {
+                let _ = writeln!(
+                    out,
+                    "[{}] {} ({}{}) unknown: {}",
+                    i + 1,
+                    r.obligation,
+                    r.design,
+                    place,
+                    reason
+                );
+            }
+            Verdict::Holds => {}
+        }
+    }
+    out.push('\n');
+    out
+}
+
+/// A witness as a numbered list of events with the followers' regions after each.
+pub fn witness_text(w: &Witness) -> String {
+    let mut out = String::new();
+    if let Some(init) = &w.initial {
+        let _ = writeln!(out, "    initial regions: {init}");
+    }
+    let width = w.steps.iter().map(|s| s.event.len()).max().unwrap_or(0);
+    for (i, s) in w.steps.iter().enumerate() {
+        let mark = if w.loop_start == Some(i) {
+            "  <- cycle starts here"
+        } else {
+            ""
+        };
+        match &s.regions {
+            Some(r) => {
+                let _ = writeln!(out, "    {:>3}. {:<width$}  -> {r}{mark}", i + 1, s.event);
+            }
+            None => {
+                let _ = writeln!(out, "    {:>3}. {}{mark}", i + 1, s.event);
+            }
+        }
+    }
+    if w.loop_start.is_some() {
+        let _ = writeln!(out, "    (the cycle repeats forever)");
+    }
+    if let Some(last) = &w.last_state {
+        for l in last.lines() {
+            let _ = writeln!(out, "    | {l}");
+        }
+    }
+    out
+}

@@ -1,0 +1,904 @@
+//! The proof obligations of DESIGN.md section 5, run on a scenario for each design, as rows of
+//! verdicts with counts and counterexamples in the paper's vocabulary.
+//!
+//! | obligation | what is checked |
+//! |---|---|
+//! | 1 `kf-controllable` | `K_Fk` controllable w.r.t. `L(A_k)` and `L(G_k)` (every initial region) |
+//! | 2 `kc-controllable` | paper: `K_C` w.r.t. `L(A_k \|\| A_l)`; corrected: `K_C'` in the refined closed loop |
+//! | 3 `decomposable` | DC1-DC4 and `A_C ≅ P_1(A_C) \|\| P_2(A_C)`, both projection forms |
+//! | 4 `nonconflicting` | `A_1 \|\| .. \|\| A_Fk .. \|\| A_C` nonblocking (Lemma 4) |
+//! | 5 `bisimilar` | decentralized closed loop bisimilar to the centralized one (Theorem 1) |
+//! | 6 `collision-free`, `deadlock-free`, `nonblocking`, `convergence`, `closed-loop-controllable` | the refined closed loop with the monitor, from every initial tuple that is not a collision |
+//! | 7 `vertex-conditions` | region controllers' vertex conditions (from the simulator) |
+//!
+//! The library does no IO: progress goes to a callback, the report is a value.
+
+use std::time::Instant;
+
+use checker::{Checker, Config, Counterexample, Invariant, Model};
+use des::decompose::{Agents, Options as DcOptions, Projection};
+use des::{Automaton, Verdict};
+use serde::Serialize;
+
+use crate::closedloop::{ClosedLoop, PairSupervisor, all_safe_tuples};
+use crate::corrected::Plan;
+use crate::error::FormationError;
+use crate::geometry::Geometry;
+use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep, refined_plant};
+use crate::partition::{Partition, Region};
+use crate::scenario::{Design, Expected, Formation, Scenario};
+
+/// The obligation names, in table order.
+pub const NAMES: &[&str] = &[
+    "kf-controllable",
+    "kc-controllable",
+    "decomposable",
+    "nonconflicting",
+    "bisimilar",
+    "collision-free",
+    "deadlock-free",
+    "nonblocking",
+    "convergence",
+    "closed-loop-controllable",
+    "vertex-conditions",
+];
+
+/// The DESIGN.md section 5 number of an obligation name.
+pub fn number(name: &str) -> u8 {
+    match name {
+        "kf-controllable" => 1,
+        "kc-controllable" => 2,
+        "decomposable" => 3,
+        "nonconflicting" => 4,
+        "bisimilar" => 5,
+        "vertex-conditions" => 7,
+        _ => 6,
+    }
+}
+
+/// One step of a counterexample: the event and the followers' regions after it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WitnessStep {
+    /// The event, by name.
+    pub event: String,
+    /// The regions of the followers after the event (`(i,j) / (i,j)`), when the witness lives
+    /// in the refined closed loop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub regions: Option<String>,
+}
+
+/// A counterexample or other witness, printable in the paper's vocabulary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Witness {
+    /// One line: what goes wrong.
+    pub summary: String,
+    /// The initial regions (refined closed loop) or state.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial: Option<String>,
+    /// The events, in order.
+    pub steps: Vec<WitnessStep>,
+    /// For a lasso, the step index (0-based) where the cycle starts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loop_start: Option<usize>,
+    /// The full state at the end of the trace, when known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_state: Option<String>,
+}
+
+impl Witness {
+    fn of_string(summary: String, events: &[String]) -> Self {
+        Self {
+            summary,
+            initial: None,
+            steps: events
+                .iter()
+                .map(|e| WitnessStep {
+                    event: e.clone(),
+                    regions: None,
+                })
+                .collect(),
+            loop_start: None,
+            last_state: None,
+        }
+    }
+}
+
+/// One row of the table.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    /// DESIGN.md section 5 number.
+    pub number: u8,
+    /// The obligation's name (see [`NAMES`]).
+    pub obligation: String,
+    /// The design.
+    pub design: String,
+    /// The formation, for obligations that depend on the geometry.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub formation: Option<String>,
+    /// The verdict with its witness or reason.
+    pub verdict: Verdict<Witness>,
+    /// States explored (the checked product's size).
+    pub states: u64,
+    /// Transitions explored.
+    pub transitions: u64,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// What the scenario expects, if it says.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub expected: Option<Expected>,
+    /// What exactly was checked.
+    pub note: String,
+}
+
+impl Row {
+    /// Whether the verdict meets the expectation (`true` when there is none).
+    pub fn meets_expectation(&self) -> bool {
+        match self.expected {
+            None => true,
+            Some(e) => e.word() == self.verdict.word(),
+        }
+    }
+}
+
+/// The progress callback of a run: what is being explored, states found so far.
+pub type ProgressFn<'a> = &'a (dyn Fn(&str, u64) + Sync);
+
+/// The vertex-condition check of obligation 7: the verdict and the number of conditions.
+pub type VertexFn<'a> = &'a dyn Fn(&Scenario) -> (Verdict<Witness>, u64);
+
+/// Options of a run.
+#[derive(Default)]
+pub struct Options<'a> {
+    /// Worker threads for the closed-loop explorations (0: one per core).
+    pub threads: usize,
+    /// State budget of every exploration (verdict unknown beyond it).
+    pub max_states: Option<u64>,
+    /// Only the obligations with these names (all when empty).
+    pub only: Vec<String>,
+    /// Progress of long explorations: (what, states so far).
+    pub progress: Option<ProgressFn<'a>>,
+    /// The vertex-condition check of obligation 7, when the simulator provides one: it gets the
+    /// scenario and returns the verdict with a count of conditions checked.
+    pub vertex_conditions: Option<VertexFn<'a>>,
+}
+
+/// The whole report of a scenario.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// The scenario's name.
+    pub scenario: String,
+    /// Partition and thresholds, for the reader.
+    pub parameters: String,
+    /// Remarks about the scenario (see [`Scenario::warnings`]).
+    pub warnings: Vec<String>,
+    /// Every row, in table order.
+    pub rows: Vec<Row>,
+}
+
+impl Report {
+    /// Whether every row meets its expectation.
+    pub fn meets_expectations(&self) -> bool {
+        self.rows.iter().all(Row::meets_expectation)
+    }
+}
+
+struct Ctx<'a, 'b> {
+    scenario: &'a Scenario,
+    options: &'a Options<'b>,
+    partition: Partition,
+    names: Names,
+    rows: Vec<Row>,
+    /// Obligation 1 does not depend on the collision-avoidance design: computed once.
+    kf_cache: Option<Row>,
+}
+
+impl Ctx<'_, '_> {
+    fn wanted(&self, name: &str) -> bool {
+        self.options.only.is_empty() || self.options.only.iter().any(|o| o == name)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &mut self,
+        name: &str,
+        design: Design,
+        formation: Option<&str>,
+        verdict: Verdict<Witness>,
+        states: u64,
+        transitions: u64,
+        seconds: f64,
+        note: String,
+    ) {
+        let expected = self
+            .scenario
+            .expected(design, name, formation.unwrap_or(""));
+        self.rows.push(Row {
+            number: number(name),
+            obligation: name.to_string(),
+            design: design.word().to_string(),
+            formation: formation.map(str::to_string),
+            verdict,
+            states,
+            transitions,
+            seconds,
+            expected,
+            note,
+        });
+    }
+}
+
+fn pairs(n: usize) -> Vec<(usize, usize)> {
+    (0..n)
+        .flat_map(|k| (k + 1..n).map(move |l| (k, l)))
+        .collect()
+}
+
+/// Runs every requested obligation of every design of the scenario.
+pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationError> {
+    let partition = scenario.partition()?;
+    let n = scenario.followers();
+    let mut cx = Ctx {
+        scenario,
+        options,
+        partition,
+        names: Names::new(n),
+        rows: Vec::new(),
+        kf_cache: None,
+    };
+    for &design in &scenario.designs {
+        run_design(&mut cx, design)?;
+    }
+    let s = &scenario.safety;
+    let mut rows = cx.rows;
+    rows.sort_by_key(|r| {
+        (
+            scenario.designs.iter().position(|d| d.word() == r.design),
+            NAMES.iter().position(|x| *x == r.obligation),
+            r.formation
+                .as_ref()
+                .and_then(|f| scenario.formations.iter().position(|x| &x.name == f)),
+        )
+    });
+    Ok(Report {
+        scenario: scenario.name.clone(),
+        parameters: format!(
+            "N = {n}, R_m = {}, n_r = {}, n_theta = {} ({} regions per follower), d_safe = {}, \
+             d_alarm = {}, u_max = {}",
+            partition.r_max(),
+            partition.n_r(),
+            partition.n_theta(),
+            partition.num_regions(),
+            s.d_safe,
+            s.d_alarm,
+            s.u_max
+        ),
+        warnings: scenario.warnings(),
+        rows,
+    })
+}
+
+fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
+    if cx.wanted("kf-controllable") {
+        kf_controllable(cx, design)?;
+    }
+    match design {
+        Design::Paper => {
+            if cx.wanted("kc-controllable") {
+                kc_controllable(cx)?;
+            }
+            if cx.wanted("decomposable") || cx.wanted("bisimilar") || cx.wanted("nonconflicting") {
+                paper_abstract(cx)?;
+            }
+        }
+        Design::Corrected => {
+            for name in ["decomposable", "bisimilar"] {
+                if cx.wanted(name) {
+                    cx.push(
+                        name,
+                        design,
+                        None,
+                        Verdict::Unknown(
+                            "not applicable: every event K_C' reads (both followers' commands and \
+                             detections, the pair's events) is shared by the pair's local \
+                             supervisors, so each local supervisor is K_C' itself restricted to \
+                             its own commands; there is no projection to check"
+                                .into(),
+                        ),
+                        0,
+                        0,
+                        0.0,
+                        "K_C' is a region-aware component, not a finite automaton over E_1 ∪ E_2"
+                            .into(),
+                    );
+                }
+            }
+        }
+    }
+    let closed = [
+        "collision-free",
+        "deadlock-free",
+        "nonblocking",
+        "convergence",
+        "closed-loop-controllable",
+    ];
+    let corrected_shared = ["kc-controllable", "nonconflicting"];
+    if closed.iter().any(|n| cx.wanted(n))
+        || (design == Design::Corrected && corrected_shared.iter().any(|n| cx.wanted(n)))
+    {
+        for f in cx.scenario.formations.clone() {
+            closed_loop_rows(cx, design, &f)?;
+        }
+    }
+    if cx.wanted("vertex-conditions") {
+        let t = Instant::now();
+        let (verdict, count) = match cx.options.vertex_conditions {
+            Some(check) => check(cx.scenario),
+            None => (
+                Verdict::Unknown(
+                    "vertex checks not built (the simulator's check is not linked)".into(),
+                ),
+                0,
+            ),
+        };
+        cx.push(
+            "vertex-conditions",
+            design,
+            None,
+            verdict,
+            count,
+            0,
+            t.elapsed().as_secs_f64(),
+            "Belta-Habets vertex conditions of every region controller (DESIGN.md section 7)"
+                .into(),
+        );
+    }
+    Ok(())
+}
+
+/// `G_k` with every event of `E_k` it lacks self-looped (what the rest of the team and the
+/// monitor may do at any time), started in `start`.
+fn plant_in_context(cx: &Ctx, k: usize, start: Region) -> Automaton {
+    let g = refined_plant(&cx.names, k, &cx.partition, &[start]);
+    let local = cx.names.local_events(k, &cx.partition);
+    let mut alphabet = g.alphabet().clone();
+    let extra: Vec<_> = local
+        .iter()
+        .filter(|e| !alphabet.contains(&e.name))
+        .cloned()
+        .collect();
+    for e in &extra {
+        alphabet.insert(e.clone());
+    }
+    let mut b = des::AutomatonBuilder::new(g.name(), alphabet.clone());
+    b.add_states(g.num_states());
+    for q in g.states() {
+        b.set_state_name(q, g.state_name(q).map(str::to_string));
+        b.set_marked(q, g.is_marked(q));
+        for edge in g.edges(q) {
+            let e = alphabet.get(g.alphabet().name(edge.event)).expect("copied");
+            b.add_transition(q, e, edge.target);
+        }
+        for e in &extra {
+            b.add_transition(q, alphabet.get(&e.name).expect("added"), q);
+        }
+    }
+    for &q in g.initial() {
+        b.add_initial(q);
+    }
+    des::reach::accessible(&b.build())
+}
+
+fn controllability_witness(w: &des::control::ControllabilityWitness) -> Witness {
+    Witness::of_string(
+        format!(
+            "after this string the plant (at {}) can do the uncontrollable {}, which the \
+             specification (at {}) disables",
+            w.plant_state, w.event, w.spec_state
+        ),
+        &w.string,
+    )
+}
+
+fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
+    if let Some(row) = &cx.kf_cache {
+        let mut row = row.clone();
+        row.design = design.word().to_string();
+        row.expected = cx.scenario.expected(design, "kf-controllable", "");
+        row.note = format!("{} (shared by every design)", row.note);
+        cx.rows.push(row);
+        return Ok(());
+    }
+    let t = Instant::now();
+    let n = cx.names.followers();
+    let mut states = 0u64;
+    let mut transitions = 0u64;
+    let mut verdict = Verdict::Holds;
+    'all: for k in 0..n {
+        let a = abstract_plant(&cx.names, k, &cx.partition);
+        for start in [false, true] {
+            let spec = reach_keep(&cx.names, k, &cx.partition, start);
+            states += (a.num_states() * spec.num_states()) as u64;
+            transitions += a.num_transitions() as u64;
+            if let Verdict::Violated(w) = des::control::is_controllable(&a, &spec)? {
+                let mut w = controllability_witness(&w);
+                w.summary = format!("K_F{} w.r.t. L(A_{}): {}", k + 1, k + 1, w.summary);
+                verdict = Verdict::Violated(w);
+                break 'all;
+            }
+        }
+        let specs = [
+            reach_keep(&cx.names, k, &cx.partition, false),
+            reach_keep(&cx.names, k, &cx.partition, true),
+        ];
+        for r in cx.partition.regions() {
+            let g = plant_in_context(cx, k, r);
+            states += g.num_states() as u64;
+            transitions += g.num_transitions() as u64;
+            let spec = &specs[usize::from(r.ring == 1)];
+            if let Verdict::Violated(w) = des::control::is_controllable(&g, spec)? {
+                let mut w = controllability_witness(&w);
+                w.summary = format!(
+                    "K_F{} w.r.t. L(G_{}) from {}: {}",
+                    k + 1,
+                    k + 1,
+                    r,
+                    w.summary
+                );
+                verdict = Verdict::Violated(w);
+                break 'all;
+            }
+        }
+    }
+    cx.push(
+        "kf-controllable",
+        design,
+        None,
+        verdict,
+        states,
+        transitions,
+        t.elapsed().as_secs_f64(),
+        format!(
+            "K_Fk against A_k (both initial states) and against G_k from each of the {} regions",
+            cx.partition.num_regions()
+        ),
+    );
+    cx.kf_cache = cx.rows.last().cloned();
+    Ok(())
+}
+
+fn kc_controllable(cx: &mut Ctx) -> Result<(), FormationError> {
+    let t = Instant::now();
+    let n = cx.names.followers();
+    let mut states = 0u64;
+    let mut transitions = 0u64;
+    let mut verdict = Verdict::Holds;
+    for (k, l) in pairs(n) {
+        let plant = des::compose::sync(&[
+            &abstract_plant(&cx.names, k, &cx.partition),
+            &abstract_plant(&cx.names, l, &cx.partition),
+        ]);
+        let kc = paper_collision_avoidance(&cx.names, k, l, &cx.partition);
+        states += (plant.num_states() * kc.num_states()) as u64;
+        transitions += (plant.num_transitions() + kc.num_transitions()) as u64;
+        if let Verdict::Violated(w) = des::control::is_controllable(&plant, &kc)? {
+            let mut w = controllability_witness(&w);
+            w.summary = format!("{}: {}", kc.name(), w.summary);
+            verdict = Verdict::Violated(w);
+            break;
+        }
+    }
+    cx.push(
+        "kc-controllable",
+        Design::Paper,
+        None,
+        verdict,
+        states,
+        transitions,
+        t.elapsed().as_secs_f64(),
+        "K_C of every pair against L(A_k || A_l) and E_uc".into(),
+    );
+    Ok(())
+}
+
+/// Obligations 3, 4, 5 of the paper's design on the abstract plants.
+fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
+    let n = cx.names.followers();
+    let p = cx.partition;
+    let plants: Vec<Automaton> = (0..n).map(|k| abstract_plant(&cx.names, k, &p)).collect();
+    let modules: Vec<Automaton> = (0..n)
+        .map(|k| reach_keep(&cx.names, k, &p, false))
+        .collect();
+    let kcs: Vec<((usize, usize), Automaton)> = pairs(n)
+        .into_iter()
+        .map(|(k, l)| ((k, l), paper_collision_avoidance(&cx.names, k, l, &p)))
+        .collect();
+    // Obligation 3.
+    let t = Instant::now();
+    let mut reports = Vec::new();
+    let mut dc_verdict = Verdict::Holds;
+    let mut dc_states = 0u64;
+    let mut dc_transitions = 0u64;
+    for ((k, l), kc) in &kcs {
+        let sets: Vec<Vec<String>> = [*k, *l]
+            .iter()
+            .map(|&f| {
+                cx.names
+                    .local_events(f, &p)
+                    .into_iter()
+                    .map(|e| e.name)
+                    .filter(|e| kc.alphabet().contains(e))
+                    .collect()
+            })
+            .collect();
+        let agents = Agents::new(kc, &sets)?;
+        let report = des::decompose::check(kc, &agents, &DcOptions::default())?;
+        dc_states += kc.num_states() as u64;
+        dc_transitions += kc.num_transitions() as u64;
+        if dc_verdict.holds() {
+            for form in [Projection::Observer, Projection::Quotient] {
+                let ok = report.conditions_hold(form) && report.form(form).direct.holds();
+                if !ok {
+                    let text = report.render(form);
+                    dc_verdict = if report.form(form).direct.is_violated()
+                        || !report.conditions_hold(form)
+                            && [
+                                report.dc1.is_violated(),
+                                report.dc2.is_violated(),
+                                report.form(form).dc3.is_violated(),
+                                report.form(form).dc4.is_violated(),
+                            ]
+                            .iter()
+                            .any(|&b| b)
+                    {
+                        Verdict::Violated(Witness {
+                            summary: format!("{} ({} projection)", kc.name(), form.word()),
+                            initial: None,
+                            steps: Vec::new(),
+                            loop_start: None,
+                            last_state: Some(text),
+                        })
+                    } else {
+                        Verdict::Unknown(text)
+                    };
+                    break;
+                }
+            }
+        }
+        reports.push(((*k, *l), report));
+    }
+    let differ = reports
+        .iter()
+        .flat_map(|(_, r)| r.differences.iter())
+        .filter(|d| d.is_some())
+        .count();
+    if cx.wanted("decomposable") {
+        cx.push(
+            "decomposable",
+            Design::Paper,
+            None,
+            dc_verdict,
+            dc_states,
+            dc_transitions,
+            t.elapsed().as_secs_f64(),
+            format!(
+                "DC1-DC4 and the direct test for A_C of every pair, observer and quotient \
+                 projections; the two forms differ for {differ} local supervisor(s)"
+            ),
+        );
+    }
+    // Obligation 4.
+    if cx.wanted("nonconflicting") {
+        let t = Instant::now();
+        let mut ops: Vec<&Automaton> = plants.iter().collect();
+        ops.extend(modules.iter());
+        ops.extend(kcs.iter().map(|(_, a)| a));
+        let limit = cx.options.max_states.map(|m| m as usize);
+        let composed = des::compose::sync_with(
+            &ops,
+            &des::compose::ComposeOptions {
+                name_states: false,
+                max_states: limit,
+            },
+        );
+        let (states, transitions) = composed
+            .as_ref()
+            .map(|c| (c.num_states() as u64, c.num_transitions() as u64))
+            .unwrap_or((0, 0));
+        let verdict = des::nonblocking::nonconflicting_with(&ops, limit).map(|w| {
+            Witness::of_string(format!("blocking state {}", w.blocking_state()), &w.events)
+        });
+        cx.push(
+            "nonconflicting",
+            Design::Paper,
+            None,
+            verdict,
+            states,
+            transitions,
+            t.elapsed().as_secs_f64(),
+            "A_1 || .. || A_N || A_F1 || .. || A_FN || A_C nonblocking (A_k marks R_k)".into(),
+        );
+    }
+    // Obligation 5.
+    if cx.wanted("bisimilar") {
+        let t = Instant::now();
+        let mut ops: Vec<&Automaton> = plants.iter().collect();
+        ops.extend(modules.iter());
+        ops.extend(kcs.iter().map(|(_, a)| a));
+        let central = des::compose::sync(&ops);
+        let mut verdict = Verdict::Holds;
+        let mut states = central.num_states() as u64;
+        let mut transitions = central.num_transitions() as u64;
+        for form in [Projection::Observer, Projection::Quotient] {
+            // Local supervisors of follower f: its projection of every pair's A_C.
+            let mut team = Vec::new();
+            for f in 0..n {
+                let mut local: Vec<&Automaton> = vec![&plants[f], &modules[f]];
+                for ((k, l), r) in &reports {
+                    let locals = &r.form(form).locals;
+                    if locals.is_empty() {
+                        continue;
+                    }
+                    if f == *k {
+                        local.push(&locals[0]);
+                    } else if f == *l {
+                        local.push(&locals[1]);
+                    }
+                }
+                team.push(des::compose::sync(&local));
+            }
+            let refs: Vec<&Automaton> = team.iter().collect();
+            let decentral = des::compose::sync(&refs);
+            states += decentral.num_states() as u64;
+            transitions += decentral.num_transitions() as u64;
+            if reports.iter().any(|(_, r)| r.form(form).locals.is_empty()) {
+                verdict =
+                    Verdict::Unknown(format!("the {} projections were not built", form.word()));
+                break;
+            }
+            if let Verdict::Violated(w) = des::bisim::bisimilar(&central, &decentral) {
+                verdict = Verdict::Violated(Witness::of_string(
+                    format!(
+                        "centralized and decentralized ({} projections) closed loops differ: {:?}",
+                        form.word(),
+                        w.ending
+                    ),
+                    &w.trace().iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+                ));
+                break;
+            }
+        }
+        cx.push(
+            "bisimilar",
+            Design::Paper,
+            None,
+            verdict,
+            states,
+            transitions,
+            t.elapsed().as_secs_f64(),
+            "||_k (A_k || A_Fk || P_k(A_C)) bisimilar to A_1 || .. || A_Fk .. || A_C, both \
+             projection forms"
+                .into(),
+        );
+    }
+    Ok(())
+}
+
+/// The pair supervisors of a design on a geometry.
+pub fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
+    let names = Names::new(g.followers());
+    pairs(g.followers())
+        .into_iter()
+        .map(|(k, l)| match design {
+            Design::Paper => {
+                PairSupervisor::Centralized(paper_collision_avoidance(&names, k, l, g.partition()))
+            }
+            Design::Corrected => PairSupervisor::Corrected(Plan::new(g, k, l)),
+        })
+        .collect()
+}
+
+/// The refined closed loop of `design` on formation `f`, from every tuple of regions that is
+/// not a collision.
+pub fn closed_loop(
+    scenario: &Scenario,
+    design: Design,
+    f: &Formation,
+) -> Result<ClosedLoop, FormationError> {
+    let g = scenario.geometry(f)?;
+    let sups = pair_supervisors(design, &g);
+    let initial = all_safe_tuples(&g);
+    ClosedLoop::new(g, sups, &initial)
+}
+
+/// Converts a checker counterexample of the closed loop into a witness.
+pub fn closed_loop_witness(cl: &ClosedLoop, c: &Counterexample, summary: String) -> Witness {
+    let regions = |s: u64| {
+        cl.positions(s)
+            .iter()
+            .map(|(r, _)| r.to_string())
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
+    let steps = c
+        .raw_labels
+        .iter()
+        .zip(c.raw_states.iter().skip(1))
+        .map(|(&l, &s)| WitnessStep {
+            event: cl.label_name(l),
+            regions: Some(regions(s)),
+        })
+        .collect();
+    Witness {
+        summary,
+        initial: c.raw_states.first().map(|&s| regions(s)),
+        steps,
+        loop_start: c.loop_start,
+        last_state: c.raw_states.last().map(|&s| cl.state_name(s)),
+    }
+}
+
+/// Runs the checker on a closed loop with the invariants of obligation 6.
+pub fn check_closed_loop(
+    cl: &ClosedLoop,
+    threads: usize,
+    max_states: Option<u64>,
+    progress: Option<&(dyn Fn(&checker::Progress) + Sync)>,
+) -> Result<checker::Report, FormationError> {
+    let collision = Invariant {
+        name: "collision-free".into(),
+        bad: Box::new(|s| cl.collision(s).is_some()),
+        explain: Some(Box::new(|s| {
+            let (k, l) = cl.collision(s).expect("bad state");
+            let pos = cl.positions(s);
+            format!(
+                "collision pair: UAV{} in {} and UAV{} in {} are {:.2} m apart (d_safe = {})",
+                k + 1,
+                pos[k].0,
+                l + 1,
+                pos[l].0,
+                cl.geometry().dmin(k, pos[k].0, l, pos[l].0),
+                cl.geometry().d_safe()
+            )
+        })),
+    };
+    let control = Invariant {
+        name: "closed-loop-controllable".into(),
+        bad: Box::new(|s| cl.disabled_uncontrollable(s).is_some()),
+        explain: Some(Box::new(|s| {
+            let (e, who) = cl.disabled_uncontrollable(s).expect("bad state");
+            format!("{who} disables the uncontrollable {e}, which the plant offers")
+        })),
+    };
+    let config = Config {
+        threads,
+        max_states,
+        ..Config::default()
+    };
+    let mut c = Checker::new(cl)
+        .config(config)
+        .invariant(collision)
+        .invariant(control)
+        .nonblocking()
+        .convergence(cl.hover_labels());
+    if let Some(p) = progress {
+        c = c.progress(p);
+    }
+    c.run()
+        .map_err(|e| FormationError::Parameter(format!("checker: {e}")))
+}
+
+fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), FormationError> {
+    let t = Instant::now();
+    let cl = closed_loop(cx.scenario, design, f)?;
+    let what = format!("{} / {}", design.word(), f.name);
+    let user = cx.options.progress;
+    let cb = move |p: &checker::Progress| {
+        if let Some(u) = user {
+            u(&what, p.states);
+        }
+    };
+    let report = check_closed_loop(&cl, cx.options.threads, cx.options.max_states, Some(&cb))?;
+    let secs = t.elapsed().as_secs_f64();
+    let states = report.stats.states;
+    let transitions = report.stats.transitions;
+    let initial = cl.initial_states().len();
+    let conv = |v: &checker::PropertyVerdict, what: &str| -> Verdict<Witness> {
+        match v {
+            Verdict::Holds => Verdict::Holds,
+            Verdict::Unknown(r) => Verdict::Unknown(r.clone()),
+            Verdict::Violated(c) => Verdict::Violated(closed_loop_witness(
+                &cl,
+                c,
+                c.detail.clone().unwrap_or_else(|| what.to_string()),
+            )),
+        }
+    };
+    let note = format!(
+        "refined closed loop G_k || K_Fk || {} || monitor from all {initial} initial tuples \
+         that are not collisions",
+        match design {
+            Design::Paper => "K_C",
+            Design::Corrected => "K_C'",
+        }
+    );
+    let missing = Verdict::Unknown("not requested".into());
+    let rows: Vec<(&str, Verdict<Witness>)> = vec![
+        (
+            "collision-free",
+            conv(
+                report.invariant("collision-free").unwrap_or(&missing),
+                "collision",
+            ),
+        ),
+        (
+            "deadlock-free",
+            conv(&report.deadlock, "deadlock: no event is enabled"),
+        ),
+        (
+            "nonblocking",
+            conv(
+                report.nonblocking.as_ref().unwrap_or(&missing),
+                "blocking: the formation can no longer be reached",
+            ),
+        ),
+        (
+            "convergence",
+            conv(
+                report.convergence.as_ref().unwrap_or(&missing),
+                "a cycle outside the formation",
+            ),
+        ),
+        (
+            "closed-loop-controllable",
+            conv(
+                report
+                    .invariant("closed-loop-controllable")
+                    .unwrap_or(&missing),
+                "a supervisor disables an uncontrollable event",
+            ),
+        ),
+    ];
+    for (name, verdict) in rows {
+        let shown = if cx.wanted(name) { Some(name) } else { None };
+        if let Some(name) = shown {
+            cx.push(
+                name,
+                design,
+                Some(&f.name),
+                verdict.clone(),
+                states,
+                transitions,
+                secs,
+                note.clone(),
+            );
+        }
+        // The corrected design's obligations 2 and 4 are decided on the refined closed loop.
+        if design == Design::Corrected {
+            let alias = match name {
+                "closed-loop-controllable" => Some("kc-controllable"),
+                "nonblocking" => Some("nonconflicting"),
+                _ => None,
+            };
+            if let Some(alias) = alias.filter(|a| cx.wanted(a)) {
+                cx.push(
+                    alias,
+                    design,
+                    Some(&f.name),
+                    verdict,
+                    states,
+                    transitions,
+                    secs,
+                    format!(
+                        "decided on the refined closed loop (K_C' has no finite abstract form): {}",
+                        if alias == "kc-controllable" {
+                            "no supervisor disables an uncontrollable event the plants or the monitor offer"
+                        } else {
+                            "G_k || K_Fk || K_C' || monitor is nonblocking"
+                        }
+                    ),
+                );
+            }
+        }
+    }
+    Ok(())
+}

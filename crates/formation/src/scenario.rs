@@ -1,0 +1,462 @@
+//! Scenario files (TOML): the partition, the thresholds, the formations to verify, the designs
+//! and the verdict expected for every proof obligation (DESIGN.md sections 4, 5 and 7).
+//!
+//! [`Scenario::parse`] validates everything on load and reports the first problem with its line
+//! when the TOML parser knows it. [`Scenario::paper`] is the built-in paper scenario, the text of
+//! `models/paper.toml` compiled in.
+//!
+//! ```toml
+//! name = "paper"
+//! designs = ["paper", "corrected"]
+//! [partition]
+//! r_max = 50.0
+//! n_r = 11
+//! n_theta = 33
+//! [safety]
+//! d_safe = 3.0
+//! d_alarm = 15.0
+//! u_max = 1.5
+//! [[formation]]
+//! name = "phase1"
+//! offsets = [[12.0, 10.0], [-12.0, -10.0]]
+//! initial = [[-41.9, -0.9], [-17.5, 0.5]]
+//! [expect.paper]
+//! collision-free = "violated"
+//! ```
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::FormationError;
+use crate::geometry::Geometry;
+use crate::partition::{Partition, Point, Region};
+
+/// The text of the built-in paper scenario (`models/paper.toml`).
+pub const PAPER_TOML: &str = include_str!("../../../models/paper.toml");
+
+/// A verdict word as written in a scenario's expectations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Expected {
+    /// The obligation must hold.
+    Holds,
+    /// The obligation must be violated (a counterexample is expected).
+    Violated,
+    /// The obligation cannot be decided by this build (say why in the model file's comments).
+    Unknown,
+}
+
+impl Expected {
+    /// The word: `holds`, `violated` or `unknown`.
+    pub fn word(self) -> &'static str {
+        match self {
+            Expected::Holds => "holds",
+            Expected::Violated => "violated",
+            Expected::Unknown => "unknown",
+        }
+    }
+}
+
+/// One expectation: a verdict for every formation, or one per formation name.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Expectation {
+    /// The same verdict for every formation.
+    All(Expected),
+    /// A verdict per formation name.
+    PerFormation(BTreeMap<String, Expected>),
+}
+
+/// The partition section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PartitionSpec {
+    /// `R_m` (metres).
+    pub r_max: f64,
+    /// `n_r`.
+    pub n_r: usize,
+    /// `n_theta`.
+    pub n_theta: usize,
+}
+
+/// The safety section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Safety {
+    /// Region pairs closer than this are collision pairs (metres).
+    pub d_safe: f64,
+    /// Region pairs closer than this are alarm pairs (metres).
+    pub d_alarm: f64,
+    /// The velocity bound `|u| <= u_max` of the region controllers (m/s, section 7).
+    pub u_max: f64,
+}
+
+/// One formation (a phase of the flight): desired offsets in the leader frame and the initial
+/// offsets from them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Formation {
+    /// The formation's name (used in reports and expectations).
+    pub name: String,
+    /// Each follower's desired offset from the leader `Delta_d_k`.
+    pub offsets: Vec<[f64; 2]>,
+    /// Each follower's initial offset from its desired position `Delta_0_k`.
+    pub initial: Vec<[f64; 2]>,
+    /// The time the formation starts in the simulation (seconds; informative here).
+    #[serde(default)]
+    pub start_time: f64,
+}
+
+/// A supervisor design to verify.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Design {
+    /// The paper's supervisors `A_Fk`, `A_C` as DESIGN.md section 4 reconstructs them.
+    Paper,
+    /// The corrected collision avoidance of this project (see [`crate::corrected`]).
+    Corrected,
+}
+
+impl Design {
+    /// The design's name in reports: `paper` or `corrected`.
+    pub fn word(self) -> &'static str {
+        match self {
+            Design::Paper => "paper",
+            Design::Corrected => "corrected",
+        }
+    }
+}
+
+/// A scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The scenario's name.
+    pub name: String,
+    /// A sentence about it.
+    #[serde(default)]
+    pub description: String,
+    /// The designs to verify, in order.
+    pub designs: Vec<Design>,
+    /// The partition.
+    pub partition: PartitionSpec,
+    /// The thresholds.
+    pub safety: Safety,
+    /// The formations (phases) to verify.
+    #[serde(rename = "formation")]
+    pub formations: Vec<Formation>,
+    /// Per design, per obligation name, the expected verdict.
+    #[serde(default)]
+    pub expect: BTreeMap<Design, BTreeMap<String, Expectation>>,
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())]
+        .bytes()
+        .filter(|&b| b == b'\n')
+        .count()
+        + 1
+}
+
+impl Scenario {
+    /// The built-in paper scenario.
+    pub fn paper() -> Self {
+        Self::parse(PAPER_TOML).expect("models/paper.toml is valid (tested)")
+    }
+
+    /// Parses and validates a scenario.
+    pub fn parse(text: &str) -> Result<Self, FormationError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| FormationError::Parse {
+            line: e.span().map(|r| line_of(text, r.start)),
+            message: e.message().trim().to_string(),
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The number of followers.
+    pub fn followers(&self) -> usize {
+        self.formations.first().map_or(0, |f| f.offsets.len())
+    }
+
+    /// The partition.
+    pub fn partition(&self) -> Result<Partition, FormationError> {
+        Partition::new(
+            self.partition.r_max,
+            self.partition.n_r,
+            self.partition.n_theta,
+        )
+    }
+
+    /// The geometry of formation `f`.
+    pub fn geometry(&self, f: &Formation) -> Result<Geometry, FormationError> {
+        Ok(Geometry::new(
+            self.partition()?,
+            f.offsets.iter().map(|o| Point::new(o[0], o[1])).collect(),
+            self.safety.d_safe,
+            self.safety.d_alarm,
+        ))
+    }
+
+    /// The initial regions of formation `f` (validated to exist).
+    pub fn initial_regions(&self, f: &Formation) -> Result<Vec<Region>, FormationError> {
+        let p = self.partition()?;
+        f.initial
+            .iter()
+            .enumerate()
+            .map(|(k, d)| {
+                p.locate(Point::new(d[0], d[1])).ok_or_else(|| {
+                    FormationError::Parameter(format!(
+                        "formation '{}': the initial offset ({}, {}) of follower {} lies outside \
+                         the control horizon R_m = {}",
+                        f.name,
+                        d[0],
+                        d[1],
+                        k + 1,
+                        p.r_max()
+                    ))
+                })
+            })
+            .collect()
+    }
+
+    /// Remarks about the scenario that are not errors: initial positions whose regions are
+    /// already a collision pair on this partition (the proofs quantify over every other pair).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for f in &self.formations {
+            let (Ok(g), Ok(init)) = (self.geometry(f), self.initial_regions(f)) else {
+                continue;
+            };
+            for k in 0..init.len() {
+                for l in k + 1..init.len() {
+                    if g.is_collision(k, init[k], l, init[l]) {
+                        out.push(format!(
+                            "formation '{}': the initial regions {} and {} of followers {} and {} \
+                             are already a collision pair on this partition ({:.2} m < d_safe)",
+                            f.name,
+                            init[k],
+                            init[l],
+                            k + 1,
+                            l + 1,
+                            g.dmin(k, init[k], l, init[l])
+                        ));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The expectation for `obligation` of `design` in formation `formation`, if the file says.
+    pub fn expected(&self, design: Design, obligation: &str, formation: &str) -> Option<Expected> {
+        match self.expect.get(&design)?.get(obligation)? {
+            Expectation::All(e) => Some(*e),
+            Expectation::PerFormation(m) => m.get(formation).copied(),
+        }
+    }
+
+    fn validate(&self) -> Result<(), FormationError> {
+        let bad = |m: String| Err(FormationError::Parameter(m));
+        let p = self.partition()?;
+        let s = &self.safety;
+        for (name, v) in [
+            ("d_safe", s.d_safe),
+            ("d_alarm", s.d_alarm),
+            ("u_max", s.u_max),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("safety.{name} must be a positive number, got {v}"));
+            }
+        }
+        if s.d_alarm <= s.d_safe {
+            return bad(format!(
+                "safety.d_alarm ({}) must exceed safety.d_safe ({})",
+                s.d_alarm, s.d_safe
+            ));
+        }
+        let diam = p.max_diameter();
+        if s.d_alarm - s.d_safe <= diam {
+            return bad(format!(
+                "d_alarm - d_safe = {:.3} m must exceed the largest region diameter {:.3} m \
+                 (R_m = {}, n_r = {}, n_theta = {}): one crossing could skip the alarm zone",
+                s.d_alarm - s.d_safe,
+                diam,
+                p.r_max(),
+                p.n_r(),
+                p.n_theta()
+            ));
+        }
+        if self.designs.is_empty() {
+            return bad("designs must name at least one design".into());
+        }
+        if self.formations.is_empty() {
+            return bad("at least one [[formation]] is needed".into());
+        }
+        let n = self.followers();
+        if !(2..=4).contains(&n) {
+            return bad(format!(
+                "formation '{}': {} followers; 2 to 4 are supported",
+                self.formations[0].name, n
+            ));
+        }
+        let mut names = std::collections::HashSet::new();
+        for f in &self.formations {
+            if !names.insert(f.name.as_str()) {
+                return bad(format!("two formations are called '{}'", f.name));
+            }
+            if f.offsets.len() != n || f.initial.len() != n {
+                return bad(format!(
+                    "formation '{}': every formation needs {} offsets and {} initial offsets",
+                    f.name, n, n
+                ));
+            }
+            if f.offsets
+                .iter()
+                .chain(&f.initial)
+                .flatten()
+                .any(|v| !v.is_finite())
+            {
+                return bad(format!(
+                    "formation '{}': a coordinate is not finite",
+                    f.name
+                ));
+            }
+            let g = self.geometry(f)?;
+            self.initial_regions(f)?;
+            let ring1: Vec<Region> = p.regions().filter(|r| r.ring == 1).collect();
+            for k in 0..n {
+                for l in k + 1..n {
+                    let gap = ring1
+                        .iter()
+                        .flat_map(|&a| ring1.iter().map(move |&b| (a, b)))
+                        .map(|(a, b)| g.dmin(k, a, l, b))
+                        .fold(f64::INFINITY, f64::min);
+                    if gap < s.d_safe {
+                        return bad(format!(
+                            "formation '{}': the desired positions of followers {} and {} are in \
+                             collision (their first-circle regions come within {:.3} m < d_safe)",
+                            f.name,
+                            k + 1,
+                            l + 1,
+                            gap
+                        ));
+                    }
+                    if gap < s.d_alarm {
+                        return bad(format!(
+                            "formation '{}': the first-circle regions of followers {} and {} come \
+                             within {:.3} m < d_alarm = {}: the formation itself would raise alarms",
+                            f.name,
+                            k + 1,
+                            l + 1,
+                            gap,
+                            s.d_alarm
+                        ));
+                    }
+                }
+            }
+        }
+        for (design, table) in &self.expect {
+            if !self.designs.contains(design) {
+                return bad(format!(
+                    "expect.{} names a design that is not in designs",
+                    design.word()
+                ));
+            }
+            for (obligation, e) in table {
+                if !crate::obligations::NAMES.contains(&obligation.as_str()) {
+                    return bad(format!(
+                        "expect.{}: unknown obligation '{}' (known: {})",
+                        design.word(),
+                        obligation,
+                        crate::obligations::NAMES.join(", ")
+                    ));
+                }
+                if let Expectation::PerFormation(m) = e {
+                    for f in m.keys() {
+                        if !names.contains(f.as_str()) {
+                            return bad(format!(
+                                "expect.{}.{}: unknown formation '{}'",
+                                design.word(),
+                                obligation,
+                                f
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper scenario with `find` replaced in the first line (not a comment) containing it.
+    fn with(find: &str, replace: &str) -> Result<Scenario, FormationError> {
+        let mut done = false;
+        let text: Vec<String> = PAPER_TOML
+            .lines()
+            .map(|l| {
+                if !done && !l.starts_with('#') && l.contains(find) {
+                    done = true;
+                    l.replacen(find, replace, 1)
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect();
+        assert!(done, "{find}");
+        Scenario::parse(&text.join("\n"))
+    }
+
+    fn message(r: Result<Scenario, FormationError>) -> String {
+        match r {
+            Ok(s) => panic!("accepted: {:?} {:?}", s.partition, s.safety),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn the_paper_scenario_loads() {
+        let s = Scenario::paper();
+        assert_eq!(s.followers(), 2);
+        assert_eq!(s.formations.len(), 2);
+        let f = &s.formations[0];
+        assert_eq!(
+            s.initial_regions(f).unwrap(),
+            vec![Region::new(9, 17), Region::new(4, 16)]
+        );
+    }
+
+    #[test]
+    fn bad_inputs_are_named() {
+        assert!(message(with("n_r = 11", "n_r = 1")).contains("n_r must be at least 2"));
+        assert!(message(with("d_alarm = 15.0", "d_alarm = 12.0")).contains("largest region"));
+        assert!(message(with("d_alarm = 15.0", "d_alarm = 2.0")).contains("must exceed"));
+        assert!(
+            message(with(
+                "[12.0, 10.0], [-12.0, -10.0]",
+                "[12.0, 10.0], [12.5, 10.0]"
+            ))
+            .contains("in collision")
+        );
+        assert!(
+            message(with(
+                "[12.0, 10.0], [-12.0, -10.0]",
+                "[12.0, 10.0], [-6.0, -5.0]"
+            ))
+            .contains("raise alarms")
+        );
+        assert!(message(with("[-41.9, -0.9]", "[-60.0, 0.0]")).contains("outside"));
+        let e = with("n_theta = 33", "n_theta = \"x\"").unwrap_err();
+        assert!(
+            matches!(e, FormationError::Parse { line: Some(_), .. }),
+            "{e}"
+        );
+        assert!(message(with("[safety]", "[safety]\nbogus = 1")).contains("bogus"));
+    }
+}

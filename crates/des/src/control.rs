@@ -14,14 +14,40 @@
 //!   plant's alphabet); the specification's flags are ignored.
 //! - **Lifting.** A plant event missing from the specification's alphabet is not constrained by
 //!   it: the specification is read as if it had a self-loop on that event at every state (its
-//!   inverse projection to the plant's alphabet, libFAUDES `InvProject`). This is exactly
-//!   `sync(plant, spec)`.
+//!   inverse projection to the plant's alphabet, libFAUDES `InvProject`). The closed loop is
+//!   thus `sync(plant, spec)`; it is explored here pair by pair, with a dense pair index.
 //! - **Specification-only events are an error** ([`DesError::Invalid`]): the plant can never
 //!   generate them, so such an event is almost always a misspelling; libFAUDES likewise refuses
 //!   alphabets that do not match after lifting.
 //! - Plant and specification must be deterministic ([`DesError::NotDeterministic`]). An automaton
 //!   without an initial state generates the empty language and is accepted: the empty
 //!   specification is controllable, and `supcon` with an empty plant or specification is empty.
+//!
+//! Whether several supervisors work together without blocking (the paper's Lemma 2) is
+//! [`crate::nonblocking::nonconflicting`].
+//!
+//! ## Example: the small factory
+//! Two machines `I -s_i-> W -f_i-> I` (starting `s_i` is controllable, finishing `f_i` is not)
+//! with a one-slot buffer between them. The buffer specification alone is not controllable (it
+//! would have to stop machine 1 finishing); the supervisor stops machine 1 *starting* instead.
+//! ```
+//! use des::automaton::from_lists;
+//! use des::compose::sync;
+//! use des::control::{is_controllable, supcon};
+//! let m1 = from_lists("M1", &[("I", "s1", "W"), ("W", "f1", "I")], &["I"], &["I"], &["s1"]);
+//! let m2 = from_lists("M2", &[("I", "s2", "W"), ("W", "f2", "I")], &["I"], &["I"], &["s2"]);
+//! let buffer = from_lists("B", &[("E", "f1", "F"), ("F", "s2", "E")], &["E"], &["E"], &[]);
+//! let plant = sync(&[&m1, &m2]);
+//!
+//! let verdict = is_controllable(&plant, &buffer)?;
+//! let witness = verdict.witness().expect("not controllable");
+//! assert_eq!((witness.string.join(" "), witness.event.as_str()), ("s1 f1 s1".into(), "f1"));
+//!
+//! let supervisor = supcon(&plant, &buffer)?;
+//! assert_eq!((supervisor.num_states(), supervisor.num_transitions()), (6, 8));
+//! assert!(is_controllable(&plant, &supervisor)?.holds());
+//! # Ok::<(), des::DesError>(())
+//! ```
 
 use std::collections::HashMap;
 

@@ -4,15 +4,30 @@
 //! An automaton is *nonblocking* when every accessible state is coaccessible: from every state
 //! the system can reach, some string still leads to a marked state (Cassandras & Lafortune 2008,
 //! section 2.5.1; MATH.md 3.1). Automata `A_1, ..., A_n` are *nonconflicting* when their
-//! parallel composition `A_1 || ... || A_n` is nonblocking (MATH.md 3.4): that is the check the
-//! paper's Lemma 2 needs, since the conjunction of supervisors `S_1 || S_2 || A` of nonblocking
-//! modular supervisors is nonblocking exactly when they do not conflict.
+//! parallel composition `A_1 || ... || A_n` is nonblocking (MATH.md 3.4). That is the check
+//! behind the paper's Lemma 2: the conjunction `S_1 || S_2 || A` of nonblocking modular
+//! supervisors is nonblocking exactly when they do not conflict (Wonham & Ramadge's modular
+//! theorem). The paper states the lemma for prefix-closed specifications, where conflict at the
+//! language level cannot arise, but blocking with respect to the plant's marking still can, so
+//! `nonconflicting(&[s1, s2, plant])` is the obligation to discharge.
 //!
 //! The decision costs one forward and one backward search, linear in states plus transitions
-//! (MATH.md 3.4's algorithmic check).
-//! Only when the property fails is a witness built: a breadth-first search with parent links from
-//! the initial states gives a *shortest* path to an accessible state from which no marked state
-//! can be reached.
+//! (the algorithmic check of MATH.md 3.4). Only when the property fails is a witness built: a
+//! breadth-first search with parent links from the initial states gives a *shortest* path to an
+//! accessible state from which no marked state can be reached.
+//!
+//! ## Example
+//! Two users that each need events `a` and `b`, in opposite orders, deadlock together although
+//! each is nonblocking alone:
+//! ```
+//! use des::automaton::from_lists;
+//! use des::nonblocking::{is_nonblocking, nonconflicting};
+//! let a = from_lists("A", &[("0", "a", "1"), ("1", "b", "2")], &["0"], &["2"], &[]);
+//! let b = from_lists("B", &[("0", "b", "1"), ("1", "a", "2")], &["0"], &["2"], &[]);
+//! assert!(is_nonblocking(&a).holds() && is_nonblocking(&b).holds());
+//! let verdict = nonconflicting(&[&a, &b]);
+//! assert_eq!(verdict.witness().expect("they conflict").states, ["0|0"]);
+//! ```
 
 use serde::Serialize;
 

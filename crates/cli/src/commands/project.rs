@@ -5,12 +5,17 @@ use std::path::PathBuf;
 
 use serde_json::{Value, json};
 
-use des::language::Lang;
-use des::project::{project_observer, project_quotient, projections_differ};
+use des::language::{Lang, WordWitness, language_equal_with};
+use des::project::{project_observer_ids, project_quotient_ids};
+use des::{Automaton, DesError, Verdict};
 
 use super::Ctx;
 use crate::files::{self, InputError};
 use crate::report::word_text;
+
+/// The most states the comparison of the two forms may build (the observer when only the
+/// quotient was asked for, and each determinization inside the language comparison).
+const COMPARISON_BUDGET: usize = 1_000_000;
 
 /// Arguments of `des project`.
 #[derive(Debug, clap::Args)]
@@ -28,8 +33,9 @@ pub struct Args {
     pub output: PathBuf,
 }
 
-/// Projects, writes the result, and reports whether the two forms of projection agree (and a
-/// shortest string where they differ).
+/// Projects, writes the result, and reports whether the two forms of projection have the same
+/// languages (and a shortest string where they differ; `forms_agree` is `null` when the
+/// comparison would exceed its budget).
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     files::check_output(&args.output)?;
     let a = files::load_operand(&args.input)?;
@@ -51,34 +57,71 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         .into());
     }
     let fail = |e| InputError::from_des(&args.input, e);
-    let result = if args.quotient {
-        project_quotient(&a, &keep)
+    let ids = a.alphabet().ids_of(keep.iter().copied()).map_err(fail)?;
+    let quotient = project_quotient_ids(&a, &ids).map_err(fail)?;
+    let observer = if args.quotient {
+        // Only needed for the comparison: bounded, since the subset construction can explode.
+        match project_observer_ids(&a, &ids, Some(COMPARISON_BUDGET)) {
+            Ok(o) => Some(o),
+            Err(DesError::TooLarge { .. }) => None,
+            Err(e) => return Err(fail(e).into()),
+        }
     } else {
-        project_observer(&a, &keep)
-    }
-    .map_err(fail)?;
+        Some(project_observer_ids(&a, &ids, None).map_err(fail)?)
+    };
     let form = if args.quotient {
         "quotient"
     } else {
         "observer"
     };
     let mut extra = vec![("projection", Value::from(form))];
-    match projections_differ(&a, &keep).map_err(fail)? {
-        None => extra.push(("forms_agree", Value::Bool(true))),
-        Some(w) => {
+    let comparison = match &observer {
+        None => Verdict::Unknown(format!(
+            "the observer has more than {COMPARISON_BUDGET} states"
+        )),
+        Some(observer) => compare(&quotient, observer),
+    };
+    match comparison {
+        Verdict::Holds => extra.push(("forms_agree", Value::Bool(true))),
+        Verdict::Unknown(reason) => {
+            extra.push(("forms_agree", Value::Null));
+            extra.push(("comparison", Value::from(format!("not decided: {reason}"))));
+        }
+        Verdict::Violated(w) => {
             let lang = match w.language {
                 Lang::Generated => "generated",
                 Lang::Marked => "marked",
+            };
+            let (has, lacks) = if w.in_left {
+                ("quotient", "observer")
+            } else {
+                ("observer", "quotient")
             };
             extra.push(("forms_agree", Value::Bool(false)));
             extra.push((
                 "difference",
                 json!({"language": lang, "word": w.word, "text": format!(
-                    "the quotient's {lang} language has '{}', the observer's does not",
+                    "the {has}'s {lang} language has '{}', the {lacks}'s does not",
                     word_text(&w.word)
                 )}),
             ));
         }
     }
+    let result = if args.quotient {
+        quotient
+    } else {
+        observer.expect("the observer is computed without a budget when requested")
+    };
     ctx.save_and_report(&result, &args.output, &extra)
+}
+
+/// Compares the generated, then the marked languages of the two forms.
+fn compare(quotient: &Automaton, observer: &Automaton) -> Verdict<WordWitness> {
+    for which in [Lang::Generated, Lang::Marked] {
+        match language_equal_with(quotient, observer, which, Some(COMPARISON_BUDGET)) {
+            Verdict::Holds => {}
+            other => return other,
+        }
+    }
+    Verdict::Holds
 }

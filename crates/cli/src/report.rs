@@ -126,3 +126,35 @@ pub fn word_text<S: AsRef<str>>(word: &[S]) -> String {
             .join(" ")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boolean_report_shapes() {
+        assert_eq!(
+            BooleanReport::holds().to_json(),
+            json!({"result": true, "verdict": "holds", "witness": null, "reason": null})
+        );
+        assert_eq!(BooleanReport::holds().to_text(), "true\n");
+        let v = BooleanReport::violated(json!(["a"]), vec!["witness: a".into()], "why".into());
+        assert_eq!(
+            v.to_json(),
+            json!({"result": false, "verdict": "violated", "witness": ["a"], "reason": "why"})
+        );
+        assert_eq!(v.to_text(), "false\nwhy\nwitness: a\n");
+        let u = BooleanReport::unknown("budget hit".into());
+        assert_eq!(
+            u.to_json(),
+            json!({"result": null, "verdict": "unknown", "witness": null, "reason": "budget hit"})
+        );
+        assert_eq!(u.to_text(), "unknown\nbudget hit\n");
+    }
+
+    #[test]
+    fn words() {
+        assert_eq!(word_text(&["a", "b"]), "a b");
+        assert_eq!(word_text::<&str>(&[]), "ε (the empty string)");
+    }
+}

@@ -374,6 +374,23 @@ fn bad_input_contract() {
         "no initial state",
     );
     bad(&["equal", &data("bad_syntax.json"), &data("m1.gen")], ":4:");
+    // An event name libFAUDES cannot take: the .gen output is refused, JSON is fine.
+    let odd = temp("odd-event.json");
+    std::fs::write(
+        &odd,
+        r#"{"events": ["two words"], "states": [{"initial": true}], "transitions": [[0, "two words", 0]]}"#,
+    )
+    .unwrap();
+    let odd_gen = temp("odd-event.gen");
+    bad(
+        &["convert", s(&odd), "-o", s(&odd_gen)],
+        &format!(
+            "{}: event name 'two words' cannot be written",
+            odd_gen.display()
+        ),
+    );
+    assert!(!odd_gen.exists());
+    ok(&["convert", s(&odd), "-o", s(&temp("odd-event-copy.json"))]);
     // An unwritable output format, and a .dot input.
     bad(
         &["trim", &data("m1.gen"), "-o", s(&temp("x.svg"))],

@@ -732,14 +732,17 @@ fn check_agents(a: &Automaton, agents: &Agents) -> Result<()> {
 /// agents `e1 ∈ E1 \ E2`).
 fn private_pairs(a: &Automaton, agents: &Agents) -> Vec<(EventId, EventId)> {
     let ids: Vec<EventId> = a.alphabet().ids().collect();
+    // The first agent owning each event, for the orientation.
+    let first: Vec<Option<usize>> = ids
+        .iter()
+        .map(|&e| (0..agents.len()).find(|&i| agents.contains(i, e)))
+        .collect();
     let mut out = Vec::new();
     for (k, &x) in ids.iter().enumerate() {
         for &y in &ids[k + 1..] {
             if !agents.share(x, y) {
                 // Orient by the first agent that owns one of them.
-                let ox = agents.owners(x);
-                let oy = agents.owners(y);
-                if oy.first() < ox.first() {
+                if first[y.index()] < first[x.index()] {
                     out.push((y, x));
                 } else {
                     out.push((x, y));
@@ -750,8 +753,44 @@ fn private_pairs(a: &Automaton, agents: &Agents) -> Vec<(EventId, EventId)> {
     out
 }
 
-fn run2(a: &Automaton, q: StateId, e1: EventId, e2: EventId) -> Option<StateId> {
-    a.successor(a.successor(q, e1)?, e2)
+/// The transition function of a deterministic automaton as a dense table when it is small
+/// (DC1 and DC2 look up every private pair at every state), else by binary search.
+struct Delta<'a> {
+    a: &'a Automaton,
+    k: usize,
+    table: Option<Vec<u32>>,
+}
+
+impl<'a> Delta<'a> {
+    const DENSE_LIMIT: usize = 1 << 24;
+
+    fn new(a: &'a Automaton) -> Self {
+        let k = a.alphabet().len();
+        let table = (a.num_states().saturating_mul(k) <= Self::DENSE_LIMIT).then(|| {
+            let mut t = vec![u32::MAX; a.num_states() * k];
+            for (q, e, x) in a.transitions() {
+                t[q.index() * k + e.index()] = x.as_u32();
+            }
+            t
+        });
+        Delta { a, k, table }
+    }
+
+    #[inline]
+    fn get(&self, q: StateId, e: EventId) -> Option<StateId> {
+        match &self.table {
+            Some(t) => {
+                let x = t[q.index() * self.k + e.index()];
+                (x != u32::MAX).then(|| StateId::from_u32(x))
+            }
+            None => self.a.successor(q, e),
+        }
+    }
+
+    #[inline]
+    fn run2(&self, q: StateId, e1: EventId, e2: EventId) -> Option<StateId> {
+        self.get(self.get(q, e1)?, e2)
+    }
 }
 
 /// DC1 (choice): at every reachable state `q`, for all events `e1`, `e2` that no agent shares
@@ -764,14 +803,15 @@ pub fn dc1(a: &Automaton, agents: &Agents) -> Result<Verdict<ChoiceWitness>> {
     check_agents(a, agents)?;
     let pairs = private_pairs(a, agents);
     let tree = Tree::new(a);
+    let delta = Delta::new(a);
     for &q in &tree.order {
         for &(e1, e2) in &pairs {
-            if !(a.enables(q, e1) && a.enables(q, e2)) {
+            if delta.get(q, e1).is_none() || delta.get(q, e2).is_none() {
                 continue;
             }
             let mut missing = Vec::new();
             for (x, y) in [(e1, e2), (e2, e1)] {
-                if run2(a, q, x, y).is_none() {
+                if delta.run2(q, x, y).is_none() {
                     missing.push([
                         a.alphabet().name(x).to_string(),
                         a.alphabet().name(y).to_string(),
@@ -810,11 +850,12 @@ pub fn dc2(a: &Automaton, agents: &Agents) -> Result<Verdict<OrderWitness>> {
     }
     let classes = language_classes(a, false)?;
     let tree = Tree::new(a);
+    let delta = Delta::new(a);
     let name = |e: EventId| a.alphabet().name(e).to_string();
     for &q in &tree.order {
         for &(e1, e2) in &pairs {
-            let q12 = run2(a, q, e1, e2);
-            let q21 = run2(a, q, e2, e1);
+            let q12 = delta.run2(q, e1, e2);
+            let q21 = delta.run2(q, e2, e1);
             let found = match (q12, q21) {
                 (None, None) => None,
                 (Some(_), None) => Some((true, Vec::new())),
@@ -1116,12 +1157,18 @@ fn lift(a: &Automaton, mask: &[bool], w: &[EventId]) -> Option<Vec<EventId>> {
 pub fn dc4(locals: &[Automaton]) -> Verdict<LocalWitness> {
     for (i, l) in locals.iter().enumerate() {
         let tree = Tree::new(l);
+        // Pairs already found language-equivalent: quotients repeat the same pair of successors
+        // under many events (self-loops of merged classes).
+        let mut equivalent: HashSet<(StateId, StateId)> = HashSet::new();
         for &x in &tree.order {
             let edges = l.edges(x);
             for (k, e1) in edges.iter().enumerate() {
                 for e2 in &edges[k + 1..] {
                     if e2.event != e1.event {
                         break;
+                    }
+                    if equivalent.contains(&(e1.target, e2.target)) {
+                        continue;
                     }
                     if let Some((t, first)) = separating_nfa(l, e1.target, e2.target) {
                         return Verdict::Violated(LocalWitness {
@@ -1134,6 +1181,7 @@ pub fn dc4(locals: &[Automaton]) -> Verdict<LocalWitness> {
                             defined_from: if first { 0 } else { 1 },
                         });
                     }
+                    equivalent.insert((e1.target, e2.target));
                 }
             }
         }

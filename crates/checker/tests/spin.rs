@@ -1,7 +1,7 @@
 //! SPIN explores the Promela export of small compositions and must store exactly as many states
-//! as the checker finds (plus one for the start of the process when there are several initial
-//! tuples; see `checker::promela`; the verifier is generated with `spin -a -o2`). Skips with a printed reason only where `spin` or a C
-//! compiler is missing.
+//! as the checker finds, plus one for the start of the process when there are several initial
+//! tuples (see `checker::promela`; the verifier is generated with `spin -a -o2`). Skips with a
+//! printed reason only where `spin` or a C compiler is missing.
 
 use std::path::Path;
 use std::process::Command;

@@ -539,3 +539,37 @@ fn bisim_tells_branching_from_language() {
         "{text}"
     );
 }
+
+#[test]
+fn reads_files_written_by_libfaudes() {
+    // libFAUDES writes `name#index` states after SupCon: the same supervisor as ours.
+    let v = ok_json(&["info", &data("libfaudes_supcon.gen")]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(6), Some(8))
+    );
+    assert_eq!(v["name"], "SupCon((M1||M2),(Buffer))");
+    let plant = temp("lf-plant.gen");
+    ok(&["sync", &data("m1.gen"), &data("m2.gen"), "-o", s(&plant)]);
+    let sup = temp("lf-sup.gen");
+    ok(&["supcon", s(&plant), &data("buffer.gen"), "-o", s(&sup)]);
+    assert_eq!(
+        ok(&["equal", s(&sup), &data("libfaudes_supcon.gen")]),
+        "true\n"
+    );
+    assert_eq!(
+        ok(&["bisim", s(&sup), &data("libfaudes_supcon.gen")]),
+        "true\n"
+    );
+    // <Consecutive> ranges with a gap: states 1-29, 31, 32-59; a chain 1 -a-> ... -a-> 59 -b-> 1
+    // broken at 30.
+    let v = ok_json(&["info", &data("libfaudes_consecutive.gen")]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(58), Some(57))
+    );
+    assert_eq!(
+        (v["accessible"].as_u64(), v["unobservable"].as_u64()),
+        (Some(29), Some(1))
+    );
+}

@@ -9,8 +9,9 @@
 //!
 //! The decision is partition refinement on the disjoint union of the two automata: the
 //! approximants `~0 ⊇ ~1 ⊇ ...` of bisimilarity (`p ~k+1 q` when `p ~k q` and both enable the
-//! same pairs `(event, ~k-class of the target)`), by signatures, until stable. Each split is
-//! recorded in a splitting tree, from which a [`BisimWitness`] is read: an attacker strategy in
+//! same pairs `(event, ~k-class of the target)`), by signatures, until stable; each round
+//! recomputes only the signatures of states whose successors changed block, so a long chain
+//! costs `O(n)` rather than `O(n)` per round. Each split is recorded in a splitting tree, from which a [`BisimWitness`] is read: an attacker strategy in
 //! the bisimulation game played against the defender's longest-surviving answers, so the witness
 //! has the least possible length (the least modal depth of a distinguishing Hennessy-Milner
 //! formula). Two deterministic automata take a direct breadth-first search over state pairs
@@ -238,32 +239,241 @@ impl SplitTree {
     }
 
     /// The first round that separates `p` and `q` (`None` when they are bisimilar).
+    ///
+    /// Along a state's chain of ancestors the birth rounds decrease. Below the first common
+    /// ancestor `L`, the chains enter `L` from nodes born in rounds `bp` and `bq` (never, when the
+    /// state's own node is `L`): `p` and `q` share the block `L` until round `min(bp, bq)`.
     fn separation(&self, p: u32, q: u32) -> Option<u32> {
         let (mut x, mut y) = (self.node[p as usize], self.node[q as usize]);
         if x == y {
             return None;
         }
-        // Walk the younger node up until both sides meet below their common ancestor.
-        loop {
-            let (px, py) = (self.parent[x as usize], self.parent[y as usize]);
-            if px == py {
-                // Siblings (or two roots): born in the same round.
-                return Some(if px == NONE { 0 } else { self.born[x as usize] });
-            }
+        let (mut bp, mut bq) = (u32::MAX, u32::MAX);
+        while x != y {
             if self.born[x as usize] >= self.born[y as usize] {
-                x = px;
+                if self.parent[x as usize] == NONE {
+                    // Two different roots: separated by the initial partition.
+                    return Some(0);
+                }
+                bp = self.born[x as usize];
+                x = self.parent[x as usize];
             } else {
-                y = py;
-            }
-            if x == y {
-                unreachable!("distinct final nodes cannot share a descendant");
+                bq = self.born[y as usize];
+                y = self.parent[y as usize];
             }
         }
+        Some(bp.min(bq))
     }
 }
 
-/// Signature refinement from the marking (or trivial) partition to bisimilarity.
+/// Partition refinement from the marking (or trivial) partition to bisimilarity, in synchronous
+/// rounds: round `r` turns the blocks of `~(r-1)` into those of `~r`.
+///
+/// Only *dirty* states, those with a successor that changed block in the previous round, can
+/// change signature, so each round recomputes only their signatures (the sorted set of
+/// `(event, block of target)`) and compares them with one clean member of their block, whose
+/// signature is the block's. Groups that differ split off as new blocks (children, born in this
+/// round, in the splitting tree); the rest keeps the block's id. A long chain thus costs `O(n)`
+/// in total instead of `O(n)` per round.
 fn refine(lts: &Lts, respect_marking: bool) -> SplitTree {
+    let n = lts.len();
+    let mut tree = SplitTree {
+        node: vec![0; n],
+        parent: vec![NONE],
+        born: vec![0],
+    };
+    if n == 0 {
+        return tree;
+    }
+    if respect_marking && lts.marked.iter().any(|&m| m) && lts.marked.iter().any(|&m| !m) {
+        tree.parent.push(NONE);
+        tree.born.push(0);
+        for q in 0..n {
+            tree.node[q] = u32::from(lts.marked[q]);
+        }
+    }
+    // Members of every block, contiguous: `elems[first[b]..past[b]]`, `loc[q]` = index of `q`.
+    let mut elems: Vec<u32> = (0..n as u32).collect();
+    elems.sort_by_key(|&q| tree.node[q as usize]);
+    let mut loc = vec![0u32; n];
+    for (i, &q) in elems.iter().enumerate() {
+        loc[q as usize] = i as u32;
+    }
+    let blocks = tree.parent.len();
+    let mut first = vec![0u32; blocks];
+    let mut past = vec![0u32; blocks];
+    for (i, &q) in elems.iter().enumerate() {
+        let b = tree.node[q as usize] as usize;
+        if i == 0 || tree.node[elems[i - 1] as usize] as usize != b {
+            first[b] = i as u32;
+        }
+        past[b] = i as u32 + 1;
+    }
+    // Predecessors, for the dirty states of the next round.
+    let mut pred_off = vec![0usize; n + 1];
+    for &(_, t) in &lts.edges {
+        pred_off[t as usize + 1] += 1;
+    }
+    for q in 0..n {
+        pred_off[q + 1] += pred_off[q];
+    }
+    let mut preds = vec![0u32; lts.edges.len()];
+    let mut fill = pred_off.clone();
+    for q in 0..n as u32 {
+        for &(_, t) in lts.out(q) {
+            preds[fill[t as usize]] = q;
+            fill[t as usize] += 1;
+        }
+    }
+
+    let mut dirty: Vec<u32> = (0..n as u32).collect();
+    let mut stamp = vec![0u32; n];
+    let mut sig: Vec<u64> = Vec::new();
+    let mut sig_at: Vec<(u32, u32)> = vec![(0, 0); n];
+    let mut rep_sig: Vec<u64> = Vec::new();
+    let mut moved: Vec<u32> = Vec::new();
+    let mut born_now: Vec<u32> = Vec::new();
+    let mut round = 0u32;
+    while !dirty.is_empty() {
+        round += 1;
+        // Signatures of the dirty states against the blocks of the previous round.
+        sig.clear();
+        for &q in &dirty {
+            let start = sig.len();
+            signature(lts, &tree.node, q, &mut sig);
+            sig_at[q as usize] = (start as u32, sig.len() as u32);
+        }
+        let of = |q: u32| {
+            let (lo, hi) = sig_at[q as usize];
+            &sig[lo as usize..hi as usize]
+        };
+        dirty.sort_unstable_by(|&x, &y| {
+            (tree.node[x as usize], of(x)).cmp(&(tree.node[y as usize], of(y)))
+        });
+        moved.clear();
+        let mut i = 0;
+        while i < dirty.len() {
+            let b = tree.node[dirty[i] as usize];
+            let mut end = i;
+            while end < dirty.len() && tree.node[dirty[end] as usize] == b {
+                end += 1;
+            }
+            let group = &dirty[i..end];
+            let (lo, hi) = (first[b as usize], past[b as usize]);
+            // Gather the dirty members at the front of the block's run.
+            for (k, &q) in group.iter().enumerate() {
+                swap_to(&mut elems, &mut loc, q, lo + k as u32);
+            }
+            // The signature that keeps the block's id: a clean member's (it is the block's
+            // signature of the previous round), else the largest group's.
+            let keep: &[u64] = if (group.len() as u32) < hi - lo {
+                rep_sig.clear();
+                signature(
+                    lts,
+                    &tree.node,
+                    elems[(lo + group.len() as u32) as usize],
+                    &mut rep_sig,
+                );
+                &rep_sig
+            } else {
+                let mut best = (0usize, 0usize);
+                let mut j = 0;
+                while j < group.len() {
+                    let g = run_end(group, j, &of);
+                    if g - j > best.0 {
+                        best = (g - j, j);
+                    }
+                    j = g;
+                }
+                of(group[best.1])
+            };
+            // Every other group of equal signatures is cut off the front as a new block.
+            let mut j = 0;
+            while j < group.len() {
+                let g = run_end(group, j, &of);
+                if of(group[j]) != keep {
+                    let start = first[b as usize];
+                    for (k, &q) in group[j..g].iter().enumerate() {
+                        swap_to(&mut elems, &mut loc, q, start + k as u32);
+                    }
+                    let child = tree.parent.len() as u32;
+                    tree.parent.push(b);
+                    tree.born.push(round);
+                    first.push(start);
+                    past.push(start + (g - j) as u32);
+                    first[b as usize] = start + (g - j) as u32;
+                    born_now.push(child);
+                }
+                j = g;
+            }
+            i = end;
+        }
+        // Relabel after the whole round, so every signature above saw the previous round's
+        // blocks.
+        for &c in &born_now {
+            for k in first[c as usize]..past[c as usize] {
+                let q = elems[k as usize];
+                tree.node[q as usize] = c;
+                moved.push(q);
+            }
+        }
+        born_now.clear();
+        dirty.clear();
+        for &q in &moved {
+            for &p in &preds[pred_off[q as usize]..pred_off[q as usize + 1]] {
+                if stamp[p as usize] != round {
+                    stamp[p as usize] = round;
+                    dirty.push(p);
+                }
+            }
+        }
+    }
+    tree
+}
+
+/// Moves `q` to index `at` of `elems`, swapping with the element there.
+fn swap_to(elems: &mut [u32], loc: &mut [u32], q: u32, at: u32) {
+    let from = loc[q as usize];
+    let other = elems[at as usize];
+    elems[from as usize] = other;
+    loc[other as usize] = from;
+    elems[at as usize] = q;
+    loc[q as usize] = at;
+}
+
+/// The end of the run of equal signatures starting at `j` in the sorted `group`.
+fn run_end<'s>(group: &[u32], j: usize, of: &impl Fn(u32) -> &'s [u64]) -> usize {
+    let mut g = j + 1;
+    while g < group.len() && of(group[g]) == of(group[j]) {
+        g += 1;
+    }
+    g
+}
+
+/// Appends the signature of `q` to `out`: its `(event, block of target)` pairs, sorted, without
+/// repetitions.
+fn signature(lts: &Lts, node: &[u32], q: u32, out: &mut Vec<u64>) {
+    let start = out.len();
+    out.extend(
+        lts.out(q)
+            .iter()
+            .map(|&(e, t)| (e as u64) << 32 | node[t as usize] as u64),
+    );
+    out[start..].sort_unstable();
+    let mut w = start;
+    for r in start..out.len() {
+        if w == start || out[w - 1] != out[r] {
+            out[w] = out[r];
+            w += 1;
+        }
+    }
+    out.truncate(w);
+}
+
+/// The plain synchronous signature refinement (every state, every round): the reference the
+/// incremental [`refine`] is tested against.
+#[cfg(test)]
+fn refine_reference(lts: &Lts, respect_marking: bool) -> SplitTree {
     let n = lts.len();
     let mut tree = SplitTree {
         node: vec![0; n],
@@ -724,6 +934,29 @@ mod tests {
     }
 
     #[test]
+    fn long_chains_split_one_state_per_round() {
+        // 0 -a-> 1 -a-> ... -a-> 300, plus 0 -a-> 5: all 301 states distinct. For 0 < i < j,
+        // j does 300 - j events, so they separate in round 300 - j + 1; 0 and 1 separate one
+        // round after 5 and 2 (the attacker moves 0 -a-> 5, the defender only has 1 -a-> 2).
+        let names: Vec<String> = (0..=300).map(|i| i.to_string()).collect();
+        let mut t: Vec<(&str, &str, &str)> = (0..300)
+            .map(|i| (names[i].as_str(), "a", names[i + 1].as_str()))
+            .collect();
+        t.push(("0", "a", "5"));
+        let a = from_lists("C", &t, &["0"], &[], &[]);
+        let classes = bisimulation_classes(&a, false);
+        assert_eq!(classes, (0..301).collect::<Vec<u32>>());
+        let lts = Lts::of(&[&a]);
+        let (fast, slow) = (refine(&lts, false), refine_reference(&lts, false));
+        for (p, q) in [(0, 1), (299, 300), (10, 20), (0, 300), (5, 6)] {
+            assert_eq!(fast.separation(p, q), slow.separation(p, q));
+        }
+        assert_eq!(fast.separation(299, 300), Some(1));
+        assert_eq!(fast.separation(2, 5), Some(296));
+        assert_eq!(fast.separation(0, 1), Some(297));
+    }
+
+    #[test]
     fn events_are_matched_by_name() {
         let ab = from_lists("AB", &[("0", "a", "1"), ("1", "b", "2")], &["0"], &[], &[]);
         let ba_names = from_lists("BA", &[("1", "b", "2"), ("0", "a", "1")], &["0"], &[], &[]);
@@ -767,6 +1000,23 @@ mod tests {
             let equal = language_equal(&a, &b, Lang::Generated).holds()
                 && (!marking || language_equal(&a, &b, Lang::Marked).holds());
             prop_assert_eq!(direct.is_none(), equal);
+        }
+
+        /// The incremental refinement computes the same approximants as the plain one: the same
+        /// classes and, for every pair of states, the same separating round.
+        #[test]
+        fn incremental_refinement_matches_reference(
+            a in automaton(Params::nondeterministic(3, 9)),
+            b in automaton(Params::nondeterministic(2, 6)),
+            marking in any::<bool>(),
+        ) {
+            let lts = Lts::of(&[&a, &b]);
+            let (fast, slow) = (refine(&lts, marking), refine_reference(&lts, marking));
+            for p in 0..lts.len() as u32 {
+                for q in 0..lts.len() as u32 {
+                    prop_assert_eq!(fast.separation(p, q), slow.separation(p, q), "{} {}", p, q);
+                }
+            }
         }
 
         /// A deterministic automaton is bisimilar to its minimization, marking respected.

@@ -862,3 +862,125 @@ pub fn all_safe_tuples(g: &Geometry) -> Vec<Vec<Region>> {
     rec(g, &regions, n, &mut cur, &mut out);
     out
 }
+
+/// A difference between two closed loops found by [`lockstep`]: the events from an initial
+/// state to a pair of states that enable different events or disagree on marking.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Difference {
+    /// The events of the path.
+    pub events: Vec<String>,
+    /// What differs at its end.
+    pub detail: String,
+}
+
+/// Whether two deterministic closed loops over the same initial tuples generate the same
+/// behaviour: a breadth-first search over pairs of states (the `i`-th initial state of `a` with
+/// the `i`-th of `b`) in which every pair must enable the same events and agree on marking. For
+/// deterministic systems this is strong bisimulation (the paper's Definition 4) with marking.
+/// Returns the verdict and the number of pairs explored; unknown when a state has two successors
+/// under one event or the budget is hit.
+pub fn lockstep(
+    a: &ClosedLoop,
+    b: &ClosedLoop,
+    max_pairs: Option<u64>,
+) -> (des::Verdict<Difference>, u64) {
+    use checker::Model as _;
+    use std::collections::HashMap;
+    if a.initial.len() != b.initial.len() {
+        return (
+            des::Verdict::Unknown("the closed loops have different initial tuples".into()),
+            0,
+        );
+    }
+    let mut parent: HashMap<(u64, u64), Option<((u64, u64), u32)>> = HashMap::new();
+    let mut queue = std::collections::VecDeque::new();
+    for (&x, &y) in a.initial.iter().zip(&b.initial) {
+        if parent.insert((x, y), None).is_none() {
+            queue.push_back((x, y));
+        }
+    }
+    let path = |parent: &HashMap<(u64, u64), Option<((u64, u64), u32)>>, mut at: (u64, u64)| {
+        let mut events = Vec::new();
+        while let Some(Some((from, l))) = parent.get(&at) {
+            events.push(a.label_name(*l));
+            at = *from;
+        }
+        events.reverse();
+        events
+    };
+    let mut to_a = Vec::with_capacity(b.alphabet.len());
+    for e in b.alphabet.ids() {
+        match a.alphabet.get(b.alphabet.name(e)) {
+            Some(x) => to_a.push(x.as_u32()),
+            None => {
+                return (
+                    des::Verdict::Unknown(format!(
+                        "event {} of the second closed loop is not in the first",
+                        b.alphabet.name(e)
+                    )),
+                    0,
+                );
+            }
+        }
+    }
+    let (mut sa, mut sb) = (Vec::new(), Vec::new());
+    while let Some((x, y)) = queue.pop_front() {
+        if max_pairs.is_some_and(|m| parent.len() as u64 > m) {
+            return (
+                des::Verdict::Unknown(format!(
+                    "more than {} state pairs",
+                    max_pairs.unwrap_or_default()
+                )),
+                parent.len() as u64,
+            );
+        }
+        sa.clear();
+        sb.clear();
+        a.successors(x, &mut sa);
+        b.successors(y, &mut sb);
+        // Alphabets may number events differently: compare and pair in `a`'s numbering.
+        let mut na: Vec<(u32, u64)> = sa.clone();
+        let mut nb: Vec<(u32, u64)> = sb.iter().map(|&(l, t)| (to_a[l as usize], t)).collect();
+        na.sort_unstable();
+        nb.sort_unstable();
+        if na.windows(2).any(|w| w[0].0 == w[1].0) || nb.windows(2).any(|w| w[0].0 == w[1].0) {
+            return (
+                des::Verdict::Unknown("a closed loop is nondeterministic".into()),
+                parent.len() as u64,
+            );
+        }
+        let same = na.len() == nb.len() && na.iter().zip(&nb).all(|(p, q)| p.0 == q.0);
+        if !same || a.is_marked(x) != b.is_marked(y) {
+            let only_a: Vec<String> = na
+                .iter()
+                .filter(|p| !nb.iter().any(|q| q.0 == p.0))
+                .map(|p| a.label_name(p.0))
+                .collect();
+            let only_b: Vec<String> = nb
+                .iter()
+                .filter(|q| !na.iter().any(|p| p.0 == q.0))
+                .map(|q| a.label_name(q.0))
+                .collect();
+            return (
+                des::Verdict::Violated(Difference {
+                    events: path(&parent, (x, y)),
+                    detail: format!(
+                        "only the first enables {only_a:?}, only the second {only_b:?} \
+                         (marked: {} / {})",
+                        a.is_marked(x),
+                        b.is_marked(y)
+                    ),
+                }),
+                parent.len() as u64,
+            );
+        }
+        for (p, q) in na.iter().zip(&nb) {
+            let next = (p.1, q.1);
+            if !parent.contains_key(&next) {
+                parent.insert(next, Some(((x, y), p.0)));
+                queue.push_back(next);
+            }
+        }
+    }
+    (des::Verdict::Holds, parent.len() as u64)
+}

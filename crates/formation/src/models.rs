@@ -483,6 +483,30 @@ pub fn paper_collision_avoidance(names: &Names, k: usize, l: usize, p: &Partitio
     b.build()
 }
 
+/// A deliberately broken collision avoidance for the pair `{k, l}`, for tests of the checker:
+/// one state that lets every command, hover and uncontrollable event pass and never requests a
+/// stop or a release (the alarms are ignored).
+pub fn ignoring_collision_avoidance(names: &Names, k: usize, l: usize, p: &Partition) -> Automaton {
+    let mut events = names.own_events(k, p);
+    events.extend(names.own_events(l, p));
+    events.extend(names.pair_events(k, l));
+    let alphabet = Alphabet::from_events(events);
+    let mut b = AutomatonBuilder::new(format!("K_C{}{}-ignoring", k + 1, l + 1), alphabet.clone());
+    let q = b.add_state(Some("ignore".into()));
+    b.add_initial(q);
+    b.set_marked(q, true);
+    let banned: Vec<String> = [(k, l), (l, k)]
+        .iter()
+        .flat_map(|&(h, o)| [names.stop(h, o), names.release(h, o)])
+        .collect();
+    for e in alphabet.ids() {
+        if !banned.iter().any(|x| x == alphabet.name(e)) {
+            b.add_transition(q, e, q);
+        }
+    }
+    b.build()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

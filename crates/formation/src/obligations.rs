@@ -667,6 +667,65 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                 break;
             }
         }
+        let mut refined = Vec::new();
+        if verdict.holds() {
+            for f in cx.scenario.formations.clone() {
+                for form in [Projection::Observer, Projection::Quotient] {
+                    let locals: Vec<_> =
+                        reports.iter().map(|(_, r)| &r.form(form).locals).collect();
+                    if locals
+                        .iter()
+                        .any(|l| l.iter().any(|a| !a.is_deterministic()))
+                    {
+                        refined.push(format!(
+                            "{}: {} projections nondeterministic, not flown",
+                            f.name,
+                            form.word()
+                        ));
+                        continue;
+                    }
+                    let g = cx.scenario.geometry(&f)?;
+                    let initial = all_safe_tuples(&g);
+                    let central =
+                        ClosedLoop::new(g.clone(), pair_supervisors(Design::Paper, &g), &initial)?;
+                    let sups = locals
+                        .iter()
+                        .map(|l| {
+                            PairSupervisor::Decentralized(Box::new((l[0].clone(), l[1].clone())))
+                        })
+                        .collect();
+                    let decentral = match ClosedLoop::new(g, sups, &initial) {
+                        Ok(d) => d,
+                        Err(e) => {
+                            verdict = Verdict::Unknown(format!("{}: {e}", f.name));
+                            break;
+                        }
+                    };
+                    let (v, pairs) =
+                        crate::closedloop::lockstep(&central, &decentral, cx.options.max_states);
+                    states += pairs;
+                    refined.push(format!("{}: {} {}", f.name, form.word(), v.word()));
+                    match v {
+                        Verdict::Holds => {}
+                        Verdict::Unknown(r) => {
+                            verdict =
+                                Verdict::Unknown(format!("refined closed loop, {}: {r}", f.name));
+                        }
+                        Verdict::Violated(d) => {
+                            verdict = Verdict::Violated(Witness::of_string(
+                                format!(
+                                    "refined closed loops of {} with K_C and with the {} local supervisors differ: {}",
+                                    f.name,
+                                    form.word(),
+                                    d.detail
+                                ),
+                                &d.events,
+                            ));
+                        }
+                    }
+                }
+            }
+        }
         cx.push(
             "bisimilar",
             Design::Paper,
@@ -675,9 +734,12 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
             states,
             transitions,
             t.elapsed().as_secs_f64(),
-            "||_k (A_k || A_Fk || P_k(A_C)) bisimilar to A_1 || .. || A_Fk .. || A_C, both \
-             projection forms"
-                .into(),
+            format!(
+                "||_k (A_k || A_Fk || P_k(A_C)) bisimilar to A_1 || .. || A_Fk .. || A_C, both \
+                 projection forms; refined closed loops with the local supervisors against K_C \
+                 from every initial pair: {}",
+                refined.join(", ")
+            ),
         );
     }
     Ok(())

@@ -1,0 +1,216 @@
+//! End-to-end tests of the formation models on small partitions: a broken supervisor collides,
+//! decentralized and centralized closed loops agree (obligation 5), the corrected design holds,
+//! pinned state counts, and snapshots of the reconstructed automata.
+
+use des::Verdict;
+use des::decompose::{Agents, Options as DcOptions, Projection};
+use formation::closedloop::{ClosedLoop, PairSupervisor, all_safe_tuples, lockstep};
+use formation::models::{
+    Names, abstract_plant, ignoring_collision_avoidance, paper_collision_avoidance, reach_keep,
+    refined_plant,
+};
+use formation::obligations::{check_closed_loop, closed_loop_witness, pair_supervisors};
+use formation::scenario::Design;
+use formation::{Geometry, Partition, Point, Region};
+use proptest::prelude::*;
+
+/// Two followers 36 m apart, 20 m horizons, 3 rings of 6.7 m and 8 sectors: the largest region
+/// is 15.3 m across, so d_alarm = 17 m and d_safe = 1 m are valid.
+fn small() -> Geometry {
+    let p = Partition::new(20.0, 4, 9).unwrap();
+    assert!(17.0 - 1.0 > p.max_diameter());
+    Geometry::new(
+        p,
+        vec![Point::new(0.0, 0.0), Point::new(36.0, 0.0)],
+        1.0,
+        17.0,
+    )
+}
+
+fn closed(g: &Geometry, sups: Vec<PairSupervisor>) -> ClosedLoop {
+    let initial = all_safe_tuples(g);
+    ClosedLoop::new(g.clone(), sups, &initial).unwrap()
+}
+
+#[test]
+fn a_supervisor_that_never_stops_anyone_collides() {
+    let g = small();
+    let names = Names::new(2);
+    let broken = ignoring_collision_avoidance(&names, 0, 1, g.partition());
+    let cl = closed(&g, vec![PairSupervisor::Centralized(broken)]);
+    let report = check_closed_loop(&cl, 1, None, None).unwrap();
+    let Some(Verdict::Violated(c)) = report.invariant("collision-free") else {
+        panic!("expected a collision");
+    };
+    let last = *c.raw_states.last().unwrap();
+    let (k, l) = cl
+        .collision(last)
+        .expect("the trace ends in a collision pair");
+    let pos = cl.positions(last);
+    assert!(g.is_collision(k, pos[k].0, l, pos[l].0));
+    // Shortest: no earlier state of the trace is a collision.
+    assert!(
+        c.raw_states[..c.raw_states.len() - 1]
+            .iter()
+            .all(|&s| cl.collision(s).is_none())
+    );
+    let w = closed_loop_witness(&cl, &c, c.detail.clone().unwrap_or_default());
+    insta::assert_yaml_snapshot!("broken_supervisor_counterexample", w);
+}
+
+#[test]
+fn the_paper_design_collides_and_the_corrected_one_holds_on_a_small_partition() {
+    let g = small();
+    let paper = closed(&g, pair_supervisors(Design::Paper, &g));
+    let r = check_closed_loop(&paper, 1, None, None).unwrap();
+    assert!(r.invariant("collision-free").unwrap().is_violated());
+    let corrected = closed(&g, pair_supervisors(Design::Corrected, &g));
+    let r = check_closed_loop(&corrected, 1, None, None).unwrap();
+    assert!(r.invariant("collision-free").unwrap().holds());
+    assert!(r.deadlock.holds());
+    assert!(r.nonblocking.as_ref().unwrap().holds());
+    assert!(r.convergence.as_ref().unwrap().holds());
+    assert!(r.invariant("closed-loop-controllable").unwrap().holds());
+}
+
+#[test]
+fn pinned_state_counts_of_the_small_closed_loops() {
+    let g = small();
+    let counts: Vec<(u64, u64)> = [Design::Paper, Design::Corrected]
+        .iter()
+        .map(|&d| {
+            let cl = closed(&g, pair_supervisors(d, &g));
+            let r = check_closed_loop(&cl, 1, None, None).unwrap();
+            (r.stats.states, r.stats.transitions)
+        })
+        .collect();
+    insta::assert_debug_snapshot!("small_state_counts", counts);
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let g = small();
+    let cl = closed(&g, pair_supervisors(Design::Paper, &g));
+    let one = check_closed_loop(&cl, 1, None, None).unwrap();
+    let two = check_closed_loop(&cl, 2, None, None).unwrap();
+    assert_eq!(one.stats.states, two.stats.states);
+    assert_eq!(one.stats.transitions, two.stats.transitions);
+    let len = |r: &checker::Report| {
+        r.invariant("collision-free")
+            .unwrap()
+            .witness()
+            .map(|c| c.len())
+    };
+    assert_eq!(len(&one), len(&two));
+}
+
+#[test]
+fn a_state_budget_gives_unknown_not_a_crash() {
+    let g = small();
+    let cl = closed(&g, pair_supervisors(Design::Corrected, &g));
+    let r = check_closed_loop(&cl, 1, Some(100), None).unwrap();
+    assert!(matches!(r.nonblocking, Some(Verdict::Unknown(_))));
+}
+
+/// The local supervisors `P_k(K_C)` of the paper's design in one projection form.
+fn locals(g: &Geometry, form: Projection) -> (des::Automaton, des::Automaton) {
+    let names = Names::new(2);
+    let p = g.partition();
+    let kc = paper_collision_avoidance(&names, 0, 1, p);
+    let sets: Vec<Vec<String>> = (0..2)
+        .map(|k| {
+            names
+                .local_events(k, p)
+                .into_iter()
+                .map(|e| e.name)
+                .filter(|e| kc.alphabet().contains(e))
+                .collect()
+        })
+        .collect();
+    let agents = Agents::new(&kc, &sets).unwrap();
+    let mut l = des::decompose::local_automata(&kc, &agents, form, &DcOptions::default()).unwrap();
+    let b = l.pop().unwrap();
+    (l.pop().unwrap(), b)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    /// Obligation 5 on random small partitions: the refined closed loop with the local
+    /// supervisors `P_1(K_C)`, `P_2(K_C)` behaves exactly like the one with `K_C`.
+    #[test]
+    fn decentralized_and_centralized_closed_loops_agree(
+        n_r in 2usize..4,
+        n_theta in 4usize..8,
+        gap in 0.0..20.0f64,
+        angle in 0.0..std::f64::consts::TAU,
+    ) {
+        let p = Partition::new(20.0, n_r, n_theta).unwrap();
+        let d_safe = 1.0;
+        let d_alarm = d_safe + p.max_diameter() + 0.5;
+        // First circles at least d_alarm apart; horizons overlapping when gap is small.
+        let dist = 2.0 * p.dr() + d_alarm + gap;
+        let g = Geometry::new(
+            p,
+            vec![Point::new(0.0, 0.0), Point::new(dist * angle.cos(), dist * angle.sin())],
+            d_safe,
+            d_alarm,
+        );
+        let central = closed(&g, pair_supervisors(Design::Paper, &g));
+        for form in [Projection::Observer, Projection::Quotient] {
+            let (a, b) = locals(&g, form);
+            prop_assume!(a.is_deterministic() && b.is_deterministic());
+            let decentral = closed(&g, vec![PairSupervisor::Decentralized(Box::new((a, b)))]);
+            let (v, _) = lockstep(&central, &decentral, None);
+            prop_assert!(v.holds(), "{:?}", v);
+        }
+    }
+}
+
+#[test]
+fn lockstep_finds_a_difference() {
+    let g = small();
+    let names = Names::new(2);
+    let paper = closed(&g, pair_supervisors(Design::Paper, &g));
+    let broken = closed(
+        &g,
+        vec![PairSupervisor::Centralized(ignoring_collision_avoidance(
+            &names,
+            0,
+            1,
+            g.partition(),
+        ))],
+    );
+    let (v, _) = lockstep(&paper, &broken, None);
+    assert!(v.is_violated());
+}
+
+fn tiny() -> Partition {
+    Partition::new(10.0, 3, 4).unwrap()
+}
+
+#[test]
+fn snapshots_of_the_reconstructed_automata() {
+    let p = tiny();
+    let names = Names::new(2);
+    insta::assert_snapshot!(
+        "abstract_plant_A1_gen",
+        des::format::faudes::write(&abstract_plant(&names, 0, &p)).unwrap()
+    );
+    insta::assert_snapshot!(
+        "refined_plant_G2_dot",
+        des::format::dot::write(&des::reach::accessible(&refined_plant(
+            &names,
+            1,
+            &p,
+            &[Region::new(2, 1)]
+        )))
+    );
+    insta::assert_snapshot!(
+        "reach_keep_KF1_dot",
+        des::format::dot::write(&reach_keep(&names, 0, &p, false))
+    );
+    insta::assert_snapshot!(
+        "collision_avoidance_KC_gen",
+        des::format::faudes::write(&paper_collision_avoidance(&names, 0, 1, &p)).unwrap()
+    );
+}

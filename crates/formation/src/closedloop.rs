@@ -863,6 +863,9 @@ pub fn all_safe_tuples(g: &Geometry) -> Vec<Vec<Region>> {
     out
 }
 
+/// Parent links of [`lockstep`]: a pair of states, the pair and label it was reached from.
+type Parents = std::collections::HashMap<(u64, u64), Option<((u64, u64), u32)>>;
+
 /// A difference between two closed loops found by [`lockstep`]: the events from an initial
 /// state to a pair of states that enable different events or disagree on marking.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -892,14 +895,14 @@ pub fn lockstep(
             0,
         );
     }
-    let mut parent: HashMap<(u64, u64), Option<((u64, u64), u32)>> = HashMap::new();
+    let mut parent: Parents = HashMap::new();
     let mut queue = std::collections::VecDeque::new();
     for (&x, &y) in a.initial.iter().zip(&b.initial) {
         if parent.insert((x, y), None).is_none() {
             queue.push_back((x, y));
         }
     }
-    let path = |parent: &HashMap<(u64, u64), Option<((u64, u64), u32)>>, mut at: (u64, u64)| {
+    let path = |parent: &Parents, mut at: (u64, u64)| {
         let mut events = Vec::new();
         while let Some(Some((from, l))) = parent.get(&at) {
             events.push(a.label_name(*l));
@@ -976,8 +979,8 @@ pub fn lockstep(
         }
         for (p, q) in na.iter().zip(&nb) {
             let next = (p.1, q.1);
-            if !parent.contains_key(&next) {
-                parent.insert(next, Some(((x, y), p.0)));
+            if let std::collections::hash_map::Entry::Vacant(v) = parent.entry(next) {
+                v.insert(Some(((x, y), p.0)));
                 queue.push_back(next);
             }
         }

@@ -54,7 +54,7 @@ fn a_supervisor_that_never_stops_anyone_collides() {
             .iter()
             .all(|&s| cl.collision(s).is_none())
     );
-    let w = closed_loop_witness(&cl, &c, c.detail.clone().unwrap_or_default());
+    let w = closed_loop_witness(&cl, c, c.detail.clone().unwrap_or_default());
     insta::assert_yaml_snapshot!("broken_supervisor_counterexample", w);
 }
 

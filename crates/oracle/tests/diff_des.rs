@@ -100,7 +100,7 @@ fn compare_generators(
     what: &str,
     mut make: impl FnMut(usize, &mut TestRunner) -> Case,
 ) -> Option<usize> {
-    let Some(faudes) = oracle() else { return None };
+    let faudes = oracle()?;
     let mut r = runner(tag);
     let mut batch = Batch::new(tag).unwrap();
     let mut all = Vec::new();

@@ -199,7 +199,6 @@ pub fn supcon_with(
     let mut offsets: Vec<u32> = vec![0];
     let mut edges: Vec<Edge> = Vec::new();
     let mut alive: Vec<bool> = Vec::new();
-    let mut indegree: Vec<u32> = vec![0];
     let mut x = 0usize;
     while x < lp.len() {
         let (g, h) = lp.pair(x);
@@ -212,10 +211,6 @@ pub fn supcon_with(
                         event: edge.event,
                         target: StateId::from_u32(y),
                     });
-                    if indegree.len() <= y as usize + 1 {
-                        indegree.resize(y as usize + 2, 0);
-                    }
-                    indegree[y as usize + 1] += 1;
                 }
                 None => good &= !lp.uc[edge.event.index()],
             }
@@ -233,7 +228,10 @@ pub fn supcon_with(
         .collect();
 
     // Incoming edges `(event, source)` per state, by counting sort.
-    indegree.resize(n + 1, 0);
+    let mut indegree = vec![0u32; n + 1];
+    for e in &edges {
+        indegree[e.target.index() + 1] += 1;
+    }
     for i in 0..n {
         indegree[i + 1] += indegree[i];
     }

@@ -128,6 +128,7 @@ impl Edge {
 
 /// The controller gains, as speeds so that one set fits every cell (MATH.md 1.6).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Gains {
     /// The exit speed in m/s: `a` of `Cr+-` (`|w_r| = a`) and the tangential speed
     /// `r_{i+1} b` of `Ct+-` (`|w_theta| = b`).
@@ -143,11 +144,19 @@ impl Gains {
     /// The recipe of MATH.md 1.6 with margin `eta`: exit and centring speeds
     /// `eta u_max / sqrt 2` each, and `k = eta u_max / r_2` in ring 1.
     pub fn with_margin(partition: &Partition, u_max: f64, eta: f64) -> Gains {
-        let s = eta * u_max / std::f64::consts::SQRT_2;
+        Gains::with_split(partition, u_max, eta, 0.5)
+    }
+
+    /// The recipe of MATH.md 1.6 with margin `eta` and the share `exit_share` of the squared
+    /// speed budget given to the exit component: exit speed `eta u_max sqrt(share)`, centring
+    /// speed `eta u_max sqrt(1 - share)`, so that `exit^2 + centre^2 = (eta u_max)^2`; ring 1's
+    /// `k = eta u_max / r_2`.
+    pub fn with_split(partition: &Partition, u_max: f64, eta: f64, exit_share: f64) -> Gains {
+        let budget = eta * u_max;
         Gains {
-            exit_speed: s,
-            centre_speed: s,
-            hover_gain: eta * u_max / partition.radius(2),
+            exit_speed: budget * exit_share.sqrt(),
+            centre_speed: budget * (1.0 - exit_share).sqrt(),
+            hover_gain: budget / partition.radius(2),
         }
     }
 }

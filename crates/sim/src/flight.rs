@@ -11,7 +11,9 @@
 //!    of regions into an alarm pair (`dmin < d_alarm`), `Clr_kl` when a detection takes it out
 //!    (the geometry monitor's rule, DESIGN.md section 4, computed here from the geometry, not
 //!    taken from the model, so that the trace check tests it);
-//! 2. each follower's local supervisor, follower 1 first: the shared commands it issues
+//! 2. each follower's local supervisor, taking turns (the follower that did not start the last
+//!    move is asked first, so neither starves where a design allows one mover at a time): the
+//!    shared commands it issues
 //!    (`Stop_l`, `R_kl`, which the other follower's supervisor must also enable: they are
 //!    exchanged), then, when the follower waits for a command, a move command, else `C0`.
 //!
@@ -21,7 +23,6 @@
 
 use std::fmt;
 
-use des::Automaton;
 use formation::{Direction, Geometry, Partition, Point, Region};
 
 use crate::controller::{Controller, ControllerError, Edge, Gains, Law};
@@ -88,33 +89,64 @@ pub struct FlightParams {
     pub tolerance: f64,
 }
 
+/// A follower's local supervisor: it decides on the events of its own event set `E_k` and
+/// follows the shared events it receives (DESIGN.md section 4, "Local supervisors").
+pub trait LocalSupervisor {
+    /// Whether `event` is in the supervisor's event set.
+    fn knows(&self, event: &str) -> bool;
+    /// Whether the supervisor allows `event` now (events it does not know are allowed).
+    fn enables(&self, event: &str) -> bool;
+    /// Follows `event` if allowed; returns whether it was.
+    fn step(&mut self, event: &str) -> bool;
+    /// What refuses `event` now, for messages.
+    fn blocker(&self, event: &str) -> Option<String>;
+}
+
+impl LocalSupervisor for Running {
+    fn knows(&self, event: &str) -> bool {
+        Running::knows(self, event)
+    }
+
+    fn enables(&self, event: &str) -> bool {
+        Running::enables(self, event)
+    }
+
+    fn step(&mut self, event: &str) -> bool {
+        Running::step(self, event)
+    }
+
+    fn blocker(&self, event: &str) -> Option<String> {
+        Running::blocker(self, event).map(|a| a.name().to_string())
+    }
+}
+
 /// The discrete models a flight runs and is checked against: the design the scenario names.
 pub trait Design {
-    /// Each follower's local automata (its plant model and its local supervisors, over its own
-    /// event set `E_k`), started for a phase whose followers begin in `initial`.
+    /// Each follower's local supervisor (over its own event set `E_k`, with its own plant
+    /// model), started for a phase whose followers begin in `initial`.
     fn local_supervisors(
         &self,
         geometry: &Geometry,
         initial: &[Region],
-    ) -> Result<Vec<Vec<Automaton>>, String>;
+    ) -> Result<Vec<Box<dyn LocalSupervisor>>, String>;
 
     /// The verified closed loop of the phase, ready to replay events from its initial state.
     fn closed_loop(
         &self,
         geometry: &Geometry,
         initial: &[Region],
-    ) -> Result<Box<dyn ClosedLoop>, String>;
+    ) -> Result<Box<dyn Replay>, String>;
 }
 
 /// A closed loop that replays a trace event by event (see [`crate::trace`]).
-pub trait ClosedLoop {
+pub trait Replay {
     /// Executes `event` if the closed loop allows it now; returns whether it did.
     fn step(&mut self, event: &str) -> bool;
     /// The events the closed loop allows now, by name.
     fn enabled(&self) -> Vec<String>;
 }
 
-impl ClosedLoop for Running {
+impl Replay for Running {
     fn step(&mut self, event: &str) -> bool {
         Running::step(self, event)
     }
@@ -217,7 +249,7 @@ pub struct PhaseSummary {
 }
 
 /// A flown mission.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Flight {
     /// The parameters flown.
     pub params: FlightParams,
@@ -231,6 +263,8 @@ pub struct Flight {
     pub min_separation: (f64, f64),
     /// What the discrete side could not follow.
     pub anomalies: Vec<Anomaly>,
+    /// Each phase's geometry (the followers' partitions in the leader frame, region distances).
+    pub geometries: Vec<Geometry>,
 }
 
 impl Flight {
@@ -271,8 +305,10 @@ struct Engine<'a> {
     phase: usize,
     geometry: Geometry,
     followers: Vec<Follower>,
-    supervisors: Vec<Running>,
+    supervisors: Vec<Box<dyn LocalSupervisor>>,
     alarm: AlarmState,
+    /// The follower asked first for its next command (0-based).
+    turn: usize,
     flight: Flight,
 }
 
@@ -298,6 +334,7 @@ pub fn fly(params: &FlightParams, design: &dyn Design) -> Result<Flight, FlightE
         followers: Vec::new(),
         supervisors: Vec::new(),
         alarm: None,
+        turn: 0,
         flight: Flight {
             params: params.clone(),
             phases: Vec::new(),
@@ -305,6 +342,7 @@ pub fn fly(params: &FlightParams, design: &dyn Design) -> Result<Flight, FlightE
             samples: Vec::new(),
             min_separation: (f64::INFINITY, first.start),
             anomalies: Vec::new(),
+            geometries: Vec::new(),
         },
     };
     for p in 0..params.phases.len() {
@@ -378,12 +416,15 @@ impl Engine<'_> {
             .collect();
         self.time = phase.start;
         self.phase = p;
-        self.geometry = Geometry::new(
-            self.params.partition,
-            phase.desired.clone(),
-            self.params.d_safe,
-            self.params.d_alarm,
-        );
+        if p > 0 {
+            self.geometry = Geometry::new(
+                self.params.partition,
+                phase.desired.clone(),
+                self.params.d_safe,
+                self.params.d_alarm,
+            );
+        }
+        self.flight.geometries.push(self.geometry.clone());
         let leader = self.params.leader.at(phase.start);
         let offsets: Vec<Point> = match &phase.initial {
             Some(v) => v.clone(),
@@ -424,14 +465,10 @@ impl Engine<'_> {
                     .map_or(0.0, |a| a.dist(self.abs_position(k, phase.start)))
             })
             .collect();
-        let sups = self
+        self.supervisors = self
             .design
             .local_supervisors(&self.geometry, &regions)
             .map_err(FlightError::Design)?;
-        self.supervisors = sups
-            .into_iter()
-            .map(|a| Running::new(a).map_err(|e| FlightError::Design(e.to_string())))
-            .collect::<Result<_, _>>()?;
         if self.supervisors.len() != 2 {
             return Err(FlightError::Design(format!(
                 "the design gave {} local supervisors for two followers",
@@ -450,6 +487,7 @@ impl Engine<'_> {
                 .collect(),
         });
         self.alarm = None;
+        self.turn = 0;
         self.sample();
         // An initial pair that is already an alarm pair starts with its alarm at follower 1.
         if self.geometry.is_alarm(0, regions[0], 1, regions[1]) {
@@ -587,7 +625,7 @@ impl Engine<'_> {
 
     /// Lets one follower issue one event; returns whether one did.
     fn issue_one(&mut self) -> Result<bool, FlightError> {
-        for k in 0..2 {
+        for k in [self.turn, 1 - self.turn] {
             let other = 1 - k;
             // Shared commands: stopping or releasing the other follower.
             let shared = [
@@ -640,6 +678,10 @@ impl Engine<'_> {
                     .then_some(Controller::C0)
             });
             if let Some(c) = chosen {
+                if c != Controller::C0 {
+                    // Zero-time choices rotate: the other follower is asked first next time.
+                    self.turn = 1 - k;
+                }
                 self.execute(
                     Event::Command {
                         k: k + 1,
@@ -650,14 +692,12 @@ impl Engine<'_> {
                 return Ok(true);
             }
             if f.waiting {
-                let stuck = f.law != Controller::C0;
-                let what = format!("follower {} in {} has no enabled command", k + 1, f.region);
+                // Nothing allowed now (say the other follower is crossing and the design lets one
+                // move at a time): the follower hovers in its region, the plant's idle state,
+                // until an event enables a command.
                 let f = &mut self.followers[k];
                 f.waiting = false;
                 f.law = Controller::C0;
-                if stuck {
-                    self.anomaly(what);
-                }
             }
         }
         Ok(false)
@@ -691,7 +731,7 @@ impl Engine<'_> {
         for k in 0..self.supervisors.len() {
             let s = &mut self.supervisors[k];
             if s.knows(&name) && !s.step(&name) {
-                let blocker = s.blocker(&name).map_or("", |a| a.name()).to_string();
+                let blocker = s.blocker(&name).unwrap_or_default();
                 self.anomaly(format!(
                     "local supervisor {} ('{blocker}') does not allow {name}",
                     k + 1
@@ -740,7 +780,7 @@ impl Engine<'_> {
 
 #[cfg(test)]
 mod tests {
-    use des::{Alphabet, AutomatonBuilder, Event as DesEvent};
+    use des::{Alphabet, Automaton, AutomatonBuilder, Event as DesEvent};
 
     use super::*;
 
@@ -796,18 +836,20 @@ mod tests {
             &self,
             g: &Geometry,
             initial: &[Region],
-        ) -> Result<Vec<Vec<Automaton>>, String> {
-            Ok((0..2)
-                .map(|k| vec![reach_supervisor(g.partition(), k + 1, initial[k].ring == 1)])
-                .collect())
+        ) -> Result<Vec<Box<dyn LocalSupervisor>>, String> {
+            (0..2)
+                .map(|k| {
+                    let a = reach_supervisor(g.partition(), k + 1, initial[k].ring == 1);
+                    let r = Running::new(vec![a]).map_err(|e| e.to_string())?;
+                    Ok(Box::new(r) as Box<dyn LocalSupervisor>)
+                })
+                .collect()
         }
 
-        fn closed_loop(
-            &self,
-            g: &Geometry,
-            initial: &[Region],
-        ) -> Result<Box<dyn ClosedLoop>, String> {
-            let all = self.local_supervisors(g, initial)?.concat();
+        fn closed_loop(&self, g: &Geometry, initial: &[Region]) -> Result<Box<dyn Replay>, String> {
+            let all = (0..2)
+                .map(|k| reach_supervisor(g.partition(), k + 1, initial[k].ring == 1))
+                .collect();
             Ok(Box::new(Running::new(all).map_err(|e| e.to_string())?))
         }
     }

@@ -8,8 +8,10 @@
 //! - [`vertex`]: the exact check of their vertex conditions in every region (obligation 7);
 //! - [`flow`]: RK4 integration inside a cell and bisection of the crossing out of it;
 //! - [`discrete`]: typed events and their names, automata run as a composition on the fly;
+//! - [`design`]: the paper's and the corrected designs of the formation models, flown;
 //! - [`flight`]: the leader, the followers, their local supervisors and the geometry monitor,
 //!   flown through the phases of a mission;
+//! - [`scenario`]: the `[simulation]` table of a scenario file;
 //! - [`trace`]: the replay of a flight's events on the verified closed loop.
 //!
 //! This crate does no IO.
@@ -17,16 +19,20 @@
 #![deny(missing_docs)]
 
 pub mod controller;
+pub mod design;
 pub mod discrete;
 pub mod flight;
 pub mod flow;
 pub mod multiaffine;
+pub mod scenario;
 pub mod trace;
 pub mod vertex;
 
 pub use controller::{Controller, Gains, Law};
 pub use discrete::{Event, Running};
-pub use flight::{ClosedLoop, Design, Flight, FlightError, FlightParams, Leader, Phase, fly};
+pub use flight::{
+    Design, Flight, FlightError, FlightParams, Leader, LocalSupervisor, Phase, Replay, fly,
+};
 pub use multiaffine::{Cell, Polar, VertexField};
 pub use trace::TraceVerdict;
 pub use vertex::{VertexReport, VertexViolation, check_all};

@@ -5,7 +5,6 @@
 
 use std::fmt;
 
-use formation::Geometry;
 use serde::Serialize;
 
 use crate::flight::{Design, Flight};
@@ -76,16 +75,9 @@ impl fmt::Display for TraceVerdict {
 
 /// Replays every phase of `flight` on `design`'s verified closed loop.
 pub fn check(flight: &Flight, design: &dyn Design) -> TraceVerdict {
-    let params = &flight.params;
     let mut replayed = 0;
-    for (p, summary) in flight.phases.iter().enumerate() {
-        let geometry = Geometry::new(
-            params.partition,
-            params.phases[p].desired.clone(),
-            params.d_safe,
-            params.d_alarm,
-        );
-        let mut model = match design.closed_loop(&geometry, &summary.initial_regions) {
+    for (p, (summary, geometry)) in flight.phases.iter().zip(&flight.geometries).enumerate() {
+        let mut model = match design.closed_loop(geometry, &summary.initial_regions) {
             Ok(m) => m,
             Err(reason) => {
                 return TraceVerdict::Unknown {

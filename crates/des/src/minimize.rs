@@ -19,7 +19,7 @@
 use crate::automaton::{Automaton, Edge};
 use crate::error::{DesError, Result};
 use crate::id::StateId;
-use crate::reach::accessible;
+use crate::reach::accessible_mask;
 
 /// The minimal deterministic automaton with the same generated and marked languages as `a`.
 ///
@@ -29,7 +29,15 @@ use crate::reach::accessible;
 /// deterministic; determinize first.
 pub fn minimize(a: &Automaton) -> Result<Automaton> {
     a.require_deterministic()?;
-    let acc = accessible(a);
+    // Restricting costs a copy; skip it when every state is accessible (as after `sync`).
+    let mask = accessible_mask(a);
+    let restricted;
+    let acc = if mask.iter().all(|&m| m) {
+        a
+    } else {
+        restricted = a.restrict(&mask).0;
+        &restricted
+    };
     let class = language_classes(&acc, true)?;
     let classes = class.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     // A representative per class, then a breadth-first renumbering from the initial class.
@@ -233,12 +241,15 @@ const MOORE_ROUNDS: usize = 32;
 /// needed); when it is not, class 0 is a largest one (the one the Hopcroft loop never processes).
 fn moore_rounds(a: &Automaton, respect_marking: bool) -> (Vec<u32>, usize, bool) {
     let n = a.num_states();
-    let mut block: Vec<u32> = if respect_marking {
+    let marked = a.num_marked();
+    let split = respect_marking && marked > 0 && marked < n;
+    let mut block: Vec<u32> = if split {
         a.marking().iter().map(|&m| u32::from(m)).collect()
     } else {
         vec![0; n]
     };
-    let mut count = block.iter().map(|&b| b as usize + 1).max().unwrap_or(0);
+    // The number of distinct classes (ids are dense from the start).
+    let mut count = if split { 2 } else { usize::from(n > 0) };
     let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(n);
     let mut next = vec![0u32; n];
     for _ in 0..MOORE_ROUNDS {

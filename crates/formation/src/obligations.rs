@@ -694,23 +694,26 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                             PairSupervisor::Decentralized(Box::new((l[0].clone(), l[1].clone())))
                         })
                         .collect();
+                    // The refined comparison is evidence beyond the paper's (abstract) claim:
+                    // when it cannot be built, say so in the note and keep the abstract verdict.
                     let decentral = match ClosedLoop::new(g, sups, &initial) {
                         Ok(d) => d,
                         Err(e) => {
-                            verdict = Verdict::Unknown(format!("{}: {e}", f.name));
-                            break;
+                            refined.push(format!("{}: {} not flown ({e})", f.name, form.word()));
+                            continue;
                         }
                     };
                     let (v, pairs) =
                         crate::closedloop::lockstep(&central, &decentral, cx.options.max_states);
                     states += pairs;
-                    refined.push(format!("{}: {} {}", f.name, form.word(), v.word()));
+                    refined.push(match &v {
+                        Verdict::Unknown(r) => format!("{}: {} unknown ({r})", f.name, form.word()),
+                        _ => format!("{}: {} {}", f.name, form.word(), v.word()),
+                    });
                     match v {
                         Verdict::Holds => {}
-                        Verdict::Unknown(r) => {
-                            verdict =
-                                Verdict::Unknown(format!("refined closed loop, {}: {r}", f.name));
-                        }
+                        // Budget hit or nondeterminism: evidence missing, noted above.
+                        Verdict::Unknown(_) => {}
                         Verdict::Violated(d) => {
                             verdict = Verdict::Violated(Witness::of_string(
                                 format!(

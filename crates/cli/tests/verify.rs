@@ -1,0 +1,229 @@
+//! End-to-end tests of the `verify` binary: the committed proofs are up to date, pinned state
+//! counts of the paper model and the three-follower model, exit codes, and the table format.
+//!
+//! Regenerate the proofs with
+//! `cargo run --release --bin verify -- --write-proofs proofs models/*.toml`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn verify() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_verify"));
+    c.current_dir(root());
+    c
+}
+
+fn models() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("models"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("aviary-verify-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn committed_proofs_are_up_to_date() {
+    let out = temp_dir("proofs");
+    let models = models();
+    assert!(
+        models.len() >= 3,
+        "models/ has the paper, paper17 and three scenarios"
+    );
+    let status = verify()
+        .arg("--write-proofs")
+        .arg(&out)
+        .args(&models)
+        .output()
+        .unwrap();
+    assert_eq!(
+        status.status.code(),
+        Some(0),
+        "verify failed: {}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    for m in &models {
+        let stem = m.file_stem().unwrap().to_string_lossy().into_owned();
+        let fresh = std::fs::read_to_string(out.join(format!("{stem}.json"))).unwrap();
+        let committed =
+            std::fs::read_to_string(root().join(format!("proofs/{stem}.json"))).unwrap_or_default();
+        assert!(
+            fresh == committed,
+            "proofs/{stem}.json is out of date: run \
+             `cargo run --release --bin verify -- --write-proofs proofs models/*.toml`"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+fn rows(stem: &str) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(root().join(format!("proofs/{stem}.json"))).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["rows"].as_array().unwrap().clone()
+}
+
+fn states(rows: &[serde_json::Value], obligation: &str, design: &str, formation: &str) -> u64 {
+    rows.iter()
+        .find(|r| {
+            r["obligation"] == obligation && r["design"] == design && r["formation"] == formation
+        })
+        .unwrap_or_else(|| panic!("{obligation} {design} {formation}"))["states"]
+        .as_u64()
+        .unwrap()
+}
+
+#[test]
+fn pinned_state_counts_of_the_paper_and_three_follower_models() {
+    let paper = rows("paper");
+    assert_eq!(states(&paper, "collision-free", "paper", "phase1"), 510_592);
+    assert_eq!(states(&paper, "collision-free", "paper", "phase2"), 489_152);
+    assert_eq!(
+        states(&paper, "collision-free", "corrected", "phase1"),
+        328_345
+    );
+    assert_eq!(
+        states(&paper, "collision-free", "corrected", "phase2"),
+        322_433
+    );
+    let three = rows("three");
+    assert_eq!(
+        states(&three, "collision-free", "paper", "triangle"),
+        1_258_822
+    );
+    assert_eq!(
+        states(&three, "collision-free", "corrected", "triangle"),
+        526_449
+    );
+}
+
+#[test]
+fn the_paper_design_fails_with_a_short_collision_and_the_corrected_one_holds() {
+    let paper = rows("paper");
+    for r in &paper {
+        let v = r["verdict"]["verdict"].as_str().unwrap();
+        if r["design"] == "corrected"
+            && r["number"].as_u64() != Some(3)
+            && r["number"].as_u64() != Some(5)
+        {
+            assert_eq!(v, "holds", "{r}");
+        }
+        if r["design"] == "paper" && r["obligation"] == "collision-free" {
+            assert_eq!(v, "violated");
+            let steps = r["verdict"]["witness"]["steps"].as_array().unwrap();
+            assert!(steps.len() <= 10, "a short counterexample");
+        }
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line() {
+    let out = verify().arg("models/no-such-file.toml").output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("no-such-file.toml"));
+
+    let dir = temp_dir("bad");
+    let bad = dir.join("bad.toml");
+    let text = std::fs::read_to_string(root().join("models/paper.toml"))
+        .unwrap()
+        .replace("n_r = 11\n", "n_r = 1\n");
+    std::fs::write(&bad, text).unwrap();
+    let out = verify().arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml") && err.contains("n_r"), "{err}");
+    assert!(out.stdout.is_empty(), "no partial output");
+
+    let out = verify().args(["--only", "bogus"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_unmet_expectation_exits_1() {
+    let dir = temp_dir("mismatch");
+    let m = dir.join("flipped.toml");
+    let text = std::fs::read_to_string(root().join("models/three.toml"))
+        .unwrap()
+        .replacen(
+            "kc-controllable = \"holds\"",
+            "kc-controllable = \"violated\"",
+            1,
+        );
+    std::fs::write(&m, text).unwrap();
+    let out = verify()
+        .arg(&m)
+        .args(["--only", "kc-controllable", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["result"], false);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_table_shows_counterexamples_in_the_papers_vocabulary() {
+    let dir = temp_dir("small");
+    let m = dir.join("small.toml");
+    std::fs::write(
+        &m,
+        r#"
+name = "small"
+designs = ["paper"]
+[partition]
+r_max = 20.0
+n_r = 4
+n_theta = 9
+[safety]
+d_safe = 1.0
+d_alarm = 17.0
+u_max = 1.5
+[[formation]]
+name = "f"
+offsets = [[0.0, 0.0], [36.0, 0.0]]
+initial = [[10.0, 0.0], [-10.0, 0.0]]
+[expect.paper]
+collision-free = "violated"
+"#,
+    )
+    .unwrap();
+    let out = verify()
+        .arg(&m)
+        .args(["--only", "collision-free", "--threads", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // Times vary: redact the seconds column before the snapshot.
+    let redacted: String = text
+        .lines()
+        .map(|l| {
+            let t = l.trim_end();
+            match t.rfind("  ") {
+                Some(i) if t[i..].trim().parse::<f64>().is_ok() => format!("{}  [s]", &t[..i]),
+                _ => t.to_string(),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    insta::assert_snapshot!("small_table", redacted);
+    let _ = std::fs::remove_dir_all(&dir);
+}

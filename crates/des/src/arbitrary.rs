@@ -90,9 +90,7 @@ pub fn automaton(params: Params) -> impl Strategy<Value = Automaton> {
         } else {
             let m = (n * k * p.density as usize / 100).max(1);
             (
-                proptest::collection::vec((0..(n * k) as u32, 0..n), 0..=2 * m)
-                    .prop_map(|v| v.into_iter().map(|(slot, t)| (slot, t)).collect())
-                    .boxed(),
+                proptest::collection::vec((0..(n * k) as u32, 0..n), 0..=2 * m).boxed(),
                 proptest::collection::vec(0..n, 1..=2).boxed(),
             )
         };

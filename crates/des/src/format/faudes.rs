@@ -374,11 +374,57 @@ enum StateRef<'a> {
     Name(&'a str),
 }
 
+/// A fast non-cryptographic hasher (the multiply-rotate scheme of rustc's FxHash) for the state
+/// tables: a file's own names need no protection against collision attacks, and the default
+/// SipHash was a third of the reading time on large files.
+#[derive(Default, Clone, Copy)]
+struct FxHasher(u64);
+
+impl std::hash::Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            self.add(u64::from_le_bytes(c.try_into().expect("chunks of 8")));
+        }
+        for &b in chunks.remainder() {
+            self.add(u64::from(b));
+        }
+    }
+
+    fn write_u64(&mut self, n: u64) {
+        self.add(n);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl FxHasher {
+    #[inline]
+    fn add(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+type FxMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
+
+impl StateRef<'_> {
+    /// Whether two references are written the same way (and so name the same state).
+    fn same(&self, other: &StateRef<'_>) -> bool {
+        match (self, other) {
+            (StateRef::Index(a), StateRef::Index(b)) => a == b,
+            (StateRef::Name(a), StateRef::Name(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
 /// Where the declared states are found by name and index.
 #[derive(Default)]
 struct StateTable {
-    by_index: HashMap<u64, StateId>,
-    by_name: HashMap<String, StateId>,
+    by_index: FxMap<u64, StateId>,
+    by_name: FxMap<String, StateId>,
     names: Vec<Option<String>>,
 }
 
@@ -795,6 +841,8 @@ impl<'a> Parser<'a> {
             return Ok(finish(resolved, pending));
         }
         let mut any = false;
+        // libFAUDES sorts transitions by source: remember the last one looked up.
+        let mut last_source: Option<(StateRef<'a>, StateId)> = None;
         loop {
             let line = self.line()?;
             let source = match self.peek()? {
@@ -838,9 +886,18 @@ impl<'a> Parser<'a> {
             let target = self.state_ref("target", line)?;
             any = true;
             match known {
-                Some((alphabet, table)) => resolved.push(resolve_transition(
-                    alphabet, table, &source, event, &target, line,
-                )?),
+                Some((alphabet, table)) => {
+                    let q = match &last_source {
+                        Some((r, q)) if r.same(&source) => *q,
+                        _ => {
+                            let q = table.resolve(&source, line, "TransRel")?;
+                            last_source = Some((source, q));
+                            q
+                        }
+                    };
+                    let t = table.resolve(&target, line, "TransRel")?;
+                    resolved.push((q, resolve_event(alphabet, event, line)?, t));
+                }
                 None => pending.push((source, event, target, line)),
             }
         }
@@ -858,13 +915,17 @@ fn resolve_transition(
 ) -> Result<(StateId, EventId, StateId)> {
     let q = table.resolve(source, line, "TransRel")?;
     let t = table.resolve(target, line, "TransRel")?;
-    let e = alphabet.get(event).ok_or_else(|| {
+    Ok((q, resolve_event(alphabet, event, line)?, t))
+}
+
+/// Looks up the event of a transition.
+fn resolve_event(alphabet: &Alphabet, event: &str, line: usize) -> Result<EventId> {
+    alphabet.get(event).ok_or_else(|| {
         format_err(
             line,
             format!("unknown event '{event}' in <TransRel> (not declared in <Alphabet>)"),
         )
-    })?;
-    Ok((q, e, t))
+    })
 }
 
 /// Textbook automata whose renderings in every format are pinned by snapshots.

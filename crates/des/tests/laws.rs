@@ -150,12 +150,12 @@ fn equal_both(a: &Automaton, b: &Automaton) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     // ---- sync (the paper's Definition 2) --------------------------------------------------
 
     #[test]
-    fn sync_is_commutative(a in nondet(3, 5), b in det(3, 5)) {
+    fn sync_is_commutative(a in nondet(3, 8), b in det(3, 8)) {
         let ab = sync(&[&a, &b]);
         let ba = sync(&[&b, &a]);
         prop_assert!(language_equal(&ab, &ba, Lang::Generated).holds());
@@ -163,7 +163,7 @@ proptest! {
     }
 
     #[test]
-    fn sync_is_associative(a in det(3, 4), b in nondet(3, 4), c in det(3, 4)) {
+    fn sync_is_associative(a in det(3, 6), b in nondet(3, 5), c in det(3, 6)) {
         let left = sync(&[&sync(&[&a, &b]), &c]);
         let right = sync(&[&a, &sync(&[&b, &c])]);
         let flat = sync(&[&a, &b, &c]);
@@ -174,7 +174,7 @@ proptest! {
     // ---- determinize --------------------------------------------------------------------
 
     #[test]
-    fn determinize_preserves_both_languages(a in nondet(3, 6)) {
+    fn determinize_preserves_both_languages(a in nondet(3, 10)) {
         let d = determinize(&a);
         prop_assert!(a.initial().is_empty() || d.is_deterministic());
         prop_assert!(equal_both(&a, &d));
@@ -188,7 +188,7 @@ proptest! {
     // ---- minimize -----------------------------------------------------------------------
 
     #[test]
-    fn minimize_preserves_the_language_and_is_minimal(a in det(3, 8)) {
+    fn minimize_preserves_the_language_and_is_minimal(a in det(3, 16)) {
         let m = minimize(&a).unwrap();
         prop_assert!(m.is_deterministic());
         prop_assert!(equal_both(&a, &m));
@@ -202,13 +202,13 @@ proptest! {
     }
 
     #[test]
-    fn minimize_is_canonical_on_isomorphic_copies((a, perm) in with_permutation(det(3, 8))) {
+    fn minimize_is_canonical_on_isomorphic_copies((a, perm) in with_permutation(det(3, 16))) {
         let copy = renumber(&a, &perm).with_name(a.name().to_string());
         prop_assert_eq!(minimize(&copy).unwrap(), minimize(&a).unwrap());
     }
 
     #[test]
-    fn minimal_automata_of_isomorphic_nfas_are_equal((a, perm) in with_permutation(nondet(2, 5))) {
+    fn minimal_automata_of_isomorphic_nfas_are_equal((a, perm) in with_permutation(nondet(2, 8))) {
         let copy = renumber(&a, &perm).with_name(a.name().to_string());
         let (m1, m2) = (minimize(&determinize(&a)), minimize(&determinize(&copy)));
         if a.initial().is_empty() {
@@ -219,7 +219,7 @@ proptest! {
     }
 
     #[test]
-    fn language_classes_are_exactly_language_equivalence(a in det(2, 6), marking in any::<bool>()) {
+    fn language_classes_are_exactly_language_equivalence(a in det(2, 8), marking in any::<bool>()) {
         let classes = language_classes(&a, marking).unwrap();
         for p in a.states() {
             for q in a.states() {
@@ -234,7 +234,7 @@ proptest! {
     // ---- projection (both forms) -----------------------------------------------------------
 
     #[test]
-    fn observer_projection_is_idempotent((a, keep) in with_kept(nondet(3, 6))) {
+    fn observer_projection_is_idempotent((a, keep) in with_kept(nondet(3, 10))) {
         let p = project_observer_ids(&a, &keep, None).unwrap();
         let all: Vec<EventId> = p.alphabet().ids().collect();
         let pp = project_observer_ids(&p, &all, None).unwrap();
@@ -243,7 +243,7 @@ proptest! {
     }
 
     #[test]
-    fn quotient_projection_is_idempotent((a, keep) in with_kept(nondet(3, 6))) {
+    fn quotient_projection_is_idempotent((a, keep) in with_kept(nondet(3, 10))) {
         let p = project_quotient_ids(&a, &keep).unwrap();
         let all: Vec<EventId> = p.alphabet().ids().collect();
         let pp = project_quotient_ids(&p, &all).unwrap();
@@ -252,7 +252,7 @@ proptest! {
     }
 
     #[test]
-    fn observer_language_is_the_projection_of_the_language((a, keep) in with_kept(nondet(3, 5))) {
+    fn observer_language_is_the_projection_of_the_language((a, keep) in with_kept(nondet(3, 6))) {
         let obs = project_observer_ids(&a, &keep, None).unwrap();
         let quot = project_quotient_ids(&a, &keep).unwrap();
         let mut kept = vec![false; a.alphabet().len()];
@@ -271,7 +271,7 @@ proptest! {
     }
 
     #[test]
-    fn quotient_only_over_approximates((a, keep) in with_kept(det(3, 6))) {
+    fn quotient_only_over_approximates((a, keep) in with_kept(det(3, 10))) {
         let kept_names: Vec<&str> = keep.iter().map(|&e| a.alphabet().name(e)).collect();
         let quot = project_quotient_ids(&a, &keep).unwrap();
         let obs = project_observer_ids(&a, &keep, None).unwrap();
@@ -294,7 +294,7 @@ proptest! {
     // ---- language inclusion and equality ---------------------------------------------------
 
     #[test]
-    fn inclusion_witnesses_are_shortest(a in nondet(2, 5), b in nondet(3, 5), marked in any::<bool>()) {
+    fn inclusion_witnesses_are_shortest(a in nondet(2, 6), b in nondet(3, 6), marked in any::<bool>()) {
         let which = if marked { Lang::Marked } else { Lang::Generated };
         let pick = |r: (bool, bool)| if marked { r.1 } else { r.0 };
         let verdict = is_included(&a, &b, which);
@@ -316,7 +316,7 @@ proptest! {
     }
 
     #[test]
-    fn equality_is_mutual_inclusion(a in nondet(2, 4), b in det(2, 4)) {
+    fn equality_is_mutual_inclusion(a in nondet(2, 5), b in det(2, 5)) {
         for which in [Lang::Generated, Lang::Marked] {
             let eq = language_equal(&a, &b, which);
             let both = is_included(&a, &b, which).holds() && is_included(&b, &a, which).holds();
@@ -333,7 +333,7 @@ proptest! {
     // ---- bisimulation (the paper's Definition 4) ------------------------------------------
 
     #[test]
-    fn bisimilarity_is_reflexive(a in nondet(3, 6), marking in any::<bool>()) {
+    fn bisimilarity_is_reflexive(a in nondet(3, 10), marking in any::<bool>()) {
         let opts = BisimOptions { respect_marking: marking };
         prop_assert!(bisimilar_with(&a, &a, &opts).holds());
     }
@@ -347,7 +347,7 @@ proptest! {
     }
 
     #[test]
-    fn isomorphism_implies_bisimilarity((a, perm) in with_permutation(nondet(3, 7))) {
+    fn isomorphism_implies_bisimilarity((a, perm) in with_permutation(nondet(3, 10))) {
         let copy = renumber(&a, &perm);
         let opts = BisimOptions { respect_marking: true };
         prop_assert!(bisimilar_with(&a, &copy, &opts).holds());

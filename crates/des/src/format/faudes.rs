@@ -50,6 +50,10 @@ use crate::automaton::{Automaton, AutomatonBuilder};
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
 
+/// The largest `<Consecutive>` range accepted: a few bytes of text must not make the reader
+/// allocate without bound.
+pub const MAX_CONSECUTIVE_STATES: u64 = 1 << 28;
+
 /// Parses a libFAUDES `.gen` text into an automaton (see the module docs for what is accepted).
 pub fn parse(text: &str) -> Result<Automaton> {
     Parser {
@@ -782,8 +786,14 @@ impl<'a> Parser<'a> {
                 ));
             }
         };
-        if range.1 - range.0 >= StateId::MAX as u64 {
-            return Err(format_err(line, "<Consecutive> range is too large"));
+        if range.1 - range.0 >= MAX_CONSECUTIVE_STATES {
+            return Err(format_err(
+                line,
+                format!(
+                    "<Consecutive> range of {} states exceeds the limit of {MAX_CONSECUTIVE_STATES}",
+                    range.1 - range.0 + 1
+                ),
+            ));
         }
         Ok(range)
     }
@@ -1283,6 +1293,10 @@ idle
         assert_eq!((l, m.contains("expected <Generator>")), (Some(1), true));
         let (l, m) = err_of("<Generator>\n<Alphabet> a </Alphabet>\n<States> 0 </States>");
         assert_eq!((l, m.contains("index 0")), (Some(3), true));
+        let (l, m) = err_of(
+            "<Generator>\n<Alphabet> a </Alphabet>\n<States> <Consecutive> 1 999999999999 </Consecutive>",
+        );
+        assert_eq!((l, m.contains("exceeds the limit")), (Some(3), true), "{m}");
         let (l, m) = err_of("<Generator>\n<Alphabet> a a </Alphabet>");
         assert_eq!((l, m.contains("twice")), (Some(2), true));
         let (l, m) = err_of("<Generator>\n<Alphabet> a </Alphabet>\n<States> x\n1 </States>");

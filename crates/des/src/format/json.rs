@@ -176,6 +176,10 @@ impl<'de: 'a, 'a> Deserialize<'de> for Ref<'a> {
     }
 }
 
+/// The largest state count the compact form accepts: a few bytes of text must not make the
+/// reader allocate without bound (a list of states is bounded by the text itself).
+pub const MAX_COUNTED_STATES: usize = 1 << 28;
+
 /// Parses the project's JSON format into an automaton (see the module docs).
 pub fn parse(text: &str) -> Result<Automaton> {
     let file: File = serde_json::from_str(text).map_err(|e| {
@@ -213,6 +217,14 @@ pub fn parse(text: &str) -> Result<Automaton> {
         alphabet.insert(event);
     }
     let specs = match file.states {
+        States::Count(n) if n > MAX_COUNTED_STATES => {
+            return Err(DesError::Format {
+                line: None,
+                message: format!(
+                    "\"states\": {n} exceeds the limit of {MAX_COUNTED_STATES} anonymous states"
+                ),
+            });
+        }
         States::Count(n) => (0..n)
             .map(|_| StateSpec {
                 name: None,
@@ -222,9 +234,6 @@ pub fn parse(text: &str) -> Result<Automaton> {
             .collect(),
         States::List(list) => list,
     };
-    if specs.len() > StateId::MAX {
-        return Err(err("states", 0, "too many states".into()));
-    }
     // Names map to their state; `None` marks a name shared by several states.
     let mut by_name: HashMap<String, Option<StateId>> = HashMap::new();
     let mut b = AutomatonBuilder::new(file.name.unwrap_or_else(|| "automaton".into()), alphabet);
@@ -593,6 +602,8 @@ mod tests {
         }
         let (l, m) = err_of("{\"events\": [\"a\",\n\"a\"], \"states\": 1}");
         assert_eq!((l, m.contains("declared twice")), (Some(2), true));
+        let (_, m) = err_of("{\"events\": [], \"states\": 99999999999}");
+        assert!(m.contains("exceeds the limit"), "{m}");
         let (l, m) = err_of("{\"states\": 1}");
         assert_eq!((l, m.contains("missing field `events`")), (Some(1), true));
     }

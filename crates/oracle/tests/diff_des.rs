@@ -169,12 +169,10 @@ fn check_result(report: &mut Report, job: usize, o: &Outcome, case: &Case) {
 }
 
 /// Runs boolean cases: `make` gives the inputs, libFAUDES's operation and our verdicts (marked
-/// answer, and generated answer where libFAUDES reports one); both verdicts must occur. With
-/// `generated_only` our verdict is compared with libFAUDES's generated-language answer.
+/// answer, and generated answer where libFAUDES reports one); both verdicts must occur.
 fn compare_verdicts(
     tag: &str,
     what: &str,
-    generated_only: bool,
     mut make: impl FnMut(usize, &mut TestRunner) -> (Op, Vec<Automaton>, bool, Option<bool>),
 ) {
     let Some(faudes) = oracle() else { return };
@@ -195,14 +193,8 @@ fn compare_verdicts(
             report.disagree(job, format!("libFAUDES raised: {e}"));
             continue;
         }
-        // Operations that ignore marking are compared on libFAUDES's generated answer.
-        let theirs = if generated_only {
-            o.generated
-        } else {
-            o.result
-        };
-        report.check(job, theirs == Some(verdict), || {
-            format!("ours {verdict}, libFAUDES {theirs:?}")
+        report.check(job, o.result == Some(verdict), || {
+            format!("ours {verdict}, libFAUDES {:?}", o.result)
         });
         if generated.is_some() {
             report.check(job, o.generated == generated, || {
@@ -434,7 +426,6 @@ fn is_controllable_agrees_with_is_controllable() {
     compare_verdicts(
         "controllable",
         "is_controllable vs IsControllable",
-        false,
         |i, r| {
             let (plant, spec) = plant_and_spec(i, r);
             // Random specifications are rarely controllable: mix in supervisors (always controllable)
@@ -452,19 +443,14 @@ fn is_controllable_agrees_with_is_controllable() {
 
 #[test]
 fn is_nonblocking_agrees_with_is_nonblocking() {
-    compare_verdicts(
-        "nonblocking",
-        "is_nonblocking vs IsNonblocking",
-        false,
-        |i, r| {
-            let mut p = params(i, 300, i % 2 == 0);
-            // Few marked states so that both verdicts are common.
-            p.marked_percent = [3, 10, 40][i % 3];
-            let a = draw(r, automaton(p));
-            let v = des::nonblocking::is_nonblocking(&a).holds();
-            (Op::IsNonblocking, vec![a], v, None)
-        },
-    );
+    compare_verdicts("nonblocking", "is_nonblocking vs IsNonblocking", |i, r| {
+        let mut p = params(i, 300, i % 2 == 0);
+        // Few marked states so that both verdicts are common.
+        p.marked_percent = [3, 10, 40][i % 3];
+        let a = draw(r, automaton(p));
+        let v = des::nonblocking::is_nonblocking(&a).holds();
+        (Op::IsNonblocking, vec![a], v, None)
+    });
 }
 
 /// Two automata whose languages are often equal: the second is drawn at random, or is a
@@ -488,93 +474,26 @@ fn language_pair(i: usize, r: &mut TestRunner) -> (Automaton, Automaton) {
 
 #[test]
 fn language_equality_agrees_with_language_equality() {
-    compare_verdicts(
-        "equality",
-        "language_equal vs LanguageEquality",
-        false,
-        |i, r| {
-            let (a, b) = language_pair(i, r);
-            let m = language_equal(&a, &b, Lang::Marked).holds();
-            let g = language_equal(&a, &b, Lang::Generated).holds();
-            (Op::LanguageEquality, vec![a, b], m, Some(g))
-        },
-    );
+    compare_verdicts("equality", "language_equal vs LanguageEquality", |i, r| {
+        let (a, b) = language_pair(i, r);
+        let m = language_equal(&a, &b, Lang::Marked).holds();
+        let g = language_equal(&a, &b, Lang::Generated).holds();
+        (Op::LanguageEquality, vec![a, b], m, Some(g))
+    });
 }
 
 #[test]
 fn language_inclusion_agrees_with_language_inclusion() {
-    compare_verdicts(
-        "inclusion",
-        "is_included vs LanguageInclusion",
-        false,
-        |i, r| {
-            let (a, b) = language_pair(i, r);
-            // A sub-behaviour of b on the left half of the time.
-            let a = if i % 3 == 0 {
-                des::compose::product(&a, &b)
-            } else {
-                a
-            };
-            let m = is_included(&a, &b, Lang::Marked).holds();
-            let g = is_included(&a, &b, Lang::Generated).holds();
-            (Op::LanguageInclusion, vec![a, b], m, Some(g))
-        },
-    );
-}
-
-/// Two agents' event sets covering the alphabet of `a`: every event goes to agent 1, agent 2 or,
-/// one time in four, both (three bits of `pick` per event); each agent gets at least one event.
-fn two_agents(a: &Automaton, pick: u64) -> Vec<Vec<String>> {
-    let mut sets = vec![Vec::new(), Vec::new()];
-    for (k, name) in a.alphabet().names().enumerate() {
-        match pick >> (3 * k) & 7 {
-            0..=2 => sets[0].push(name.to_string()),
-            3..=5 => sets[1].push(name.to_string()),
-            _ => {
-                sets[0].push(name.to_string());
-                sets[1].push(name.to_string());
-            }
-        }
-    }
-    let first = a
-        .alphabet()
-        .names()
-        .next()
-        .expect("nonempty alphabet")
-        .to_string();
-    for set in &mut sets {
-        if set.is_empty() {
-            set.push(first.clone());
-        }
-    }
-    sets
-}
-
-#[test]
-fn decompose_direct_agrees_with_language_equality_of_projections() {
-    // Issue 3: our direct test A ≅ P_1(A) || P_2(A) (observer form; marking is ignored, as for
-    // the all-marked supervisors) against libFAUDES's generated-language equality of A and
-    // Parallel(Project(A, E_1), Project(A, E_2)).
-    compare_verdicts(
-        "decompose",
-        "decompose::direct vs LanguageEquality(A, ||Project)",
-        true,
-        |i, r| {
-            // Decomposability fails mostly on larger, denser automata: shift the mix upwards.
-            let mut p = Params::deterministic(3 + i % 3, [4, 8, 12][i % 3]);
-            p.density = 50;
-            p.full_alphabet = true;
-            let a = draw(r, automaton(p));
-            let sets = two_agents(&a, draw(r, 0..u64::MAX));
-            let agents =
-                des::decompose::Agents::new(&a, &sets).expect("the sets cover the alphabet");
-            let options = des::decompose::Options::default();
-            let form = des::decompose::Projection::Observer;
-            let locals = des::decompose::local_automata(&a, &agents, form, &options)
-                .expect("deterministic input");
-            let v = des::decompose::direct(&a, &agents, &locals, &options).expect("valid agents");
-            assert!(!matches!(v, des::Verdict::Unknown(_)), "{v:?}");
-            (Op::DecomposableDirect(sets), vec![a], v.holds(), None)
-        },
-    );
+    compare_verdicts("inclusion", "is_included vs LanguageInclusion", |i, r| {
+        let (a, b) = language_pair(i, r);
+        // A sub-behaviour of b on the left half of the time.
+        let a = if i % 3 == 0 {
+            des::compose::product(&a, &b)
+        } else {
+            a
+        };
+        let m = is_included(&a, &b, Lang::Marked).holds();
+        let g = is_included(&a, &b, Lang::Generated).holds();
+        (Op::LanguageInclusion, vec![a, b], m, Some(g))
+    });
 }

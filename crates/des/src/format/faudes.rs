@@ -1114,6 +1114,66 @@ idle
         }
     }
 
+    const PIECES: [&str; 36] = [
+        "<Generator>",
+        "</Generator>",
+        "<Alphabet>",
+        "</Alphabet>",
+        "<States>",
+        "</States>",
+        "<TransRel>",
+        "</TransRel>",
+        "<InitStates>",
+        "</InitStates>",
+        "<MarkedStates>",
+        "</MarkedStates>",
+        "<Consecutive>",
+        "</Consecutive>",
+        "a",
+        "b",
+        "x",
+        "y",
+        "1",
+        "2",
+        "0",
+        "+C+",
+        "+o+",
+        "\"q r\"",
+        "x#3",
+        "%c\n",
+        "\n",
+        "<",
+        ">",
+        "/>",
+        "<Foo/>",
+        "\"",
+        "<X k=\"v\">",
+        "</X>",
+        "\u{e9}",
+        "99999999999999999999999",
+    ];
+
+    proptest::proptest! {
+        /// Any sequence of tokens, and any prefix of a valid file, parses or fails cleanly:
+        /// never a panic, and errors carry a line.
+        #[test]
+        fn garbage_never_panics(
+            picks in proptest::collection::vec(0..PIECES.len(), 0..40),
+            cut in 0..MACHINE.len(),
+        ) {
+            let text: Vec<&str> = picks.iter().map(|&i| PIECES[i]).collect();
+            for t in [text.join(" "), format!("<Generator> {}", text.join(" ")), MACHINE[..cut].to_string()] {
+                match parse(&t) {
+                    Ok(a) => {
+                        let _ = write(&a);
+                    }
+                    Err(DesError::Format { line: Some(_), .. }) => {}
+                    Err(e) => proptest::prop_assert!(false, "unexpected error {e:?}"),
+                }
+            }
+        }
+    }
+
     #[test]
     fn snapshots_of_textbook_automata() {
         for (name, a) in textbook() {

@@ -460,6 +460,56 @@ mod tests {
         }
     }
 
+    const PIECES: [&str; 24] = [
+        "{",
+        "}",
+        "[",
+        "]",
+        ",",
+        ":",
+        "\"events\"",
+        "\"states\"",
+        "\"transitions\"",
+        "\"initial\"",
+        "\"marked\"",
+        "\"name\"",
+        "\"a\"",
+        "0",
+        "1",
+        "-1",
+        "2.5",
+        "true",
+        "null",
+        "\"x\\\"y\"",
+        "\n",
+        "99999999999999999999999",
+        "{\"name\": \"a\"}",
+        "\"\u{e9}\"",
+    ];
+
+    proptest::proptest! {
+        /// Any sequence of JSON tokens, and any prefix of a valid file, parses or fails
+        /// cleanly with a line: never a panic.
+        #[test]
+        fn garbage_never_panics(
+            picks in proptest::collection::vec(0..PIECES.len(), 0..40),
+            cut in 0..200usize,
+        ) {
+            let valid = write(&crate::automaton::from_lists(
+                "m", &[("I", "s", "W"), ("W", "f", "I")], &["I"], &["I"], &["s"],
+            ));
+            let cut = cut.min(valid.len());
+            let text: Vec<&str> = picks.iter().map(|&i| PIECES[i]).collect();
+            for t in [text.join(" "), format!("{{\"events\": [], \"states\": {}", text.join(" ")), valid[..cut].to_string()] {
+                match parse(&t) {
+                    Ok(a) => proptest::prop_assert_eq!(parse(&write(&a)).unwrap(), a),
+                    Err(DesError::Format { .. }) => {}
+                    Err(e) => proptest::prop_assert!(false, "unexpected error {e:?}"),
+                }
+            }
+        }
+    }
+
     #[test]
     fn snapshots_of_textbook_automata() {
         for (name, a) in super::super::faudes::textbook() {

@@ -215,6 +215,10 @@ mod tests {
         assert_eq!(diff.language, Lang::Generated);
         assert_eq!(diff.word, vec!["c".to_string(), "d".to_string()]);
         assert!(diff.in_left);
+        insta::assert_snapshot!(
+            "math_example_difference_json",
+            serde_json::to_string_pretty(&diff).unwrap()
+        );
     }
 
     #[test]

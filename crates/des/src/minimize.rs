@@ -38,7 +38,7 @@ pub fn minimize(a: &Automaton) -> Result<Automaton> {
         restricted = a.restrict(&mask).0;
         &restricted
     };
-    let class = language_classes(&acc, true)?;
+    let class = language_classes(acc, true)?;
     let classes = class.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     // A representative per class, then a breadth-first renumbering from the initial class.
     let mut rep = vec![u32::MAX; classes];

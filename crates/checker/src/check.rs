@@ -235,6 +235,7 @@ impl<'a, M: Model> Checker<'a, M> {
         let mut nonblocking = None;
         let mut convergence = None;
         if self.nonblocking || self.convergence.is_some() {
+            let t0 = std::time::Instant::now();
             let graph = if x.incomplete.is_some() {
                 Err("the exploration is incomplete".to_string())
             } else {
@@ -261,7 +262,6 @@ impl<'a, M: Model> Checker<'a, M> {
                     }
                 }
                 Ok(g) => {
-                    let t0 = std::time::Instant::now();
                     stats.peak_bytes += g.bytes();
                     if self.nonblocking {
                         nonblocking = Some(decide_nonblocking(model, &x, &g));

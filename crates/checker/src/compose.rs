@@ -65,7 +65,12 @@ struct Table {
     events: usize,
     offsets: Vec<u32>,
     targets: Vec<u32>,
+    /// When every row has at most one target: row `r` holds it, or `NONE` (one load per step).
+    single: Option<Vec<u32>>,
 }
+
+/// No successor, in [`Table::single`].
+const NONE: u32 = u32::MAX;
 
 impl Table {
     fn new(a: &Automaton) -> Self {
@@ -84,10 +89,23 @@ impl Table {
                 offsets.push(targets.len() as u32);
             }
         }
+        let single = offsets.windows(2).all(|w| w[1] - w[0] <= 1).then(|| {
+            offsets
+                .windows(2)
+                .map(|w| {
+                    if w[1] > w[0] {
+                        targets[w[0] as usize]
+                    } else {
+                        NONE
+                    }
+                })
+                .collect()
+        });
         Self {
             events,
             offsets,
             targets,
+            single,
         }
     }
 
@@ -111,6 +129,17 @@ struct Part {
     size: u64,
     mul: u64,
     shift: u32,
+}
+
+/// Event masks are used up to this many 64-bit words (1024 events).
+const MAX_MASK_WORDS: usize = 16;
+
+/// A participant of an event on the deterministic fast path.
+struct FastPart {
+    comp: u32,
+    local: u32,
+    events: u32,
+    mul: u64,
 }
 
 /// A named predicate over the tuple of component states.
@@ -232,18 +261,69 @@ impl CompositionBuilder {
                 participants[global.index()].push((i as u32, local as u32));
             }
         }
-        let rust_events: Vec<bool> = participants
+        let fast = participants
             .iter()
             .map(|ps| {
+                let all_single = ps.iter().all(|&(c, _)| match &parts[c as usize].kind {
+                    Kind::Automaton(b) => b.1.single.is_some(),
+                    Kind::Rust(_) => false,
+                });
+                if !all_single {
+                    return Vec::new();
+                }
                 ps.iter()
-                    .any(|&(c, _)| matches!(parts[c as usize].kind, Kind::Rust(_)))
+                    .map(|&(c, le)| FastPart {
+                        comp: c,
+                        local: le,
+                        events: parts[c as usize].alphabet.len() as u32,
+                        mul: parts[c as usize].mul,
+                    })
+                    .collect()
+            })
+            .collect();
+        // Enabled-event masks: one bit per union event, per component state.
+        let words = alphabet.len().div_ceil(64);
+        let words = if words <= MAX_MASK_WORDS { words } else { 0 };
+        let mut masks = Vec::with_capacity(n);
+        let mut outside = Vec::with_capacity(n);
+        for (p, map) in parts.iter().zip(&maps) {
+            let mut out = vec![!0u64; words];
+            for g in map {
+                out[g.index() / 64] &= !(1u64 << (g.index() % 64));
+            }
+            let mask = match &p.kind {
+                Kind::Automaton(b) if words > 0 => {
+                    let mut m = vec![0u64; b.0.num_states() * words];
+                    for q in b.0.states() {
+                        for x in b.0.edges(q) {
+                            let g = map[x.event.index()].index();
+                            m[q.index() * words + g / 64] |= 1u64 << (g % 64);
+                        }
+                    }
+                    m
+                }
+                // A Rust component may enable any of its events: the general path decides.
+                _ => Vec::new(),
+            };
+            masks.push(mask);
+            outside.push(out);
+        }
+        let singles = parts
+            .iter_mut()
+            .map(|p| match &mut p.kind {
+                Kind::Automaton(b) => b.1.single.take().unwrap_or_default(),
+                Kind::Rust(_) => Vec::new(),
             })
             .collect();
         let mut comp = Composition {
             parts,
+            words,
+            masks,
+            outside,
+            fast,
+            singles,
             alphabet,
             participants,
-            rust_events,
             pow2,
             space,
             initial: Vec::new(),
@@ -292,9 +372,21 @@ thread_local! {
 /// A composition of components, explored on the fly; it implements [`Model`].
 pub struct Composition {
     parts: Vec<Part>,
+    /// 64-bit words per event mask (0: masks not used, too many events).
+    words: usize,
+    /// Per component, the mask of the union events it enables at each of its states (row
+    /// `q * words`); empty for Rust components.
+    masks: Vec<Vec<u64>>,
+    /// Per component, the mask of the union events outside its alphabet.
+    outside: Vec<Vec<u64>>,
+    /// Per event, its participants as (deterministic table, row offset of the local event,
+    /// rows per state, multiplier, component) for the fast path; empty when some participant
+    /// is not a deterministic automaton.
+    fast: Vec<Vec<FastPart>>,
     alphabet: Alphabet,
     participants: Vec<Vec<(u32, u32)>>,
-    rust_events: Vec<bool>,
+    /// Per component, [`Table::single`] (empty when not available).
+    singles: Vec<Vec<u32>>,
     pow2: bool,
     space: u64,
     initial: Vec<u64>,
@@ -487,6 +579,31 @@ impl Composition {
         }
     }
 
+    /// Successors of event `g` at the tuple `t` (packed `s`).
+    #[inline]
+    fn event_step(&self, g: usize, t: &[u32], s: u64, out: &mut Vec<(u32, u64)>) {
+        if self.participants[g].is_empty() {
+            return;
+        }
+        let fast = &self.fast[g];
+        if fast.is_empty() {
+            // Rust participants or several successors: the general path.
+            self.general_step(g, t, s, out);
+            return;
+        }
+        // Deterministic fast path: one table load per participant.
+        let mut next = s;
+        for p in fast {
+            let c = p.comp as usize;
+            let q = self.singles[c][t[c] as usize * p.events as usize + p.local as usize];
+            if q == NONE {
+                return;
+            }
+            next = next - t[c] as u64 * p.mul + q as u64 * p.mul;
+        }
+        out.push((g as u32, next));
+    }
+
     /// Successors of one event through the scratch buffers (events with a Rust participant or
     /// several successors in some participant).
     fn general_step(&self, g: usize, t: &[u32], s: u64, out: &mut Vec<(u32, u64)>) {
@@ -555,34 +672,36 @@ impl Model for Composition {
         let mut t = [0u32; MAX_COMPONENTS];
         let t = &mut t[..self.parts.len()];
         self.decode_into(s, t);
-        'events: for (g, parts) in self.participants.iter().enumerate() {
-            if parts.is_empty() {
+        if self.words == 0 {
+            for g in 0..self.participants.len() {
+                self.event_step(g, t, s, out);
+            }
+            return;
+        }
+        // The events every component enables or ignores; Rust components ignore none of
+        // theirs here (their step decides).
+        let mut enabled = [!0u64; MAX_MASK_WORDS];
+        let enabled = &mut enabled[..self.words];
+        for (c, &q) in t.iter().enumerate() {
+            let m = &self.masks[c];
+            if m.is_empty() {
                 continue;
             }
-            if self.rust_events[g] {
-                self.general_step(g, t, s, out);
-                continue;
+            let row = &m[q as usize * self.words..(q as usize + 1) * self.words];
+            for ((e, &r), &o) in enabled.iter_mut().zip(row).zip(&self.outside[c]) {
+                *e &= r | o;
             }
-            // Deterministic fast path: one successor per participant.
-            let mut next = s;
-            for &(c, le) in parts {
-                let c = c as usize;
-                let Kind::Automaton(b) = &self.parts[c].kind else {
-                    unreachable!("events with a Rust participant take the general path")
-                };
-                match b.1.row(t[c], le) {
-                    [] => continue 'events,
-                    [q] => {
-                        let mul = self.parts[c].mul;
-                        next = next - t[c] as u64 * mul + *q as u64 * mul;
-                    }
-                    _ => {
-                        self.general_step(g, t, s, out);
-                        continue 'events;
-                    }
+        }
+        for (w, &bits) in enabled.iter().enumerate() {
+            let mut bits = bits;
+            while bits != 0 {
+                let g = w * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if g >= self.participants.len() {
+                    break;
                 }
+                self.event_step(g, t, s, out);
             }
-            out.push((g as u32, next));
         }
     }
 

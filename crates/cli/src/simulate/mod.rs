@@ -1,0 +1,185 @@
+//! `simulate`: flies a scenario's formations (by default the paper's section VI scenario), checks
+//! the trace against the verified closed loop, and writes `trace.csv` and SVG plots (see
+//! `docs/simulate.md`).
+
+mod csv;
+mod plots;
+mod summary;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use formation::scenario::{Design as DesignName, PAPER_TOML, Scenario};
+use sim::design::FormationDesign;
+use sim::scenario::{SimulationSpec, without_simulation};
+use sim::{FlightError, fly, trace};
+
+use cli::files::InputError;
+
+/// Command-line arguments.
+#[derive(Parser, Debug)]
+#[command(
+    name = "simulate",
+    about = "Fly a formation scenario (default: the paper's section VI), check the trace against \
+             the verified closed loop, write trace.csv and SVG plots"
+)]
+struct Args {
+    /// The scenario file (TOML, the format `verify` reads plus a `[simulation]` table);
+    /// without one, the built-in paper scenario.
+    scenario: Option<PathBuf>,
+    /// Where to write trace.csv, xy.svg, regions.svg and separation.svg.
+    #[arg(long, default_value = "simulate-out")]
+    out: PathBuf,
+    /// Fly this design instead of the scenario's (`paper` or `corrected`).
+    #[arg(long, value_parser = parse_design)]
+    design: Option<DesignName>,
+    /// Print one JSON object instead of the text summary.
+    #[arg(long)]
+    json: bool,
+    /// Write no files (print the summary only).
+    #[arg(long)]
+    no_files: bool,
+    /// Write the SVG plots only, not trace.csv (how `docs/img/` is regenerated).
+    #[arg(long)]
+    plots_only: bool,
+}
+
+fn parse_design(s: &str) -> Result<DesignName, String> {
+    match s {
+        "paper" => Ok(DesignName::Paper),
+        "corrected" => Ok(DesignName::Corrected),
+        _ => Err(format!("unknown design '{s}' (paper or corrected)")),
+    }
+}
+
+/// What was loaded: the scenario, its simulation table, and a name for messages.
+struct Loaded {
+    scenario: Scenario,
+    spec: SimulationSpec,
+    source: String,
+}
+
+fn load(path: Option<&Path>) -> Result<Loaded, InputError> {
+    let Some(path) = path else {
+        let spec = SimulationSpec::parse(PAPER_TOML)
+            .ok()
+            .flatten()
+            .unwrap_or_else(SimulationSpec::paper);
+        return Ok(Loaded {
+            scenario: Scenario::paper(),
+            spec,
+            source: "the built-in paper scenario".into(),
+        });
+    };
+    let text =
+        fs::read_to_string(path).map_err(|e| InputError::new(path, format!("cannot read: {e}")))?;
+    let at = |line: Option<usize>, message: String| InputError {
+        file: path.to_path_buf(),
+        line,
+        message,
+    };
+    let spec = SimulationSpec::parse(&text)
+        .map_err(|e| at(e.line, e.message))?
+        .unwrap_or_default();
+    let scenario = Scenario::parse(&without_simulation(&text)).map_err(|e| match e {
+        formation::FormationError::Parse { line, message } => at(line, message),
+        other => at(None, other.to_string()),
+    })?;
+    Ok(Loaded {
+        scenario,
+        spec,
+        source: path.display().to_string(),
+    })
+}
+
+/// Runs the command; the exit code follows DESIGN.md section 8.
+pub fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(Failure::Input(e)) => {
+            eprintln!("simulate: {e}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(e)) => {
+            eprintln!("simulate: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+enum Failure {
+    Input(InputError),
+    Other(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Other(e)
+    }
+}
+
+fn run(args: &Args) -> Result<bool, Failure> {
+    let loaded = load(args.scenario.as_deref()).map_err(Failure::Input)?;
+    let file = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("models/paper.toml"));
+    let bad = |m: String| Failure::Input(InputError::new(&file, m));
+    let params = loaded
+        .spec
+        .flight_params(&loaded.scenario)
+        .map_err(|e| bad(e.to_string()))?;
+    let design = match args.design {
+        Some(d) => d,
+        None => loaded
+            .spec
+            .design_for(&loaded.scenario)
+            .map_err(|e| bad(e.to_string()))?,
+    };
+    let vertex = sim::check_all(&params.partition, params.u_max, &params.gains);
+    let mut s = summary::Summary::new(&loaded, design, &params, &vertex);
+    if !vertex.verdict.holds() {
+        // The abstraction's transitions are not real without the vertex conditions: no flight.
+        s.print(args.json);
+        return Ok(false);
+    }
+    let d = FormationDesign(design);
+    let flight = fly(&params, &d).map_err(|e| match e {
+        FlightError::Parameter(_) | FlightError::OutsideHorizon { .. } => bad(e.to_string()),
+        other => Failure::Other(anyhow::Error::new(other).context("the flight failed")),
+    })?;
+    let verdict = trace::check(&flight, &d);
+    s.flight(&flight, &verdict);
+    if !args.no_files {
+        let mut files = vec![
+            ("xy.svg", plots::xy(&flight)?),
+            ("regions.svg", plots::regions(&flight)?),
+            ("separation.svg", plots::separation(&flight)?),
+        ];
+        if !args.plots_only {
+            files.insert(0, ("trace.csv", csv::trace(&flight)));
+        }
+        fs::create_dir_all(&args.out)
+            .with_context(|| format!("cannot create {}", args.out.display()))?;
+        for (name, text) in &files {
+            let path = args.out.join(name);
+            write_atomically(&path, text)?;
+            s.wrote(&path);
+        }
+    }
+    s.print(args.json);
+    Ok(s.ok())
+}
+
+/// Writes `text` to a temporary file beside `path`, then renames it into place.
+fn write_atomically(path: &Path, text: &str) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
+    fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}

@@ -5,8 +5,8 @@
 //! and the marked language are preserved: `L(det(A)) = L(A)` and `Lm(det(A)) = Lm(A)`.
 //!
 //! The same engine, with some events read as epsilon moves, is the observer form of natural
-//! projection (MATH.md section 2.4, "standard projection"), in [`crate::project`]; it is shared
-//! through [`subset_construction`].
+//! projection (MATH.md section 2.4, "standard projection"), in [`crate::project`]; both use one
+//! crate-internal subset construction.
 //!
 //! Subsets are kept sorted in one flat `Vec<u32>`; a `HashMap` keyed by the sorted subset interns
 //! them (looked up by slice, so only new subsets allocate).

@@ -199,6 +199,12 @@ impl SimulationSpec {
         }
     }
 
+    /// The controller gains this table gives for `scenario` (what `verify` checks as
+    /// obligation 7 with [`crate::vertex::check_all`]).
+    pub fn gains(&self, scenario: &Scenario) -> Result<Gains, SpecError> {
+        Ok(self.flight_params(scenario)?.gains)
+    }
+
     /// The flight parameters of `scenario` under this table.
     pub fn flight_params(&self, scenario: &Scenario) -> Result<FlightParams, SpecError> {
         let bad = |message| SpecError {
@@ -298,6 +304,30 @@ mod tests {
         let e = SimulationSpec::parse(text).unwrap_err();
         assert!(e.message.contains("bogus"), "{e}");
         assert!(e.line.is_some(), "{e}");
+    }
+
+    #[test]
+    fn the_default_gains_pass_the_vertex_check() {
+        let scenario = Scenario::paper();
+        let spec = SimulationSpec::paper();
+        let gains = spec.gains(&scenario).unwrap();
+        assert!((gains.exit_speed - 1.425 * 0.8f64.sqrt()).abs() < 1e-12);
+        let p = scenario.partition().unwrap();
+        assert!(
+            crate::vertex::check_all(&p, scenario.safety.u_max, &gains)
+                .verdict
+                .holds()
+        );
+        let bad = SimulationSpec {
+            exit_share: 1.0,
+            ..SimulationSpec::paper()
+        };
+        assert!(
+            bad.gains(&scenario)
+                .unwrap_err()
+                .message
+                .contains("exit_share")
+        );
     }
 
     #[test]

@@ -42,14 +42,7 @@ fn verdict_text(name: &str, v: &PropertyVerdict) -> String {
     match v {
         Verdict::Holds => format!("{name}: holds\n"),
         Verdict::Unknown(r) => format!("{name}: unknown ({r})\n"),
-        Verdict::Violated(c) => format!(
-            "{name}: violated after {} events{}\n  path: {c}\n",
-            c.len(),
-            c.detail
-                .as_ref()
-                .map(|d| format!(" ({d})"))
-                .unwrap_or_default()
-        ),
+        Verdict::Violated(c) => format!("{name}: violated after {} events\n  path: {c}\n", c.len()),
     }
 }
 

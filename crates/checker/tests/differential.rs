@@ -334,3 +334,22 @@ fn a_budget_ends_with_unknown_and_partial_statistics() {
     assert!(matches!(r.deadlock, Verdict::Unknown(ref m) if m.contains("100")));
     assert!(matches!(r.nonblocking, Some(Verdict::Unknown(_))));
 }
+
+#[test]
+fn a_memory_budget_ends_with_unknown_before_allocating() {
+    // The reference grid's bitmaps (2 MB) exceed a 64 KB budget: the run falls back to the hash
+    // set and stops when the estimate passes the budget, with verdict unknown.
+    let grid = checker::families::Grid::reference();
+    let r = Checker::new(&grid)
+        .config(Config {
+            threads: 2,
+            memory_budget: 64 << 10,
+            ..Config::default()
+        })
+        .run()
+        .unwrap();
+    assert!(!r.stats.complete);
+    assert!(!r.stats.dense);
+    assert!(r.stats.states > 0 && r.stats.states < 64 << 10);
+    assert!(matches!(r.deadlock, Verdict::Unknown(ref m) if m.contains("memory budget")));
+}

@@ -29,11 +29,10 @@ fn transfer_line_of_ten_machines() {
 fn dining_philosophers_deadlock_when_all_hold_the_left_fork() {
     let model = composition(&philosophers(5));
     let r = model.checker().threads(2).nonblocking().run().unwrap();
-    eprintln!("{:?}", r.stats);
+    assert_eq!((r.stats.states, r.stats.transitions), (82, 265));
     let w = r.deadlock.witness().expect("deadlock");
     assert_eq!(w.len(), 5);
     assert!(w.events.iter().all(|e| e.starts_with('l')));
-    eprintln!("{w}");
     let nb = r.nonblocking.unwrap();
     assert_eq!(nb.witness().unwrap().len(), 5);
 }
@@ -43,5 +42,5 @@ fn small_grid() {
     let g = Grid::new(2, 3, 4, 2);
     let r = Checker::new(&g).threads(2).run().unwrap();
     assert_eq!(r.stats.states, g.placements());
-    eprintln!("{:?}", r.stats);
+    assert_eq!(r.stats.transitions, 4_576);
 }

@@ -671,6 +671,14 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
         if verdict.holds() {
             for f in cx.scenario.formations.clone() {
                 for form in [Projection::Observer, Projection::Quotient] {
+                    // Quotient locals bisimilar to the observer ones fly the same closed loop.
+                    if form == Projection::Quotient && differ == 0 {
+                        refined.push(format!(
+                            "{}: quotient = observer (the local supervisors are bisimilar)",
+                            f.name
+                        ));
+                        continue;
+                    }
                     let locals: Vec<_> =
                         reports.iter().map(|(_, r)| &r.form(form).locals).collect();
                     if locals

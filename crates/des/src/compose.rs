@@ -246,6 +246,236 @@ fn explore(
     options: &ComposeOptions,
     what: &str,
 ) -> Result<Automaton> {
+    if let Some(fast) = Packed::new(operands, events, options) {
+        return fast.explore(alphabet, what);
+    }
+    explore_general(operands, alphabet, events, options, what)
+}
+
+/// The common case made fast: every operand deterministic, its state fits a few bits, and the
+/// whole tuple fits in one `u64` key (`key = sum of q_i << shift_i`). A state of the product is
+/// then stored as its key alone, a step rewrites the participants' bit fields, and successors come
+/// from one flat `(state, local event) -> target` table per operand.
+struct Packed<'a> {
+    operands: &'a [&'a Automaton],
+    events: &'a [(EventId, Vec<(usize, EventId)>)],
+    max_states: usize,
+    shift: Vec<u32>,
+    mask: Vec<u64>,
+    /// `delta[i][q * |E_i| + e]`: the target, or `u32::MAX` when undefined.
+    delta: Vec<Vec<u32>>,
+    total_bits: u32,
+}
+
+impl<'a> Packed<'a> {
+    fn new(
+        operands: &'a [&'a Automaton],
+        events: &'a [(EventId, Vec<(usize, EventId)>)],
+        options: &ComposeOptions,
+    ) -> Option<Self> {
+        if options.name_states || operands.is_empty() {
+            return None;
+        }
+        let mut shift = Vec::with_capacity(operands.len());
+        let mut mask = Vec::with_capacity(operands.len());
+        let mut total_bits = 0u32;
+        for a in operands {
+            if a.initial().len() != 1 || !a.is_deterministic() {
+                return None;
+            }
+            let bits = usize::BITS - (a.num_states().max(1) - 1).leading_zeros();
+            shift.push(total_bits);
+            mask.push(if bits == 0 { 0 } else { (1u64 << bits) - 1 });
+            total_bits += bits;
+            if total_bits > 63 || a.num_states().saturating_mul(a.alphabet().len()) > LOOKUP_LIMIT {
+                return None;
+            }
+        }
+        let delta = operands
+            .iter()
+            .map(|a| {
+                let k = a.alphabet().len();
+                let mut t = vec![u32::MAX; a.num_states() * k];
+                for (q, e, r) in a.transitions() {
+                    t[q.index() * k + e.index()] = r.as_u32();
+                }
+                t
+            })
+            .collect();
+        Some(Packed {
+            operands,
+            events,
+            max_states: options.max_states.unwrap_or(StateId::MAX).min(StateId::MAX),
+            shift,
+            mask,
+            delta,
+            total_bits,
+        })
+    }
+
+    fn explore(self, alphabet: Alphabet, what: &str) -> Result<Automaton> {
+        let n = self.operands.len();
+        let events = self.events;
+        // Bitsets of the events each operand state takes part in but cannot do (see
+        // `explore_general`), one flat table.
+        let words = events.len().div_ceil(64).max(1);
+        let mut all = vec![0u64; words];
+        let mut base = Vec::with_capacity(n);
+        let mut disabled: Vec<u64> = Vec::new();
+        let mut own: Vec<Vec<(usize, EventId)>> = vec![Vec::new(); n];
+        for (k, (_, parts)) in events.iter().enumerate() {
+            if !parts.is_empty() {
+                all[k / 64] |= 1 << (k % 64);
+            }
+            for &(i, local) in parts {
+                own[i].push((k, local));
+            }
+        }
+        for (i, a) in self.operands.iter().enumerate() {
+            base.push(disabled.len() / words);
+            let start = disabled.len();
+            let ka = a.alphabet().len();
+            disabled.resize(start + a.num_states() * words, 0);
+            for q in 0..a.num_states() {
+                for &(k, local) in &own[i] {
+                    if self.delta[i][q * ka + local.index()] == u32::MAX {
+                        disabled[start + q * words + k / 64] |= 1 << (k % 64);
+                    }
+                }
+            }
+        }
+        let widths: Vec<usize> = self.operands.iter().map(|a| a.alphabet().len()).collect();
+        let marking: Vec<&[bool]> = self.operands.iter().map(|a| a.marking()).collect();
+
+        let dense = self.total_bits <= 24;
+        let mut slots: Vec<u32> = if dense {
+            vec![UNSEEN; 1usize << self.total_bits]
+        } else {
+            Vec::new()
+        };
+        let mut map: HashMap<u64, u32> = HashMap::new();
+        let mut keys: Vec<u64> = Vec::with_capacity(if dense {
+            slots.len().min(1 << 22)
+        } else {
+            1024
+        });
+        let mut marked: Vec<bool> = Vec::with_capacity(keys.capacity());
+        let mut offsets: Vec<u32> = Vec::with_capacity(keys.capacity() + 1);
+        let mut edges: Vec<Edge> = Vec::with_capacity(keys.capacity() * 4);
+        let mut current = vec![0u32; n];
+        let mut enabled = vec![0u64; words];
+
+        let initial_key = self
+            .operands
+            .iter()
+            .zip(&self.shift)
+            .fold(0u64, |k, (a, &sh)| {
+                k | ((a.initial()[0].as_u32() as u64) << sh)
+            });
+        let is_marked = |key: u64| -> bool {
+            marking
+                .iter()
+                .zip(self.shift.iter().zip(&self.mask))
+                .all(|(m, (&sh, &mk))| m[((key >> sh) & mk) as usize])
+        };
+        if dense {
+            slots[initial_key as usize] = 0;
+        } else {
+            map.insert(initial_key, 0);
+        }
+        keys.push(initial_key);
+        marked.push(is_marked(initial_key));
+        offsets.push(0);
+
+        let mut state = 0usize;
+        while state < keys.len() {
+            let key = keys[state];
+            for (i, c) in current.iter_mut().enumerate() {
+                *c = ((key >> self.shift[i]) & self.mask[i]) as u32;
+            }
+            enabled.copy_from_slice(&all);
+            if words == 1 {
+                let blocked = current
+                    .iter()
+                    .zip(&base)
+                    .fold(0u64, |m, (&q, &b)| m | disabled[b + q as usize]);
+                enabled[0] &= !blocked;
+            } else {
+                for (&q, &b) in current.iter().zip(&base) {
+                    let at = (b + q as usize) * words;
+                    for (word, &d) in enabled.iter_mut().zip(&disabled[at..at + words]) {
+                        *word &= !d;
+                    }
+                }
+            }
+            for (w, &word) in enabled.iter().enumerate() {
+                let mut word = word;
+                while word != 0 {
+                    let k = w * 64 + word.trailing_zeros() as usize;
+                    word &= word - 1;
+                    let (g, parts) = &events[k];
+                    let mut next = key;
+                    for &(i, local) in parts {
+                        let t = self.delta[i][current[i] as usize * widths[i] + local.index()];
+                        next = (next & !(self.mask[i] << self.shift[i]))
+                            | ((t as u64) << self.shift[i]);
+                    }
+                    let fresh = keys.len() as u32;
+                    let id = if dense {
+                        let slot = &mut slots[next as usize];
+                        if *slot == UNSEEN {
+                            *slot = fresh;
+                        }
+                        *slot
+                    } else {
+                        *map.entry(next).or_insert(fresh)
+                    };
+                    if id == fresh {
+                        if keys.len() >= self.max_states {
+                            return Err(DesError::TooLarge {
+                                what: format!("{what} states"),
+                                given: keys.len() + 1,
+                                limit: self.max_states,
+                            });
+                        }
+                        keys.push(next);
+                        marked.push(is_marked(next));
+                    }
+                    edges.push(Edge {
+                        event: *g,
+                        target: StateId::from_u32(id),
+                    });
+                }
+            }
+            offsets.push(edges.len() as u32);
+            state += 1;
+        }
+        let name = self
+            .operands
+            .iter()
+            .map(|a| a.name())
+            .collect::<Vec<_>>()
+            .join(if what == "sync" { "||" } else { "x" });
+        let names = vec![None; marked.len()];
+        Ok(Automaton::from_rows(
+            name,
+            alphabet,
+            names,
+            vec![StateId::new(0)],
+            marked,
+            offsets,
+            edges,
+        ))
+    }
+}
+
+fn explore_general(
+    operands: &[&Automaton],
+    alphabet: Alphabet,
+    events: &[(EventId, Vec<(usize, EventId)>)],
+    options: &ComposeOptions,
+    what: &str,
+) -> Result<Automaton> {
     let n = operands.len();
     let sizes: Vec<usize> = operands.iter().map(|a| a.num_states()).collect();
     let (visited, radix) = Visited::new(&sizes);
@@ -579,6 +809,26 @@ mod tests {
         )
         .unwrap_err();
         assert!(matches!(err, DesError::TooLarge { limit: 5, .. }), "{err}");
+    }
+
+    proptest::proptest! {
+        /// The packed fast path and the general explorer build the same automaton, state for
+        /// state (both are breadth first with events in id order); naming states forces the
+        /// general one.
+        #[test]
+        fn packed_and_general_explorers_agree(
+            a in crate::arbitrary::automaton(crate::arbitrary::Params::deterministic(5, 7)),
+            b in crate::arbitrary::automaton(crate::arbitrary::Params::deterministic(5, 7)),
+            c in crate::arbitrary::automaton(crate::arbitrary::Params::deterministic(5, 4)),
+        ) {
+            let fast = sync(&[&a, &b, &c]);
+            let general = sync_with(
+                &[&a, &b, &c],
+                &ComposeOptions { name_states: true, max_states: None },
+            )
+            .unwrap();
+            proptest::prop_assert_eq!(fast, general.anonymous());
+        }
     }
 
     #[test]

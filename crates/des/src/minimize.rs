@@ -19,7 +19,6 @@
 use crate::automaton::{Automaton, Edge};
 use crate::error::{DesError, Result};
 use crate::id::StateId;
-use crate::reach::accessible_mask;
 
 /// The minimal deterministic automaton with the same generated and marked languages as `a`.
 ///
@@ -29,30 +28,23 @@ use crate::reach::accessible_mask;
 /// deterministic; determinize first.
 pub fn minimize(a: &Automaton) -> Result<Automaton> {
     a.require_deterministic()?;
-    // Restricting costs a copy; skip it when every state is accessible (as after `sync`).
-    let mask = accessible_mask(a);
-    let restricted;
-    let acc = if mask.iter().all(|&m| m) {
-        a
-    } else {
-        restricted = a.restrict(&mask).0;
-        &restricted
-    };
-    let class = language_classes(acc, true)?;
+    // Classes of all states, reachable or not: the classes reachable from the initial one are
+    // those of the accessible part (each is the residual language after some string), and a
+    // representative of a class has the class's moves whether it is reachable or not. This
+    // avoids copying the accessible part.
+    let class = language_classes(a, true)?;
     let classes = class.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     // A representative per class, then a breadth-first renumbering from the initial class.
     let mut rep = vec![u32::MAX; classes];
-    for q in acc.states() {
+    for q in a.states() {
         let c = class[q.index()] as usize;
         if rep[c] == u32::MAX {
             rep[c] = q.as_u32();
         }
     }
-    let init = acc
-        .initial_state()
-        .ok_or_else(|| DesError::NoInitialState {
-            automaton: a.name().to_string(),
-        })?;
+    let init = a.initial_state().ok_or_else(|| DesError::NoInitialState {
+        automaton: a.name().to_string(),
+    })?;
     let mut new_id = vec![u32::MAX; classes];
     let mut order: Vec<u32> = vec![class[init.index()]];
     new_id[class[init.index()] as usize] = 0;
@@ -62,8 +54,8 @@ pub fn minimize(a: &Automaton) -> Result<Automaton> {
     let mut i = 0;
     while i < order.len() {
         let q = StateId::from_u32(rep[order[i] as usize]);
-        marked.push(acc.is_marked(q));
-        for x in acc.edges(q) {
+        marked.push(a.is_marked(q));
+        for x in a.edges(q) {
             let c = class[x.target.index()] as usize;
             if new_id[c] == u32::MAX {
                 new_id[c] = order.len() as u32;
@@ -80,7 +72,7 @@ pub fn minimize(a: &Automaton) -> Result<Automaton> {
     let n = order.len();
     Ok(Automaton::from_rows(
         a.name().to_string(),
-        acc.alphabet().clone(),
+        a.alphabet().clone(),
         vec![None; n],
         vec![StateId::new(0)],
         marked,

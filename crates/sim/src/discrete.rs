@@ -63,17 +63,6 @@ pub enum Event {
 }
 
 impl Event {
-    /// The follower that issues this event: the commanded follower for commands and
-    /// detections, the handler for alarms, clears and releases, and `None` for `Stop`, whose
-    /// issuer is the other follower.
-    pub fn follower(&self) -> Option<usize> {
-        match *self {
-            Event::Command { k, .. } | Event::Detect { k, .. } => Some(k),
-            Event::Alarm { k, .. } | Event::Clear { k, .. } | Event::Release { k, .. } => Some(k),
-            Event::Stop { .. } => None,
-        }
-    }
-
     /// The event's name in the formation models (DESIGN.md section 4): `C0_1`, `Cr-_2`,
     /// `d_1(3,5)`, `Ca_12F`, `Ca_21N`, `Clr_12`, `Stop_2`, `R_12`.
     pub fn name(&self) -> String {

@@ -268,7 +268,7 @@ pub struct Flight {
 }
 
 impl Flight {
-    /// The events of phase `p`, by name.
+    /// The events of phase `p`, in order.
     pub fn phase_events(&self, p: usize) -> Vec<&Logged> {
         self.events.iter().filter(|e| e.phase == p).collect()
     }

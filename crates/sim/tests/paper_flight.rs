@@ -97,3 +97,33 @@ fn the_paper_design_stops_turns_and_releases() {
             .any(|e| matches!(e, Event::Detect { k: 2, .. }))
     );
 }
+
+#[test]
+fn the_replay_rejects_an_alarm_the_monitor_would_not_raise() {
+    // Flip the second formation's alarm from "in front" to "not in front": the verified closed
+    // loop's monitor raises Ca_12F there, so the replay must stop at exactly that event.
+    let mut f = flight(DesignName::Corrected);
+    let at = f
+        .events
+        .iter()
+        .position(|e| e.phase == 1 && matches!(e.event, Event::Alarm { .. }))
+        .unwrap();
+    f.events[at].event = Event::Alarm {
+        k: 1,
+        l: 2,
+        front: false,
+    };
+    match trace::check(&f, &FormationDesign(DesignName::Corrected)) {
+        sim::TraceVerdict::Inconsistent(d) => {
+            assert_eq!((d.phase, d.event.as_str()), (1, "Ca_12N"));
+            assert!(d.allowed.contains(&"Ca_12F".to_string()), "{:?}", d.allowed);
+            // The alarm is urgent: no detection may come first.
+            assert!(
+                !d.allowed.iter().any(|e| e.starts_with("d_")),
+                "{:?}",
+                d.allowed
+            );
+        }
+        v => panic!("{v}"),
+    }
+}

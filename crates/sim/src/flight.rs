@@ -616,7 +616,7 @@ impl Engine<'_> {
     /// Zero-time events until no follower issues anything.
     fn settle(&mut self) -> Result<(), FlightError> {
         for _ in 0..MAX_ZERO_TIME_EVENTS {
-            if !self.issue_one()? {
+            if !self.issue_one() {
                 return Ok(());
             }
         }
@@ -624,7 +624,7 @@ impl Engine<'_> {
     }
 
     /// Lets one follower issue one event; returns whether one did.
-    fn issue_one(&mut self) -> Result<bool, FlightError> {
+    fn issue_one(&mut self) -> bool {
         for k in [self.turn, 1 - self.turn] {
             let other = 1 - k;
             // Shared commands: stopping or releasing the other follower.
@@ -643,7 +643,7 @@ impl Engine<'_> {
                     && self.supervisors[other].enables(&name)
                 {
                     self.execute(ev, k + 1);
-                    return Ok(true);
+                    return true;
                 }
             }
             let f = &self.followers[k];
@@ -689,7 +689,7 @@ impl Engine<'_> {
                     },
                     k + 1,
                 );
-                return Ok(true);
+                return true;
             }
             if f.waiting {
                 // Nothing allowed now (say the other follower is crossing and the design lets one
@@ -700,7 +700,7 @@ impl Engine<'_> {
                 f.law = Controller::C0;
             }
         }
-        Ok(false)
+        false
     }
 
     /// Executes `ev` on the continuous state and in every local supervisor that knows it, and

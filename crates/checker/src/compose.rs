@@ -137,7 +137,8 @@ const MAX_MASK_WORDS: usize = 16;
 /// A participant of an event on the deterministic fast path.
 struct FastPart {
     comp: u32,
-    local: u32,
+    /// Offset of the local event's column in the flat single-target tables.
+    base: usize,
     events: u32,
     mul: u64,
 }
@@ -261,20 +262,30 @@ impl CompositionBuilder {
                 participants[global.index()].push((i as u32, local as u32));
             }
         }
+        // Flat single-target tables of all deterministic automata, one after the other.
+        let mut single_base = vec![usize::MAX; n];
+        let mut singles: Vec<u32> = Vec::new();
+        for (c, p) in parts.iter_mut().enumerate() {
+            if let Kind::Automaton(b) = &mut p.kind
+                && let Some(t) = b.1.single.take()
+            {
+                single_base[c] = singles.len();
+                singles.extend_from_slice(&t);
+            }
+        }
         let fast = participants
             .iter()
             .map(|ps| {
-                let all_single = ps.iter().all(|&(c, _)| match &parts[c as usize].kind {
-                    Kind::Automaton(b) => b.1.single.is_some(),
-                    Kind::Rust(_) => false,
-                });
-                if !all_single {
+                if ps
+                    .iter()
+                    .any(|&(c, _)| single_base[c as usize] == usize::MAX)
+                {
                     return Vec::new();
                 }
                 ps.iter()
                     .map(|&(c, le)| FastPart {
                         comp: c,
-                        local: le,
+                        base: single_base[c as usize] + le as usize,
                         events: parts[c as usize].alphabet.len() as u32,
                         mul: parts[c as usize].mul,
                     })
@@ -288,8 +299,10 @@ impl CompositionBuilder {
         let mut outside = Vec::with_capacity(n);
         for (p, map) in parts.iter().zip(&maps) {
             let mut out = vec![!0u64; words];
-            for g in map {
-                out[g.index() / 64] &= !(1u64 << (g.index() % 64));
+            if words > 0 {
+                for g in map {
+                    out[g.index() / 64] &= !(1u64 << (g.index() % 64));
+                }
             }
             let mask = match &p.kind {
                 Kind::Automaton(b) if words > 0 => {
@@ -308,18 +321,29 @@ impl CompositionBuilder {
             masks.push(mask);
             outside.push(out);
         }
-        let singles = parts
-            .iter_mut()
-            .map(|p| match &mut p.kind {
-                Kind::Automaton(b) => b.1.single.take().unwrap_or_default(),
-                Kind::Rust(_) => Vec::new(),
-            })
-            .collect();
+        // Single-word masks, flat, for the common case of at most 64 events.
+        let mut mask1 = Vec::new();
+        let mut mask1_base = Vec::with_capacity(n);
+        let mut outside1 = Vec::with_capacity(n);
+        if words == 1 {
+            for (m, o) in masks.iter().zip(&outside) {
+                if m.is_empty() {
+                    mask1_base.push(usize::MAX);
+                } else {
+                    mask1_base.push(mask1.len());
+                    mask1.extend_from_slice(m);
+                }
+                outside1.push(o[0]);
+            }
+        }
         let mut comp = Composition {
             parts,
             words,
             masks,
             outside,
+            mask1,
+            mask1_base,
+            outside1,
             fast,
             singles,
             alphabet,
@@ -379,14 +403,19 @@ pub struct Composition {
     masks: Vec<Vec<u64>>,
     /// Per component, the mask of the union events outside its alphabet.
     outside: Vec<Vec<u64>>,
+    /// With one mask word: all automata's masks in one array, each component's offset
+    /// (`usize::MAX` for a Rust component) and outside masks.
+    mask1: Vec<u64>,
+    mask1_base: Vec<usize>,
+    outside1: Vec<u64>,
     /// Per event, its participants as (deterministic table, row offset of the local event,
     /// rows per state, multiplier, component) for the fast path; empty when some participant
     /// is not a deterministic automaton.
     fast: Vec<Vec<FastPart>>,
     alphabet: Alphabet,
     participants: Vec<Vec<(u32, u32)>>,
-    /// Per component, [`Table::single`] (empty when not available).
-    singles: Vec<Vec<u32>>,
+    /// The single-target tables of the deterministic automata, flat (see [`FastPart::base`]).
+    singles: Vec<u32>,
     pow2: bool,
     space: u64,
     initial: Vec<u64>,
@@ -595,7 +624,7 @@ impl Composition {
         let mut next = s;
         for p in fast {
             let c = p.comp as usize;
-            let q = self.singles[c][t[c] as usize * p.events as usize + p.local as usize];
+            let q = self.singles[p.base + t[c] as usize * p.events as usize];
             if q == NONE {
                 return;
             }
@@ -674,6 +703,24 @@ impl Model for Composition {
         self.decode_into(s, t);
         if self.words == 0 {
             for g in 0..self.participants.len() {
+                self.event_step(g, t, s, out);
+            }
+            return;
+        }
+        if self.words == 1 {
+            let mut bits = !0u64;
+            for (c, &q) in t.iter().enumerate() {
+                let base = self.mask1_base[c];
+                if base != usize::MAX {
+                    bits &= self.mask1[base + q as usize] | self.outside1[c];
+                }
+            }
+            while bits != 0 {
+                let g = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if g >= self.participants.len() {
+                    break;
+                }
                 self.event_step(g, t, s, out);
             }
             return;

@@ -323,3 +323,28 @@ fn closed_loop_controllability_names_the_event_and_the_supervisor() {
     assert!(detail.contains("'u'") && detail.contains("'S'"), "{detail}");
     assert!(model.is_marked(model.initial_states()[0]));
 }
+
+#[test]
+fn many_events_take_the_wide_mask_and_the_maskless_paths() {
+    // An idle automaton with many private events that are never enabled changes nothing, whether
+    // the union alphabet needs two mask words (> 64 events) or more than the masks cover.
+    let base = philosophers(3);
+    for extra in [70, 1100] {
+        let alphabet =
+            Alphabet::from_events((0..extra).map(|i| Event::controllable(format!("x{i}"))));
+        let mut b = AutomatonBuilder::new("idle", alphabet);
+        let q = b.add_state(None);
+        b.add_initial(q);
+        b.set_marked(q, true);
+        let mut automata = base.clone();
+        automata.push(b.build());
+        let model = Composition::of(&automata.iter().collect::<Vec<_>>()).unwrap();
+        let r = model.checker().nonblocking().run().unwrap();
+        assert_eq!(
+            (r.stats.states, r.stats.transitions),
+            (14, 27),
+            "{extra} events"
+        );
+        assert_eq!(r.deadlock.witness().unwrap().events, ["l0", "l1", "l2"]);
+    }
+}

@@ -860,6 +860,35 @@ pub fn check_closed_loop(
         .map_err(|e| FormationError::Parameter(format!("checker: {e}")))
 }
 
+/// The same closed loop from the scenario's own initial regions only (the flight the paper
+/// simulates), summarised in one sentence for the rows' note.
+fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String, FormationError> {
+    let g = cx.scenario.geometry(f)?;
+    let start = cx.scenario.initial_regions(f)?;
+    let shown = start
+        .iter()
+        .map(|r| r.to_string())
+        .collect::<Vec<_>>()
+        .join(" / ");
+    let n = start.len();
+    if (0..n).any(|k| (k + 1..n).any(|l| g.is_collision(k, start[k], l, start[l]))) {
+        return Ok(format!(
+            "the scenario's own initial regions {shown} are already a collision pair"
+        ));
+    }
+    let cl = ClosedLoop::new(g.clone(), pair_supervisors(design, &g), &[start])?;
+    let r = check_closed_loop(&cl, 1, cx.options.max_states, None)?;
+    let word = |v: Option<&checker::PropertyVerdict>| v.map_or("unknown", |v| v.word());
+    Ok(format!(
+        "from the scenario's own initial regions {shown} alone: collision-free {}, nonblocking \
+         {}, convergence {} ({} states)",
+        word(r.invariant("collision-free")),
+        word(r.nonblocking.as_ref()),
+        word(r.convergence.as_ref()),
+        r.stats.states
+    ))
+}
+
 fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), FormationError> {
     let t = Instant::now();
     let cl = closed_loop(cx.scenario, design, f)?;
@@ -894,6 +923,7 @@ fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), F
             Design::Corrected => "K_C'",
         }
     );
+    let note = format!("{note}; {}", from_scenario_start(cx, design, f)?);
     let missing = Verdict::Unknown("not requested".into());
     let rows: Vec<(&str, Verdict<Witness>)> = vec![
         (

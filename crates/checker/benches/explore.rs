@@ -28,7 +28,14 @@ fn summary(name: &str, space: u64, reports: &mut [Report]) {
     );
 }
 
-fn bench_model<M: Model>(c: &mut Criterion, name: &str, model: &M, nonblocking: bool) {
+/// Runs `model` on 1 and 2 threads; every run must find exactly `pinned` (states, transitions).
+fn bench_model<M: Model>(
+    c: &mut Criterion,
+    name: &str,
+    model: &M,
+    nonblocking: bool,
+    pinned: (u64, u64),
+) {
     for threads in [1, 2] {
         let id = format!("{name}/{threads}t");
         let mut reports = Vec::new();
@@ -38,7 +45,11 @@ fn bench_model<M: Model>(c: &mut Criterion, name: &str, model: &M, nonblocking: 
                 if nonblocking {
                     ch = ch.nonblocking();
                 }
-                reports.push(ch.run().expect("runs"));
+                let r = ch.run().expect("runs");
+                assert_eq!((r.stats.states, r.stats.transitions), pinned, "{name}");
+                assert!(r.deadlock.holds());
+                assert!(!nonblocking || r.nonblocking.as_ref().is_some_and(|v| v.holds()));
+                reports.push(r);
             })
         });
         summary(&id, model.index_space().unwrap_or(0), &mut reports);
@@ -46,10 +57,23 @@ fn bench_model<M: Model>(c: &mut Criterion, name: &str, model: &M, nonblocking: 
 }
 
 fn benches(c: &mut Criterion) {
-    bench_model(c, "grid", &Grid::reference(), false);
+    // The reference grid: every placement of 3 distinct agents on 200 slots.
+    bench_model(
+        c,
+        "grid",
+        &Grid::reference(),
+        false,
+        (7_880_400, 107_656_560),
+    );
     let line = transfer_line(10);
     let model = Composition::of(&line.iter().collect::<Vec<_>>()).expect("composes");
-    bench_model(c, "transfer_line_nonblocking", &model, true);
+    bench_model(
+        c,
+        "transfer_line_nonblocking",
+        &model,
+        true,
+        (524_288, 2_883_584),
+    );
 }
 
 criterion_group! {

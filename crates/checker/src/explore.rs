@@ -85,9 +85,10 @@ pub struct Stats {
     pub transitions: u64,
     /// The largest BFS distance from an initial state.
     pub depth: usize,
-    /// Wall-clock seconds of the exploration.
+    /// Wall-clock seconds of the run: the exploration plus, when requested, building the
+    /// transition graph and deciding nonblocking and convergence on it.
     pub seconds: f64,
-    /// States per second.
+    /// States per second of the forward exploration alone.
     pub states_per_second: f64,
     /// Peak memory of the visited set, the state table and (when built) the transition graph.
     pub peak_bytes: u64,

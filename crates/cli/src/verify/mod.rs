@@ -14,7 +14,11 @@ use formation::scenario::Scenario;
 
 /// Verifies the proof obligations of a formation scenario.
 #[derive(Parser, Debug)]
-#[command(name = "verify", version, about)]
+#[command(
+    name = "verify",
+    version,
+    about = "Proves the obligations of DESIGN.md section 5 for a formation scenario (default: the paper's)"
+)]
 struct Args {
     /// Scenario files (TOML); the built-in paper scenario when none is given.
     models: Vec<PathBuf>,

@@ -135,6 +135,7 @@ struct Part {
 const MAX_MASK_WORDS: usize = 16;
 
 /// A participant of an event on the deterministic fast path.
+#[derive(Clone, Copy)]
 struct FastPart {
     comp: u32,
     /// Offset of the local event's column in the flat single-target tables.
@@ -273,7 +274,7 @@ impl CompositionBuilder {
                 singles.extend_from_slice(&t);
             }
         }
-        let fast = participants
+        let fast: Vec<Vec<FastPart>> = participants
             .iter()
             .map(|ps| {
                 if ps
@@ -344,7 +345,15 @@ impl CompositionBuilder {
             mask1,
             mask1_base,
             outside1,
-            fast,
+            fast: fast.iter().flatten().copied().collect(),
+            fast_range: fast
+                .iter()
+                .scan(0u32, |at, f| {
+                    let r = (*at, *at + f.len() as u32);
+                    *at = r.1;
+                    Some(r)
+                })
+                .collect(),
             singles,
             alphabet,
             participants,
@@ -408,10 +417,11 @@ pub struct Composition {
     mask1: Vec<u64>,
     mask1_base: Vec<usize>,
     outside1: Vec<u64>,
-    /// Per event, its participants as (deterministic table, row offset of the local event,
-    /// rows per state, multiplier, component) for the fast path; empty when some participant
-    /// is not a deterministic automaton.
-    fast: Vec<Vec<FastPart>>,
+    /// The fast-path participants of all events, flat: event `g`'s are
+    /// `fast[fast_range[g].0..fast_range[g].1]`; an empty range sends the event to the general
+    /// path (a Rust participant, a nondeterministic one, or no participant at all).
+    fast: Vec<FastPart>,
+    fast_range: Vec<(u32, u32)>,
     alphabet: Alphabet,
     participants: Vec<Vec<(u32, u32)>>,
     /// The single-target tables of the deterministic automata, flat (see [`FastPart::base`]).
@@ -611,15 +621,15 @@ impl Composition {
     /// Successors of event `g` at the tuple `t` (packed `s`).
     #[inline]
     fn event_step(&self, g: usize, t: &[u32], s: u64, out: &mut Vec<(u32, u64)>) {
-        if self.participants[g].is_empty() {
+        let (lo, hi) = self.fast_range[g];
+        if lo == hi {
+            if !self.participants[g].is_empty() {
+                // Rust participants or several successors: the general path.
+                self.general_step(g, t, s, out);
+            }
             return;
         }
-        let fast = &self.fast[g];
-        if fast.is_empty() {
-            // Rust participants or several successors: the general path.
-            self.general_step(g, t, s, out);
-            return;
-        }
+        let fast = &self.fast[lo as usize..hi as usize];
         // Deterministic fast path: one table load per participant.
         let mut next = s;
         for p in fast {

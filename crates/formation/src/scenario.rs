@@ -149,6 +149,10 @@ pub struct Scenario {
     /// Per design, per obligation name, the expected verdict.
     #[serde(default)]
     pub expect: BTreeMap<Design, BTreeMap<String, Expectation>>,
+    /// The `[simulation]` table, read by the simulator (crate `sim`, `simulate`); `verify`
+    /// only takes the controller gains from it for obligation 7.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulation: Option<toml::Table>,
 }
 
 fn line_of(text: &str, offset: usize) -> usize {

@@ -176,6 +176,22 @@ impl SimulationSpec {
         Ok(outer.simulation)
     }
 
+    /// The `[simulation]` table a loaded scenario carries ([`Scenario::simulation`]), if any.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Option<SimulationSpec>, SpecError> {
+        scenario
+            .simulation
+            .clone()
+            .map(|t| {
+                toml::Value::Table(t)
+                    .try_into::<SimulationSpec>()
+                    .map_err(|e| SpecError {
+                        line: None,
+                        message: format!("[simulation]: {}", e.message().trim()),
+                    })
+            })
+            .transpose()
+    }
+
     /// The design to fly: the named one, else `corrected` when the scenario lists it, else the
     /// scenario's first design.
     pub fn design_for(&self, scenario: &Scenario) -> Result<DesignName, SpecError> {
@@ -256,33 +272,6 @@ impl SimulationSpec {
     }
 }
 
-/// The scenario text with its `[simulation]` tables blanked out (lines kept, so line numbers
-/// of the rest stay right), for readers that do not know the table.
-pub fn without_simulation(text: &str) -> String {
-    let mut inside = false;
-    text.lines()
-        .map(|line| {
-            if let Some(header) = table_header(line) {
-                inside = header == "simulation" || header.starts_with("simulation.");
-            }
-            if inside { "" } else { line }
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-/// The name of the table a header line opens (`[a.b]` or `[[a.b]]`), if the line is one.
-fn table_header(line: &str) -> Option<&str> {
-    let t = line.split('#').next()?.trim();
-    let inner = t
-        .strip_prefix("[[")
-        .and_then(|s| s.strip_suffix("]]"))
-        .or_else(|| t.strip_prefix('[').and_then(|s| s.strip_suffix(']')))?;
-    let inner = inner.trim();
-    let bare = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | ' ' | '"');
-    (!inner.is_empty() && inner.chars().all(bare) && !inner.starts_with('.')).then_some(inner)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -331,12 +320,30 @@ mod tests {
     }
 
     #[test]
-    fn blanking_keeps_other_tables_and_line_numbers() {
-        let text = "a = 1\n[simulation]\nstep = 0.1\n[simulation.leader]\nstart = [0.0, 0.0]\n\
-                    [[formation]]\noffsets = [\n  [1.0, 2.0],\n]\n";
-        let out = without_simulation(text);
-        assert_eq!(out.lines().count(), text.lines().count());
-        assert!(!out.contains("step") && !out.contains("start"));
-        assert!(out.contains("[[formation]]") && out.contains("[1.0, 2.0],"));
+    fn a_scenario_with_a_simulation_table_loads_for_both_readers() {
+        let text = format!(
+            "{}\n[simulation]\nstep = 0.1\neta = 0.9\n",
+            formation::scenario::PAPER_TOML
+        );
+        let scenario = Scenario::parse(&text).unwrap();
+        let from_file = SimulationSpec::parse(&text).unwrap().unwrap();
+        let carried = SimulationSpec::from_scenario(&scenario).unwrap().unwrap();
+        assert_eq!(from_file, carried);
+        assert_eq!((carried.step, carried.eta), (0.1, 0.9));
+        assert_eq!(
+            SimulationSpec::from_scenario(&Scenario::paper()).unwrap(),
+            None
+        );
+        let bad = Scenario::parse(&format!(
+            "{}\n[simulation]\nbogus = 1\n",
+            formation::scenario::PAPER_TOML
+        ))
+        .unwrap();
+        assert!(
+            SimulationSpec::from_scenario(&bad)
+                .unwrap_err()
+                .message
+                .contains("bogus")
+        );
     }
 }

@@ -14,7 +14,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use formation::scenario::{Design as DesignName, PAPER_TOML, Scenario};
 use sim::design::FormationDesign;
-use sim::scenario::{SimulationSpec, without_simulation};
+use sim::scenario::SimulationSpec;
 use sim::{FlightError, fly, trace};
 
 use cli::files::InputError;
@@ -84,7 +84,7 @@ fn load(path: Option<&Path>) -> Result<Loaded, InputError> {
     let spec = SimulationSpec::parse(&text)
         .map_err(|e| at(e.line, e.message))?
         .unwrap_or_default();
-    let scenario = Scenario::parse(&without_simulation(&text)).map_err(|e| match e {
+    let scenario = Scenario::parse(&text).map_err(|e| match e {
         formation::FormationError::Parse { line, message } => at(line, message),
         other => at(None, other.to_string()),
     })?;

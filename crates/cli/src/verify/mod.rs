@@ -75,7 +75,19 @@ pub fn main() -> ExitCode {
 fn load(path: &Path) -> Result<Scenario> {
     let text =
         std::fs::read_to_string(path).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
-    Scenario::parse(&text).map_err(|e| BadInput(format!("{}: {e}", path.display())).into())
+    let scenario =
+        Scenario::parse(&text).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    // The `[simulation]` table decides the gains obligation 7 checks: reject a bad one here.
+    flown_gains(&scenario).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    Ok(scenario)
+}
+
+/// The controller gains the simulator flies for this scenario: its `[simulation]` table, else
+/// the paper's defaults (`sim::scenario::SimulationSpec::paper`).
+fn flown_gains(s: &Scenario) -> std::result::Result<sim::Gains, sim::scenario::SpecError> {
+    sim::scenario::SimulationSpec::from_scenario(s)?
+        .unwrap_or_else(sim::scenario::SimulationSpec::paper)
+        .gains(s)
 }
 
 fn validate_only(only: &[String]) -> Result<()> {
@@ -95,8 +107,11 @@ fn vertex_check(s: &Scenario) -> (des::Verdict<Witness>, u64) {
     let Ok(p) = s.partition() else {
         return (des::Verdict::Unknown("invalid partition".into()), 0);
     };
-    // The simulator's default gains (margin 0.9 of u_max, MATH.md 1.6).
-    let gains = sim::Gains::with_margin(&p, s.safety.u_max, 0.9);
+    // Exactly the gains `simulate` flies (checked on load, so an error cannot happen here).
+    let gains = match flown_gains(s) {
+        Ok(g) => g,
+        Err(e) => return (des::Verdict::Unknown(e.to_string()), 0),
+    };
     let r = sim::check_all(&p, s.safety.u_max, &gains);
     let verdict = r.verdict.map(|v| Witness {
         summary: v.to_string(),

@@ -5,7 +5,9 @@
 //! - deadlock freedom: every reachable state has a successor; witness: a shortest trace to a
 //!   deadlock;
 //! - nonblocking: every reachable state can reach a marked state (backward search over the
-//!   inverse transition table); witness: a shortest trace to a state that cannot;
+//!   model's predecessors when it can invert its transitions and convergence is not requested,
+//!   else over the inverse transition table of the explored graph); witness: a shortest trace
+//!   to the first state, in exploration order, that cannot;
 //! - convergence: no reachable cycle of unmarked states other than self-loops of exempt labels;
 //!   witness: a lasso (a trace into the cycle, then the cycle).
 //!
@@ -16,6 +18,9 @@
 use des::Verdict;
 use serde::Serialize;
 
+use rayon::prelude::*;
+
+use crate::backward;
 use crate::error::CheckError;
 use crate::explore::{Config, Exploration, Invariant, Progress, Stats, explore};
 use crate::graph::Graph;
@@ -234,7 +239,27 @@ impl<'a, M: Model> Checker<'a, M> {
             .collect();
         let mut nonblocking = None;
         let mut convergence = None;
-        if self.nonblocking || self.convergence.is_some() {
+        // Without convergence, nonblocking needs no graph when the model inverts its
+        // transitions: a backward search over its predecessors into its own bitmap.
+        let mut backward_done = false;
+        if self.nonblocking
+            && self.convergence.is_none()
+            && backward::applies(model, &x)
+            && backward::estimate_bytes(&x)
+                <= self.config.memory_budget.saturating_sub(stats.peak_bytes)
+        {
+            let t0 = std::time::Instant::now();
+            let (co, bytes) = backward::coreachable(model, &x);
+            let first = x.states.par_iter().position_first(|&s| !co.get(s));
+            nonblocking = Some(blocking_verdict(model, &x, first));
+            stats.peak_bytes += bytes;
+            stats.seconds += t0.elapsed().as_secs_f64();
+            if stats.states > 0 {
+                stats.bytes_per_state = stats.peak_bytes as f64 / stats.states as f64;
+            }
+            backward_done = true;
+        }
+        if !backward_done && (self.nonblocking || self.convergence.is_some()) {
             let t0 = std::time::Instant::now();
             let graph = if x.incomplete.is_some() {
                 Err("the exploration is incomplete".to_string())
@@ -293,8 +318,13 @@ impl<'a, M: Model> Checker<'a, M> {
 }
 
 fn decide_nonblocking<M: Model>(model: &M, x: &Exploration, g: &Graph) -> PropertyVerdict {
-    let co = g.coreachable();
-    match co.first_zero() {
+    blocking_verdict(model, x, g.coreachable().first_zero())
+}
+
+/// The nonblocking verdict given the position of the first state (in exploration order) that
+/// cannot reach a marked state: a shortest trace to it.
+fn blocking_verdict<M: Model>(model: &M, x: &Exploration, first: Option<usize>) -> PropertyVerdict {
+    match first {
         None => Verdict::Holds,
         Some(p) => {
             let (s, l) = x.path_to(model, p);

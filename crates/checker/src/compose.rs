@@ -69,8 +69,11 @@ struct Table {
     single: Option<Vec<u32>>,
 }
 
-/// No successor, in [`Table::single`].
+/// No successor, in [`Table::single`] (no predecessor, in [`Inverse::first`]).
 const NONE: u32 = u32::MAX;
+
+/// Several predecessors, in [`Inverse::first`].
+const MANY: u32 = u32::MAX - 1;
 
 impl Table {
     fn new(a: &Automaton) -> Self {
@@ -142,6 +145,129 @@ struct FastPart {
     base: usize,
     events: u32,
     mul: u64,
+}
+
+/// The inverse transition tables of a composition of automata only, flat over all components
+/// (DESIGN.md section 6: nonblocking as a backward search over inverse tables): row
+/// `row_base[c] + q * events[c] + le` of `offsets`/`sources` lists the states of component `c`
+/// with a transition on its local event `le` to its state `q`.
+struct Inverse {
+    /// The participants of all events, flat: event `g`'s are `parts[range[g].0..range[g].1]`.
+    parts: Vec<InvPart>,
+    range: Vec<(u32, u32)>,
+    offsets: Vec<u32>,
+    sources: Vec<u32>,
+    /// Per row: its only source, [`NONE`] when it has none, [`MANY`] when it has several (one
+    /// load per participant in the common case).
+    first: Vec<u32>,
+    /// With event masks: per component, from `mask_base[c] + q * words`, the union events with
+    /// a transition into its state `q`.
+    mask_base: Vec<usize>,
+    mask: Vec<u64>,
+}
+
+/// A participant of an event, for [`Inverse`]: its rows for the event are
+/// `base + q * events`.
+#[derive(Clone, Copy)]
+struct InvPart {
+    comp: u32,
+    events: u32,
+    base: usize,
+    mul: u64,
+}
+
+impl Inverse {
+    /// The tables, or `None` when a component is written in Rust (its steps cannot be inverted)
+    /// or the tables would not fit 32-bit entries.
+    fn new(
+        parts: &[Part],
+        maps: &[Vec<EventId>],
+        participants: &[Vec<(u32, u32)>],
+        words: usize,
+    ) -> Option<Self> {
+        let automata: Vec<&Automaton> = parts
+            .iter()
+            .map(|p| match &p.kind {
+                Kind::Automaton(b) => Some(&b.0),
+                Kind::Rust(_) => None,
+            })
+            .collect::<Option<_>>()?;
+        let mut row_base = Vec::with_capacity(parts.len());
+        let mut rows = 0usize;
+        let mut total = 0usize;
+        for a in &automata {
+            row_base.push(rows);
+            rows += a.num_states() * a.alphabet().len();
+            total += a.num_transitions();
+        }
+        if total >= u32::MAX as usize || automata.iter().any(|a| a.num_states() >= MANY as usize) {
+            return None;
+        }
+        // Counting sort of all transitions by (component, target, event).
+        let row = |c: usize, a: &Automaton, q: StateId, e: EventId| {
+            row_base[c] + q.index() * a.alphabet().len() + e.index()
+        };
+        let mut offsets = vec![0u32; rows + 1];
+        for (c, a) in automata.iter().enumerate() {
+            for q in a.states() {
+                for x in a.edges(q) {
+                    offsets[row(c, a, x.target, x.event) + 1] += 1;
+                }
+            }
+        }
+        for r in 0..rows {
+            offsets[r + 1] += offsets[r];
+        }
+        let mut fill = offsets.clone();
+        let mut sources = vec![0u32; total];
+        let mut mask_base = Vec::with_capacity(parts.len());
+        let mut mask = Vec::new();
+        for (c, a) in automata.iter().enumerate() {
+            mask_base.push(mask.len());
+            let start = mask.len();
+            mask.resize(start + a.num_states() * words, 0);
+            for q in a.states() {
+                for x in a.edges(q) {
+                    let r = row(c, a, x.target, x.event);
+                    sources[fill[r] as usize] = q.as_u32();
+                    fill[r] += 1;
+                    if words > 0 {
+                        let g = maps[c][x.event.index()].index();
+                        mask[start + x.target.index() * words + g / 64] |= 1u64 << (g % 64);
+                    }
+                }
+            }
+        }
+        let first = offsets
+            .windows(2)
+            .map(|w| match w[1] - w[0] {
+                0 => NONE,
+                1 => sources[w[0] as usize],
+                _ => MANY,
+            })
+            .collect();
+        let mut flat = Vec::new();
+        let mut range = Vec::with_capacity(participants.len());
+        for ps in participants {
+            let lo = flat.len() as u32;
+            flat.extend(ps.iter().map(|&(c, le)| InvPart {
+                comp: c,
+                events: automata[c as usize].alphabet().len() as u32,
+                base: row_base[c as usize] + le as usize,
+                mul: parts[c as usize].mul,
+            }));
+            range.push((lo, flat.len() as u32));
+        }
+        Some(Self {
+            first,
+            parts: flat,
+            range,
+            offsets,
+            sources,
+            mask_base,
+            mask,
+        })
+    }
 }
 
 /// A named predicate over the tuple of component states.
@@ -337,7 +463,9 @@ impl CompositionBuilder {
                 outside1.push(o[0]);
             }
         }
+        let inverse = Inverse::new(&parts, &maps, &participants, words);
         let mut comp = Composition {
+            inverse,
             parts,
             words,
             masks,
@@ -395,7 +523,13 @@ impl CompositionBuilder {
 /// Targets of the participants of one event, their ranges, and the combination cursor.
 type Scratch = (Vec<u32>, Vec<(usize, usize)>, Vec<usize>);
 
+/// The source ranges of the participants of one event and the combination cursor.
+type PredScratch = (Vec<(u32, u32)>, Vec<u32>);
+
 thread_local! {
+    /// Scratch of [`Composition::pred_step`] for events with several predecessors.
+    static PRED_SCRATCH: RefCell<PredScratch> = const { RefCell::new((Vec::new(), Vec::new())) };
+
     /// Targets of the participants of one event, and their ranges (Rust components append
     /// their successors here).
     static SCRATCH: RefCell<Scratch> =
@@ -405,6 +539,8 @@ thread_local! {
 /// A composition of components, explored on the fly; it implements [`Model`].
 pub struct Composition {
     parts: Vec<Part>,
+    /// The inverse tables, when every component is an automaton.
+    inverse: Option<Inverse>,
     /// 64-bit words per event mask (0: masks not used, too many events).
     words: usize,
     /// Per component, the mask of the union events it enables at each of its states (row
@@ -643,6 +779,65 @@ impl Composition {
         out.push((g as u32, next));
     }
 
+    /// Appends the predecessors of `s` (the tuple `t`) under event `g`: every combination of
+    /// the participants' predecessors under their local event, the other components unchanged.
+    #[inline]
+    fn pred_step(&self, inv: &Inverse, g: usize, t: &[u32], s: u64, out: &mut Vec<u64>) {
+        let (lo, hi) = inv.range[g];
+        if lo == hi {
+            return;
+        }
+        let parts = &inv.parts[lo as usize..hi as usize];
+        // First pass: the common case of one predecessor per participant, without scratch.
+        let mut p = s;
+        let mut single = true;
+        for x in parts {
+            let q = t[x.comp as usize];
+            match inv.first[x.base + q as usize * x.events as usize] {
+                NONE => return,
+                MANY => single = false,
+                r => p = p - q as u64 * x.mul + r as u64 * x.mul,
+            }
+        }
+        if single {
+            out.push(p);
+            return;
+        }
+        PRED_SCRATCH.with(|cell| {
+            let mut cell = cell.borrow_mut();
+            let (ranges, cursor) = &mut *cell;
+            ranges.clear();
+            let mut base = s;
+            for x in parts {
+                let q = t[x.comp as usize];
+                let row = x.base + q as usize * x.events as usize;
+                ranges.push((inv.offsets[row], inv.offsets[row + 1]));
+                base -= q as u64 * x.mul;
+            }
+            cursor.clear();
+            cursor.extend(ranges.iter().map(|r| r.0));
+            loop {
+                let mut p = base;
+                for (&k, x) in cursor.iter().zip(parts) {
+                    p += inv.sources[k as usize] as u64 * x.mul;
+                }
+                out.push(p);
+                let mut k = 0;
+                while k < parts.len() {
+                    cursor[k] += 1;
+                    if cursor[k] < ranges[k].1 {
+                        break;
+                    }
+                    cursor[k] = ranges[k].0;
+                    k += 1;
+                }
+                if k == parts.len() {
+                    return;
+                }
+            }
+        });
+    }
+
     /// Successors of one event through the scratch buffers (events with a Rust participant or
     /// several successors in some participant).
     fn general_step(&self, g: usize, t: &[u32], s: u64, out: &mut Vec<(u32, u64)>) {
@@ -760,6 +955,60 @@ impl Model for Composition {
                 self.event_step(g, t, s, out);
             }
         }
+    }
+
+    /// Supported when every component is an automaton: the combinations of the participants'
+    /// predecessors (from the inverse tables) under every event.
+    fn predecessors(&self, s: u64, out: &mut Vec<u64>) -> bool {
+        let Some(inv) = &self.inverse else {
+            return false;
+        };
+        let mut t = [0u32; MAX_COMPONENTS];
+        let t = &mut t[..self.parts.len()];
+        self.decode_into(s, t);
+        if self.words == 0 {
+            for g in 0..self.participants.len() {
+                self.pred_step(inv, g, t, s, out);
+            }
+            return true;
+        }
+        if self.words == 1 {
+            let mut bits = !0u64;
+            for (c, &q) in t.iter().enumerate() {
+                bits &= inv.mask[inv.mask_base[c] + q as usize] | self.outside1[c];
+            }
+            while bits != 0 {
+                let g = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if g >= self.participants.len() {
+                    break;
+                }
+                self.pred_step(inv, g, t, s, out);
+            }
+            return true;
+        }
+        // The events every component can have arrived by, or ignores.
+        let mut into = [!0u64; MAX_MASK_WORDS];
+        let into = &mut into[..self.words];
+        for (c, &q) in t.iter().enumerate() {
+            let at = inv.mask_base[c] + q as usize * self.words;
+            let row = &inv.mask[at..at + self.words];
+            for ((e, &r), &o) in into.iter_mut().zip(row).zip(&self.outside[c]) {
+                *e &= r | o;
+            }
+        }
+        for (w, &bits) in into.iter().enumerate() {
+            let mut bits = bits;
+            while bits != 0 {
+                let g = w * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if g >= self.participants.len() {
+                    break;
+                }
+                self.pred_step(inv, g, t, s, out);
+            }
+        }
+        true
     }
 
     fn index_space(&self) -> Option<u64> {

@@ -25,6 +25,7 @@
 //! assert!(report.nonblocking.unwrap().holds());
 //! ```
 
+mod backward;
 mod check;
 mod compose;
 mod error;

@@ -25,6 +25,16 @@ pub trait Model: Sync {
         None
     }
 
+    /// Appends to `out` every state that has a transition to `state` (duplicates and states
+    /// that are not reachable are allowed: the engine keeps only the reachable ones), and
+    /// returns `true`; or returns `false`, leaving `out` alone, when the model cannot invert
+    /// its transitions (the default). The answer must not depend on `state`. When supported,
+    /// nonblocking is decided by a backward search over these predecessors instead of over a
+    /// stored transition graph (DESIGN.md section 6).
+    fn predecessors(&self, _state: u64, _out: &mut Vec<u64>) -> bool {
+        false
+    }
+
     /// Whether `state` is marked (for nonblocking and convergence); every state by default.
     fn is_marked(&self, _state: u64) -> bool {
         true

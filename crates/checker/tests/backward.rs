@@ -1,0 +1,226 @@
+//! Nonblocking by the backward search over the composition's inverse tables
+//! (`Model::predecessors`, no transition graph) against the graph's backward search and against
+//! `des::compose::sync` with `des::nonblocking::is_nonblocking`, on random compositions of 2 to 6
+//! automata, deterministic and nondeterministic, with many blocking cases; on 1, 2 and 4
+//! threads. Also the law behind it: the predecessors are exactly the inverse of the successors.
+
+use checker::{Checker, Component, Composition, CompositionBuilder, Config, Model, Report, Role};
+use des::arbitrary::{Params, automaton};
+use des::{Automaton, Event};
+use proptest::prelude::*;
+use proptest::strategy::ValueTree;
+
+/// The same model without predecessors: the engine must build the transition graph.
+struct GraphOnly<'a>(&'a Composition);
+
+impl Model for GraphOnly<'_> {
+    fn init_states(&self, out: &mut Vec<u64>) {
+        self.0.init_states(out);
+    }
+    fn successors(&self, state: u64, out: &mut Vec<(u32, u64)>) {
+        self.0.successors(state, out);
+    }
+    fn index_space(&self) -> Option<u64> {
+        self.0.index_space()
+    }
+    fn is_marked(&self, state: u64) -> bool {
+        self.0.is_marked(state)
+    }
+    fn label_name(&self, label: u32) -> String {
+        self.0.label_name(label)
+    }
+    fn state_name(&self, state: u64) -> String {
+        self.0.state_name(state)
+    }
+}
+
+fn run<M: Model>(model: &M, threads: usize) -> Report {
+    Checker::new(model)
+        .config(Config {
+            threads,
+            ..Config::default()
+        })
+        .nonblocking()
+        .run()
+        .expect("runs")
+}
+
+/// Everything the two paths must agree on: counts, verdicts and the witnesses state by state.
+fn fingerprint(r: &Report) -> String {
+    format!(
+        "{} {} {} {:?} {:?}",
+        r.stats.states, r.stats.transitions, r.stats.depth, r.deadlock, r.nonblocking
+    )
+}
+
+/// Every predecessor of a reachable state has it as a successor, and every transition between
+/// reachable states shows up among the predecessors of its target.
+fn predecessors_invert_successors(model: &Composition, r: &Report) {
+    let space = model.space();
+    // Reachable states by a plain sequential search.
+    let mut seen = std::collections::HashSet::new();
+    let mut queue: Vec<u64> = model.initial_states().to_vec();
+    seen.extend(queue.iter().copied());
+    let mut succ = Vec::new();
+    let mut pred = Vec::new();
+    while let Some(s) = queue.pop() {
+        succ.clear();
+        model.successors(s, &mut succ);
+        for &(_, t) in &succ {
+            pred.clear();
+            assert!(model.predecessors(t, &mut pred), "automata only");
+            assert!(pred.contains(&s), "{s} -> {t} but {s} is not a predecessor");
+            if seen.insert(t) {
+                queue.push(t);
+            }
+        }
+        pred.clear();
+        model.predecessors(s, &mut pred);
+        for &p in &pred {
+            assert!(p < space);
+            succ.clear();
+            model.successors(p, &mut succ);
+            assert!(
+                succ.iter().any(|&(_, t)| t == s),
+                "{p} is no predecessor of {s}"
+            );
+        }
+    }
+    assert_eq!(seen.len() as u64, r.stats.states);
+}
+
+fn check(automata: Vec<Automaton>) -> bool {
+    let refs: Vec<&Automaton> = automata.iter().collect();
+    let model = Composition::of(&refs).expect("builds");
+    let fast = run(&model, 1);
+    // A dense visited set and predecessors: the conditions of the backward search.
+    assert!(fast.stats.dense);
+    assert!(model.predecessors(model.initial_states()[0], &mut Vec::new()));
+    let want = fingerprint(&fast);
+    for threads in [1, 2, 4] {
+        assert_eq!(
+            fingerprint(&run(&GraphOnly(&model), threads)),
+            want,
+            "graph, {threads}"
+        );
+        assert_eq!(
+            fingerprint(&run(&model, threads)),
+            want,
+            "backward, {threads}"
+        );
+    }
+    let product = des::compose::sync(&refs);
+    assert_eq!(fast.stats.states as usize, product.num_states());
+    let nb = fast.nonblocking.clone().expect("requested");
+    let des_nb = des::nonblocking::is_nonblocking(&product);
+    assert_eq!(nb.word(), des_nb.word());
+    assert_eq!(
+        nb.witness().map(|c| c.len()),
+        des_nb.witness().map(|w| w.events.len())
+    );
+    if let Some(c) = nb.witness() {
+        // The witness is a path of the model ending where no marked state is reachable.
+        for (w, &l) in c.raw_states.windows(2).zip(&c.raw_labels) {
+            let mut out = Vec::new();
+            model.successors(w[0], &mut out);
+            assert!(out.contains(&(l, w[1])));
+        }
+    }
+    predecessors_invert_successors(&model, &fast);
+    nb.is_violated()
+}
+
+fn automata(deterministic: bool) -> impl Strategy<Value = Vec<Automaton>> {
+    (2usize..=6).prop_flat_map(move |n| {
+        let mut p = if deterministic {
+            Params::deterministic(6, 5)
+        } else {
+            Params::nondeterministic(6, 5)
+        };
+        p.density = 75;
+        p.marked_percent = 40;
+        proptest::collection::vec(automaton(p), n)
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    #[test]
+    fn deterministic_backward_search_agrees(a in automata(true)) {
+        check(a);
+    }
+
+    #[test]
+    fn nondeterministic_backward_search_agrees(a in automata(false)) {
+        check(a);
+    }
+}
+
+/// The random cases include blocking ones (counted over a fixed sample, so the properties above
+/// test both verdicts).
+#[test]
+fn the_sample_has_blocking_and_nonblocking_cases() {
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let (mut blocking, mut total) = (0, 0);
+    for deterministic in [true, false] {
+        for _ in 0..40 {
+            let a = automata(deterministic)
+                .new_tree(&mut runner)
+                .expect("generates")
+                .current();
+            blocking += check(a) as usize;
+            total += 1;
+        }
+    }
+    assert!(blocking > 0 && blocking < total, "{blocking} of {total}");
+}
+
+/// A transfer line of six machines, through the backward search: nonblocking, and the same
+/// report as through the graph.
+#[test]
+fn the_transfer_line_is_nonblocking_by_the_backward_search() {
+    let line = checker::families::transfer_line(6);
+    let model = Composition::of(&line.iter().collect::<Vec<_>>()).unwrap();
+    let fast = run(&model, 2);
+    assert!(fast.nonblocking.as_ref().unwrap().holds());
+    assert_eq!(fingerprint(&fast), fingerprint(&run(&GraphOnly(&model), 2)));
+}
+
+/// A Rust component cannot be inverted: no predecessors, and the graph decides.
+struct Toggle;
+
+impl Component for Toggle {
+    fn name(&self) -> &str {
+        "toggle"
+    }
+    fn num_states(&self) -> u32 {
+        2
+    }
+    fn initial(&self) -> Vec<u32> {
+        vec![0]
+    }
+    fn events(&self) -> Vec<Event> {
+        vec![Event::controllable("flip")]
+    }
+    fn is_marked(&self, own: u32) -> bool {
+        own == 1
+    }
+    fn step(&self, own: u32, _global: &[u32], _event: usize, out: &mut Vec<u32>) {
+        out.push(1 - own);
+    }
+}
+
+#[test]
+fn a_rust_component_falls_back_to_the_graph() {
+    let model = CompositionBuilder::new()
+        .component(Box::new(Toggle), Role::Other)
+        .build()
+        .unwrap();
+    let mut out = Vec::new();
+    assert!(!model.predecessors(0, &mut out));
+    assert!(out.is_empty());
+    let r = run(&model, 1);
+    assert_eq!(r.stats.states, 2);
+    assert!(r.nonblocking.unwrap().holds());
+}

@@ -161,7 +161,7 @@ struct Inverse {
     /// load per participant in the common case).
     first: Vec<u32>,
     /// With event masks: per component, from `mask_base[c] + q * words`, the union events with
-    /// a transition into its state `q`.
+    /// a transition into its state `q` or outside its alphabet.
     mask_base: Vec<usize>,
     mask: Vec<u64>,
 }
@@ -183,6 +183,7 @@ impl Inverse {
         parts: &[Part],
         maps: &[Vec<EventId>],
         participants: &[Vec<(u32, u32)>],
+        outside: &[Vec<u64>],
         words: usize,
     ) -> Option<Self> {
         let automata: Vec<&Automaton> = parts
@@ -225,7 +226,9 @@ impl Inverse {
         for (c, a) in automata.iter().enumerate() {
             mask_base.push(mask.len());
             let start = mask.len();
-            mask.resize(start + a.num_states() * words, 0);
+            for _ in 0..a.num_states() {
+                mask.extend_from_slice(&outside[c]);
+            }
             for q in a.states() {
                 for x in a.edges(q) {
                     let r = row(c, a, x.target, x.event);
@@ -451,20 +454,32 @@ impl CompositionBuilder {
         // Single-word masks, flat, for the common case of at most 64 events.
         let mut mask1 = Vec::new();
         let mut mask1_base = Vec::with_capacity(n);
-        let mut outside1 = Vec::with_capacity(n);
         if words == 1 {
             for (m, o) in masks.iter().zip(&outside) {
                 if m.is_empty() {
                     mask1_base.push(usize::MAX);
                 } else {
                     mask1_base.push(mask1.len());
-                    mask1.extend_from_slice(m);
+                    mask1.extend(m.iter().map(|&x| x | o[0]));
                 }
-                outside1.push(o[0]);
             }
         }
-        let inverse = Inverse::new(&parts, &maps, &participants, words);
+        // The markings of all automata, flat (`usize::MAX`: a Rust component, ask it).
+        let mut marked = Vec::new();
+        let marked_base = parts
+            .iter()
+            .map(|p| match &p.kind {
+                Kind::Automaton(b) => {
+                    marked.extend_from_slice(b.0.marking());
+                    marked.len() - b.0.num_states()
+                }
+                Kind::Rust(_) => usize::MAX,
+            })
+            .collect();
+        let inverse = Inverse::new(&parts, &maps, &participants, &outside, words);
         let mut comp = Composition {
+            marked,
+            marked_base,
             inverse,
             parts,
             words,
@@ -472,7 +487,6 @@ impl CompositionBuilder {
             outside,
             mask1,
             mask1_base,
-            outside1,
             fast: fast.iter().flatten().copied().collect(),
             fast_range: fast
                 .iter()
@@ -539,6 +553,10 @@ thread_local! {
 /// A composition of components, explored on the fly; it implements [`Model`].
 pub struct Composition {
     parts: Vec<Part>,
+    /// The markings of the automata, flat, from `marked_base[c]` (`usize::MAX` for a Rust
+    /// component).
+    marked: Vec<bool>,
+    marked_base: Vec<usize>,
     /// The inverse tables, when every component is an automaton.
     inverse: Option<Inverse>,
     /// 64-bit words per event mask (0: masks not used, too many events).
@@ -548,11 +566,11 @@ pub struct Composition {
     masks: Vec<Vec<u64>>,
     /// Per component, the mask of the union events outside its alphabet.
     outside: Vec<Vec<u64>>,
-    /// With one mask word: all automata's masks in one array, each component's offset
-    /// (`usize::MAX` for a Rust component) and outside masks.
+    /// With one mask word: all automata's masks in one array, each already joined with the
+    /// events outside the component's alphabet, and each component's offset (`usize::MAX` for
+    /// a Rust component).
     mask1: Vec<u64>,
     mask1_base: Vec<usize>,
-    outside1: Vec<u64>,
     /// The fast-path participants of all events, flat: event `g`'s are
     /// `fast[fast_range[g].0..fast_range[g].1]`; an empty range sends the event to the general
     /// path (a Rust participant, a nondeterministic one, or no participant at all).
@@ -917,7 +935,7 @@ impl Model for Composition {
             for (c, &q) in t.iter().enumerate() {
                 let base = self.mask1_base[c];
                 if base != usize::MAX {
-                    bits &= self.mask1[base + q as usize] | self.outside1[c];
+                    bits &= self.mask1[base + q as usize];
                 }
             }
             while bits != 0 {
@@ -975,7 +993,7 @@ impl Model for Composition {
         if self.words == 1 {
             let mut bits = !0u64;
             for (c, &q) in t.iter().enumerate() {
-                bits &= inv.mask[inv.mask_base[c] + q as usize] | self.outside1[c];
+                bits &= inv.mask[inv.mask_base[c] + q as usize];
             }
             while bits != 0 {
                 let g = bits.trailing_zeros() as usize;
@@ -993,8 +1011,8 @@ impl Model for Composition {
         for (c, &q) in t.iter().enumerate() {
             let at = inv.mask_base[c] + q as usize * self.words;
             let row = &inv.mask[at..at + self.words];
-            for ((e, &r), &o) in into.iter_mut().zip(row).zip(&self.outside[c]) {
-                *e &= r | o;
+            for (e, &r) in into.iter_mut().zip(row) {
+                *e &= r;
             }
         }
         for (w, &bits) in into.iter().enumerate() {
@@ -1022,9 +1040,11 @@ impl Model for Composition {
         self.parts
             .iter()
             .zip(t.iter())
-            .all(|(p, &q)| match &p.kind {
-                Kind::Automaton(b) => b.0.is_marked(StateId::from_u32(q)),
+            .zip(&self.marked_base)
+            .all(|((p, &q), &base)| match &p.kind {
+                _ if base != usize::MAX => self.marked[base + q as usize],
                 Kind::Rust(r) => r.is_marked(q),
+                Kind::Automaton(b) => b.0.is_marked(StateId::from_u32(q)),
             })
     }
 

@@ -773,7 +773,7 @@ impl Composition {
     }
 
     /// Successors of event `g` at the tuple `t` (packed `s`).
-    #[inline]
+    #[inline(always)]
     fn event_step(&self, g: usize, t: &[u32], s: u64, out: &mut Vec<(u32, u64)>) {
         let (lo, hi) = self.fast_range[g];
         if lo == hi {
@@ -799,7 +799,7 @@ impl Composition {
 
     /// Appends the predecessors of `s` (the tuple `t`) under event `g`: every combination of
     /// the participants' predecessors under their local event, the other components unchanged.
-    #[inline]
+    #[inline(always)]
     fn pred_step(&self, inv: &Inverse, g: usize, t: &[u32], s: u64, out: &mut Vec<u64>) {
         let (lo, hi) = inv.range[g];
         if lo == hi {
@@ -1034,18 +1034,19 @@ impl Model for Composition {
     }
 
     fn is_marked(&self, s: u64) -> bool {
-        let mut t = [0u32; MAX_COMPONENTS];
-        let t = &mut t[..self.parts.len()];
-        self.decode_into(s, t);
-        self.parts
-            .iter()
-            .zip(t.iter())
-            .zip(&self.marked_base)
-            .all(|((p, &q), &base)| match &p.kind {
+        // Digit by digit, stopping at the first unmarked component.
+        self.parts.iter().zip(&self.marked_base).all(|(p, &base)| {
+            let q = if self.pow2 {
+                ((s >> p.shift) & (p.size - 1)) as u32
+            } else {
+                ((s / p.mul) % p.size) as u32
+            };
+            match &p.kind {
                 _ if base != usize::MAX => self.marked[base + q as usize],
                 Kind::Rust(r) => r.is_marked(q),
                 Kind::Automaton(b) => b.0.is_marked(StateId::from_u32(q)),
-            })
+            }
+        })
     }
 
     fn label_name(&self, label: u32) -> String {

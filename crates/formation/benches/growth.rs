@@ -1,39 +1,62 @@
-//! Criterion benchmark of the refined closed loop's exploration (states per second) on small
-//! partitions, N = 2 and 3; the full growth table comes from `examples/growth.rs`.
+//! Criterion benchmark of obligation 6 on the refined closed loop (exploration from every safe
+//! tuple of regions, transition graph, nonblocking, convergence) for the corrected design at a
+//! few sizes, on 1 and 2 threads (DESIGN.md section 9). The growth table over the whole
+//! `(n_r, n_theta, N)` grid is `examples/growth.rs`; this bench derives its parameters the
+//! same way (`d_alarm = d_safe + largest region diameter + 1 m`, offsets scaled until the first
+//! circles are `d_alarm + 1 m` apart) and loads them through `Scenario::parse`.
+
+use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use formation::closedloop::{ClosedLoop, all_safe_tuples};
-use formation::obligations::{check_closed_loop, pair_supervisors};
-use formation::scenario::Design;
-use formation::{Geometry, Partition, Point};
+use formation::Partition;
+use formation::closedloop::ClosedLoop;
+use formation::obligations::{check_closed_loop, closed_loop};
+use formation::scenario::{Design, Scenario};
 
-fn loop_of(offsets: &[Point], r_max: f64, n_r: usize, n_theta: usize) -> ClosedLoop {
-    let p = Partition::new(r_max, n_r, n_theta).expect("valid partition");
-    let g = Geometry::new(p, offsets.to_vec(), 3.0, 4.0 + p.max_diameter());
-    ClosedLoop::new(
-        g.clone(),
-        pair_supervisors(Design::Paper, &g),
-        &all_safe_tuples(&g),
-    )
-    .expect("closed loop fits")
+/// The corrected design's closed loop for `n` followers (the paper's phase-1 offsets or the
+/// triangle of `models/three.toml`, scaled) on the `(50 m, n_r, n_theta)` partition.
+fn loop_of(n: usize, n_r: usize, n_theta: usize) -> ClosedLoop {
+    let p = Partition::new(50.0, n_r, n_theta).expect("valid partition");
+    let d_safe = 3.0;
+    let d_alarm = d_safe + p.max_diameter() + 1.0;
+    let (base, d_min): (&[[f64; 2]], f64) = if n == 2 {
+        (&[[12.0, 10.0], [-12.0, -10.0]], 24.0f64.hypot(20.0))
+    } else {
+        (
+            &[[0.0, 20.0], [-20.0, -10.0], [20.0, -10.0]],
+            20.0f64.hypot(30.0),
+        )
+    };
+    let r1 = 50.0 / (n_r - 1) as f64;
+    let scale = ((d_alarm + 2.0 * r1 + 1.0) / d_min).max(1.0);
+    let list = |v: Vec<[f64; 2]>| {
+        v.iter()
+            .map(|o| format!("[{:?}, {:?}]", o[0], o[1]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let text = format!(
+        "name = \"bench\"\ndesigns = [\"corrected\"]\n\
+         [partition]\nr_max = 50.0\nn_r = {n_r}\nn_theta = {n_theta}\n\
+         [safety]\nd_safe = {d_safe:?}\nd_alarm = {d_alarm:?}\nu_max = 1.5\n\
+         [[formation]]\nname = \"f\"\noffsets = [{}]\ninitial = [{}]\n",
+        list(base.iter().map(|o| [o[0] * scale, o[1] * scale]).collect()),
+        list(vec![[1.0, 1.0]; n])
+    );
+    let s = Scenario::parse(&text).expect("the derived scenario passes validation");
+    closed_loop(&s, Design::Corrected, &s.formations[0]).expect("closed loop fits")
 }
 
 fn growth(c: &mut Criterion) {
-    let two = [Point::new(12.0, 10.0), Point::new(-12.0, -10.0)];
-    let three = [
-        Point::new(0.0, 20.0),
-        Point::new(-20.0, -10.0),
-        Point::new(20.0, -10.0),
-    ];
     let mut group = c.benchmark_group("closed_loop");
-    group.sample_size(10);
-    for (name, cl) in [
-        ("N2_nr6_nt9", loop_of(&two, 50.0, 6, 9)),
-        ("N2_nr11_nt17", loop_of(&two, 50.0, 11, 17)),
-        ("N3_nr4_nt9", loop_of(&three, 24.0, 4, 9)),
-    ] {
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    for (n, n_r, n_theta) in [(2, 6, 9), (2, 11, 17), (2, 11, 33), (3, 6, 9)] {
+        let cl = loop_of(n, n_r, n_theta);
         for threads in [1, 2] {
-            group.bench_function(format!("{name}_t{threads}"), |b| {
+            group.bench_function(format!("N{n}_nr{n_r}_nt{n_theta}_t{threads}"), |b| {
                 b.iter(|| {
                     check_closed_loop(&cl, threads, None, None)
                         .expect("runs")

@@ -285,6 +285,7 @@ fn plot(samples: &[Sample], path: &str) -> Result<(), Box<dyn std::error::Error>
         .configure_mesh()
         .x_desc("regions per follower (n_r - 1)(n_theta - 1)")
         .y_desc("reachable states (log)")
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()?;
     for (n, color) in [(2usize, BLUE), (3, RED), (4, GREEN)] {
@@ -342,11 +343,21 @@ fn run() -> Result<(), String> {
         }
     }
     let mut samples = Vec::new();
+    let mut skipped = Vec::new();
     let t0 = Instant::now();
     for (design, n, n_r, n_theta) in grid(quick) {
         for threads in [1, 2] {
-            let s = measure(design, n, n_r, n_theta, threads, reps)
-                .map_err(|e| format!("N={n} n_r={n_r} n_theta={n_theta}: {e}"))?;
+            // A point the crate cannot build (N = 4 overflows the 64-bit state tuple) is
+            // listed under the table, not fatal: the others still make the table.
+            let s = match measure(design, n, n_r, n_theta, threads, reps) {
+                Ok(s) => s,
+                Err(e) => {
+                    let why = format!("{} N={n} n_r={n_r} n_theta={n_theta}: {e}", design.word());
+                    eprintln!("skipped {why}");
+                    skipped.push(why);
+                    break;
+                }
+            };
             eprintln!(
                 "[{:6.1} s] {} N={n} n_r={n_r} n_theta={n_theta} threads={threads}: {} states, \
                  {:.2} s, {}",
@@ -367,7 +378,13 @@ fn run() -> Result<(), String> {
         command.push_str(&format!(" --reps {reps}"));
     }
     command.push_str(&format!(" {out}"));
-    let md = table(&samples, &command, reps).map_err(|e| e.to_string())?;
+    let mut md = table(&samples, &command, reps).map_err(|e| e.to_string())?;
+    if !skipped.is_empty() {
+        md.push_str("\nNot measured (the closed loop cannot be built):\n\n");
+        for why in &skipped {
+            md.push_str(&format!("- {why}\n"));
+        }
+    }
     std::fs::create_dir_all(&out).map_err(|e| format!("{out}: {e}"))?;
     let svg = format!("{out}/growth.svg");
     plot(&samples, &svg).map_err(|e| format!("{svg}: {e}"))?;

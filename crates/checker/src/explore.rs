@@ -85,12 +85,13 @@ pub struct Stats {
     pub transitions: u64,
     /// The largest BFS distance from an initial state.
     pub depth: usize,
-    /// Wall-clock seconds of the run: the exploration plus, when requested, building the
-    /// transition graph and deciding nonblocking and convergence on it.
+    /// Wall-clock seconds of the run: the exploration plus, when requested, deciding
+    /// nonblocking and convergence (building the transition graph where they need it).
     pub seconds: f64,
     /// States per second of the forward exploration alone.
     pub states_per_second: f64,
-    /// Peak memory of the visited set, the state table and (when built) the transition graph.
+    /// Peak memory of the visited set, the state table and (when built) the transition graph or
+    /// the backward search's bitmap and frontiers.
     pub peak_bytes: u64,
     /// `peak_bytes / states`.
     pub bytes_per_state: f64,

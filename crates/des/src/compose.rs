@@ -252,6 +252,73 @@ fn explore(
     explore_general(operands, alphabet, events, options, what)
 }
 
+/// For every operand state, the union events it takes part in but cannot do there, as bitsets
+/// over the events' positions: an event is enabled at a tuple iff no participant disables it.
+/// One flat table: operand `i`'s state `q` has its bitset at `(base[i] + q) * words`.
+struct EventMasks {
+    words: usize,
+    /// The events that have at least one participant.
+    all: Vec<u64>,
+    base: Vec<usize>,
+    disabled: Vec<u64>,
+}
+
+impl EventMasks {
+    fn new(operands: &[&Automaton], events: &[(EventId, Vec<(usize, EventId)>)]) -> Self {
+        let words = events.len().div_ceil(64).max(1);
+        let mut all = vec![0u64; words];
+        let mut own: Vec<Vec<(usize, EventId)>> = vec![Vec::new(); operands.len()];
+        for (k, (_, parts)) in events.iter().enumerate() {
+            if !parts.is_empty() {
+                all[k / 64] |= 1 << (k % 64);
+            }
+            for &(i, local) in parts {
+                own[i].push((k, local));
+            }
+        }
+        let mut base = Vec::with_capacity(operands.len());
+        let mut disabled: Vec<u64> = Vec::new();
+        for (a, own) in operands.iter().zip(&own) {
+            base.push(disabled.len() / words);
+            let start = disabled.len();
+            disabled.resize(start + a.num_states() * words, 0);
+            for q in a.states() {
+                for &(k, local) in own {
+                    if !a.enables(q, local) {
+                        disabled[start + q.index() * words + k / 64] |= 1 << (k % 64);
+                    }
+                }
+            }
+        }
+        EventMasks {
+            words,
+            all,
+            base,
+            disabled,
+        }
+    }
+
+    /// Writes into `enabled` the positions of the events enabled at the tuple `current`.
+    #[inline]
+    fn enabled_at(&self, current: &[u32], enabled: &mut [u64]) {
+        enabled.copy_from_slice(&self.all);
+        if self.words == 1 {
+            let blocked = current
+                .iter()
+                .zip(&self.base)
+                .fold(0u64, |m, (&q, &b)| m | self.disabled[b + q as usize]);
+            enabled[0] &= !blocked;
+        } else {
+            for (&q, &b) in current.iter().zip(&self.base) {
+                let at = (b + q as usize) * self.words;
+                for (word, &d) in enabled.iter_mut().zip(&self.disabled[at..at + self.words]) {
+                    *word &= !d;
+                }
+            }
+        }
+    }
+}
+
 /// The common case made fast: every operand deterministic, its state fits a few bits, and the
 /// whole tuple fits in one `u64` key (`key = sum of q_i << shift_i`). A state of the product is
 /// then stored as its key alone, a step rewrites the participants' bit fields, and successors come
@@ -316,34 +383,7 @@ impl<'a> Packed<'a> {
     fn explore(self, alphabet: Alphabet, what: &str) -> Result<Automaton> {
         let n = self.operands.len();
         let events = self.events;
-        // Bitsets of the events each operand state takes part in but cannot do (see
-        // `explore_general`), one flat table.
-        let words = events.len().div_ceil(64).max(1);
-        let mut all = vec![0u64; words];
-        let mut base = Vec::with_capacity(n);
-        let mut disabled: Vec<u64> = Vec::new();
-        let mut own: Vec<Vec<(usize, EventId)>> = vec![Vec::new(); n];
-        for (k, (_, parts)) in events.iter().enumerate() {
-            if !parts.is_empty() {
-                all[k / 64] |= 1 << (k % 64);
-            }
-            for &(i, local) in parts {
-                own[i].push((k, local));
-            }
-        }
-        for (i, a) in self.operands.iter().enumerate() {
-            base.push(disabled.len() / words);
-            let start = disabled.len();
-            let ka = a.alphabet().len();
-            disabled.resize(start + a.num_states() * words, 0);
-            for q in 0..a.num_states() {
-                for &(k, local) in &own[i] {
-                    if self.delta[i][q * ka + local.index()] == u32::MAX {
-                        disabled[start + q * words + k / 64] |= 1 << (k % 64);
-                    }
-                }
-            }
-        }
+        let masks = EventMasks::new(self.operands, events);
         let widths: Vec<usize> = self.operands.iter().map(|a| a.alphabet().len()).collect();
         let marking: Vec<&[bool]> = self.operands.iter().map(|a| a.marking()).collect();
 
@@ -363,7 +403,7 @@ impl<'a> Packed<'a> {
         let mut offsets: Vec<u32> = Vec::with_capacity(keys.capacity() + 1);
         let mut edges: Vec<Edge> = Vec::with_capacity(keys.capacity() * 4);
         let mut current = vec![0u32; n];
-        let mut enabled = vec![0u64; words];
+        let mut enabled = vec![0u64; masks.words];
 
         let initial_key = self
             .operands
@@ -393,21 +433,7 @@ impl<'a> Packed<'a> {
             for (i, c) in current.iter_mut().enumerate() {
                 *c = ((key >> self.shift[i]) & self.mask[i]) as u32;
             }
-            enabled.copy_from_slice(&all);
-            if words == 1 {
-                let blocked = current
-                    .iter()
-                    .zip(&base)
-                    .fold(0u64, |m, (&q, &b)| m | disabled[b + q as usize]);
-                enabled[0] &= !blocked;
-            } else {
-                for (&q, &b) in current.iter().zip(&base) {
-                    let at = (b + q as usize) * words;
-                    for (word, &d) in enabled.iter_mut().zip(&disabled[at..at + words]) {
-                        *word &= !d;
-                    }
-                }
-            }
+            masks.enabled_at(&current, &mut enabled);
             for (w, &word) in enabled.iter().enumerate() {
                 let mut word = word;
                 while word != 0 {
@@ -523,41 +549,8 @@ fn explore_general(
     }
 
     let lookups: Vec<Lookup> = operands.iter().map(|a| Lookup::new(a)).collect();
-    // For every operand state, the union events it takes part in but cannot do there, as a
-    // bitset: an event is enabled at a tuple iff no participant disables it.
-    let words = events.len().div_ceil(64).max(1);
-    let mut position = vec![usize::MAX; alphabet.len()];
-    for (k, (g, _)) in events.iter().enumerate() {
-        position[g.index()] = k;
-    }
-    let mut participates = vec![false; events.len()];
-    let mut globals: Vec<Vec<(usize, EventId)>> = vec![Vec::new(); n];
-    for (k, (_, parts)) in events.iter().enumerate() {
-        participates[k] = !parts.is_empty();
-        for &(i, local) in parts {
-            globals[i].push((k, local));
-        }
-    }
-    // One flat table: operand `i`'s state `q` has its bitset at `(base[i] + q) * words`.
-    let mut base = Vec::with_capacity(n);
-    let mut disabled: Vec<u64> = Vec::new();
-    for (a, own) in operands.iter().zip(&globals) {
-        base.push(disabled.len() / words);
-        let start = disabled.len();
-        disabled.resize(start + a.num_states() * words, 0);
-        for q in a.states() {
-            for &(k, local) in own {
-                if !a.enables(q, local) {
-                    disabled[start + q.index() * words + k / 64] |= 1 << (k % 64);
-                }
-            }
-        }
-    }
-    let mut all = vec![0u64; words];
-    for (k, &p) in participates.iter().enumerate() {
-        all[k / 64] |= (p as u64) << (k % 64);
-    }
-    let mut enabled = vec![0u64; words];
+    let masks = EventMasks::new(operands, events);
+    let mut enabled = vec![0u64; masks.words];
     let mut offsets = vec![0u32];
     let mut edges: Vec<Edge> = Vec::with_capacity(states.len() * 4);
     let mut current = vec![0u32; n];
@@ -572,21 +565,7 @@ fn explore_general(
         next.copy_from_slice(&current);
         let key = key_of(&current);
         row.clear();
-        enabled.copy_from_slice(&all);
-        if words == 1 {
-            let blocked = current
-                .iter()
-                .zip(&base)
-                .fold(0u64, |m, (&q, &b)| m | disabled[b + q as usize]);
-            enabled[0] &= !blocked;
-        } else {
-            for (&q, &b) in current.iter().zip(&base) {
-                let at = (b + q as usize) * words;
-                for (word, &d) in enabled.iter_mut().zip(&disabled[at..at + words]) {
-                    *word &= !d;
-                }
-            }
-        }
+        masks.enabled_at(&current, &mut enabled);
         for (w, &word) in enabled.iter().enumerate() {
             let mut word = word;
             while word != 0 {

@@ -8,43 +8,15 @@
 //! - [`Grid`]: agents on a polar grid of rings x sectors x layers (DESIGN.md section 9's
 //!   reference model), a [`Model`] that is not a composition.
 
+use des::families::{buffer, machine};
 use des::{Alphabet, Automaton, AutomatonBuilder, Event};
 
 use crate::model::Model;
 
-fn machine(i: usize) -> Automaton {
-    let alphabet = Alphabet::from_events([
-        Event::controllable(format!("s{i}")),
-        Event::uncontrollable(format!("f{i}")),
-    ]);
-    let mut b = AutomatonBuilder::new(format!("M{i}"), alphabet);
-    let idle = b.add_state(Some("I".into()));
-    let work = b.add_state(Some("W".into()));
-    b.add_initial(idle);
-    b.set_marked(idle, true);
-    b.add_transition(idle, des::EventId::new(0), work);
-    b.add_transition(work, des::EventId::new(1), idle);
-    b.build()
-}
-
-fn buffer(i: usize) -> Automaton {
-    let alphabet = Alphabet::from_events([
-        Event::uncontrollable(format!("f{i}")),
-        Event::controllable(format!("s{}", i + 1)),
-    ]);
-    let mut b = AutomatonBuilder::new(format!("B{i}"), alphabet);
-    let empty = b.add_state(Some("E".into()));
-    let full = b.add_state(Some("F".into()));
-    b.add_initial(empty);
-    b.set_marked(empty, true);
-    b.add_transition(empty, des::EventId::new(0), full);
-    b.add_transition(full, des::EventId::new(1), empty);
-    b.build()
-}
-
 /// The transfer line of `n` machines and `n - 1` buffers: machines first, then buffers. Every
 /// tuple is reachable (`2^(2n-1)` states) and the line is nonblocking.
 pub fn transfer_line(n: usize) -> Vec<Automaton> {
+    // Components from `des::families`; machines first, so the lowest digits change most.
     let mut out: Vec<Automaton> = (1..=n).map(machine).collect();
     out.extend((1..n).map(buffer));
     out

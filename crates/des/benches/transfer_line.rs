@@ -8,25 +8,9 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use des::Automaton;
-use des::automaton::from_lists;
 use des::compose::sync;
+use des::families::transfer_line;
 use des::nonblocking::is_nonblocking;
-
-/// The transfer line's 19 components in line order `M1, B1, M2, ..., M10`.
-fn transfer_line(machines: usize) -> Vec<Automaton> {
-    let mut out = Vec::with_capacity(2 * machines);
-    for i in 1..=machines {
-        let (s, f) = (format!("s{i}"), format!("f{i}"));
-        let m = [("I", s.as_str(), "W"), ("W", f.as_str(), "I")];
-        out.push(from_lists(&format!("M{i}"), &m, &["I"], &["I"], &[&s]));
-        if i < machines {
-            let next = format!("s{}", i + 1);
-            let b = [("E", f.as_str(), "F"), ("F", next.as_str(), "E")];
-            out.push(from_lists(&format!("B{i}"), &b, &["E"], &["E"], &[&next]));
-        }
-    }
-    out
-}
 
 fn bench(c: &mut Criterion) {
     let line = transfer_line(10);

@@ -661,28 +661,7 @@ fn explore_general(
 mod tests {
     use super::*;
     use crate::automaton::from_lists;
-
-    fn machine(i: usize) -> Automaton {
-        let (s, f) = (format!("s{i}"), format!("f{i}"));
-        from_lists(
-            &format!("M{i}"),
-            &[("I", &s, "W"), ("W", &f, "I")],
-            &["I"],
-            &["I"],
-            &[&s],
-        )
-    }
-
-    fn buffer(i: usize) -> Automaton {
-        let (f, s) = (format!("f{i}"), format!("s{}", i + 1));
-        from_lists(
-            &format!("B{i}"),
-            &[("E", &f, "F"), ("F", &s, "E")],
-            &["E"],
-            &["E"],
-            &[&s],
-        )
-    }
+    use crate::families::{buffer, machine, transfer_line};
 
     #[test]
     fn private_events_interleave() {
@@ -715,9 +694,8 @@ mod tests {
 
     #[test]
     fn transfer_line_has_the_pinned_size() {
-        let mut ops: Vec<Automaton> = (1..=10).map(machine).collect();
-        ops.extend((1..=9).map(buffer));
-        let refs: Vec<&Automaton> = ops.iter().collect();
+        let line = transfer_line(10);
+        let refs: Vec<&Automaton> = line.iter().collect();
         let p = sync(&refs);
         assert_eq!(p.num_states(), 524_288);
         assert_eq!(p.num_transitions(), 2_883_584);

@@ -36,6 +36,7 @@ pub mod control;
 pub mod decompose;
 pub mod determinize;
 pub mod error;
+pub mod families;
 pub mod format;
 pub mod id;
 pub mod language;

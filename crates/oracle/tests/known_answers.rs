@@ -3,6 +3,7 @@
 //! counts, ours and libFAUDES's.
 
 use des::automaton::from_lists;
+use des::families::machine;
 use des::{Automaton, compose::sync, nonblocking::is_nonblocking};
 use oracle::models::transfer_line;
 use oracle::{Batch, Op, Oracle, Outcome};
@@ -11,17 +12,6 @@ fn run(faudes: &Oracle, batch: &mut Batch) -> Vec<Outcome> {
     faudes
         .run(batch)
         .unwrap_or_else(|e| panic!("oracle run failed: {e}"))
-}
-
-fn machine(i: usize) -> Automaton {
-    let (s, f) = (format!("s{i}"), format!("f{i}"));
-    from_lists(
-        &format!("M{i}"),
-        &[("I", &s, "W"), ("W", &f, "I")],
-        &["I"],
-        &["I"],
-        &[&s],
-    )
 }
 
 #[test]

@@ -18,8 +18,6 @@
 use des::Verdict;
 use serde::Serialize;
 
-use rayon::prelude::*;
-
 use crate::backward;
 use crate::error::CheckError;
 use crate::explore::{Config, Exploration, Invariant, Progress, Stats, explore};
@@ -250,7 +248,7 @@ impl<'a, M: Model> Checker<'a, M> {
         {
             let t0 = std::time::Instant::now();
             let (co, bytes) = backward::coreachable(model, &x);
-            let first = x.states.par_iter().position_first(|&s| !co.get(s));
+            let first = backward::first_blocking(&x, &co);
             nonblocking = Some(blocking_verdict(model, &x, first));
             stats.peak_bytes += bytes;
             stats.seconds += t0.elapsed().as_secs_f64();
@@ -366,4 +364,102 @@ fn decide_convergence<M: Model>(
     c.loop_start = Some(loop_start);
     c.detail = Some("a cycle of unmarked states".into());
     Verdict::Violated(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use des::automaton::from_lists;
+
+    use super::*;
+    use crate::explore::VisitedMode;
+    use crate::families::transfer_line;
+    use crate::{CompositionBuilder, Role};
+
+    /// The transfer line of 8 machines with a trap: the last machine's finish `f8` may also
+    /// move the trap `T` to its unmarked state, where `f8` never occurs again. About 65,000
+    /// states with levels of well over a thousand: large enough for the parallel level
+    /// expansion, the bitmap scan and the parallel backward search, and blocking.
+    fn trapped_line() -> crate::Composition {
+        let mut automata = transfer_line(8);
+        automata.push(from_lists(
+            "T",
+            &[("ok", "f8", "ok"), ("ok", "f8", "dead")],
+            &["ok"],
+            &["ok"],
+            &[],
+        ));
+        automata
+            .into_iter()
+            .fold(CompositionBuilder::new(), |b, a| {
+                b.automaton(a, Role::Other)
+            })
+            // First reached at depth 78 (1,192 states), 131 states into the level: a wrong
+            // position of a parallel chunk changes the witness.
+            .predicate("all busy", |t| t[..8].iter().all(|&q| q == 1) && t[14] == 1)
+            .build()
+            .expect("composes")
+    }
+
+    fn run(
+        model: &crate::Composition,
+        threads: usize,
+        visited: VisitedMode,
+        graph: bool,
+    ) -> Report {
+        let mut c = model
+            .checker()
+            .config(Config {
+                threads,
+                visited,
+                ..Config::default()
+            })
+            .nonblocking();
+        if graph {
+            // Convergence needs the graph, so nonblocking is decided on it too.
+            c = c.convergence(Vec::new());
+        }
+        c.run().expect("runs")
+    }
+
+    #[test]
+    fn large_levels_give_the_same_results_on_every_thread_count_and_path() {
+        let model = trapped_line();
+        let reference = run(&model, 1, VisitedMode::Dense, false);
+        let states = reference.stats.states;
+        assert!(states > 60_000, "{states}");
+        assert!(reference.stats.dense);
+        let nb = reference.nonblocking.clone().expect("requested");
+        let w = nb.witness().expect("the trap blocks");
+        // The shortest way into the trap: one part through all 8 machines, `f8` last.
+        assert_eq!(w.len(), 16);
+        assert_eq!(w.events.last().map(String::as_str), Some("f8"));
+        assert!(w.states.last().is_some_and(|s| s.ends_with("dead")));
+        let busy = reference.invariant("all busy").and_then(|v| v.witness());
+        assert_eq!(busy.map(|w| w.len()), Some(78));
+        let print = |r: &Report| {
+            format!(
+                "{} {} {} {:?} {:?} {:?}",
+                r.stats.states,
+                r.stats.transitions,
+                r.stats.depth,
+                r.deadlock,
+                r.nonblocking,
+                r.invariants
+            )
+        };
+        for threads in [1, 2, 4] {
+            for (visited, graph) in [
+                (VisitedMode::Dense, false),
+                (VisitedMode::Dense, true),
+                (VisitedMode::Sparse, true),
+            ] {
+                let r = run(&model, threads, visited, graph);
+                assert_eq!(
+                    print(&r),
+                    print(&reference),
+                    "{threads} threads, {visited:?}, graph {graph}"
+                );
+            }
+        }
+    }
 }

@@ -180,7 +180,14 @@ impl Exploration {
     }
 }
 
+/// The largest chunk of a level handed to one worker at a time.
 const CHUNK: usize = 1024;
+
+/// The smallest chunk of a level handed to one worker at a time.
+const MIN_CHUNK: usize = 32;
+
+/// Levels smaller than this are expanded by the calling worker alone.
+const SEQUENTIAL: usize = 256;
 
 /// Per-worker accumulator of one level.
 struct Acc {
@@ -202,15 +209,10 @@ fn min_opt(a: Option<usize>, b: Option<usize>) -> Option<usize> {
 
 /// Inserts the successors in `acc.buf` into the dense visited set; returns how many were new.
 /// A first pass only loads the bitmap words (independent loads, no read-modify-write, so the
-/// processor overlaps the cache misses); the second pass sets the bits that were clear.
+/// processor overlaps the cache misses); the second pass sets the bits that were clear. With
+/// `scan`, the new states are read back from the bitmap after the level, else they are pushed.
 #[inline]
-fn insert_dense(
-    seen: &AtomicBitmap,
-    next: &AtomicBitmap,
-    scan: bool,
-    space_end: u64,
-    acc: &mut Acc,
-) -> u64 {
+fn insert_dense(seen: &AtomicBitmap, scan: bool, space_end: u64, acc: &mut Acc) -> u64 {
     let mut clear = 0u64;
     for (k, &(_, t)) in acc.buf.iter().enumerate().take(64) {
         if t >= space_end {
@@ -225,9 +227,7 @@ fn insert_dense(
             continue;
         }
         if seen.test_and_set(t) {
-            if scan {
-                next.test_and_set(t);
-            } else {
+            if !scan {
                 acc.new.push(t);
             }
             fresh += 1;
@@ -257,11 +257,11 @@ pub(crate) fn explore<M: Model>(
         (VisitedMode::Dense, Some(b)) => b <= config.memory_budget,
         (VisitedMode::Auto, Some(b)) => b <= config.dense_limit.min(config.memory_budget),
     };
-    let visited = if dense {
+    let mut visited = if dense {
         let n = space.expect("dense implies an index space");
         Visited::Dense {
             seen: AtomicBitmap::new(n),
-            next: AtomicBitmap::new(n),
+            known: vec![0; AtomicBitmap::bytes_for(n) as usize / 8],
         }
     } else {
         Visited::Sparse(ShardedSet::new())
@@ -279,8 +279,11 @@ pub(crate) fn explore<M: Model>(
             ));
             break;
         }
-        if match &visited {
-            Visited::Dense { seen, .. } => seen.test_and_set(s),
+        if match &mut visited {
+            Visited::Dense { seen, known } => {
+                known[(s >> 6) as usize] |= 1 << (s & 63);
+                seen.test_and_set(s)
+            }
             Visited::Sparse(set) => set.insert(s),
         } {
             states.push(s);
@@ -324,62 +327,67 @@ pub(crate) fn explore<M: Model>(
             Visited::Sparse(_) => false,
         };
         let n_inv = invariants.len();
-        let accs: Vec<Acc> = states[lo..hi]
-            .par_chunks(CHUNK)
-            .enumerate()
-            .fold(
-                || Acc {
-                    new: Vec::new(),
-                    transitions: 0,
-                    deadlock: None,
-                    hits: vec![None; n_inv],
-                    outside: None,
-                    buf: Vec::new(),
-                },
-                |mut acc, (ci, chunk)| {
-                    if stop.load(Ordering::Relaxed) {
-                        return acc;
-                    }
-                    let base = lo + ci * CHUNK;
-                    let mut fresh = 0u64;
-                    for (k, &s) in chunk.iter().enumerate() {
-                        let pos = base + k;
-                        acc.buf.clear();
-                        model.successors(s, &mut acc.buf);
-                        if acc.buf.is_empty() && acc.deadlock.is_none() {
-                            acc.deadlock = Some(pos);
-                        }
-                        acc.transitions += acc.buf.len() as u64;
-                        fresh += match &visited {
-                            Visited::Dense { seen, next } => {
-                                insert_dense(seen, next, scan, space_end, &mut acc)
-                            }
-                            Visited::Sparse(set) => {
-                                let mut fresh = 0;
-                                for &(_, t) in &acc.buf {
-                                    if set.insert(t) {
-                                        acc.new.push(t);
-                                        fresh += 1;
-                                    }
-                                }
-                                fresh
-                            }
-                        };
-                        for (i, inv) in invariants.iter().enumerate() {
-                            if acc.hits[i].is_none() && (inv.bad)(s) {
-                                acc.hits[i] = Some(pos);
+        let fresh_acc = || Acc {
+            new: Vec::new(),
+            transitions: 0,
+            deadlock: None,
+            hits: vec![None; n_inv],
+            outside: None,
+            buf: Vec::new(),
+        };
+        // Expands the states `chunk`, the first of which is at position `base`.
+        let expand = |mut acc: Acc, base: usize, chunk: &[u64]| {
+            if stop.load(Ordering::Relaxed) {
+                return acc;
+            }
+            let mut fresh = 0u64;
+            for (k, &s) in chunk.iter().enumerate() {
+                let pos = base + k;
+                acc.buf.clear();
+                model.successors(s, &mut acc.buf);
+                if acc.buf.is_empty() && acc.deadlock.is_none() {
+                    acc.deadlock = Some(pos);
+                }
+                acc.transitions += acc.buf.len() as u64;
+                fresh += match &visited {
+                    Visited::Dense { seen, .. } => insert_dense(seen, scan, space_end, &mut acc),
+                    Visited::Sparse(set) => {
+                        let mut fresh = 0;
+                        for &(_, t) in &acc.buf {
+                            if set.insert(t) {
+                                acc.new.push(t);
+                                fresh += 1;
                             }
                         }
+                        fresh
                     }
-                    let total = discovered.fetch_add(fresh, Ordering::Relaxed) + fresh;
-                    if total > max_states || fixed_bytes + total * per_state > config.memory_budget
-                    {
-                        stop.store(true, Ordering::Relaxed);
+                };
+                for (i, inv) in invariants.iter().enumerate() {
+                    if acc.hits[i].is_none() && (inv.bad)(s) {
+                        acc.hits[i] = Some(pos);
                     }
-                    acc
-                },
-            )
-            .collect();
+                }
+            }
+            let total = discovered.fetch_add(fresh, Ordering::Relaxed) + fresh;
+            if total > max_states || fixed_bytes + total * per_state > config.memory_budget {
+                stop.store(true, Ordering::Relaxed);
+            }
+            acc
+        };
+        let level = &states[lo..hi];
+        let accs: Vec<Acc> = if threads == 1 || level.len() < SEQUENTIAL {
+            // A small level costs less than waking the other workers.
+            vec![expand(fresh_acc(), lo, level)]
+        } else {
+            // Chunks small enough for every worker to get several, so that a level of a few
+            // thousand states is still shared evenly.
+            let chunk = (level.len() / (8 * threads)).clamp(MIN_CHUNK, CHUNK);
+            level
+                .par_chunks(chunk)
+                .enumerate()
+                .fold(fresh_acc, |acc, (ci, c)| expand(acc, lo + ci * chunk, c))
+                .collect()
+        };
 
         let total = discovered.load(Ordering::Relaxed);
         if let Some(t) = accs.iter().find_map(|a| a.outside) {
@@ -408,17 +416,25 @@ pub(crate) fn explore<M: Model>(
                 *h = min_opt(*h, *x);
             }
         }
-        match &visited {
-            Visited::Dense { next, .. } if scan => {
-                let parts: Vec<Vec<u64>> = next
+        match &mut visited {
+            Visited::Dense { seen, known } if scan => {
+                // The new level is what `seen` holds beyond `known` (the states numbered so far).
+                const WORDS: usize = 4096;
+                let parts: Vec<Vec<u64>> = seen
                     .words()
-                    .par_chunks(4096)
+                    .par_chunks(WORDS)
+                    .zip(known.par_chunks_mut(WORDS))
                     .enumerate()
-                    .map(|(ci, words)| {
+                    .map(|(ci, (words, old))| {
                         let mut out = Vec::new();
-                        for (k, w) in words.iter().enumerate() {
-                            let mut bits = w.swap(0, Ordering::Relaxed);
-                            let base = ((ci * 4096 + k) as u64) << 6;
+                        for (k, (w, o)) in words.iter().zip(old).enumerate() {
+                            let now = w.load(Ordering::Relaxed);
+                            let mut bits = now & !*o;
+                            if bits == 0 {
+                                continue;
+                            }
+                            *o = now;
+                            let base = ((ci * WORDS + k) as u64) << 6;
                             while bits != 0 {
                                 out.push(base + bits.trailing_zeros() as u64);
                                 bits &= bits - 1;
@@ -431,12 +447,17 @@ pub(crate) fn explore<M: Model>(
                     states.extend_from_slice(&p);
                 }
             }
-            _ => {
+            v => {
                 let start = states.len();
                 for a in accs {
                     states.extend_from_slice(&a.new);
                 }
                 states[start..].par_sort_unstable();
+                if let Visited::Dense { known, .. } = v {
+                    for &t in &states[start..] {
+                        known[(t >> 6) as usize] |= 1 << (t & 63);
+                    }
+                }
             }
         }
         level_starts.push(states.len());

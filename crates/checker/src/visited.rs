@@ -119,12 +119,10 @@ impl ShardedSet {
 
 /// The visited set of one run.
 pub(crate) enum Visited {
-    /// One bit per potential state; `next` holds the states found in the current level so
-    /// that a level is read back in index order without sorting.
-    Dense {
-        seen: AtomicBitmap,
-        next: AtomicBitmap,
-    },
+    /// One bit per potential state; `known` is `seen` as of the last numbered level (a plain
+    /// copy, updated between levels), so that a level is read back in index order as the bits
+    /// of `seen` beyond `known`, without sorting and without a second atomic bitmap.
+    Dense { seen: AtomicBitmap, known: Vec<u64> },
     /// Exact hash set of keys.
     Sparse(ShardedSet),
 }
@@ -133,7 +131,7 @@ impl Visited {
     /// The memory taken, in bytes.
     pub(crate) fn bytes(&self) -> u64 {
         match self {
-            Visited::Dense { seen, next } => seen.bytes() + next.bytes(),
+            Visited::Dense { seen, known } => seen.bytes() + 8 * known.len() as u64,
             Visited::Sparse(set) => set.bytes(),
         }
     }

@@ -592,10 +592,16 @@ impl ClosedLoop {
             return false; // one mover at a time
         }
         let seen = d[self.sup_digit(i, 0)] == 1;
-        if !seen && !self.geometry.is_alarm(k, rk, l, rl) {
-            return true;
-        }
-        plan.next(p, rk, rl) == Some((if who == k { 0 } else { 1 }, dir))
+        plan.permits(
+            &self.geometry,
+            k,
+            l,
+            rk,
+            rl,
+            seen,
+            if who == k { 0 } else { 1 },
+            dir,
+        )
     }
 
     /// Steps every participant except the plants; `None` when one refuses.

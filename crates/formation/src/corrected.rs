@@ -100,6 +100,29 @@ impl Plan {
         None
     }
 
+    /// The rule of `K_C'` for a move command: whether follower `who` (0 for `k`, 1 for `l`) may
+    /// start a crossing in direction `dir` from the pair `(rk, rl)`, given whether an alarm of
+    /// the pair has been seen (rules 2 and 3 of the module docs; rule 1, one mover at a time,
+    /// and the plant's own conditions are checked by the caller). `geometry` is the pair's,
+    /// with `k`, `l` its follower indices.
+    #[allow(clippy::too_many_arguments)]
+    pub fn permits(
+        &self,
+        geometry: &Geometry,
+        k: usize,
+        l: usize,
+        rk: Region,
+        rl: Region,
+        seen: bool,
+        who: usize,
+        dir: Direction,
+    ) -> bool {
+        if !seen && !geometry.is_alarm(k, rk, l, rl) {
+            return true;
+        }
+        self.next(geometry.partition(), rk, rl) == Some((who, dir))
+    }
+
     /// The number of region pairs with a plan (not collision pairs, goal reachable).
     pub fn covered(&self) -> usize {
         self.dist.iter().filter(|&&d| d != u32::MAX).count()

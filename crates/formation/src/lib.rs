@@ -10,6 +10,7 @@
 //! - [`scenario`]: TOML scenarios with validation, the built-in paper scenario;
 //! - [`models`]: event names and the automata `A_k`, `G_k`, `K_Fk`, `K_C`;
 //! - [`corrected`]: the corrected collision avoidance `K_C'` and its plans;
+//! - [`split`]: `K_C'` as an automaton, its decomposition into local supervisors (obligation 3);
 //! - [`closedloop`]: the refined closed loop with the geometry monitor, a `checker::Model`;
 //! - [`obligations`]: the proof obligations of DESIGN.md section 5 as a report.
 //!
@@ -25,6 +26,7 @@ pub mod models;
 pub mod obligations;
 pub mod partition;
 pub mod scenario;
+pub mod split;
 
 pub use error::FormationError;
 pub use geometry::Geometry;

@@ -1,0 +1,952 @@
+//! The decomposition of the corrected design `K_C'` into local supervisors: obligation 3 (the
+//! paper's `A_C ≅ P_1(A_C) || P_2(A_C)`, section V and Theorem 1) for the corrected design, and
+//! the local supervisors that obligation 5 flies.
+//!
+//! [`crate::corrected`] states `K_C'` as rules over the pair's regions. Here it is an automaton
+//! over the pair's events `E_k ∪ E_l` ([`KcPrime`]): a state is what the rules read, namely both
+//! followers' regions, whether each is crossing (and in which direction) and whether an alarm of
+//! the pair has been seen. Its uncontrollable events are those the plants and the monitor can
+//! produce (a detection only at the end of a crossing, alarms and `Clr` at any time); its
+//! commands follow the rules (one mover at a time, free flight while no alarm has been seen and
+//! the pair is not an alarm pair, the plan otherwise); it never requests `Stop` nor releases. It
+//! has one initial state per initial region pair (the team starts knowing where everyone is:
+//! `SOUNDNESS.md`), so decomposability is decided from every initial pair at once.
+//!
+//! **The direct test from every root** ([`direct_test`]). Each follower observes its own events,
+//! the pair's events (alarms, `Clr`, `Stop`, releases: the paper's shared `Ex`) and the events of
+//! the other follower that a [`Sharing`] gives it. The projections `P_k(K_C')` are built on the
+//! fly by subset construction over the unobserved events and explored in lockstep with `K_C'`: a
+//! breadth-first search over triples (state of `K_C'`, state of `P_k`, state of `P_l`) from every
+//! root. `P_k || P_l` enables an event when every follower observing it enables it in its
+//! projection; the search fails with a shortest string after which `P_k(K_C') || P_l(K_C')` and
+//! `K_C'` disagree. Both sides are deterministic, so language equality from every root is what
+//! holds when the search ends without a disagreement.
+//!
+//! **The sharing.** With the paper's sharing ([`Sharing::paper`]) `K_C'` is not decomposable: a
+//! follower cannot tell when the other's crossing ends, nor where the other is. Sharing each
+//! follower's four move commands with the other ([`Sharing::moves`], eight extra observations) is
+//! enough: the follower that is not moving refuses the other's commands while it is itself
+//! crossing, and each tracks the other's region from its commands. [`necessity`] shows that none
+//! of the eight can be dropped, each with a witness.
+//!
+//! **The local supervisors.** [`local_step`] is a follower's local supervisor written by hand
+//! (own region and crossing, the other's region as its commands announce it, the alarm flag).
+//! With `check_locals`, the search also checks that it enables exactly what the projection
+//! enables in every reachable triple, so the local supervisors [`crate::closedloop`] flies are
+//! the projections `P_k(K_C')`.
+
+use std::collections::HashSet;
+
+use des::Verdict;
+use rustc_hash::FxHashMap;
+
+use crate::corrected::Plan;
+use crate::geometry::Geometry;
+use crate::models::Names;
+use crate::partition::{Direction, Partition, Region};
+
+/// The largest partition the packed states of this module hold (10 bits of region index).
+pub const MAX_REGIONS: usize = 1 << 10;
+
+/// What an event of a pair's alphabet is; side 0 is follower `k`, side 1 follower `l`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PairEvent {
+    /// A move command (`Cr+`, `Cr-`, `Ct+`, `Ct-`) of a side.
+    Move(usize, Direction),
+    /// `C0` of a side.
+    Hover(usize),
+    /// A detection of a side, by region index.
+    Detect(usize, usize),
+    /// One of the pair's four alarms.
+    Alarm,
+    /// One of the pair's two `Clr` events.
+    Clear,
+    /// A stop request or a release (`K_C'` never uses them).
+    StopOrRelease,
+}
+
+/// The alphabet `E_k ∪ E_l` of a pair, numbered: for each side its four moves, `C0` and its
+/// detections, then the pair's events in the order of [`Names::pair_events`].
+#[derive(Clone, Debug)]
+pub struct PairAlphabet {
+    names: Vec<String>,
+    kinds: Vec<PairEvent>,
+    regions: usize,
+}
+
+impl PairAlphabet {
+    /// The alphabet of pair `(k, l)` of a team with `names`, over partition `p`.
+    pub fn new(names: &Names, k: usize, l: usize, p: &Partition) -> Self {
+        let mut out = Self {
+            names: Vec::new(),
+            kinds: Vec::new(),
+            regions: p.num_regions(),
+        };
+        for (side, f) in [k, l].into_iter().enumerate() {
+            for d in Direction::ALL {
+                out.names.push(names.command(f, d));
+                out.kinds.push(PairEvent::Move(side, d));
+            }
+            out.names.push(names.hover(f));
+            out.kinds.push(PairEvent::Hover(side));
+            for (i, r) in p.regions().enumerate() {
+                out.names.push(names.detection(f, r));
+                out.kinds.push(PairEvent::Detect(side, i));
+            }
+        }
+        for (i, e) in names.pair_events(k, l).into_iter().enumerate() {
+            out.names.push(e.name);
+            out.kinds.push(match i {
+                0..4 => PairEvent::Alarm,
+                4..8 => PairEvent::StopOrRelease,
+                _ => PairEvent::Clear,
+            });
+        }
+        out
+    }
+
+    /// The number of events.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Whether the alphabet is empty (never: every pair has its own events).
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// The event's name.
+    pub fn name(&self, e: usize) -> &str {
+        &self.names[e]
+    }
+
+    /// What the event is.
+    pub fn kind(&self, e: usize) -> PairEvent {
+        self.kinds[e]
+    }
+
+    fn side_base(&self, side: usize) -> usize {
+        side * (5 + self.regions)
+    }
+
+    /// The id of a side's move command.
+    pub fn move_id(&self, side: usize, d: Direction) -> usize {
+        self.side_base(side) + d.index()
+    }
+
+    fn hover_id(&self, side: usize) -> usize {
+        self.side_base(side) + 4
+    }
+
+    fn detect_id(&self, side: usize, region: usize) -> usize {
+        self.side_base(side) + 5 + region
+    }
+
+    fn pair_base(&self) -> usize {
+        2 * (5 + self.regions)
+    }
+
+    /// The side that owns the event (`None` for the pair's events).
+    pub fn owner(&self, e: usize) -> Option<usize> {
+        match self.kinds[e] {
+            PairEvent::Move(s, _) | PairEvent::Hover(s) | PairEvent::Detect(s, _) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// Which events each follower of a pair observes: its own, the pair's, and the other's events
+/// this sharing gives it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Sharing {
+    observes: [Vec<bool>; 2],
+}
+
+impl Sharing {
+    /// The paper's sharing: `E_k ∩ E_l` is the pair's events.
+    pub fn paper(a: &PairAlphabet) -> Self {
+        let side = |s: usize| (0..a.len()).map(|e| a.owner(e) != Some(1 - s)).collect();
+        Self {
+            observes: [side(0), side(1)],
+        }
+    }
+
+    /// The corrected design's sharing: the paper's, and each follower observes the other's four
+    /// move commands.
+    pub fn moves(a: &PairAlphabet) -> Self {
+        let mut s = Self::paper(a);
+        for side in 0..2 {
+            for d in Direction::ALL {
+                s.observes[side][a.move_id(1 - side, d)] = true;
+            }
+        }
+        s
+    }
+
+    /// This sharing with event `e` no longer observed by `side`.
+    pub fn without(&self, side: usize, e: usize) -> Self {
+        let mut s = self.clone();
+        s.observes[side][e] = false;
+        s
+    }
+
+    /// Whether `side` observes `e`.
+    pub fn observes(&self, side: usize, e: usize) -> bool {
+        self.observes[side][e]
+    }
+
+    /// The other follower's events each side observes: `(side, event)`.
+    pub fn extra(&self, a: &PairAlphabet) -> Vec<(usize, usize)> {
+        (0..2)
+            .flat_map(|s| {
+                (0..a.len())
+                    .filter(move |&e| a.owner(e) == Some(1 - s) && self.observes[s][e])
+                    .map(move |e| (s, e))
+            })
+            .collect()
+    }
+}
+
+/// A state of `K_C'`: regions (by index), crossings (0 idle, `1 + direction` crossing), alarm
+/// seen. Packed into 27 bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Joint {
+    r: [usize; 2],
+    mv: [usize; 2],
+    seen: bool,
+}
+
+impl Joint {
+    fn pack(self) -> u32 {
+        (self.r[0]
+            | self.r[1] << 10
+            | self.mv[0] << 20
+            | self.mv[1] << 23
+            | usize::from(self.seen) << 26) as u32
+    }
+
+    fn unpack(q: u32) -> Self {
+        let q = q as usize;
+        Self {
+            r: [q & 0x3ff, (q >> 10) & 0x3ff],
+            mv: [(q >> 20) & 7, (q >> 23) & 7],
+            seen: (q >> 26) & 1 == 1,
+        }
+    }
+}
+
+/// A local supervisor's state: own region and crossing, the other's region as announced by its
+/// commands, alarm seen. Packed into 24 bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct LocalState {
+    own: usize,
+    mv: usize,
+    other: usize,
+    seen: bool,
+}
+
+impl LocalState {
+    fn pack(self) -> u32 {
+        (self.own | self.mv << 10 | self.other << 13 | usize::from(self.seen) << 23) as u32
+    }
+
+    fn unpack(h: u32) -> Self {
+        let h = h as usize;
+        Self {
+            own: h & 0x3ff,
+            mv: (h >> 10) & 7,
+            other: (h >> 13) & 0x3ff,
+            seen: (h >> 23) & 1 == 1,
+        }
+    }
+}
+
+/// The corrected design of one pair as an automaton over the pair's events.
+#[derive(Clone, Debug)]
+pub struct KcPrime<'a> {
+    geometry: &'a Geometry,
+    k: usize,
+    l: usize,
+    alphabet: PairAlphabet,
+    /// The rules tabulated: bit `4 * who + direction` of `permitted[2 * (r0 * n + r1) + seen]`.
+    permitted: Vec<u8>,
+    /// `destination[4 * r + direction]`: the region a crossing ends in (`u16::MAX`: none).
+    destination: Vec<u16>,
+}
+
+impl<'a> KcPrime<'a> {
+    /// `K_C'` of pair `(k, l)` of `geometry` with its `plan`; `None` when the partition has
+    /// more than [`MAX_REGIONS`] regions.
+    pub fn new(geometry: &'a Geometry, plan: &'a Plan, k: usize, l: usize) -> Option<Self> {
+        let p = geometry.partition();
+        let n = p.num_regions();
+        if n > MAX_REGIONS {
+            return None;
+        }
+        let mut destination = vec![u16::MAX; 4 * n];
+        for (i, r) in p.regions().enumerate() {
+            for (d, to) in p.neighbours(r) {
+                destination[4 * i + d.index()] = p.index(to) as u16;
+            }
+        }
+        let mut permitted = vec![0u8; 2 * n * n];
+        for (i0, r0) in p.regions().enumerate() {
+            for (i1, r1) in p.regions().enumerate() {
+                for seen in [false, true] {
+                    let mut bits = 0u8;
+                    for (who, r) in [(0, r0), (1, r1)] {
+                        for (d, _) in p.neighbours(r) {
+                            if plan.permits(geometry, k, l, r0, r1, seen, who, d) {
+                                bits |= 1 << (4 * who + d.index());
+                            }
+                        }
+                    }
+                    permitted[2 * (i0 * n + i1) + usize::from(seen)] = bits;
+                }
+            }
+        }
+        Some(Self {
+            geometry,
+            k,
+            l,
+            alphabet: PairAlphabet::new(&Names::new(geometry.followers()), k, l, p),
+            permitted,
+            destination,
+        })
+    }
+
+    /// The pair's alphabet.
+    pub fn alphabet(&self) -> &PairAlphabet {
+        &self.alphabet
+    }
+
+    fn partition(&self) -> &Partition {
+        self.geometry.partition()
+    }
+
+    fn region(&self, i: usize) -> Region {
+        self.partition().region(i)
+    }
+
+    /// Whether the rules let `who` start a crossing in `d` with the pair at regions `r`.
+    fn permits(&self, r: [usize; 2], seen: bool, who: usize, d: Direction) -> bool {
+        let n = self.alphabet.regions;
+        self.permitted[2 * (r[0] * n + r[1]) + usize::from(seen)] & (1 << (4 * who + d.index()))
+            != 0
+    }
+
+    /// The region a crossing in `d` from region `r` ends in.
+    fn destination(&self, r: usize, d: Direction) -> Option<usize> {
+        let t = self.destination[4 * r + d.index()];
+        (t != u16::MAX).then_some(t as usize)
+    }
+
+    fn root(&self, rk: Region, rl: Region) -> u32 {
+        let p = self.partition();
+        Joint {
+            r: [p.index(rk), p.index(rl)],
+            mv: [0, 0],
+            seen: false,
+        }
+        .pack()
+    }
+
+    /// The transition of `K_C'` from packed state `q` on event `e`.
+    fn step(&self, q: u32, e: usize) -> Option<u32> {
+        let mut j = Joint::unpack(q);
+        match self.alphabet.kind(e) {
+            PairEvent::Move(s, d) => {
+                if j.mv != [0, 0] || !self.permits(j.r, j.seen, s, d) {
+                    return None;
+                }
+                j.mv[s] = 1 + d.index();
+            }
+            PairEvent::Hover(s) => {
+                if j.mv[s] != 0 {
+                    return None;
+                }
+            }
+            PairEvent::Detect(s, x) => {
+                let d = Direction::ALL[j.mv[s].checked_sub(1)?];
+                if self.destination(j.r[s], d) != Some(x) {
+                    return None;
+                }
+                j.r[s] = x;
+                j.mv[s] = 0;
+            }
+            PairEvent::Alarm => j.seen = true,
+            PairEvent::Clear => {}
+            PairEvent::StopOrRelease => return None,
+        }
+        Some(j.pack())
+    }
+
+    /// The events enabled at `q`, appended to `out` (the `Clr` self-loops included; stop
+    /// requests and releases, never enabled, left out).
+    fn candidates(&self, q: u32, out: &mut Vec<usize>) {
+        let j = Joint::unpack(q);
+        let a = &self.alphabet;
+        let n = a.regions;
+        let bits = if j.mv == [0, 0] {
+            self.permitted[2 * (j.r[0] * n + j.r[1]) + usize::from(j.seen)]
+        } else {
+            0
+        };
+        for s in 0..2 {
+            for d in Direction::ALL {
+                if bits & (1 << (4 * s + d.index())) != 0 {
+                    out.push(a.move_id(s, d));
+                }
+            }
+            if j.mv[s] == 0 {
+                out.push(a.hover_id(s));
+            } else if let Some(x) = self.destination(j.r[s], Direction::ALL[j.mv[s] - 1]) {
+                out.push(a.detect_id(s, x));
+            }
+        }
+        out.extend((a.pair_base()..a.len()).filter(|&e| a.kind(e) != PairEvent::StopOrRelease));
+    }
+
+    fn local_root(&self, side: usize, rk: Region, rl: Region) -> u32 {
+        let p = self.partition();
+        let r = [p.index(rk), p.index(rl)];
+        LocalState {
+            own: r[side],
+            mv: 0,
+            other: r[1 - side],
+            seen: false,
+        }
+        .pack()
+    }
+
+    /// The hand-written local supervisor of `side` (for [`Sharing::moves`]): its transition
+    /// from packed state `h` on an event it observes.
+    fn local(&self, side: usize, h: u32, e: usize) -> Option<u32> {
+        let mut s = LocalState::unpack(h);
+        let regions = |s: &LocalState| {
+            let mut r = [0; 2];
+            r[side] = s.own;
+            r[1 - side] = s.other;
+            r
+        };
+        match self.alphabet.kind(e) {
+            PairEvent::Move(who, d) => {
+                if s.mv != 0 || !self.permits(regions(&s), s.seen, who, d) {
+                    return None;
+                }
+                if who == side {
+                    s.mv = 1 + d.index();
+                } else {
+                    s.other = self.destination(s.other, d)?;
+                }
+            }
+            PairEvent::Hover(_) => {
+                if s.mv != 0 {
+                    return None;
+                }
+            }
+            PairEvent::Detect(_, x) => {
+                let d = Direction::ALL[s.mv.checked_sub(1)?];
+                if self.destination(s.own, d) != Some(x) {
+                    return None;
+                }
+                s.own = x;
+                s.mv = 0;
+            }
+            PairEvent::Alarm => s.seen = true,
+            PairEvent::Clear => {}
+            PairEvent::StopOrRelease => return None,
+        }
+        Some(s.pack())
+    }
+
+    fn describe(&self, q: u32) -> String {
+        let j = Joint::unpack(q);
+        format!("{} / {}", self.region(j.r[0]), self.region(j.r[1]))
+    }
+}
+
+/// One step of a follower's local supervisor for [`Sharing::moves`], on packed local states,
+/// for the closed loop: `own` and `other` are region indices, `crossing` the own crossing
+/// (`None` idle), `seen` the alarm flag; returns the new `(other, seen)` or `None` when the
+/// local supervisor refuses the event.
+#[allow(clippy::too_many_arguments)]
+pub fn local_step(
+    kc: &KcPrime,
+    side: usize,
+    own: Region,
+    crossing: Option<Direction>,
+    other: Region,
+    seen: bool,
+    event: usize,
+) -> Option<(Region, bool)> {
+    let p = kc.partition();
+    let h = LocalState {
+        own: p.index(own),
+        mv: crossing.map_or(0, |d| 1 + d.index()),
+        other: p.index(other),
+        seen,
+    }
+    .pack();
+    kc.local(side, h, event).map(|h| {
+        let s = LocalState::unpack(h);
+        (p.region(s.other), s.seen)
+    })
+}
+
+/// A disagreement found by [`direct_test`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SplitWitness {
+    /// The initial regions of the pair.
+    pub initial: (Region, Region),
+    /// The events from there.
+    pub events: Vec<String>,
+    /// The regions of the pair after them (as `K_C'` knows them).
+    pub regions: String,
+    /// What disagrees after them.
+    pub detail: String,
+}
+
+/// What [`direct_test`] found.
+#[derive(Clone, Debug)]
+pub struct SplitOutcome {
+    /// Holds when `K_C' ≅ P_k(K_C') || P_l(K_C')` from every root (and, when asked, the
+    /// hand-written local supervisors equal the projections).
+    pub verdict: Verdict<SplitWitness>,
+    /// Triples explored.
+    pub states: u64,
+    /// Transitions of the triples.
+    pub transitions: u64,
+}
+
+/// The states of one projection met so far: sets of states of `K_C'`, closed under the
+/// unobserved events. A set of one or two states is its own code (the common case under
+/// [`Sharing::moves`]); larger sets are interned and coded by id with the top bit set.
+struct SetStore {
+    ids: FxHashMap<Box<[u32]>, u64>,
+    sets: Vec<Box<[u32]>>,
+}
+
+const LARGE: u64 = 1 << 63;
+
+impl SetStore {
+    fn new() -> Self {
+        Self {
+            ids: FxHashMap::default(),
+            sets: Vec::new(),
+        }
+    }
+
+    /// The code of a nonempty `set` (sorted, without duplicates).
+    fn encode(&mut self, set: &[u32]) -> u64 {
+        match *set {
+            [a] => u64::from(a),
+            [a, b] => u64::from(a) | (u64::from(b) + 1) << 32,
+            _ => {
+                if let Some(&id) = self.ids.get(set) {
+                    return id;
+                }
+                let id = LARGE | self.sets.len() as u64;
+                let boxed: Box<[u32]> = set.into();
+                self.sets.push(boxed.clone());
+                self.ids.insert(boxed, id);
+                id
+            }
+        }
+    }
+
+    /// The members of the set coded `code`, into `out` (cleared first).
+    fn members(&self, code: u64, out: &mut Vec<u32>) {
+        out.clear();
+        if code & LARGE != 0 {
+            out.extend_from_slice(&self.sets[(code & !LARGE) as usize]);
+        } else {
+            out.push(code as u32);
+            let b = code >> 32;
+            if b != 0 {
+                out.push((b - 1) as u32);
+            }
+        }
+    }
+}
+
+/// The closure of `set` under the events `side` does not observe, sorted and without
+/// duplicates. Sets are small under [`Sharing::moves`] (at most a crossing of the other
+/// follower is unobserved), so membership is a scan until a set grows large.
+fn closure(kc: &KcPrime, sharing: &Sharing, side: usize, set: &mut Vec<u32>, buf: &mut Vec<usize>) {
+    set.sort_unstable();
+    set.dedup();
+    let mut big: Option<HashSet<u32>> = None;
+    let mut i = 0;
+    while i < set.len() {
+        let q = set[i];
+        i += 1;
+        buf.clear();
+        kc.candidates(q, buf);
+        for &e in buf.iter() {
+            if sharing.observes(side, e) {
+                continue;
+            }
+            let Some(t) = kc.step(q, e) else { continue };
+            let new = match &mut big {
+                Some(h) => h.insert(t),
+                None => !set.contains(&t),
+            };
+            if new {
+                set.push(t);
+                if big.is_none() && set.len() > 32 {
+                    big = Some(set.iter().copied().collect());
+                }
+            }
+        }
+    }
+    set.sort_unstable();
+    set.dedup();
+}
+
+/// A triple of the lockstep search: `K_C'`'s state with the first local supervisor's (bits
+/// 32..), the two projections' set codes, the second local supervisor's state.
+type Node = [u64; 4];
+
+/// Decides `K_C' ≅ P_k(K_C') || P_l(K_C')` under `sharing` from every root in `roots` (see the
+/// module docs); with `check_locals` also that [`local_step`] is the projection (only for
+/// [`Sharing::moves`]). `max_states` bounds the triples (verdict unknown beyond).
+pub fn direct_test(
+    kc: &KcPrime,
+    sharing: &Sharing,
+    roots: &[(Region, Region)],
+    check_locals: bool,
+    max_states: Option<u64>,
+) -> SplitOutcome {
+    let a = &kc.alphabet;
+    let mut store = [SetStore::new(), SetStore::new()];
+    let mut index: FxHashMap<Node, ()> = FxHashMap::default();
+    let mut nodes: Vec<Node> = Vec::new();
+    let mut parent: Vec<(u32, u32)> = Vec::new();
+    let mut buf = Vec::new();
+    let none = u32::MAX;
+    let mut set = Vec::new();
+    for &(rk, rl) in roots {
+        let q = kc.root(rk, rl);
+        let mut s = [0u64; 2];
+        for side in 0..2 {
+            set.clear();
+            set.push(q);
+            closure(kc, sharing, side, &mut set, &mut buf);
+            s[side] = store[side].encode(&set);
+        }
+        let h = if check_locals {
+            [kc.local_root(0, rk, rl), kc.local_root(1, rk, rl)]
+        } else {
+            [none, none]
+        };
+        let node = [
+            u64::from(q) | u64::from(h[0]) << 32,
+            s[0],
+            s[1],
+            u64::from(h[1]),
+        ];
+        if index.insert(node, ()).is_none() {
+            nodes.push(node);
+            parent.push((none, none));
+        }
+    }
+    let witness = |nodes: &[Node], parent: &[(u32, u32)], at: usize, detail: String| {
+        let mut events = Vec::new();
+        let mut i = at;
+        while parent[i].0 != none {
+            events.push(a.name(parent[i].1 as usize).to_string());
+            i = parent[i].0 as usize;
+        }
+        events.reverse();
+        let root = Joint::unpack(nodes[i][0] as u32);
+        SplitWitness {
+            initial: (kc.region(root.r[0]), kc.region(root.r[1])),
+            events,
+            regions: kc.describe(nodes[at][0] as u32),
+            detail,
+        }
+    };
+    let mut transitions = 0u64;
+    let mut events = Vec::new();
+    let mut mark = vec![false; a.len()];
+    let mut members: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+    let mut next_set = Vec::new();
+    // Per triple: the successor sets (before closure) already coded, with their codes.
+    let mut memo: [Vec<(Vec<u32>, u64)>; 2] = [Vec::new(), Vec::new()];
+    let mut at = 0;
+    while at < nodes.len() {
+        if max_states.is_some_and(|m| nodes.len() as u64 > m) {
+            return SplitOutcome {
+                verdict: Verdict::Unknown(format!(
+                    "more than {} triples",
+                    max_states.unwrap_or_default()
+                )),
+                states: nodes.len() as u64,
+                transitions,
+            };
+        }
+        let [qh, s0, s1, h1] = nodes[at];
+        let (q, h0, h1) = (qh as u32, (qh >> 32) as u32, h1 as u32);
+        memo[0].clear();
+        memo[1].clear();
+        store[0].members(s0, &mut members[0]);
+        store[1].members(s1, &mut members[1]);
+        // Events enabled somewhere in either projection's state.
+        events.clear();
+        for (side, set) in members.iter().enumerate() {
+            for &p in set {
+                buf.clear();
+                kc.candidates(p, &mut buf);
+                for &e in &buf {
+                    if sharing.observes(side, e) && !mark[e] {
+                        mark[e] = true;
+                        events.push(e);
+                    }
+                }
+            }
+        }
+        events.sort_unstable();
+        for &e in &events {
+            mark[e] = false;
+        }
+        for &e in &events {
+            if a.kind(e) == PairEvent::Clear {
+                // A self-loop of every state of K_C' and of the local supervisors (see `step`
+                // and `local`), hence of every projection state: the triple itself.
+                transitions += 1;
+                continue;
+            }
+            let global = kc.step(q, e);
+            let mut t = [Some(s0), Some(s1)];
+            let mut h = [h0, h1];
+            for side in 0..2 {
+                if !sharing.observes(side, e) {
+                    continue;
+                }
+                next_set.clear();
+                next_set.extend(members[side].iter().filter_map(|&p| kc.step(p, e)));
+                next_set.sort_unstable();
+                next_set.dedup();
+                t[side] = if next_set.is_empty() {
+                    None
+                } else if next_set == members[side] {
+                    t[side] // a self-loop on every state of the (closed) set
+                } else if let Some(&(_, code)) = memo[side].iter().find(|(m, _)| *m == next_set) {
+                    Some(code) // alarms: several events lead to the same set
+                } else {
+                    let key = next_set.clone();
+                    closure(kc, sharing, side, &mut next_set, &mut buf);
+                    let code = store[side].encode(&next_set);
+                    memo[side].push((key, code));
+                    Some(code)
+                };
+                if check_locals {
+                    let local = kc.local(side, h[side], e);
+                    if local.is_some() != t[side].is_some() {
+                        let detail = format!(
+                            "the local supervisor of UAV{} {} {} but P_{}(K_C') {} it",
+                            [kc.k, kc.l][side] + 1,
+                            if local.is_some() { "allows" } else { "refuses" },
+                            a.name(e),
+                            [kc.k, kc.l][side] + 1,
+                            if t[side].is_some() {
+                                "allows"
+                            } else {
+                                "refuses"
+                            },
+                        );
+                        return SplitOutcome {
+                            verdict: Verdict::Violated(witness(&nodes, &parent, at, detail)),
+                            states: nodes.len() as u64,
+                            transitions,
+                        };
+                    }
+                    if let Some(x) = local {
+                        h[side] = x;
+                    }
+                }
+            }
+            let joint = t[0].is_some() && t[1].is_some();
+            if joint != global.is_some() {
+                let detail = if joint {
+                    format!(
+                        "P_{}(K_C') || P_{}(K_C') allows {}, K_C' does not",
+                        kc.k + 1,
+                        kc.l + 1,
+                        a.name(e)
+                    )
+                } else {
+                    format!(
+                        "K_C' allows {}, P_{}(K_C') || P_{}(K_C') does not",
+                        a.name(e),
+                        kc.k + 1,
+                        kc.l + 1
+                    )
+                };
+                return SplitOutcome {
+                    verdict: Verdict::Violated(witness(&nodes, &parent, at, detail)),
+                    states: nodes.len() as u64,
+                    transitions,
+                };
+            }
+            let (Some(g), Some(t0), Some(t1)) = (global, t[0], t[1]) else {
+                continue;
+            };
+            transitions += 1;
+            let node = [
+                u64::from(g) | u64::from(h[0]) << 32,
+                t0,
+                t1,
+                u64::from(h[1]),
+            ];
+            if node != nodes[at] && index.insert(node, ()).is_none() {
+                nodes.push(node);
+                parent.push((at as u32, e as u32));
+            }
+        }
+        at += 1;
+    }
+    SplitOutcome {
+        verdict: Verdict::Holds,
+        states: nodes.len() as u64,
+        transitions,
+    }
+}
+
+/// Why one observation of [`Sharing::moves`] is needed: the event, the follower that observes
+/// it, and the disagreement once it does not.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Needed {
+    /// The follower (0-based, of the team) that observes the event.
+    pub observer: usize,
+    /// The event.
+    pub event: String,
+    /// The verdict of [`direct_test`] without that observation, from the first root that
+    /// gives a disagreement (unknown when none of the roots tried did within the budget).
+    pub verdict: Verdict<SplitWitness>,
+}
+
+/// For every extra observation of [`Sharing::moves`], the direct test without it, tried root by
+/// root (each with at most `per_root` triples) until one disagrees.
+pub fn necessity(kc: &KcPrime, roots: &[(Region, Region)], per_root: u64) -> Vec<Needed> {
+    let a = &kc.alphabet;
+    let full = Sharing::moves(a);
+    full.extra(a)
+        .into_iter()
+        .map(|(side, e)| {
+            let reduced = full.without(side, e);
+            let mut verdict = Verdict::Unknown(format!(
+                "no disagreement from the {} initial pairs tried ({per_root} triples each)",
+                roots.len()
+            ));
+            for &root in roots {
+                let out = direct_test(kc, &reduced, &[root], false, Some(per_root));
+                if out.verdict.is_violated() {
+                    verdict = out.verdict;
+                    break;
+                }
+            }
+            Needed {
+                observer: [kc.k, kc.l][side],
+                event: a.name(e).to_string(),
+                verdict,
+            }
+        })
+        .collect()
+}
+
+/// The direct test under the paper's sharing, root by root until one disagrees (as
+/// [`necessity`]).
+pub fn paper_sharing(
+    kc: &KcPrime,
+    roots: &[(Region, Region)],
+    per_root: u64,
+) -> Verdict<SplitWitness> {
+    let sharing = Sharing::paper(&kc.alphabet);
+    for &root in roots {
+        let out = direct_test(kc, &sharing, &[root], false, Some(per_root));
+        if out.verdict.is_violated() {
+            return out.verdict;
+        }
+    }
+    Verdict::Unknown(format!(
+        "no disagreement from the {} initial pairs tried ({per_root} triples each)",
+        roots.len()
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::partition::Point;
+
+    fn small() -> Geometry {
+        let p = Partition::new(20.0, 4, 9).unwrap();
+        Geometry::new(
+            p,
+            vec![Point::new(0.0, 0.0), Point::new(14.0, 0.0)],
+            1.0,
+            9.0,
+        )
+    }
+
+    fn roots(g: &Geometry) -> Vec<(Region, Region)> {
+        crate::closedloop::all_safe_tuples(g)
+            .into_iter()
+            .map(|t| (t[0], t[1]))
+            .collect()
+    }
+
+    #[test]
+    fn moves_sharing_decomposes_and_locals_are_the_projections() {
+        let g = small();
+        let plan = Plan::new(&g, 0, 1);
+        let kc = KcPrime::new(&g, &plan, 0, 1).unwrap();
+        let out = direct_test(&kc, &Sharing::moves(kc.alphabet()), &roots(&g), true, None);
+        assert!(out.verdict.holds(), "{:?}", out.verdict);
+        assert!(out.states > 1000);
+    }
+
+    #[test]
+    fn paper_sharing_does_not_decompose() {
+        let g = small();
+        let plan = Plan::new(&g, 0, 1);
+        let kc = KcPrime::new(&g, &plan, 0, 1).unwrap();
+        let rs = roots(&g);
+        let all = direct_test(&kc, &Sharing::paper(kc.alphabet()), &rs, false, None);
+        let Verdict::Violated(w) = all.verdict else {
+            panic!("decomposable under the paper's sharing: {:?}", all.verdict)
+        };
+        // The shortest disagreement is immediate: a follower that cannot see the other's
+        // crossings allows what the rules forbid (a second mover, or a step off the plan).
+        assert!(w.events.len() <= 1, "{w:?}");
+        assert!(w.detail.contains("allows"), "{w:?}");
+        assert!(paper_sharing(&kc, &rs, 10_000).is_violated());
+    }
+
+    #[test]
+    fn every_shared_move_is_needed() {
+        let g = small();
+        let plan = Plan::new(&g, 0, 1);
+        let kc = KcPrime::new(&g, &plan, 0, 1).unwrap();
+        let needed = necessity(&kc, &roots(&g), 20_000);
+        assert_eq!(needed.len(), 8);
+        for n in &needed {
+            assert!(n.verdict.is_violated(), "{n:?}");
+        }
+    }
+
+    #[test]
+    fn a_wrong_local_supervisor_is_caught() {
+        // The hand-written local supervisor checked against the projection of the paper's
+        // sharing (where it does not apply) must disagree somewhere.
+        let g = small();
+        let plan = Plan::new(&g, 0, 1);
+        let kc = KcPrime::new(&g, &plan, 0, 1).unwrap();
+        let a = kc.alphabet();
+        let reduced = Sharing::moves(a).without(0, a.move_id(1, Direction::AngularPlus));
+        let out = direct_test(&kc, &reduced, &roots(&g), true, None);
+        assert!(out.verdict.is_violated());
+    }
+}

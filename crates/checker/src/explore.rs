@@ -181,13 +181,13 @@ impl Exploration {
 }
 
 /// The largest chunk of a level handed to one worker at a time.
-const CHUNK: usize = 1024;
+pub(crate) const CHUNK: usize = 1024;
 
 /// The smallest chunk of a level handed to one worker at a time.
-const MIN_CHUNK: usize = 32;
+pub(crate) const MIN_CHUNK: usize = 32;
 
 /// Levels smaller than this are expanded by the calling worker alone.
-const SEQUENTIAL: usize = 256;
+pub(crate) const SEQUENTIAL: usize = 256;
 
 /// Per-worker accumulator of one level.
 struct Acc {
@@ -234,6 +234,54 @@ fn insert_dense(seen: &AtomicBitmap, scan: bool, space_end: u64, acc: &mut Acc) 
         }
     }
     fresh
+}
+
+/// Appends to `out`, in increasing order, the states set in `seen` but not in `known` (a
+/// plain copy of `seen` as of the last read), and brings `known` up to date. No worker may
+/// write `seen` meanwhile.
+pub(crate) fn read_new(seen: &AtomicBitmap, known: &mut [u64], out: &mut Vec<u64>) {
+    const WORDS: usize = 4096;
+    let read = |ci: usize, words: &[AtomicU64], old: &mut [u64], out: &mut Vec<u64>| {
+        for (k, (w, o)) in words.iter().zip(old).enumerate() {
+            let now = w.load(Ordering::Relaxed);
+            let mut bits = now & !*o;
+            if bits == 0 {
+                continue;
+            }
+            *o = now;
+            let base = ((ci * WORDS + k) as u64) << 6;
+            while bits != 0 {
+                out.push(base + bits.trailing_zeros() as u64);
+                bits &= bits - 1;
+            }
+        }
+    };
+    if known.len() <= 4 * WORDS {
+        // A few thousand words are read faster than the other workers wake up.
+        for (ci, (words, old)) in seen
+            .words()
+            .chunks(WORDS)
+            .zip(known.chunks_mut(WORDS))
+            .enumerate()
+        {
+            read(ci, words, old, out);
+        }
+        return;
+    }
+    let parts: Vec<Vec<u64>> = seen
+        .words()
+        .par_chunks(WORDS)
+        .zip(known.par_chunks_mut(WORDS))
+        .enumerate()
+        .map(|(ci, (words, old))| {
+            let mut part = Vec::new();
+            read(ci, words, old, &mut part);
+            part
+        })
+        .collect();
+    for p in parts {
+        out.extend_from_slice(&p);
+    }
 }
 
 /// Explores `model` breadth first. Must run inside the thread pool of the run.
@@ -417,36 +465,7 @@ pub(crate) fn explore<M: Model>(
             }
         }
         match &mut visited {
-            Visited::Dense { seen, known } if scan => {
-                // The new level is what `seen` holds beyond `known` (the states numbered so far).
-                const WORDS: usize = 4096;
-                let parts: Vec<Vec<u64>> = seen
-                    .words()
-                    .par_chunks(WORDS)
-                    .zip(known.par_chunks_mut(WORDS))
-                    .enumerate()
-                    .map(|(ci, (words, old))| {
-                        let mut out = Vec::new();
-                        for (k, (w, o)) in words.iter().zip(old).enumerate() {
-                            let now = w.load(Ordering::Relaxed);
-                            let mut bits = now & !*o;
-                            if bits == 0 {
-                                continue;
-                            }
-                            *o = now;
-                            let base = ((ci * WORDS + k) as u64) << 6;
-                            while bits != 0 {
-                                out.push(base + bits.trailing_zeros() as u64);
-                                bits &= bits - 1;
-                            }
-                        }
-                        out
-                    })
-                    .collect();
-                for p in parts {
-                    states.extend_from_slice(&p);
-                }
-            }
+            Visited::Dense { seen, known } if scan => read_new(seen, known, &mut states),
             v => {
                 let start = states.len();
                 for a in accs {

@@ -208,25 +208,16 @@ fn min_opt(a: Option<usize>, b: Option<usize>) -> Option<usize> {
 }
 
 /// Inserts the successors in `acc.buf` into the dense visited set; returns how many were new.
-/// A first pass only loads the bitmap words (independent loads, no read-modify-write, so the
-/// processor overlaps the cache misses); the second pass sets the bits that were clear. With
-/// `scan`, the new states are read back from the bitmap after the level, else they are pushed.
+/// With `scan`, the new states are read back from the bitmap after the level, else they are
+/// pushed. (One pass: a first pass of plain loads to overlap the cache misses cost more, in
+/// mispredicted branches, than it saved, on the transfer line and on the grid alike.)
 #[inline]
 fn insert_dense(seen: &AtomicBitmap, scan: bool, space_end: u64, acc: &mut Acc) -> u64 {
-    let mut clear = 0u64;
-    for (k, &(_, t)) in acc.buf.iter().enumerate().take(64) {
+    let mut fresh = 0;
+    for &(_, t) in &acc.buf {
         if t >= space_end {
             acc.outside = Some(t);
-        } else if !seen.get(t) {
-            clear |= 1 << k;
-        }
-    }
-    let mut fresh = 0;
-    for (k, &(_, t)) in acc.buf.iter().enumerate() {
-        if (k < 64 && clear & (1 << k) == 0) || t >= space_end {
-            continue;
-        }
-        if seen.test_and_set(t) {
+        } else if seen.test_and_set(t) {
             if !scan {
                 acc.new.push(t);
             }

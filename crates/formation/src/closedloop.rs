@@ -27,6 +27,7 @@ use crate::corrected::Plan;
 use crate::geometry::Geometry;
 use crate::models::{Mode, Names, RefinedLayout, mode_name};
 use crate::partition::{Direction, Partition, Region};
+use crate::split::{LocalState, PairAlphabet, Sharing};
 
 /// One automaton taking part in the closed loop, with its event maps.
 #[derive(Clone, Debug)]
@@ -81,7 +82,8 @@ pub enum PairSupervisor {
     Centralized(Automaton),
     /// The local supervisors `P_k(A_C)`, `P_l(A_C)` (deterministic ones).
     Decentralized(Box<(Automaton, Automaton)>),
-    /// The corrected design of [`crate::corrected`].
+    /// The corrected design of [`crate::corrected`], centralized: one supervisor reading both
+    /// followers' regions (its local supervisors are flown by [`lockstep_locals`]).
     Corrected(Plan),
 }
 
@@ -89,6 +91,16 @@ pub enum PairSupervisor {
 enum PairSup {
     Automata(Vec<Part>),
     Corrected(Plan),
+}
+
+/// The local supervisors of the corrected design for one pair ([`LocalState`], shown equal to
+/// the projections `P_k(K_C')` by [`crate::split::direct_test`]), with the pair's alphabet.
+#[derive(Clone, Debug)]
+struct Locals {
+    alphabet: PairAlphabet,
+    sharing: Sharing,
+    /// Global event id -> the pair's event id.
+    to_pair: Vec<Option<usize>>,
 }
 
 /// Monitor statuses.
@@ -562,6 +574,66 @@ impl ClosedLoop {
         None
     }
 
+    /// The corrected design's local supervisors of every pair ([`Locals`]) on event `e` from
+    /// the closed-loop state `before` (digits) with their own states `y` (two digits per pair:
+    /// the other's region as announced, times 2, plus the alarm flag), updated in place; `Err`
+    /// names the one that refuses.
+    fn locals_step(
+        &self,
+        locals: &[Locals],
+        before: &[u32],
+        y: &mut [u32],
+        e: u32,
+    ) -> Result<(), String> {
+        let p = self.geometry.partition();
+        for (i, (pair, loc)) in self.pairs.iter().zip(locals).enumerate() {
+            let PairSup::Corrected(plan) = &pair.sup else {
+                continue;
+            };
+            let Some(pe) = loc.to_pair[e as usize] else {
+                continue;
+            };
+            let (k, l) = (pair.k, pair.l);
+            let kind = loc.alphabet.kind(pe);
+            for (side, f) in [k, l].into_iter().enumerate() {
+                if !loc.sharing.observes(side, pe) {
+                    continue;
+                }
+                let (r, m) = self.layouts[f].decode(p, before[self.plant_digit(f)] as usize);
+                let digit = y[2 * i + side];
+                let state = LocalState {
+                    own: p.index(r),
+                    crossing: match m {
+                        Mode::Moving(d) => 1 + d.index(),
+                        _ => 0,
+                    },
+                    other: (digit / 2) as usize,
+                    seen: digit % 2 == 1,
+                };
+                let permits = |rs: [usize; 2], seen: bool, who: usize, d: Direction| {
+                    p.neighbour(p.region(rs[who]), d).is_some()
+                        && plan.permits(
+                            &self.geometry,
+                            k,
+                            l,
+                            p.region(rs[0]),
+                            p.region(rs[1]),
+                            seen,
+                            who,
+                            d,
+                        )
+                };
+                let destination =
+                    |r: usize, d: Direction| p.neighbour(p.region(r), d).map(|n| p.index(n));
+                match state.step(side, kind, permits, destination) {
+                    Some(s) => y[2 * i + side] = 2 * s.other as u32 + u32::from(s.seen),
+                    None => return Err(format!("P_{}(K_C'{}{})", f + 1, k + 1, l + 1)),
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Whether the corrected design of pair `i` allows the controllable event `e`.
     fn corrected_allows(&self, i: usize, d: &[u32], e: u32) -> bool {
         let pair = &self.pairs[i];
@@ -699,56 +771,7 @@ impl checker::Model for ClosedLoop {
     }
 
     fn successors(&self, state: u64, out: &mut Vec<(u32, u64)>) {
-        let mut d = [0u32; MAX_DIGITS];
-        let d = &mut d[..self.digits.len()];
-        self.decode(state, d);
-        let start = out.len();
-        let pending = self.any_pending(d);
-        let mut urgent_stop = false;
-        let mut next = [0u32; MAX_DIGITS];
-        // Plant-generated events.
-        for k in 0..self.geometry.followers() {
-            let part = &self.plants[k];
-            for edge in part
-                .automaton
-                .edges(StateId::from_u32(d[self.plant_digit(k)]))
-            {
-                let e = part.to_global[edge.event.index()];
-                if pending && self.detection[e as usize].is_some() {
-                    continue;
-                }
-                let nx = &mut next[..d.len()];
-                nx.copy_from_slice(d);
-                nx[self.plant_digit(k)] = edge.target.as_u32();
-                if self.corrected_refuses_command(d, e) {
-                    continue;
-                }
-                if self.step_others(nx, e).is_some() {
-                    urgent_stop |= self.is_stop[e as usize];
-                    out.push((e, self.encode(nx)));
-                }
-            }
-        }
-        // Monitor-generated events.
-        for (i, pair) in self.pairs.iter().enumerate() {
-            if let Some(e) = pending_event(pair, d[self.monitor_digit(i)]) {
-                let nx = &mut next[..d.len()];
-                nx.copy_from_slice(d);
-                if self.step_others(nx, e).is_some() {
-                    out.push((e, self.encode(nx)));
-                }
-            }
-        }
-        if urgent_stop {
-            let mut i = start;
-            while i < out.len() {
-                if self.detection[out[i].0 as usize].is_some() {
-                    out.remove(i);
-                } else {
-                    i += 1;
-                }
-            }
-        }
+        self.expand(state, out, None);
     }
 
     fn index_space(&self) -> Option<u64> {
@@ -826,6 +849,66 @@ impl checker::Model for ClosedLoop {
 }
 
 impl ClosedLoop {
+    /// The successors of `state`; with `external`, the corrected pair supervisors' decisions
+    /// on commands are replaced by `external(before, event)` (the local supervisors of
+    /// [`lockstep_locals`]).
+    fn expand(&self, state: u64, out: &mut Vec<(u32, u64)>, external: Option<CommandFilter>) {
+        let mut d = [0u32; MAX_DIGITS];
+        let d = &mut d[..self.digits.len()];
+        self.decode(state, d);
+        let start = out.len();
+        let pending = self.any_pending(d);
+        let mut urgent_stop = false;
+        let mut next = [0u32; MAX_DIGITS];
+        // Plant-generated events.
+        for k in 0..self.geometry.followers() {
+            let part = &self.plants[k];
+            for edge in part
+                .automaton
+                .edges(StateId::from_u32(d[self.plant_digit(k)]))
+            {
+                let e = part.to_global[edge.event.index()];
+                if pending && self.detection[e as usize].is_some() {
+                    continue;
+                }
+                let nx = &mut next[..d.len()];
+                nx.copy_from_slice(d);
+                nx[self.plant_digit(k)] = edge.target.as_u32();
+                let refused = match external {
+                    None => self.corrected_refuses_command(d, e),
+                    Some(allow) => !allow(d, e),
+                };
+                if refused {
+                    continue;
+                }
+                if self.step_others(nx, e).is_some() {
+                    urgent_stop |= self.is_stop[e as usize];
+                    out.push((e, self.encode(nx)));
+                }
+            }
+        }
+        // Monitor-generated events.
+        for (i, pair) in self.pairs.iter().enumerate() {
+            if let Some(e) = pending_event(pair, d[self.monitor_digit(i)]) {
+                let nx = &mut next[..d.len()];
+                nx.copy_from_slice(d);
+                if external.is_none_or(|allow| allow(d, e)) && self.step_others(nx, e).is_some() {
+                    out.push((e, self.encode(nx)));
+                }
+            }
+        }
+        if urgent_stop {
+            let mut i = start;
+            while i < out.len() {
+                if self.detection[out[i].0 as usize].is_some() {
+                    out.remove(i);
+                } else {
+                    i += 1;
+                }
+            }
+        }
+    }
+
     /// For a command of the corrected design, the rule is evaluated on the state before the
     /// command (`before`); `true` when a corrected pair supervisor refuses it.
     fn corrected_refuses_command(&self, before: &[u32], e: u32) -> bool {
@@ -870,7 +953,22 @@ pub fn all_safe_tuples(g: &Geometry) -> Vec<Vec<Region>> {
 }
 
 /// Parent links of [`lockstep`]: a pair of states, the pair and label it was reached from.
-type Parents = std::collections::HashMap<(u64, u64), Option<((u64, u64), u32)>>;
+type Parents = rustc_hash::FxHashMap<(u64, u64), Option<((u64, u64), u32)>>;
+
+/// The labels of the path of [`Parents`] links from an initial pair to `at`.
+fn path_to(parent: &Parents, mut at: (u64, u64), name: impl Fn(u32) -> String) -> Vec<String> {
+    let mut events = Vec::new();
+    while let Some(Some((from, l))) = parent.get(&at) {
+        events.push(name(*l));
+        at = *from;
+    }
+    events.reverse();
+    events
+}
+
+/// A decision on a command taken instead of the corrected pair supervisors: `(state digits
+/// before the command, command) -> allowed`.
+type CommandFilter<'a> = &'a dyn Fn(&[u32], u32) -> bool;
 
 /// A difference between two closed loops found by [`lockstep`]: the events from an initial
 /// state to a pair of states that enable different events or disagree on marking.
@@ -894,29 +992,19 @@ pub fn lockstep(
     max_pairs: Option<u64>,
 ) -> (des::Verdict<Difference>, u64) {
     use checker::Model as _;
-    use std::collections::HashMap;
     if a.initial.len() != b.initial.len() {
         return (
             des::Verdict::Unknown("the closed loops have different initial tuples".into()),
             0,
         );
     }
-    let mut parent: Parents = HashMap::new();
+    let mut parent = Parents::default();
     let mut queue = std::collections::VecDeque::new();
     for (&x, &y) in a.initial.iter().zip(&b.initial) {
         if parent.insert((x, y), None).is_none() {
             queue.push_back((x, y));
         }
     }
-    let path = |parent: &Parents, mut at: (u64, u64)| {
-        let mut events = Vec::new();
-        while let Some(Some((from, l))) = parent.get(&at) {
-            events.push(a.label_name(*l));
-            at = *from;
-        }
-        events.reverse();
-        events
-    };
     let mut to_a = Vec::with_capacity(b.alphabet.len());
     for e in b.alphabet.ids() {
         match a.alphabet.get(b.alphabet.name(e)) {
@@ -972,7 +1060,7 @@ pub fn lockstep(
                 .collect();
             return (
                 des::Verdict::Violated(Difference {
-                    events: path(&parent, (x, y)),
+                    events: path_to(&parent, (x, y), |l| a.label_name(l)),
                     detail: format!(
                         "only the first enables {only_a:?}, only the second {only_b:?} \
                          (marked: {} / {})",
@@ -992,4 +1080,142 @@ pub fn lockstep(
         }
     }
     (des::Verdict::Holds, parent.len() as u64)
+}
+
+/// Obligation 5 for the corrected design: the refined closed loop flown with the local
+/// supervisors `P_k(K_C')` of every pair (each knowing its own follower's region and crossing,
+/// tracking the other's region from the other's move commands: [`LocalState`]) in lockstep with
+/// the same closed loop under the centralized `K_C'` (`central`, built with
+/// [`PairSupervisor::Corrected`] for every pair), from every initial tuple.
+///
+/// The decentralized closed loop is the same plants, modules and monitors with every command
+/// decided by the local supervisors instead of `K_C'`; its state is the central one's with the
+/// local supervisors' states in a second word (so three and four followers fit). Every pair of
+/// states must enable the same events and agree on marking; both are deterministic, so this is
+/// bisimulation. `sharing` says which events each local supervisor observes
+/// ([`Sharing::moves`] for the corrected design; with less, the local supervisors lose track of
+/// each other and the loops differ). Returns the verdict and the number of state pairs.
+pub fn lockstep_locals(
+    central: &ClosedLoop,
+    sharing: &dyn Fn(&PairAlphabet) -> Sharing,
+    max_pairs: Option<u64>,
+) -> Result<(des::Verdict<Difference>, u64), BuildError> {
+    use checker::Model as _;
+    let p = *central.geometry.partition();
+    let mut locals = Vec::new();
+    for pair in &central.pairs {
+        if !matches!(pair.sup, PairSup::Corrected(_)) {
+            return Err(BuildError::Parameter(
+                "the local supervisors are those of the corrected design".into(),
+            ));
+        }
+        let alphabet = PairAlphabet::new(&central.names, pair.k, pair.l, &p);
+        let mut to_pair = vec![None; central.alphabet.len()];
+        for e in 0..alphabet.len() {
+            let g = central.alphabet.get(alphabet.name(e)).ok_or_else(|| {
+                BuildError::Parameter(format!("event {} not in the closed loop", alphabet.name(e)))
+            })?;
+            to_pair[g.index()] = Some(e);
+        }
+        locals.push(Locals {
+            sharing: sharing(&alphabet),
+            alphabet,
+            to_pair,
+        });
+    }
+    let radix = 2 * p.num_regions() as u64;
+    let width = 2 * locals.len();
+    if (0..width)
+        .try_fold(1u64, |a, _| a.checked_mul(radix))
+        .is_none()
+    {
+        return Err(BuildError::Parameter(format!(
+            "the {width} local supervisors' states do not fit in 64 bits"
+        )));
+    }
+    let encode = |y: &[u32]| y.iter().rev().fold(0u64, |a, &x| a * radix + u64::from(x));
+    let decode = |mut v: u64, y: &mut [u32]| {
+        for x in y.iter_mut() {
+            *x = (v % radix) as u32;
+            v /= radix;
+        }
+    };
+    let mut d = vec![0u32; central.digits.len()];
+    let mut y = vec![0u32; width];
+    let mut parent = Parents::default();
+    let mut queue = std::collections::VecDeque::new();
+    for &x in &central.initial {
+        central.decode(x, &mut d);
+        for (i, pair) in central.pairs.iter().enumerate() {
+            let region = |f: usize| {
+                let (r, _) = central.layouts[f].decode(&p, d[central.plant_digit(f)] as usize);
+                2 * p.index(r) as u32
+            };
+            y[2 * i] = region(pair.l);
+            y[2 * i + 1] = region(pair.k);
+        }
+        let node = (x, encode(&y));
+        if parent.insert(node, None).is_none() {
+            queue.push_back(node);
+        }
+    }
+    let (mut sa, mut sb) = (Vec::new(), Vec::new());
+    let mut y2 = vec![0u32; width];
+    while let Some((x, yv)) = queue.pop_front() {
+        if max_pairs.is_some_and(|m| parent.len() as u64 > m) {
+            return Ok((
+                des::Verdict::Unknown(format!(
+                    "more than {} state pairs",
+                    max_pairs.unwrap_or_default()
+                )),
+                parent.len() as u64,
+            ));
+        }
+        decode(yv, &mut y);
+        sa.clear();
+        sb.clear();
+        central.successors(x, &mut sa);
+        let allow = |before: &[u32], e: u32| {
+            let mut scratch = y.clone();
+            central
+                .locals_step(&locals, before, &mut scratch, e)
+                .is_ok()
+        };
+        central.expand(x, &mut sb, Some(&allow));
+        sa.sort_unstable();
+        sb.sort_unstable();
+        let same = sa.len() == sb.len() && sa.iter().zip(&sb).all(|(a, b)| a.0 == b.0);
+        if !same {
+            let names = |v: &[(u32, u64)], w: &[(u32, u64)]| -> Vec<String> {
+                v.iter()
+                    .filter(|a| !w.iter().any(|b| b.0 == a.0))
+                    .map(|a| central.label_name(a.0))
+                    .collect()
+            };
+            return Ok((
+                des::Verdict::Violated(Difference {
+                    events: path_to(&parent, (x, yv), |l| central.label_name(l)),
+                    detail: format!(
+                        "only K_C' enables {:?}, only the local supervisors {:?}",
+                        names(&sa, &sb),
+                        names(&sb, &sa)
+                    ),
+                }),
+                parent.len() as u64,
+            ));
+        }
+        central.decode(x, &mut d);
+        for &(e, x2) in &sb {
+            y2.copy_from_slice(&y);
+            central
+                .locals_step(&locals, &d, &mut y2, e)
+                .map_err(|who| BuildError::Parameter(format!("{who} refused an allowed event")))?;
+            let next = (x2, encode(&y2));
+            if let std::collections::hash_map::Entry::Vacant(v) = parent.entry(next) {
+                v.insert(Some(((x, yv), e)));
+                queue.push_back(next);
+            }
+        }
+    }
+    Ok((des::Verdict::Holds, parent.len() as u64))
 }

@@ -27,6 +27,7 @@ use crate::geometry::Geometry;
 use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep, refined_plant};
 use crate::partition::{Partition, Region};
 use crate::scenario::{Design, Expected, Formation, Scenario};
+use crate::split;
 
 /// The obligation names, in table order.
 pub const NAMES: &[&str] = &[
@@ -291,26 +292,8 @@ fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             }
         }
         Design::Corrected => {
-            for name in ["decomposable", "bisimilar"] {
-                if cx.wanted(name) {
-                    cx.push(
-                        name,
-                        design,
-                        None,
-                        Verdict::Unknown(
-                            "not applicable: every event K_C' reads (both followers' commands and \
-                             detections, the pair's events) is shared by the pair's local \
-                             supervisors, so each local supervisor is K_C' itself restricted to \
-                             its own commands; there is no projection to check"
-                                .into(),
-                        ),
-                        0,
-                        0,
-                        0.0,
-                        "K_C' is a region-aware component, not a finite automaton over E_1 ∪ E_2"
-                            .into(),
-                    );
-                }
+            if cx.wanted("decomposable") || cx.wanted("bisimilar") {
+                corrected_split(cx)?;
             }
         }
     }
@@ -752,6 +735,233 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                 refined.join(", ")
             ),
         );
+    }
+    Ok(())
+}
+
+/// The region pairs of followers `k`, `l` that are not collision pairs (the roots of
+/// [`split::direct_test`]).
+fn safe_pairs(g: &Geometry, k: usize, l: usize) -> Vec<(Region, Region)> {
+    let p = g.partition();
+    p.regions()
+        .flat_map(|rk| p.regions().map(move |rl| (rk, rl)))
+        .filter(|&(rk, rl)| !g.is_collision(k, rk, l, rl))
+        .collect()
+}
+
+/// A decomposition witness in the paper's vocabulary.
+fn split_witness(w: &split::SplitWitness, summary: String) -> Witness {
+    Witness {
+        summary: format!("{summary}: {}", w.detail),
+        initial: Some(format!("{} / {}", w.initial.0, w.initial.1)),
+        steps: w
+            .events
+            .iter()
+            .map(|e| WitnessStep {
+                event: e.clone(),
+                regions: None,
+            })
+            .collect(),
+        loop_start: None,
+        last_state: Some(format!("regions {}", w.regions)),
+    }
+}
+
+/// One line for a decomposition witness: `from (i,j) / (i,j) after a b c: detail`.
+fn split_line(w: &split::SplitWitness) -> String {
+    format!(
+        "from {} / {} after [{}]: {}",
+        w.initial.0,
+        w.initial.1,
+        w.events.join(" "),
+        w.detail
+    )
+}
+
+/// Obligations 3 and 5 for the corrected design ([`crate::split`]): for every formation and
+/// pair, the direct test `K_C' ≅ P_k(K_C') || P_l(K_C')` from every initial pair with the
+/// move commands shared (and the paper's sharing and each of the eight extra observations
+/// shown insufficient and necessary); then the refined closed loop flown with the local
+/// supervisors against the centralized one.
+fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
+    struct Job {
+        formation: usize,
+        k: usize,
+        l: usize,
+    }
+    let n = cx.names.followers();
+    let formations = cx.scenario.formations.clone();
+    let geometries: Vec<Geometry> = formations
+        .iter()
+        .map(|f| cx.scenario.geometry(f))
+        .collect::<Result<_, _>>()?;
+    let jobs: Vec<Job> = (0..formations.len())
+        .flat_map(|f| {
+            pairs(n)
+                .into_iter()
+                .map(move |(k, l)| Job { formation: f, k, l })
+        })
+        .collect();
+    let max_states = cx.options.max_states;
+    type Found = (
+        split::SplitOutcome,
+        Verdict<split::SplitWitness>,
+        Vec<split::Needed>,
+        f64,
+    );
+    let run = |job: &Job| -> Option<Found> {
+        let t = Instant::now();
+        let g = &geometries[job.formation];
+        let plan = Plan::new(g, job.k, job.l);
+        let kc = split::KcPrime::new(g, &plan, job.k, job.l)?;
+        let roots = safe_pairs(g, job.k, job.l);
+        let sharing = split::Sharing::moves(kc.alphabet());
+        let out = split::direct_test(&kc, &sharing, &roots, true, max_states);
+        let paper = split::paper_sharing(&kc, &roots, 20_000);
+        let needed = split::necessity(&kc, &roots, 20_000);
+        Some((out, paper, needed, t.elapsed().as_secs_f64()))
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cx.options.threads)
+        .build()
+        .map_err(|e| FormationError::Parameter(format!("thread pool: {e}")))?;
+    let found: Vec<Option<Found>> = pool.install(|| {
+        use rayon::prelude::*;
+        jobs.par_iter().map(run).collect()
+    });
+    for (fi, f) in formations.iter().enumerate() {
+        let mut verdict = Verdict::Holds;
+        let (mut states, mut transitions, mut secs) = (0u64, 0u64, 0.0f64);
+        let mut lines = Vec::new();
+        for (job, r) in jobs.iter().zip(&found).filter(|(j, _)| j.formation == fi) {
+            let pair = format!("K_C'{}{}", job.k + 1, job.l + 1);
+            let Some((out, paper, needed, t)) = r else {
+                verdict = Verdict::Unknown(format!(
+                    "{pair}: the partition has more than {} regions",
+                    split::MAX_REGIONS
+                ));
+                continue;
+            };
+            states += out.states;
+            transitions += out.transitions;
+            secs += t;
+            match &out.verdict {
+                Verdict::Holds => {}
+                Verdict::Violated(w) => {
+                    if !verdict.is_violated() {
+                        verdict = Verdict::Violated(split_witness(
+                            w,
+                            format!("{pair} is not decomposable with the move commands shared"),
+                        ));
+                    }
+                }
+                Verdict::Unknown(r) => {
+                    if verdict.holds() {
+                        verdict = Verdict::Unknown(format!("{pair}: {r}"));
+                    }
+                }
+            }
+            let shown = needed.iter().filter(|x| x.verdict.is_violated()).count();
+            let example = needed
+                .iter()
+                .find_map(|x| match &x.verdict {
+                    Verdict::Violated(w) => Some(format!(
+                        "without UAV{} observing {}: {}",
+                        x.observer + 1,
+                        x.event,
+                        split_line(w)
+                    )),
+                    _ => None,
+                })
+                .unwrap_or_default();
+            lines.push(format!(
+                "{pair}: {} roots, {} triples; with the paper's sharing {}; each follower \
+                 observes the other's 4 move commands ({} extra observations), {shown} of them \
+                 shown necessary ({example})",
+                safe_pairs(&geometries[fi], job.k, job.l).len(),
+                out.states,
+                match paper {
+                    Verdict::Violated(w) => format!("not decomposable ({})", split_line(w)),
+                    Verdict::Holds => "decomposable".to_string(),
+                    Verdict::Unknown(r) => format!("undecided ({r})"),
+                },
+                needed.len()
+            ));
+        }
+        if cx.wanted("decomposable") {
+            cx.push(
+                "decomposable",
+                Design::Corrected,
+                Some(&f.name),
+                verdict.clone(),
+                states,
+                transitions,
+                secs,
+                format!(
+                    "K_C' (one initial state per initial pair) = P_k(K_C') || P_l(K_C') from \
+                     every initial pair that is not a collision, by lockstep subset \
+                     construction (DC1-DC4 are sufficient conditions for this equality; it is \
+                     decided directly); the local supervisors flown are these projections; {}",
+                    lines.join("; ")
+                ),
+            );
+        }
+        if cx.wanted("bisimilar") {
+            let t = Instant::now();
+            let g = geometries[fi].clone();
+            let initial = all_safe_tuples(&g);
+            let central =
+                ClosedLoop::new(g.clone(), pair_supervisors(Design::Corrected, &g), &initial)?;
+            let (v, explored, note) = match crate::closedloop::lockstep_locals(
+                &central,
+                &split::Sharing::moves,
+                cx.options.max_states,
+            ) {
+                Ok((v, pairs)) => {
+                    let v = match v {
+                        Verdict::Holds => Verdict::Holds,
+                        Verdict::Unknown(r) => Verdict::Unknown(r),
+                        Verdict::Violated(d) => Verdict::Violated(Witness::of_string(
+                            format!(
+                                "the refined closed loops with K_C' and with its local \
+                                     supervisors differ: {}",
+                                d.detail
+                            ),
+                            &d.events,
+                        )),
+                    };
+                    (v, pairs, format!("{pairs} state pairs"))
+                }
+                Err(e) => (
+                    Verdict::Unknown(format!("the decentralized closed loop is not flown: {e}")),
+                    0,
+                    "not flown".to_string(),
+                ),
+            };
+            let v = if verdict.is_violated() && v.holds() {
+                Verdict::Unknown(
+                    "obligation 3 fails: the local supervisors are not the projections".into(),
+                )
+            } else {
+                v
+            };
+            cx.push(
+                "bisimilar",
+                Design::Corrected,
+                Some(&f.name),
+                v,
+                explored,
+                0,
+                t.elapsed().as_secs_f64(),
+                format!(
+                    "refined closed loop G_k || K_Fk || P_k(K_C') || monitor (local supervisors \
+                     observing each other's move commands) in lockstep with G_k || K_Fk || K_C' \
+                     || monitor from all {} initial tuples ({note}); deterministic, so equal \
+                     behaviour with marking is bisimulation",
+                    initial.len()
+                ),
+            );
+        }
     }
     Ok(())
 }

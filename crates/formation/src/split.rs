@@ -29,7 +29,7 @@
 //! crossing, and each tracks the other's region from its commands. [`necessity`] shows that none
 //! of the eight can be dropped, each with a witness.
 //!
-//! **The local supervisors.** [`local_step`] is a follower's local supervisor written by hand
+//! **The local supervisors.** [`LocalState`] is a follower's local supervisor written by hand
 //! (own region and crossing, the other's region as its commands announce it, the alarm flag).
 //! With `check_locals`, the search also checks that it enables exactly what the projection
 //! enables in every reachable triple, so the local supervisors [`crate::closedloop`] flies are
@@ -235,29 +235,85 @@ impl Joint {
     }
 }
 
-/// A local supervisor's state: own region and crossing, the other's region as announced by its
-/// commands, alarm seen. Packed into 24 bits.
+/// The state of a follower's local supervisor under [`Sharing::moves`] (the hand-written form
+/// of `P_k(K_C')`): its own region and crossing, the other's region as the other's commands
+/// announce it, and whether an alarm of the pair has been seen. Regions are indices of the
+/// partition; `crossing` is 0 when idle, `1 + direction` while crossing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct LocalState {
-    own: usize,
-    mv: usize,
-    other: usize,
-    seen: bool,
+pub struct LocalState {
+    /// Own region.
+    pub own: usize,
+    /// Own crossing (0 idle, `1 + Direction::index` crossing).
+    pub crossing: usize,
+    /// The other follower's region, or the end of its crossing once commanded.
+    pub other: usize,
+    /// Whether an alarm of the pair has been seen.
+    pub seen: bool,
 }
 
 impl LocalState {
     fn pack(self) -> u32 {
-        (self.own | self.mv << 10 | self.other << 13 | usize::from(self.seen) << 23) as u32
+        (self.own | self.crossing << 10 | self.other << 13 | usize::from(self.seen) << 23) as u32
     }
 
     fn unpack(h: u32) -> Self {
         let h = h as usize;
         Self {
             own: h & 0x3ff,
-            mv: (h >> 10) & 7,
+            crossing: (h >> 10) & 7,
             other: (h >> 13) & 0x3ff,
             seen: (h >> 23) & 1 == 1,
         }
+    }
+
+    /// The transition of the local supervisor of `side` (0 for `k`, 1 for `l`) on an event it
+    /// observes, `None` when it refuses it. `permits(regions, seen, who, d)` is the rule of
+    /// `K_C'` ([`crate::corrected::Plan::permits`] with the neighbour existing) and
+    /// `destination(r, d)` the region a crossing in `d` from `r` ends in.
+    ///
+    /// It refuses a move of either follower while its own follower is crossing (the other
+    /// follower's supervisor cannot see that crossing end), and a move the rule forbids at the
+    /// regions it knows; it tracks the other's region from the other's commands.
+    pub fn step(
+        self,
+        side: usize,
+        kind: PairEvent,
+        permits: impl Fn([usize; 2], bool, usize, Direction) -> bool,
+        destination: impl Fn(usize, Direction) -> Option<usize>,
+    ) -> Option<Self> {
+        let mut s = self;
+        let mut regions = [0; 2];
+        regions[side] = s.own;
+        regions[1 - side] = s.other;
+        match kind {
+            PairEvent::Move(who, d) => {
+                if s.crossing != 0 || !permits(regions, s.seen, who, d) {
+                    return None;
+                }
+                if who == side {
+                    s.crossing = 1 + d.index();
+                } else {
+                    s.other = destination(s.other, d)?;
+                }
+            }
+            PairEvent::Hover(_) => {
+                if s.crossing != 0 {
+                    return None;
+                }
+            }
+            PairEvent::Detect(_, x) => {
+                let d = Direction::ALL[s.crossing.checked_sub(1)?];
+                if destination(s.own, d) != Some(x) {
+                    return None;
+                }
+                s.own = x;
+                s.crossing = 0;
+            }
+            PairEvent::Alarm => s.seen = true,
+            PairEvent::Clear => {}
+            PairEvent::StopOrRelease => return None,
+        }
+        Some(s)
     }
 }
 
@@ -412,86 +468,29 @@ impl<'a> KcPrime<'a> {
         let r = [p.index(rk), p.index(rl)];
         LocalState {
             own: r[side],
-            mv: 0,
+            crossing: 0,
             other: r[1 - side],
             seen: false,
         }
         .pack()
     }
 
-    /// The hand-written local supervisor of `side` (for [`Sharing::moves`]): its transition
-    /// from packed state `h` on an event it observes.
+    /// The hand-written local supervisor of `side` ([`LocalState::step`]) on packed states.
     fn local(&self, side: usize, h: u32, e: usize) -> Option<u32> {
-        let mut s = LocalState::unpack(h);
-        let regions = |s: &LocalState| {
-            let mut r = [0; 2];
-            r[side] = s.own;
-            r[1 - side] = s.other;
-            r
-        };
-        match self.alphabet.kind(e) {
-            PairEvent::Move(who, d) => {
-                if s.mv != 0 || !self.permits(regions(&s), s.seen, who, d) {
-                    return None;
-                }
-                if who == side {
-                    s.mv = 1 + d.index();
-                } else {
-                    s.other = self.destination(s.other, d)?;
-                }
-            }
-            PairEvent::Hover(_) => {
-                if s.mv != 0 {
-                    return None;
-                }
-            }
-            PairEvent::Detect(_, x) => {
-                let d = Direction::ALL[s.mv.checked_sub(1)?];
-                if self.destination(s.own, d) != Some(x) {
-                    return None;
-                }
-                s.own = x;
-                s.mv = 0;
-            }
-            PairEvent::Alarm => s.seen = true,
-            PairEvent::Clear => {}
-            PairEvent::StopOrRelease => return None,
-        }
-        Some(s.pack())
+        LocalState::unpack(h)
+            .step(
+                side,
+                self.alphabet.kind(e),
+                |r, seen, who, d| self.permits(r, seen, who, d),
+                |r, d| self.destination(r, d),
+            )
+            .map(LocalState::pack)
     }
 
     fn describe(&self, q: u32) -> String {
         let j = Joint::unpack(q);
         format!("{} / {}", self.region(j.r[0]), self.region(j.r[1]))
     }
-}
-
-/// One step of a follower's local supervisor for [`Sharing::moves`], on packed local states,
-/// for the closed loop: `own` and `other` are region indices, `crossing` the own crossing
-/// (`None` idle), `seen` the alarm flag; returns the new `(other, seen)` or `None` when the
-/// local supervisor refuses the event.
-#[allow(clippy::too_many_arguments)]
-pub fn local_step(
-    kc: &KcPrime,
-    side: usize,
-    own: Region,
-    crossing: Option<Direction>,
-    other: Region,
-    seen: bool,
-    event: usize,
-) -> Option<(Region, bool)> {
-    let p = kc.partition();
-    let h = LocalState {
-        own: p.index(own),
-        mv: crossing.map_or(0, |d| 1 + d.index()),
-        other: p.index(other),
-        seen,
-    }
-    .pack();
-    kc.local(side, h, event).map(|h| {
-        let s = LocalState::unpack(h);
-        (p.region(s.other), s.seen)
-    })
 }
 
 /// A disagreement found by [`direct_test`].
@@ -609,7 +608,7 @@ fn closure(kc: &KcPrime, sharing: &Sharing, side: usize, set: &mut Vec<u32>, buf
 type Node = [u64; 4];
 
 /// Decides `K_C' ≅ P_k(K_C') || P_l(K_C')` under `sharing` from every root in `roots` (see the
-/// module docs); with `check_locals` also that [`local_step`] is the projection (only for
+/// module docs); with `check_locals` also that [`LocalState::step`] is the projection (only for
 /// [`Sharing::moves`]). `max_states` bounds the triples (verdict unknown beyond).
 pub fn direct_test(
     kc: &KcPrime,

@@ -1,16 +1,21 @@
 //! End-to-end tests of the formation models on small partitions: a broken supervisor collides,
-//! decentralized and centralized closed loops agree (obligation 5), the corrected design holds,
+//! decentralized and centralized closed loops agree (obligation 5) for the paper's design and
+//! for the corrected one (whose `K_C'` decomposes, obligation 3), the corrected design holds,
 //! pinned state counts, and snapshots of the reconstructed automata.
 
 use des::Verdict;
 use des::decompose::{Agents, Options as DcOptions, Projection};
-use formation::closedloop::{ClosedLoop, PairSupervisor, all_safe_tuples, lockstep};
+use formation::closedloop::{
+    ClosedLoop, PairSupervisor, all_safe_tuples, lockstep, lockstep_locals,
+};
+use formation::corrected::Plan;
 use formation::models::{
     Names, abstract_plant, ignoring_collision_avoidance, paper_collision_avoidance, reach_keep,
     refined_plant,
 };
 use formation::obligations::{check_closed_loop, closed_loop_witness, pair_supervisors};
 use formation::scenario::Design;
+use formation::split::{self, KcPrime, Sharing};
 use formation::{Geometry, Partition, Point, Region};
 use proptest::prelude::*;
 
@@ -164,6 +169,80 @@ proptest! {
             prop_assert!(v.holds(), "{:?}", v);
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    /// Obligations 3 and 5 for the corrected design on random small partitions: `K_C'` equals
+    /// the synchronous product of its projections from every initial pair when the move
+    /// commands are shared (and not with the paper's sharing), the hand-written local
+    /// supervisors are those projections, and the closed loop flown with them behaves exactly
+    /// like the one with `K_C'`.
+    #[test]
+    fn the_corrected_design_decomposes_and_its_local_supervisors_fly_the_same(
+        n_r in 2usize..5,
+        n_theta in 4usize..9,
+        dist in 5.0..40.0f64,
+        angle in 0.0..std::f64::consts::TAU,
+    ) {
+        let p = Partition::new(20.0, n_r, n_theta).unwrap();
+        let d_safe = 1.0;
+        let d_alarm = d_safe + p.max_diameter() + 0.5;
+        let g = Geometry::new(
+            p,
+            vec![Point::new(0.0, 0.0), Point::new(dist * angle.cos(), dist * angle.sin())],
+            d_safe,
+            d_alarm,
+        );
+        let plan = Plan::new(&g, 0, 1);
+        let kc = KcPrime::new(&g, &plan, 0, 1).unwrap();
+        let roots: Vec<(Region, Region)> =
+            all_safe_tuples(&g).into_iter().map(|t| (t[0], t[1])).collect();
+        prop_assume!(!roots.is_empty());
+        let out = split::direct_test(&kc, &Sharing::moves(kc.alphabet()), &roots, true, None);
+        prop_assert!(out.verdict.holds(), "{:?}", out.verdict);
+        let central = closed(&g, pair_supervisors(Design::Corrected, &g));
+        let (v, pairs) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
+        prop_assert!(v.holds(), "{:?}", v);
+        prop_assert!(pairs >= central.initial_states().len() as u64);
+    }
+}
+
+#[test]
+fn local_supervisors_that_do_not_see_each_others_commands_fly_differently() {
+    let g = small();
+    let central = closed(&g, pair_supervisors(Design::Corrected, &g));
+    let (v, _) = lockstep_locals(&central, &Sharing::paper, None).unwrap();
+    let Verdict::Violated(d) = v else {
+        panic!("the paper's sharing flew like K_C': {v:?}")
+    };
+    // A second mover: the other follower's supervisor did not see the first command.
+    assert!(d.detail.contains("only the local supervisors"), "{d:?}");
+    assert!(!d.events.is_empty());
+    let (v, _) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
+    assert!(v.holds(), "{v:?}");
+}
+
+#[test]
+fn the_corrected_design_of_three_followers_flies_the_same_decentralized() {
+    // Three followers on the small partition, far enough apart that every pair is safe in
+    // its first circles.
+    let p = Partition::new(20.0, 4, 9).unwrap();
+    let g = Geometry::new(
+        p,
+        vec![
+            Point::new(0.0, 0.0),
+            Point::new(36.0, 0.0),
+            Point::new(18.0, 31.0),
+        ],
+        1.0,
+        17.0,
+    );
+    let central = closed(&g, pair_supervisors(Design::Corrected, &g));
+    let (v, pairs) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
+    assert!(v.holds(), "{v:?}");
+    let r = check_closed_loop(&central, 1, None, None).unwrap();
+    assert_eq!(pairs, r.stats.states);
 }
 
 #[test]

@@ -96,7 +96,27 @@ fn pinned_state_counts_of_the_paper_and_three_follower_models() {
         states(&paper, "collision-free", "corrected", "phase2"),
         322_433
     );
+    // Obligation 3 for the corrected design: triples of the lockstep subset construction;
+    // obligation 5: state pairs of the closed loops flown in lockstep (one per closed-loop state).
+    assert_eq!(
+        states(&paper, "decomposable", "corrected", "phase1"),
+        2_935_786
+    );
+    assert_eq!(
+        states(&paper, "decomposable", "corrected", "phase2"),
+        2_989_224
+    );
+    assert_eq!(states(&paper, "bisimilar", "corrected", "phase1"), 328_345);
+    assert_eq!(states(&paper, "bisimilar", "corrected", "phase2"), 322_433);
     let three = rows("three");
+    assert_eq!(
+        states(&three, "decomposable", "corrected", "triangle"),
+        189_980
+    );
+    assert_eq!(
+        states(&three, "bisimilar", "corrected", "triangle"),
+        526_449
+    );
     assert_eq!(
         states(&three, "collision-free", "paper", "triangle"),
         1_258_822
@@ -108,14 +128,11 @@ fn pinned_state_counts_of_the_paper_and_three_follower_models() {
 }
 
 #[test]
-fn the_paper_design_fails_with_a_short_collision_and_the_corrected_one_holds() {
+fn the_paper_design_fails_with_a_short_collision_and_the_corrected_one_holds_everything() {
     let paper = rows("paper");
     for r in &paper {
         let v = r["verdict"]["verdict"].as_str().unwrap();
-        if r["design"] == "corrected"
-            && r["number"].as_u64() != Some(3)
-            && r["number"].as_u64() != Some(5)
-        {
+        if r["design"] == "corrected" {
             assert_eq!(v, "holds", "{r}");
         }
         if r["design"] == "paper" && r["obligation"] == "collision-free" {

@@ -4,13 +4,16 @@
 //! - `paper`: follower `k` runs its refined plant `G_k`, its module `K_Fk` and its local
 //!   collision supervisor `A_Ck = P_{E_k}(K_C)` (the observer projection, deterministic), on
 //!   `E_k`; the shared events `Ex` (alarms, `Clr`, `Stop`, `R`) are exchanged.
-//! - `corrected`: follower `k` runs `G_k`, `K_Fk` and its half of the corrected `K_C'`, which
-//!   also observes the other follower's commands and detections (shared in that design) and so
-//!   knows the region pair: one mover at a time, free flight until the pair's first alarm while
-//!   not an alarm pair, then the pair's shortest collision-free plan (`formation::corrected`).
+//! - `corrected`: follower `k` runs `G_k`, `K_Fk` and its local supervisor `P_k(K_C')`
+//!   (`formation::split::LocalState`, the one obligations 3 and 5 prove equal to the projection
+//!   and flying like `K_C'`): it observes the other follower's move commands (shared in that
+//!   design), refuses any move while its own follower crosses, and follows the rules of
+//!   `formation::corrected` at the regions it knows.
 //!
 //! The trace is replayed on `formation::closedloop::ClosedLoop` (the model `verify` explores for
 //! obligation 6), started from the phase's initial pair of regions.
+
+use std::collections::HashMap;
 
 use checker::Model;
 use des::Automaton;
@@ -20,10 +23,10 @@ use formation::corrected::Plan;
 use formation::models::{Names, paper_collision_avoidance, reach_keep, refined_plant};
 use formation::obligations::pair_supervisors;
 use formation::scenario::Design as DesignName;
+use formation::split::{LocalState, PairAlphabet, Sharing};
 use formation::{Partition, Region};
 
-use crate::controller::Controller;
-use crate::discrete::{Event, Running};
+use crate::discrete::Running;
 use crate::flight::{Design, LocalSupervisor, Replay};
 
 /// A design of the formation models, by name.
@@ -69,6 +72,10 @@ impl Design for FormationDesign {
             }
             DesignName::Corrected => {
                 let plan = Plan::new(geometry, 0, 1);
+                let alphabet = PairAlphabet::new(&names, 0, 1, p);
+                let ids: HashMap<String, usize> = (0..alphabet.len())
+                    .map(|e| (alphabet.name(e).to_string(), e))
+                    .collect();
                 for (k, &start) in initial.iter().enumerate() {
                     let own = Running::new(own_automata(&names, k, p, start).into())
                         .map_err(|e| e.to_string())?;
@@ -77,9 +84,15 @@ impl Design for FormationDesign {
                         own,
                         plan: plan.clone(),
                         geometry: geometry.clone(),
-                        regions: [initial[0], initial[1]],
-                        moving: [false; 2],
-                        seen: false,
+                        sharing: Sharing::moves(&alphabet),
+                        alphabet: alphabet.clone(),
+                        ids: ids.clone(),
+                        state: LocalState {
+                            own: p.index(initial[k]),
+                            crossing: 0,
+                            other: p.index(initial[1 - k]),
+                            seen: false,
+                        },
                     }));
                 }
             }
@@ -103,57 +116,59 @@ impl Design for FormationDesign {
     }
 }
 
-/// Follower `k`'s half of the corrected design `K_C'`, with its own `G_k` and `K_Fk`.
+/// Follower `k`'s local supervisor `P_k(K_C')` of the corrected design, with its own `G_k` and
+/// `K_Fk`.
 struct CorrectedLocal {
     /// The follower (0-based; the pair is `{0, 1}`).
     k: usize,
     own: Running,
     plan: Plan,
     geometry: Geometry,
-    /// Both followers' regions, from the shared detections.
-    regions: [Region; 2],
-    /// Whether each follower is crossing, from the shared commands and detections.
-    moving: [bool; 2],
-    /// Whether the pair has had an alarm.
-    seen: bool,
+    alphabet: PairAlphabet,
+    sharing: Sharing,
+    /// Event name -> the pair's event id.
+    ids: HashMap<String, usize>,
+    state: LocalState,
 }
 
 impl CorrectedLocal {
-    /// Whether `K_C'` allows the event (the rules of `formation::corrected`).
-    fn allows(&self, event: &Event) -> bool {
-        match *event {
-            Event::Stop { .. } | Event::Release { .. } => false,
-            Event::Command { k, controller } if controller != Controller::C0 => {
-                let who = k - 1;
-                if self.moving[1 - who] {
-                    return false;
-                }
-                let p = self.geometry.partition();
-                let [r0, r1] = self.regions;
-                if !self.seen && !self.geometry.is_alarm(0, r0, 1, r1) {
-                    return true;
-                }
-                let dir = controller.direction().expect("an exit controller");
-                self.plan.next(p, r0, r1) == Some((who, dir))
-            }
-            _ => true,
-        }
+    /// The pair's id of `event` when this local supervisor observes it.
+    fn observed(&self, event: &str) -> Option<usize> {
+        self.ids
+            .get(event)
+            .copied()
+            .filter(|&e| self.sharing.observes(self.k, e))
     }
 
-    /// Whether the event is one the corrected design shares: the other's commands and
-    /// detections.
-    fn observes(&self, event: &Event) -> bool {
-        matches!(*event, Event::Command { k, .. } | Event::Detect { k, .. } if k - 1 != self.k)
+    /// The local supervisor's state after the pair event `e`, `None` when it refuses it.
+    fn next(&self, e: usize) -> Option<LocalState> {
+        let p = self.geometry.partition();
+        let permits = |r: [usize; 2], seen: bool, who: usize, d| {
+            p.neighbour(p.region(r[who]), d).is_some()
+                && self.plan.permits(
+                    &self.geometry,
+                    0,
+                    1,
+                    p.region(r[0]),
+                    p.region(r[1]),
+                    seen,
+                    who,
+                    d,
+                )
+        };
+        let destination = |r: usize, d| p.neighbour(p.region(r), d).map(|n| p.index(n));
+        self.state
+            .step(self.k, self.alphabet.kind(e), permits, destination)
     }
 }
 
 impl LocalSupervisor for CorrectedLocal {
     fn knows(&self, event: &str) -> bool {
-        self.own.knows(event) || Event::parse(event).is_some_and(|e| self.observes(&e))
+        self.own.knows(event) || self.observed(event).is_some()
     }
 
     fn enables(&self, event: &str) -> bool {
-        self.own.enables(event) && Event::parse(event).is_none_or(|e| self.allows(&e))
+        self.own.enables(event) && self.observed(event).is_none_or(|e| self.next(e).is_some())
     }
 
     fn step(&mut self, event: &str) -> bool {
@@ -163,16 +178,8 @@ impl LocalSupervisor for CorrectedLocal {
         if self.own.knows(event) {
             self.own.step(event);
         }
-        match Event::parse(event) {
-            Some(Event::Command { k, controller }) => {
-                self.moving[k - 1] = controller != Controller::C0;
-            }
-            Some(Event::Detect { k, region }) => {
-                self.regions[k - 1] = region;
-                self.moving[k - 1] = false;
-            }
-            Some(Event::Alarm { .. }) => self.seen = true,
-            _ => {}
+        if let Some(next) = self.observed(event).and_then(|e| self.next(e)) {
+            self.state = next;
         }
         true
     }
@@ -180,7 +187,7 @@ impl LocalSupervisor for CorrectedLocal {
     fn blocker(&self, event: &str) -> Option<String> {
         match self.own.blocker(event) {
             Some(a) => Some(a.name().to_string()),
-            None if !self.enables(event) => Some(format!("K_C'{}", self.k + 1)),
+            None if !self.enables(event) => Some(format!("P_{}(K_C')", self.k + 1)),
             None => None,
         }
     }

@@ -657,7 +657,11 @@ impl Engine<'_> {
                     controller: c,
                 }
                 .name();
-                self.supervisors[k].knows(&name) && self.supervisors[k].enables(&name)
+                // A shared command also needs the other follower's supervisor (the corrected
+                // design's local supervisors observe each other's move commands).
+                self.supervisors[k].knows(&name)
+                    && self.supervisors[k].enables(&name)
+                    && self.supervisors[other].enables(&name)
             };
             // An idle follower (the plant's `R_k`) may start a move whenever one is enabled.
             let idle_moves = [

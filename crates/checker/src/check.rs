@@ -462,4 +462,42 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn a_state_budget_keeps_whole_levels_on_every_thread_count() {
+        let model = trapped_line();
+        let full = crate::explore::explore(&model, &Config::default(), &[], None, 1);
+        let budget = 10_000;
+        // The levels found before the one that crosses the budget.
+        let kept = full
+            .level_starts
+            .iter()
+            .map(|&n| n as u64)
+            .filter(|&n| n <= budget)
+            .max();
+        let mut first = None;
+        for threads in [1, 2, 4] {
+            for visited in [VisitedMode::Dense, VisitedMode::Sparse] {
+                let r = model
+                    .checker()
+                    .config(Config {
+                        threads,
+                        visited,
+                        max_states: Some(budget),
+                        ..Config::default()
+                    })
+                    .nonblocking()
+                    .run()
+                    .expect("runs");
+                assert!(!r.stats.complete);
+                assert_eq!(Some(r.stats.states), kept, "{threads} threads, {visited:?}");
+                assert!(matches!(r.nonblocking, Some(Verdict::Unknown(_))));
+                let seen = format!(
+                    "{} {:?} {:?}",
+                    r.stats.transitions, r.deadlock, r.invariants
+                );
+                assert_eq!(first.get_or_insert(seen.clone()), &seen);
+            }
+        }
+    }
 }

@@ -1,10 +1,13 @@
 //! The exploration engine: level-synchronous breadth-first search parallelized with `rayon`
 //! (DESIGN.md section 6).
 //!
-//! Every level is expanded by the worker threads in chunks; new states go into the visited set
-//! with an atomic test-and-set. A level is then numbered in increasing state order (read back
-//! from the level bitmap in dense mode, sorted otherwise), so state numbers, counts and
-//! counterexamples do not depend on the thread count or on scheduling. No parent link is
+//! Every level is expanded by the worker threads in contiguous chunks (small levels by one
+//! worker: waking the others would cost more); new states go into the visited set with an atomic
+//! test-and-set. A level is then numbered in increasing state order (in dense mode, read back as
+//! the bits of the visited bitmap missing from a plain copy taken after the previous level, when
+//! the level is large enough for a scan of the words to cost less than a sort; sorted
+//! otherwise), so state numbers, counts and counterexamples do not depend on the thread count or
+//! on scheduling. No parent link is
 //! stored: a counterexample is rebuilt backwards by finding, level by level, the first state of
 //! the previous level that has the current one as a successor, which is the same predecessor a
 //! sequential search would keep.

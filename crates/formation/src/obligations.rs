@@ -752,18 +752,9 @@ fn safe_pairs(g: &Geometry, k: usize, l: usize) -> Vec<(Region, Region)> {
 /// A decomposition witness in the paper's vocabulary.
 fn split_witness(w: &split::SplitWitness, summary: String) -> Witness {
     Witness {
-        summary: format!("{summary}: {}", w.detail),
         initial: Some(format!("{} / {}", w.initial.0, w.initial.1)),
-        steps: w
-            .events
-            .iter()
-            .map(|e| WitnessStep {
-                event: e.clone(),
-                regions: None,
-            })
-            .collect(),
-        loop_start: None,
         last_state: Some(format!("regions {}", w.regions)),
+        ..Witness::of_string(format!("{summary}: {}", w.detail), &w.events)
     }
 }
 

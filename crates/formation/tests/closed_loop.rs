@@ -138,6 +138,29 @@ fn locals(g: &Geometry, form: Projection) -> (des::Automaton, des::Automaton) {
     (l.pop().unwrap(), b)
 }
 
+/// Two followers on a random small partition (`R_m` 20 m, `d_safe` 1 m, `d_alarm` just above
+/// the largest region), the second `dist(partition, d_alarm)` metres away at `angle`.
+fn two_followers(
+    n_r: usize,
+    n_theta: usize,
+    dist: impl Fn(&Partition, f64) -> f64,
+    angle: f64,
+) -> Geometry {
+    let p = Partition::new(20.0, n_r, n_theta).unwrap();
+    let d_safe = 1.0;
+    let d_alarm = d_safe + p.max_diameter() + 0.5;
+    let dist = dist(&p, d_alarm);
+    Geometry::new(
+        p,
+        vec![
+            Point::new(0.0, 0.0),
+            Point::new(dist * angle.cos(), dist * angle.sin()),
+        ],
+        d_safe,
+        d_alarm,
+    )
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
     /// Obligation 5 on random small partitions: the refined closed loop with the local
@@ -149,17 +172,8 @@ proptest! {
         gap in 0.0..20.0f64,
         angle in 0.0..std::f64::consts::TAU,
     ) {
-        let p = Partition::new(20.0, n_r, n_theta).unwrap();
-        let d_safe = 1.0;
-        let d_alarm = d_safe + p.max_diameter() + 0.5;
         // First circles at least d_alarm apart; horizons overlapping when gap is small.
-        let dist = 2.0 * p.dr() + d_alarm + gap;
-        let g = Geometry::new(
-            p,
-            vec![Point::new(0.0, 0.0), Point::new(dist * angle.cos(), dist * angle.sin())],
-            d_safe,
-            d_alarm,
-        );
+        let g = two_followers(n_r, n_theta, |p, d_alarm| 2.0 * p.dr() + d_alarm + gap, angle);
         let central = closed(&g, pair_supervisors(Design::Paper, &g));
         for form in [Projection::Observer, Projection::Quotient] {
             let (a, b) = locals(&g, form);
@@ -175,7 +189,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
     /// Obligations 3 and 5 for the corrected design on random small partitions: `K_C'` equals
     /// the synchronous product of its projections from every initial pair when the move
-    /// commands are shared (and not with the paper's sharing), the hand-written local
+    /// commands are shared, the hand-written local
     /// supervisors are those projections, and the closed loop flown with them behaves exactly
     /// like the one with `K_C'`.
     #[test]
@@ -185,15 +199,7 @@ proptest! {
         dist in 5.0..40.0f64,
         angle in 0.0..std::f64::consts::TAU,
     ) {
-        let p = Partition::new(20.0, n_r, n_theta).unwrap();
-        let d_safe = 1.0;
-        let d_alarm = d_safe + p.max_diameter() + 0.5;
-        let g = Geometry::new(
-            p,
-            vec![Point::new(0.0, 0.0), Point::new(dist * angle.cos(), dist * angle.sin())],
-            d_safe,
-            d_alarm,
-        );
+        let g = two_followers(n_r, n_theta, |_, _| dist, angle);
         let plan = Plan::new(&g, 0, 1);
         let kc = KcPrime::new(&g, &plan, 0, 1).unwrap();
         let roots: Vec<(Region, Region)> =

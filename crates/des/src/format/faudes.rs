@@ -378,40 +378,9 @@ enum StateRef<'a> {
     Name(&'a str),
 }
 
-/// A fast non-cryptographic hasher (the multiply-rotate scheme of rustc's FxHash) for the state
-/// tables: a file's own names need no protection against collision attacks, and the default
-/// SipHash was a third of the reading time on large files.
-#[derive(Default, Clone, Copy)]
-struct FxHasher(u64);
-
-impl std::hash::Hasher for FxHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        let mut chunks = bytes.chunks_exact(8);
-        for c in &mut chunks {
-            self.add(u64::from_le_bytes(c.try_into().expect("chunks of 8")));
-        }
-        for &b in chunks.remainder() {
-            self.add(u64::from(b));
-        }
-    }
-
-    fn write_u64(&mut self, n: u64) {
-        self.add(n);
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-impl FxHasher {
-    #[inline]
-    fn add(&mut self, word: u64) {
-        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
-
-type FxMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
+/// The state tables hash with `rustc-hash`: a file's own names need no protection against
+/// collision attacks, and the default SipHash was a third of the reading time on large files.
+type FxMap<K, V> = rustc_hash::FxHashMap<K, V>;
 
 impl StateRef<'_> {
     /// Whether two references are written the same way (and so name the same state).

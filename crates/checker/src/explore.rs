@@ -190,7 +190,7 @@ pub(crate) const CHUNK: usize = 1024;
 pub(crate) const MIN_CHUNK: usize = 32;
 
 /// Levels smaller than this are expanded by the calling worker alone.
-pub(crate) const SEQUENTIAL: usize = 256;
+pub(crate) const SEQUENTIAL: usize = 1024;
 
 /// Per-worker accumulator of one level.
 struct Acc {

@@ -186,7 +186,9 @@ struct Leader<'a> {
 /// with two spinning barriers per level instead of a fork and join: worker 0 numbers each new
 /// frontier while the others wait. Each worker first takes the chunks of its own contiguous
 /// share of the frontier, then helps the others with theirs. Returns the peak bytes of the
-/// frontiers.
+/// frontiers. The pool must be the run's own, as [`crate::Checker::run`] builds it: every
+/// worker of the pool takes part, so two searches sharing a pool could each hold a worker that
+/// the other one waits for.
 #[allow(clippy::too_many_arguments)]
 fn parallel<M: Model>(
     model: &M,

@@ -94,7 +94,7 @@ pub struct Stats {
     /// States per second of the forward exploration alone.
     pub states_per_second: f64,
     /// Peak memory of the visited set, the state table and (when built) the transition graph or
-    /// the backward search's bitmap and frontiers.
+    /// the backward search's bitmaps and frontiers.
     pub peak_bytes: u64,
     /// `peak_bytes / states`.
     pub bytes_per_state: f64,

@@ -152,6 +152,20 @@ struct SpinBarrier {
     n: usize,
     count: AtomicUsize,
     generation: AtomicUsize,
+    /// Set when a worker panicked: it will never arrive, so the others must not wait for it.
+    poisoned: AtomicBool,
+}
+
+/// Poisons the barrier when its worker unwinds (a panic in the model), so that the other
+/// workers panic too instead of waiting forever; `rayon::broadcast` then passes the panic on.
+struct Arrival<'a>(&'a SpinBarrier);
+
+impl Drop for Arrival<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.poisoned.store(true, Ordering::Release);
+        }
+    }
 }
 
 impl SpinBarrier {
@@ -164,6 +178,10 @@ impl SpinBarrier {
         }
         let mut spins = 0u32;
         while self.generation.load(Ordering::Acquire) == generation {
+            assert!(
+                !self.poisoned.load(Ordering::Acquire),
+                "another worker of the backward search panicked"
+            );
             if spins < 1 << 10 {
                 std::hint::spin_loop();
                 spins += 1;
@@ -220,8 +238,10 @@ fn parallel<M: Model>(
         n: threads,
         count: AtomicUsize::new(0),
         generation: AtomicUsize::new(0),
+        poisoned: AtomicBool::new(false),
     };
     rayon::broadcast(|ctx| {
+        let _arrival = Arrival(&barrier);
         let w = ctx.index();
         while !done.load(Ordering::Acquire) {
             {
@@ -334,6 +354,41 @@ mod tests {
         }
         fn is_marked(&self, s: u64) -> bool {
             s == 0
+        }
+    }
+
+    /// The tree, whose predecessors panic at one node of a wide frontier.
+    struct Faulty(Tree);
+
+    impl Model for Faulty {
+        fn init_states(&self, out: &mut Vec<u64>) {
+            self.0.init_states(out);
+        }
+        fn successors(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+            self.0.successors(s, out);
+        }
+        fn predecessors(&self, s: u64, out: &mut Vec<u64>) -> bool {
+            assert!(s != 5000, "a model that panics");
+            self.0.predecessors(s, out)
+        }
+        fn index_space(&self) -> Option<u64> {
+            self.0.index_space()
+        }
+        fn is_marked(&self, s: u64) -> bool {
+            self.0.is_marked(s)
+        }
+    }
+
+    #[test]
+    fn a_panic_in_the_model_reaches_the_caller_instead_of_stalling_the_workers() {
+        let faulty = Faulty(Tree {
+            nodes: (1 << 16) - 1,
+        });
+        for threads in [1, 2, 3] {
+            let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                Checker::new(&faulty).threads(threads).nonblocking().run()
+            }));
+            assert!(run.is_err(), "{threads} threads");
         }
     }
 

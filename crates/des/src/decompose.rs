@@ -609,12 +609,17 @@ impl fmt::Display for LocalWitness {
     }
 }
 
+/// A witness string as its prefix (shown) and its last event (`ε` and nothing when empty).
+fn split_trace(trace: &[String]) -> (String, &str) {
+    match trace.split_last() {
+        Some((l, p)) => (show_string(p), l.as_str()),
+        None => ("ε".into(), ""),
+    }
+}
+
 impl fmt::Display for DirectWitness {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let (prefix, last) = match self.trace.split_last() {
-            Some((l, p)) => (show_string(p), l.as_str()),
-            None => ("ε".into(), ""),
-        };
+        let (prefix, last) = split_trace(&self.trace);
         match self.direction {
             Direction::TeamOnly => write!(
                 f,
@@ -634,10 +639,7 @@ impl fmt::Display for DirectWitness {
 
 impl fmt::Display for FormDifference {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let (prefix, last) = match self.trace.split_last() {
-            Some((l, p)) => (show_string(p), l.as_str()),
-            None => ("ε".into(), ""),
-        };
+        let (prefix, last) = split_trace(&self.trace);
         match self.direction {
             Direction::TeamOnly => write!(
                 f,

@@ -14,32 +14,10 @@ use des::compose::sync;
 use des::decompose::{Agents, Options, Projection, check};
 use oracle::{Batch, Op, Oracle, Report};
 
-use proptest::strategy::{Strategy, ValueTree};
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use proptest::test_runner::TestRunner;
 
-fn cases() -> usize {
-    std::env::var("AVIARY_ORACLE_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(500)
-}
-
-fn runner(tag: &str) -> TestRunner {
-    let mut seed = [0u8; 32];
-    for (i, b) in tag.bytes().enumerate() {
-        seed[i % 32] ^= b;
-    }
-    TestRunner::new_with_rng(
-        Config::default(),
-        TestRng::from_seed(RngAlgorithm::ChaCha, &seed),
-    )
-}
-
-fn draw<S: Strategy>(runner: &mut TestRunner, s: S) -> S::Value {
-    s.new_tree(runner)
-        .expect("automaton strategies always generate")
-        .current()
-}
+mod common;
+use common::{cases, draw, runner};
 
 /// Case `i`: mostly small automata (where decomposability is decided by few strings), one in
 /// five up to 20 states; 3 to 5 events, all used.

@@ -14,33 +14,10 @@ use des::language::{Lang, is_included, language_equal};
 use oracle::{Batch, Op, Oracle, Outcome, Report};
 use std::io::Write as _;
 
-use proptest::strategy::{Strategy, ValueTree};
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use proptest::test_runner::TestRunner;
 
-fn cases() -> usize {
-    std::env::var("AVIARY_ORACLE_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(500)
-}
-
-/// A runner with a fixed seed per operation, so every run draws the same automata.
-fn runner(tag: &str) -> TestRunner {
-    let mut seed = [0u8; 32];
-    for (i, b) in tag.bytes().enumerate() {
-        seed[i % 32] ^= b;
-    }
-    TestRunner::new_with_rng(
-        Config::default(),
-        TestRng::from_seed(RngAlgorithm::ChaCha, &seed),
-    )
-}
-
-fn draw<S: Strategy>(runner: &mut TestRunner, s: S) -> S::Value {
-    s.new_tree(runner)
-        .expect("automaton strategies always generate")
-        .current()
-}
+mod common;
+use common::{cases, draw, runner};
 
 /// The size mix of case `i`: mostly small automata (where the corner cases live), a quarter
 /// medium and one in ten large, up to `large` states.

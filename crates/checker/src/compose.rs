@@ -7,6 +7,12 @@
 //! A product state is the mixed-radix index `sum_i q_i * mul_i` of the tuple `(q_1, ..., q_n)`.
 //! The digits are ordered so that the component with the most events (the one that changes most
 //! often) is the lowest digit: successors then land near their parent in the visited bitmap.
+//!
+//! When every radix is a power of two (the transfer line), the digits are bit fields: the
+//! enabled events, the events a state can be entered by and the marking are looked up per
+//! group of consecutive digits ([`Chunks`]), a participant's digit is read from the packed
+//! state, and a transition adds its precomputed change to the packed state; nothing decodes
+//! the whole tuple. Otherwise the tuple is decoded once per state, one division per digit.
 
 use std::cell::RefCell;
 
@@ -145,6 +151,67 @@ struct FastPart {
     base: usize,
     events: u32,
     mul: u64,
+    /// The digit's position and mask when every radix is a power of two (the digit is
+    /// `(s >> shift) & mask`).
+    shift: u32,
+    mask: u64,
+}
+
+/// The enabled-event masks (one word) of groups of consecutive digits, when every radix is a
+/// power of two: the mask of a packed state is the AND of one entry per group instead of one
+/// per component (the transfer line's 19 digits are two groups).
+struct Chunks {
+    /// Per group: the position and mask of its digits in the packed state, and the offset of
+    /// its entries in `table`.
+    groups: Vec<(u32, u64, usize)>,
+    table: Vec<u64>,
+}
+
+/// The most digit bits of one group of [`Chunks`] (8 KB of masks per group), unless a single
+/// digit has more.
+const CHUNK_BITS: u32 = 10;
+
+impl Chunks {
+    /// Groups consecutive digits (`order`: the components by ascending `mul`) into groups of at
+    /// most [`CHUNK_BITS`] bits and tabulates, for every value of a group's bits, the AND of
+    /// `entry(c, q)` over its components `c` in their states `q`.
+    fn new(order: &[usize], parts: &[Part], entry: impl Fn(usize, u32) -> u64) -> Self {
+        let mut groups = Vec::new();
+        let mut table = Vec::new();
+        let mut k = 0;
+        while k < order.len() {
+            let shift = parts[order[k]].shift;
+            let mut bits = 0;
+            let mut end = k;
+            while end < order.len() {
+                let b = parts[order[end]].size.trailing_zeros();
+                if end > k && bits + b > CHUNK_BITS {
+                    break;
+                }
+                bits += b;
+                end += 1;
+            }
+            let base = table.len();
+            for idx in 0..1u64 << bits {
+                let s = idx << shift;
+                table.push(order[k..end].iter().fold(!0u64, |m, &c| {
+                    let p = &parts[c];
+                    m & entry(c, ((s >> p.shift) & (p.size - 1)) as u32)
+                }));
+            }
+            groups.push((shift, (1u64 << bits) - 1, base));
+            k = end;
+        }
+        Self { groups, table }
+    }
+
+    /// The AND of the masks of all groups at the packed state `s`.
+    #[inline(always)]
+    fn mask(&self, s: u64) -> u64 {
+        self.groups.iter().fold(!0u64, |m, &(shift, mask, base)| {
+            m & self.table[base + ((s >> shift) & mask) as usize]
+        })
+    }
 }
 
 /// The inverse transition tables of a composition of automata only, flat over all components
@@ -160,6 +227,12 @@ struct Inverse {
     /// Per row: its only source, [`NONE`] when it has none, [`MANY`] when it has several (one
     /// load per participant in the common case).
     first: Vec<u32>,
+    /// Per row with one source: the change of the packed state from the row's state to its
+    /// source, modulo 2^64 (0 for the other rows); empty unless every radix is a power of two
+    /// and the masks have one word.
+    deltas: Vec<u64>,
+    /// Per union event: whether every row of every participant has at most one source.
+    single: Vec<bool>,
     /// With event masks: per component, from `mask_base[c] + q * words`, the union events with
     /// a transition into its state `q` or outside its alphabet.
     mask_base: Vec<usize>,
@@ -174,6 +247,9 @@ struct InvPart {
     events: u32,
     base: usize,
     mul: u64,
+    /// As in [`FastPart`].
+    shift: u32,
+    mask: u64,
 }
 
 impl Inverse {
@@ -185,6 +261,7 @@ impl Inverse {
         participants: &[Vec<(u32, u32)>],
         outside: &[Vec<u64>],
         words: usize,
+        pow2: bool,
     ) -> Option<Self> {
         let automata: Vec<&Automaton> = parts
             .iter()
@@ -241,12 +318,35 @@ impl Inverse {
                 }
             }
         }
-        let first = offsets
+        let first: Vec<u32> = offsets
             .windows(2)
             .map(|w| match w[1] - w[0] {
                 0 => NONE,
                 1 => sources[w[0] as usize],
                 _ => MANY,
+            })
+            .collect();
+        // Only the power-of-two fast path of predecessors reads them.
+        let fast = pow2 && words == 1;
+        let mut deltas = vec![0u64; if fast { rows } else { 0 }];
+        for (c, a) in automata.iter().enumerate().filter(|_| fast) {
+            let events = a.alphabet().len();
+            for r in row_base[c]..row_base[c] + a.num_states() * events {
+                if first[r] < MANY {
+                    let q = ((r - row_base[c]) / events) as u64;
+                    deltas[r] = (first[r] as u64).wrapping_sub(q).wrapping_mul(parts[c].mul);
+                }
+            }
+        }
+        let single = participants
+            .iter()
+            .map(|ps| {
+                ps.iter().all(|&(c, le)| {
+                    let (c, le) = (c as usize, le as usize);
+                    let events = automata[c].alphabet().len();
+                    (0..automata[c].num_states())
+                        .all(|q| first[row_base[c] + q * events + le] != MANY)
+                })
             })
             .collect();
         let mut flat = Vec::new();
@@ -258,11 +358,15 @@ impl Inverse {
                 events: automata[c as usize].alphabet().len() as u32,
                 base: row_base[c as usize] + le as usize,
                 mul: parts[c as usize].mul,
+                shift: parts[c as usize].shift,
+                mask: parts[c as usize].size.wrapping_sub(1),
             }));
             range.push((lo, flat.len() as u32));
         }
         Some(Self {
             first,
+            deltas,
+            single,
             parts: flat,
             range,
             offsets,
@@ -418,6 +522,8 @@ impl CompositionBuilder {
                         base: single_base[c as usize] + le as usize,
                         events: parts[c as usize].alphabet.len() as u32,
                         mul: parts[c as usize].mul,
+                        shift: parts[c as usize].shift,
+                        mask: parts[c as usize].size.wrapping_sub(1),
                     })
                     .collect()
             })
@@ -466,7 +572,7 @@ impl CompositionBuilder {
         }
         // The markings of all automata, flat (`usize::MAX`: a Rust component, ask it).
         let mut marked = Vec::new();
-        let marked_base = parts
+        let marked_base: Vec<usize> = parts
             .iter()
             .map(|p| match &p.kind {
                 Kind::Automaton(b) => {
@@ -476,11 +582,67 @@ impl CompositionBuilder {
                 Kind::Rust(_) => usize::MAX,
             })
             .collect();
-        let inverse = Inverse::new(&parts, &maps, &participants, &outside, words);
+        let inverse = Inverse::new(&parts, &maps, &participants, &outside, words, pow2);
+        // The power-of-two fast path: one mask word, every radix a power of two, and (for
+        // successors) every event on the deterministic fast path.
+        let mut digits: Vec<usize> = (0..n).collect();
+        digits.sort_by_key(|&c| parts[c].mul);
+        let all_fast = fast
+            .iter()
+            .zip(&participants)
+            .all(|(f, ps)| ps.is_empty() || !f.is_empty());
+        let chunks = (pow2 && words == 1 && all_fast).then(|| {
+            Chunks::new(&digits, &parts, |c, q| match mask1_base[c] {
+                usize::MAX => !0,
+                base => mask1[base + q as usize],
+            })
+        });
+        // With them, the change of the packed state of each transition of the single-target
+        // tables (its target's digit minus its source's, times the digit's weight, modulo
+        // 2^64; 0 where there is none).
+        let mut deltas = Vec::new();
+        if chunks.is_some() {
+            deltas = vec![0u64; singles.len()];
+            for (c, p) in parts.iter().enumerate() {
+                let (base, events) = (single_base[c], p.alphabet.len());
+                if base == usize::MAX || events == 0 {
+                    continue;
+                }
+                for r in 0..p.size as usize * events {
+                    let q = singles[base + r];
+                    if q != NONE {
+                        deltas[base + r] = (q as u64)
+                            .wrapping_sub((r / events) as u64)
+                            .wrapping_mul(p.mul);
+                    }
+                }
+            }
+        }
+        let inv_chunks = match &inverse {
+            Some(inv) if pow2 && words == 1 => Some(Chunks::new(&digits, &parts, |c, q| {
+                inv.mask[inv.mask_base[c] + q as usize]
+            })),
+            _ => None,
+        };
+        // Markings the same way (all ones where every component of the group is marked).
+        let marked_chunks = (pow2 && marked_base.iter().all(|&b| b != usize::MAX)).then(|| {
+            Chunks::new(&digits, &parts, |c, q| {
+                if marked[marked_base[c] + q as usize] {
+                    !0
+                } else {
+                    0
+                }
+            })
+        });
         let mut comp = Composition {
             marked,
             marked_base,
             inverse,
+            chunks,
+            inv_chunks,
+            marked_chunks,
+            digits,
+            deltas,
             parts,
             words,
             masks,
@@ -559,6 +721,14 @@ pub struct Composition {
     marked_base: Vec<usize>,
     /// The inverse tables, when every component is an automaton.
     inverse: Option<Inverse>,
+    /// The grouped masks of the power-of-two fast path of successors, and of predecessors.
+    chunks: Option<Chunks>,
+    inv_chunks: Option<Chunks>,
+    /// The grouped markings, when every radix is a power of two and every component is an
+    /// automaton.
+    marked_chunks: Option<Chunks>,
+    /// The components in digit order (ascending `mul`).
+    digits: Vec<usize>,
     /// 64-bit words per event mask (0: masks not used, too many events).
     words: usize,
     /// Per component, the mask of the union events it enables at each of its states (row
@@ -578,8 +748,11 @@ pub struct Composition {
     fast_range: Vec<(u32, u32)>,
     alphabet: Alphabet,
     participants: Vec<Vec<(u32, u32)>>,
-    /// The single-target tables of the deterministic automata, flat (see [`FastPart::base`]).
+    /// The single-target tables of the deterministic automata, flat (see [`FastPart::base`]),
+    /// and, on the power-of-two fast path, the change of the packed state of each of their
+    /// transitions.
     singles: Vec<u32>,
+    deltas: Vec<u64>,
     pow2: bool,
     space: u64,
     initial: Vec<u64>,
@@ -665,8 +838,12 @@ impl Composition {
                 *o = ((s >> p.shift) & (p.size - 1)) as u32;
             }
         } else {
-            for (o, p) in out.iter_mut().zip(&self.parts) {
-                *o = ((s / p.mul) % p.size) as u32;
+            // Lowest digit first: one division per digit.
+            let mut rest = s;
+            for &c in &self.digits {
+                let size = self.parts[c].size;
+                out[c] = (rest % size) as u32;
+                rest /= size;
             }
         }
     }
@@ -797,10 +974,50 @@ impl Composition {
         out.push((g as u32, next));
     }
 
-    /// Appends the predecessors of `s` (the tuple `t`) under event `g`: every combination of
-    /// the participants' predecessors under their local event, the other components unchanged.
+    /// The successors of `s` when every radix is a power of two, the enabled events come from
+    /// [`Chunks`] and every event is on the deterministic fast path: each participant's digit
+    /// is read from `s` and its transition's change added to `s`.
     #[inline(always)]
-    fn pred_step(&self, inv: &Inverse, g: usize, t: &[u32], s: u64, out: &mut Vec<u64>) {
+    fn pow2_successors(&self, chunks: &Chunks, s: u64, out: &mut Vec<(u32, u64)>) {
+        let mut bits = chunks.mask(s);
+        while bits != 0 {
+            let g = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if g >= self.fast_range.len() {
+                break;
+            }
+            let (lo, hi) = self.fast_range[g];
+            // Every participant enables `g` (the mask says so) and has exactly one successor.
+            let mut next = s;
+            for p in &self.fast[lo as usize..hi as usize] {
+                let q = ((s >> p.shift) & p.mask) as usize;
+                next = next.wrapping_add(self.deltas[p.base + q * p.events as usize]);
+            }
+            if lo != hi {
+                out.push((g as u32, next));
+            }
+        }
+    }
+
+    /// Appends the predecessors of `s` (the tuple `t`, or read from `s` digit by digit when
+    /// `POW2`) under event `g`: every combination of the participants' predecessors under
+    /// their local event, the other components unchanged.
+    #[inline(always)]
+    fn pred_step<const POW2: bool>(
+        &self,
+        inv: &Inverse,
+        g: usize,
+        t: &[u32],
+        s: u64,
+        out: &mut Vec<u64>,
+    ) {
+        let digit = |x: &InvPart| {
+            if POW2 {
+                ((s >> x.shift) & x.mask) as u32
+            } else {
+                t[x.comp as usize]
+            }
+        };
         let (lo, hi) = inv.range[g];
         if lo == hi {
             return;
@@ -810,7 +1027,7 @@ impl Composition {
         let mut p = s;
         let mut single = true;
         for x in parts {
-            let q = t[x.comp as usize];
+            let q = digit(x);
             match inv.first[x.base + q as usize * x.events as usize] {
                 NONE => return,
                 MANY => single = false,
@@ -827,7 +1044,7 @@ impl Composition {
             ranges.clear();
             let mut base = s;
             for x in parts {
-                let q = t[x.comp as usize];
+                let q = digit(x);
                 let row = x.base + q as usize * x.events as usize;
                 ranges.push((inv.offsets[row], inv.offsets[row + 1]));
                 base -= q as u64 * x.mul;
@@ -921,6 +1138,10 @@ impl Model for Composition {
     }
 
     fn successors(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+        if let Some(chunks) = &self.chunks {
+            self.pow2_successors(chunks, s, out);
+            return;
+        }
         let mut t = [0u32; MAX_COMPONENTS];
         let t = &mut t[..self.parts.len()];
         self.decode_into(s, t);
@@ -981,12 +1202,37 @@ impl Model for Composition {
         let Some(inv) = &self.inverse else {
             return false;
         };
+        if let Some(chunks) = &self.inv_chunks {
+            let mut bits = chunks.mask(s);
+            while bits != 0 {
+                let g = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if g >= self.participants.len() {
+                    break;
+                }
+                if inv.single[g] {
+                    // Every participant has exactly one predecessor (the mask says at least one).
+                    let (lo, hi) = inv.range[g];
+                    let mut p = s;
+                    for x in &inv.parts[lo as usize..hi as usize] {
+                        let q = ((s >> x.shift) & x.mask) as usize;
+                        p = p.wrapping_add(inv.deltas[x.base + q * x.events as usize]);
+                    }
+                    if lo != hi {
+                        out.push(p);
+                    }
+                } else {
+                    self.pred_step::<true>(inv, g, &[], s, out);
+                }
+            }
+            return true;
+        }
         let mut t = [0u32; MAX_COMPONENTS];
         let t = &mut t[..self.parts.len()];
         self.decode_into(s, t);
         if self.words == 0 {
             for g in 0..self.participants.len() {
-                self.pred_step(inv, g, t, s, out);
+                self.pred_step::<false>(inv, g, t, s, out);
             }
             return true;
         }
@@ -1001,7 +1247,7 @@ impl Model for Composition {
                 if g >= self.participants.len() {
                     break;
                 }
-                self.pred_step(inv, g, t, s, out);
+                self.pred_step::<false>(inv, g, t, s, out);
             }
             return true;
         }
@@ -1023,7 +1269,7 @@ impl Model for Composition {
                 if g >= self.participants.len() {
                     break;
                 }
-                self.pred_step(inv, g, t, s, out);
+                self.pred_step::<false>(inv, g, t, s, out);
             }
         }
         true
@@ -1034,6 +1280,9 @@ impl Model for Composition {
     }
 
     fn is_marked(&self, s: u64) -> bool {
+        if let Some(chunks) = &self.marked_chunks {
+            return chunks.mask(s) != 0;
+        }
         // Digit by digit, stopping at the first unmarked component.
         self.parts.iter().zip(&self.marked_base).all(|(p, &base)| {
             let q = if self.pow2 {

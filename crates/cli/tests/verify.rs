@@ -2,7 +2,8 @@
 //! counts of the paper model and the three-follower model, exit codes, and the table format.
 //!
 //! Regenerate the proofs with
-//! `cargo run --release --bin verify -- --write-proofs proofs models/*.toml`.
+//! `cargo run --release --bin verify -- --write-proofs proofs models/*.toml`; the printed report
+//! of every model (times redacted) is an `insta` snapshot.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -53,6 +54,24 @@ fn committed_proofs_are_up_to_date() {
         "verify failed: {}",
         String::from_utf8_lossy(&status.stderr)
     );
+    // The printed report of every model (the table and each counterexample), one snapshot per
+    // model: the output holds one report per model, each starting with its `scenario` line.
+    let printed = String::from_utf8_lossy(&status.stdout);
+    let mut reports: Vec<(String, String)> = Vec::new();
+    for line in printed.lines() {
+        if let Some(rest) = line.strip_prefix("scenario ") {
+            let name = rest.split(':').next().unwrap_or_default().to_string();
+            reports.push((name, String::new()));
+        }
+        if let Some((_, text)) = reports.last_mut() {
+            text.push_str(line);
+            text.push('\n');
+        }
+    }
+    assert_eq!(reports.len(), models.len(), "one report per model");
+    for (name, text) in &reports {
+        insta::assert_snapshot!(format!("report_{name}"), redact_seconds(text));
+    }
     for m in &models {
         let stem = m.file_stem().unwrap().to_string_lossy().into_owned();
         let fresh = std::fs::read_to_string(out.join(format!("{stem}.json"))).unwrap();
@@ -65,6 +84,20 @@ fn committed_proofs_are_up_to_date() {
         );
     }
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The table with its seconds column redacted (times vary from run to run).
+fn redact_seconds(text: &str) -> String {
+    text.lines()
+        .map(|l| {
+            let t = l.trim_end();
+            match t.rfind("  ") {
+                Some(i) if t[i..].trim().parse::<f64>().is_ok() => format!("{}  [s]", &t[..i]),
+                _ => t.to_string(),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 fn rows(stem: &str) -> Vec<serde_json::Value> {
@@ -229,18 +262,6 @@ collision-free = "violated"
         String::from_utf8_lossy(&out.stderr)
     );
     let text = String::from_utf8_lossy(&out.stdout);
-    // Times vary: redact the seconds column before the snapshot.
-    let redacted: String = text
-        .lines()
-        .map(|l| {
-            let t = l.trim_end();
-            match t.rfind("  ") {
-                Some(i) if t[i..].trim().parse::<f64>().is_ok() => format!("{}  [s]", &t[..i]),
-                _ => t.to_string(),
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
-    insta::assert_snapshot!("small_table", redacted);
+    insta::assert_snapshot!("small_table", redact_seconds(&text));
     let _ = std::fs::remove_dir_all(&dir);
 }

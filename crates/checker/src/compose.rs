@@ -165,6 +165,8 @@ struct Chunks {
     /// its entries in `table`.
     groups: Vec<(u32, u64, usize)>,
     table: Vec<u64>,
+    /// The bits a mask may have (the union events, for event masks).
+    valid: u64,
 }
 
 /// The most digit bits of one group of [`Chunks`] (8 KB of masks per group), unless a single
@@ -175,7 +177,7 @@ impl Chunks {
     /// Groups consecutive digits (`order`: the components by ascending `mul`) into groups of at
     /// most [`CHUNK_BITS`] bits and tabulates, for every value of a group's bits, the AND of
     /// `entry(c, q)` over its components `c` in their states `q`.
-    fn new(order: &[usize], parts: &[Part], entry: impl Fn(usize, u32) -> u64) -> Self {
+    fn new(order: &[usize], parts: &[Part], valid: u64, entry: impl Fn(usize, u32) -> u64) -> Self {
         let mut groups = Vec::new();
         let mut table = Vec::new();
         let mut k = 0;
@@ -202,15 +204,21 @@ impl Chunks {
             groups.push((shift, (1u64 << bits) - 1, base));
             k = end;
         }
-        Self { groups, table }
+        Self {
+            groups,
+            table,
+            valid,
+        }
     }
 
-    /// The AND of the masks of all groups at the packed state `s`.
+    /// The AND of the masks of all groups at the packed state `s` (within `valid`).
     #[inline(always)]
     fn mask(&self, s: u64) -> u64 {
-        self.groups.iter().fold(!0u64, |m, &(shift, mask, base)| {
-            m & self.table[base + ((s >> shift) & mask) as usize]
-        })
+        self.groups
+            .iter()
+            .fold(self.valid, |m, &(shift, mask, base)| {
+                m & self.table[base + ((s >> shift) & mask) as usize]
+            })
     }
 }
 
@@ -591,8 +599,10 @@ impl CompositionBuilder {
             .iter()
             .zip(&participants)
             .all(|(f, ps)| ps.is_empty() || !f.is_empty());
+        // The union events' bits of a one-word mask (so no bit beyond them is ever set).
+        let events_mask = u64::MAX >> (64 - alphabet.len().clamp(1, 64));
         let chunks = (pow2 && words == 1 && all_fast).then(|| {
-            Chunks::new(&digits, &parts, |c, q| match mask1_base[c] {
+            Chunks::new(&digits, &parts, events_mask, |c, q| match mask1_base[c] {
                 usize::MAX => !0,
                 base => mask1[base + q as usize],
             })
@@ -619,14 +629,16 @@ impl CompositionBuilder {
             }
         }
         let inv_chunks = match &inverse {
-            Some(inv) if pow2 && words == 1 => Some(Chunks::new(&digits, &parts, |c, q| {
-                inv.mask[inv.mask_base[c] + q as usize]
-            })),
+            Some(inv) if pow2 && words == 1 => {
+                Some(Chunks::new(&digits, &parts, events_mask, |c, q| {
+                    inv.mask[inv.mask_base[c] + q as usize]
+                }))
+            }
             _ => None,
         };
         // Markings the same way (all ones where every component of the group is marked).
         let marked_chunks = (pow2 && marked_base.iter().all(|&b| b != usize::MAX)).then(|| {
-            Chunks::new(&digits, &parts, |c, q| {
+            Chunks::new(&digits, &parts, !0, |c, q| {
                 if marked[marked_base[c] + q as usize] {
                     !0
                 } else {
@@ -983,9 +995,6 @@ impl Composition {
         while bits != 0 {
             let g = bits.trailing_zeros() as usize;
             bits &= bits - 1;
-            if g >= self.fast_range.len() {
-                break;
-            }
             let (lo, hi) = self.fast_range[g];
             // Every participant enables `g` (the mask says so) and has exactly one successor.
             let mut next = s;
@@ -1207,9 +1216,6 @@ impl Model for Composition {
             while bits != 0 {
                 let g = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                if g >= self.participants.len() {
-                    break;
-                }
                 if inv.single[g] {
                     // Every participant has exactly one predecessor (the mask says at least one).
                     let (lo, hi) = inv.range[g];

@@ -142,5 +142,28 @@ fn wide_digits_and_one_state_components() {
     let one = des::automaton::from_lists("O", &[("0", "c", "0")], &["0"], &["0"], &["c"]);
     same_on_every_state(&[toggle.clone(), ring(2048), one.clone(), toggle]).unwrap();
     same_on_every_state(&checker::families::transfer_line(4)).unwrap();
+    // 64 events (the most of one mask word) and 63.
+    for events in [64, 63] {
+        let names: Vec<String> = (0..events).map(|i| format!("e{i}")).collect();
+        let lists: Vec<(String, &str, String)> = names
+            .iter()
+            .enumerate()
+            .map(|(i, e)| ((i % 4).to_string(), e.as_str(), ((i + 1) % 4).to_string()))
+            .collect();
+        let lists: Vec<(&str, &str, &str)> = lists
+            .iter()
+            .map(|(q, e, t)| (q.as_str(), *e, t.as_str()))
+            .collect();
+        let wide = des::automaton::from_lists("W", &lists, &["0"], &["0"], &[]);
+        assert_eq!(wide.alphabet().len(), events);
+        let last = des::automaton::from_lists(
+            "L",
+            &[("0", names[events - 1].as_str(), "1"), ("1", "e0", "0")],
+            &["0"],
+            &["1"],
+            &[],
+        );
+        same_on_every_state(&[wide, last]).unwrap();
+    }
     same_on_every_state(&[one, ring(4)]).unwrap();
 }

@@ -1094,12 +1094,13 @@ pub fn lockstep(
 /// states must enable the same events and agree on marking; both are deterministic, so this is
 /// bisimulation. `sharing` says which events each local supervisor observes
 /// ([`Sharing::moves`] for the corrected design; with less, the local supervisors lose track of
-/// each other and the loops differ). Returns the verdict and the number of state pairs.
+/// each other and the loops differ). Returns the verdict, the number of state pairs and the
+/// number of transitions of the pairs explored.
 pub fn lockstep_locals(
     central: &ClosedLoop,
     sharing: &dyn Fn(&PairAlphabet) -> Sharing,
     max_pairs: Option<u64>,
-) -> Result<(des::Verdict<Difference>, u64), BuildError> {
+) -> Result<(des::Verdict<Difference>, u64, u64), BuildError> {
     use checker::Model as _;
     let p = *central.geometry.partition();
     let mut locals = Vec::new();
@@ -1161,6 +1162,7 @@ pub fn lockstep_locals(
     }
     let (mut sa, mut sb) = (Vec::new(), Vec::new());
     let mut y2 = vec![0u32; width];
+    let mut transitions = 0u64;
     while let Some((x, yv)) = queue.pop_front() {
         if max_pairs.is_some_and(|m| parent.len() as u64 > m) {
             return Ok((
@@ -1169,6 +1171,7 @@ pub fn lockstep_locals(
                     max_pairs.unwrap_or_default()
                 )),
                 parent.len() as u64,
+                transitions,
             ));
         }
         decode(yv, &mut y);
@@ -1202,9 +1205,11 @@ pub fn lockstep_locals(
                     ),
                 }),
                 parent.len() as u64,
+                transitions,
             ));
         }
         central.decode(x, &mut d);
+        transitions += sb.len() as u64;
         for &(e, x2) in &sb {
             y2.copy_from_slice(&y);
             central
@@ -1217,5 +1222,5 @@ pub fn lockstep_locals(
             }
         }
     }
-    Ok((des::Verdict::Holds, parent.len() as u64))
+    Ok((des::Verdict::Holds, parent.len() as u64, transitions))
 }

@@ -903,12 +903,12 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
             let initial = all_safe_tuples(&g);
             let central =
                 ClosedLoop::new(g.clone(), pair_supervisors(Design::Corrected, &g), &initial)?;
-            let (v, explored, note) = match crate::closedloop::lockstep_locals(
+            let (v, explored, moves, note) = match crate::closedloop::lockstep_locals(
                 &central,
                 &split::Sharing::moves,
                 cx.options.max_states,
             ) {
-                Ok((v, pairs)) => {
+                Ok((v, pairs, moves)) => {
                     let v = match v {
                         Verdict::Holds => Verdict::Holds,
                         Verdict::Unknown(r) => Verdict::Unknown(r),
@@ -921,10 +921,11 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
                             &d.events,
                         )),
                     };
-                    (v, pairs, format!("{pairs} state pairs"))
+                    (v, pairs, moves, format!("{pairs} state pairs"))
                 }
                 Err(e) => (
                     Verdict::Unknown(format!("the decentralized closed loop is not flown: {e}")),
+                    0,
                     0,
                     "not flown".to_string(),
                 ),
@@ -942,7 +943,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
                 Some(&f.name),
                 v,
                 explored,
-                0,
+                moves,
                 t.elapsed().as_secs_f64(),
                 format!(
                     "refined closed loop G_k || K_Fk || P_k(K_C') || monitor (local supervisors \

@@ -208,7 +208,7 @@ proptest! {
         let out = split::direct_test(&kc, &Sharing::moves(kc.alphabet()), &roots, true, None);
         prop_assert!(out.verdict.holds(), "{:?}", out.verdict);
         let central = closed(&g, pair_supervisors(Design::Corrected, &g));
-        let (v, pairs) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
+        let (v, pairs, _) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
         prop_assert!(v.holds(), "{:?}", v);
         prop_assert!(pairs >= central.initial_states().len() as u64);
     }
@@ -218,14 +218,14 @@ proptest! {
 fn local_supervisors_that_do_not_see_each_others_commands_fly_differently() {
     let g = small();
     let central = closed(&g, pair_supervisors(Design::Corrected, &g));
-    let (v, _) = lockstep_locals(&central, &Sharing::paper, None).unwrap();
+    let (v, _, _) = lockstep_locals(&central, &Sharing::paper, None).unwrap();
     let Verdict::Violated(d) = v else {
         panic!("the paper's sharing flew like K_C': {v:?}")
     };
     // A second mover: the other follower's supervisor did not see the first command.
     assert!(d.detail.contains("only the local supervisors"), "{d:?}");
     assert!(!d.events.is_empty());
-    let (v, _) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
+    let (v, _, _) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
     assert!(v.holds(), "{v:?}");
 }
 
@@ -245,7 +245,7 @@ fn the_corrected_design_of_three_followers_flies_the_same_decentralized() {
         17.0,
     );
     let central = closed(&g, pair_supervisors(Design::Corrected, &g));
-    let (v, pairs) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
+    let (v, pairs, _) = lockstep_locals(&central, &Sharing::moves, None).unwrap();
     assert!(v.holds(), "{v:?}");
     let r = check_closed_loop(&central, 1, None, None).unwrap();
     assert_eq!(pairs, r.stats.states);

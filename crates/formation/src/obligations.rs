@@ -5,9 +5,9 @@
 //! |---|---|
 //! | 1 `kf-controllable` | `K_Fk` controllable w.r.t. `L(A_k)` and `L(G_k)` (every initial region) |
 //! | 2 `kc-controllable` | paper: `K_C` w.r.t. `L(A_k \|\| A_l)`; corrected: `K_C'` in the refined closed loop |
-//! | 3 `decomposable` | DC1-DC4 and `A_C ≅ P_1(A_C) \|\| P_2(A_C)`, both projection forms |
+//! | 3 `decomposable` | paper: DC1-DC4 and `A_C ≅ P_1(A_C) \|\| P_2(A_C)`, both projection forms; corrected: `K_C' ≅ P_k(K_C') \|\| P_l(K_C')` from every initial pair ([`crate::split`]) |
 //! | 4 `nonconflicting` | `A_1 \|\| .. \|\| A_Fk .. \|\| A_C` nonblocking (Lemma 4) |
-//! | 5 `bisimilar` | decentralized closed loop bisimilar to the centralized one (Theorem 1) |
+//! | 5 `bisimilar` | decentralized closed loop bisimilar to the centralized one (Theorem 1); corrected: the refined closed loops in lockstep ([`crate::closedloop::lockstep_locals`]) |
 //! | 6 `collision-free`, `deadlock-free`, `nonblocking`, `convergence`, `closed-loop-controllable` | the refined closed loop with the monitor, from every initial tuple that is not a collision |
 //! | 7 `vertex-conditions` | region controllers' vertex conditions (from the simulator) |
 //!

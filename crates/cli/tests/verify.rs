@@ -92,7 +92,10 @@ fn redact_seconds(text: &str) -> String {
         .map(|l| {
             let t = l.trim_end();
             match t.rfind("  ") {
-                Some(i) if t[i..].trim().parse::<f64>().is_ok() => format!("{}  [s]", &t[..i]),
+                // The padding before the time depends on the widest time: drop it too.
+                Some(i) if t[i..].trim().parse::<f64>().is_ok() => {
+                    format!("{}  [s]", t[..i].trim_end())
+                }
                 _ => t.to_string(),
             }
         })

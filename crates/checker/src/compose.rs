@@ -708,6 +708,22 @@ impl CompositionBuilder {
     }
 }
 
+/// The next combination of `cursor` (one position per participant, each within its range of
+/// `ranges`), odometer order with the first participant fastest; `false` after the last one.
+fn advance<T>(cursor: &mut [T], ranges: &[(T, T)]) -> bool
+where
+    T: Copy + PartialOrd + std::ops::Add<Output = T> + From<u8>,
+{
+    for (c, r) in cursor.iter_mut().zip(ranges) {
+        *c = *c + T::from(1);
+        if *c < r.1 {
+            return true;
+        }
+        *c = r.0;
+    }
+    false
+}
+
 /// Targets of the participants of one event, their ranges, and the combination cursor.
 type Scratch = (Vec<u32>, Vec<(usize, usize)>, Vec<usize>);
 
@@ -1066,16 +1082,7 @@ impl Composition {
                     p += inv.sources[k as usize] as u64 * x.mul;
                 }
                 out.push(p);
-                let mut k = 0;
-                while k < parts.len() {
-                    cursor[k] += 1;
-                    if cursor[k] < ranges[k].1 {
-                        break;
-                    }
-                    cursor[k] = ranges[k].0;
-                    k += 1;
-                }
-                if k == parts.len() {
+                if !advance(cursor, ranges) {
                     return;
                 }
             }
@@ -1124,16 +1131,7 @@ impl Composition {
                     next += targets[cursor[k]] as u64 * self.parts[c as usize].mul;
                 }
                 out.push((g as u32, next));
-                let mut k = 0;
-                while k < parts.len() {
-                    cursor[k] += 1;
-                    if cursor[k] < ranges[k].1 {
-                        break;
-                    }
-                    cursor[k] = ranges[k].0;
-                    k += 1;
-                }
-                if k == parts.len() {
+                if !advance(cursor, ranges) {
                     break;
                 }
             }

@@ -5,7 +5,6 @@
 //! threads. Also the law behind it: the predecessors are exactly the inverse of the successors.
 
 use checker::{Checker, Component, Composition, CompositionBuilder, Config, Model, Report, Role};
-use des::arbitrary::{Params, automaton};
 use des::{Automaton, Event};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
@@ -130,17 +129,10 @@ fn check(automata: Vec<Automaton>) -> bool {
     nb.is_violated()
 }
 
+mod common;
+
 fn automata(deterministic: bool) -> impl Strategy<Value = Vec<Automaton>> {
-    (2usize..=6).prop_flat_map(move |n| {
-        let mut p = if deterministic {
-            Params::deterministic(6, 5)
-        } else {
-            Params::nondeterministic(6, 5)
-        };
-        p.density = 75;
-        p.marked_percent = 40;
-        proptest::collection::vec(automaton(p), n)
-    })
+    common::automata(deterministic, 40)
 }
 
 proptest! {

@@ -14,7 +14,6 @@ use std::collections::{HashMap, VecDeque};
 use checker::{
     Checker, Composition, CompositionBuilder, Config, Counterexample, Report, Role, VisitedMode,
 };
-use des::arbitrary::{Params, automaton};
 use des::{Alphabet, Automaton, EventId, StateId, Verdict};
 use proptest::prelude::*;
 
@@ -293,17 +292,10 @@ fn unmarked_cycle(a: &Automaton) -> bool {
     false
 }
 
+mod common;
+
 fn automata(deterministic: bool) -> impl Strategy<Value = Vec<Automaton>> {
-    (2usize..=6).prop_flat_map(move |n| {
-        let mut p = if deterministic {
-            Params::deterministic(6, 5)
-        } else {
-            Params::nondeterministic(6, 5)
-        };
-        p.density = 75;
-        p.marked_percent = 60;
-        proptest::collection::vec(automaton(p), n)
-    })
+    common::automata(deterministic, 60)
 }
 
 proptest! {

@@ -835,21 +835,10 @@ pub fn necessity(kc: &KcPrime, roots: &[(Region, Region)], per_root: u64) -> Vec
         .into_iter()
         .map(|(side, e)| {
             let reduced = full.without(side, e);
-            let mut verdict = Verdict::Unknown(format!(
-                "no disagreement from the {} initial pairs tried ({per_root} triples each)",
-                roots.len()
-            ));
-            for &root in roots {
-                let out = direct_test(kc, &reduced, &[root], false, Some(per_root));
-                if out.verdict.is_violated() {
-                    verdict = out.verdict;
-                    break;
-                }
-            }
             Needed {
                 observer: [kc.k, kc.l][side],
                 event: a.name(e).to_string(),
-                verdict,
+                verdict: first_disagreement(kc, &reduced, roots, per_root),
             }
         })
         .collect()
@@ -862,9 +851,19 @@ pub fn paper_sharing(
     roots: &[(Region, Region)],
     per_root: u64,
 ) -> Verdict<SplitWitness> {
-    let sharing = Sharing::paper(&kc.alphabet);
+    first_disagreement(kc, &Sharing::paper(&kc.alphabet), roots, per_root)
+}
+
+/// The direct test under `sharing` from one root at a time (each with at most `per_root`
+/// triples) until one disagrees; unknown when none does.
+fn first_disagreement(
+    kc: &KcPrime,
+    sharing: &Sharing,
+    roots: &[(Region, Region)],
+    per_root: u64,
+) -> Verdict<SplitWitness> {
     for &root in roots {
-        let out = direct_test(kc, &sharing, &[root], false, Some(per_root));
+        let out = direct_test(kc, sharing, &[root], false, Some(per_root));
         if out.verdict.is_violated() {
             return out.verdict;
         }

@@ -798,6 +798,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
         split::SplitOutcome,
         Verdict<split::SplitWitness>,
         Vec<split::Needed>,
+        usize,
         f64,
     );
     let run = |job: &Job| -> Option<Found> {
@@ -810,7 +811,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
         let out = split::direct_test(&kc, &sharing, &roots, true, max_states);
         let paper = split::paper_sharing(&kc, &roots, 20_000);
         let needed = split::necessity(&kc, &roots, 20_000);
-        Some((out, paper, needed, t.elapsed().as_secs_f64()))
+        Some((out, paper, needed, roots.len(), t.elapsed().as_secs_f64()))
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cx.options.threads)
@@ -826,7 +827,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
         let mut lines = Vec::new();
         for (job, r) in jobs.iter().zip(&found).filter(|(j, _)| j.formation == fi) {
             let pair = format!("K_C'{}{}", job.k + 1, job.l + 1);
-            let Some((out, paper, needed, t)) = r else {
+            let Some((out, paper, needed, roots, t)) = r else {
                 verdict = Verdict::Unknown(format!(
                     "{pair}: the partition has more than {} regions",
                     split::MAX_REGIONS
@@ -869,7 +870,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
                 "{pair}: {} roots, {} triples; with the paper's sharing {}; each follower \
                  observes the other's 4 move commands ({} extra observations), {shown} of them \
                  shown necessary ({example})",
-                safe_pairs(&geometries[fi], job.k, job.l).len(),
+                roots,
                 out.states,
                 match paper {
                     Verdict::Violated(w) => format!("not decomposable ({})", split_line(w)),

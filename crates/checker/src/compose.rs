@@ -64,6 +64,16 @@ pub trait Component: Send + Sync {
     /// components are in `global` (indexed like the composition's components; `global` holds
     /// `own` at this component's index). Must be deterministic.
     fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>);
+
+    /// Appends to `out` the states of its own from which [`Component::step`] may reach `own`
+    /// under `event`, when all components are in `global` *after* the event (for the backward
+    /// searches: nonblocking and convergence without a stored graph). A superset is allowed:
+    /// the composition keeps a candidate predecessor only after a forward step from it confirms
+    /// the transition. The default offers every state of its own, which is exact and cheap for
+    /// components with a handful of states.
+    fn predecessors(&self, _own: u32, _global: &[u32], _event: usize, out: &mut Vec<u32>) {
+        out.extend(0..self.num_states());
+    }
 }
 
 /// The transition table of an automaton component: row `q * events + e` lists the targets.
@@ -261,8 +271,9 @@ struct InvPart {
 }
 
 impl Inverse {
-    /// The tables, or `None` when a component is written in Rust (its steps cannot be inverted)
-    /// or the tables would not fit 32-bit entries.
+    /// The tables of the automata components (a Rust component has no rows: its
+    /// predecessors come from [`Component::predecessors`]), or `None` when the tables would not
+    /// fit 32-bit entries.
     fn new(
         parts: &[Part],
         maps: &[Vec<EventId>],
@@ -271,22 +282,29 @@ impl Inverse {
         words: usize,
         pow2: bool,
     ) -> Option<Self> {
-        let automata: Vec<&Automaton> = parts
+        let automata: Vec<Option<&Automaton>> = parts
             .iter()
             .map(|p| match &p.kind {
                 Kind::Automaton(b) => Some(&b.0),
                 Kind::Rust(_) => None,
             })
-            .collect::<Option<_>>()?;
+            .collect();
         let mut row_base = Vec::with_capacity(parts.len());
         let mut rows = 0usize;
         let mut total = 0usize;
         for a in &automata {
             row_base.push(rows);
-            rows += a.num_states() * a.alphabet().len();
-            total += a.num_transitions();
+            if let Some(a) = a {
+                rows += a.num_states() * a.alphabet().len();
+                total += a.num_transitions();
+            }
         }
-        if total >= u32::MAX as usize || automata.iter().any(|a| a.num_states() >= MANY as usize) {
+        if total >= u32::MAX as usize
+            || automata
+                .iter()
+                .flatten()
+                .any(|a| a.num_states() >= MANY as usize)
+        {
             return None;
         }
         // Counting sort of all transitions by (component, target, event).
@@ -295,6 +313,7 @@ impl Inverse {
         };
         let mut offsets = vec![0u32; rows + 1];
         for (c, a) in automata.iter().enumerate() {
+            let Some(a) = a else { continue };
             for q in a.states() {
                 for x in a.edges(q) {
                     offsets[row(c, a, x.target, x.event) + 1] += 1;
@@ -309,6 +328,10 @@ impl Inverse {
         let mut mask_base = Vec::with_capacity(parts.len());
         let mut mask = Vec::new();
         for (c, a) in automata.iter().enumerate() {
+            let Some(a) = a else {
+                mask_base.push(usize::MAX);
+                continue;
+            };
             mask_base.push(mask.len());
             let start = mask.len();
             for _ in 0..a.num_states() {
@@ -338,6 +361,7 @@ impl Inverse {
         let fast = pow2 && words == 1;
         let mut deltas = vec![0u64; if fast { rows } else { 0 }];
         for (c, a) in automata.iter().enumerate().filter(|_| fast) {
+            let Some(a) = a else { continue };
             let events = a.alphabet().len();
             for r in row_base[c]..row_base[c] + a.num_states() * events {
                 if first[r] < MANY {
@@ -351,23 +375,28 @@ impl Inverse {
             .map(|ps| {
                 ps.iter().all(|&(c, le)| {
                     let (c, le) = (c as usize, le as usize);
-                    let events = automata[c].alphabet().len();
-                    (0..automata[c].num_states())
-                        .all(|q| first[row_base[c] + q * events + le] != MANY)
+                    automata[c].is_some_and(|a| {
+                        let events = a.alphabet().len();
+                        (0..a.num_states()).all(|q| first[row_base[c] + q * events + le] != MANY)
+                    })
                 })
             })
             .collect();
+        // The automata participants of every event (Rust ones are handled by the caller).
         let mut flat = Vec::new();
         let mut range = Vec::with_capacity(participants.len());
         for ps in participants {
             let lo = flat.len() as u32;
-            flat.extend(ps.iter().map(|&(c, le)| InvPart {
-                comp: c,
-                events: automata[c as usize].alphabet().len() as u32,
-                base: row_base[c as usize] + le as usize,
-                mul: parts[c as usize].mul,
-                shift: parts[c as usize].shift,
-                mask: parts[c as usize].size.wrapping_sub(1),
+            flat.extend(ps.iter().filter_map(|&(c, le)| {
+                let a = automata[c as usize]?;
+                Some(InvPart {
+                    comp: c,
+                    events: a.alphabet().len() as u32,
+                    base: row_base[c as usize] + le as usize,
+                    mul: parts[c as usize].mul,
+                    shift: parts[c as usize].shift,
+                    mask: parts[c as usize].size.wrapping_sub(1),
+                })
             }));
             range.push((lo, flat.len() as u32));
         }
@@ -385,6 +414,70 @@ impl Inverse {
     }
 }
 
+/// A priority rule of [`CompositionBuilder::priority`], by union event id.
+struct Priority {
+    urgent: Vec<u32>,
+    is_urgent: Vec<bool>,
+    is_preempted: Vec<bool>,
+}
+
+impl Priority {
+    fn new(
+        alphabet: &Alphabet,
+        urgent: &[String],
+        preempted: &[String],
+    ) -> Result<Self, CheckError> {
+        let ids = |names: &[String]| -> Result<Vec<u32>, CheckError> {
+            names
+                .iter()
+                .map(|n| {
+                    alphabet.get(n).map(|e| e.as_u32()).ok_or_else(|| {
+                        CheckError::Invalid(format!("priority rule: unknown event '{n}'"))
+                    })
+                })
+                .collect()
+        };
+        let urgent = ids(urgent)?;
+        let mut is_urgent = vec![false; alphabet.len()];
+        let mut is_preempted = vec![false; alphabet.len()];
+        for &u in &urgent {
+            is_urgent[u as usize] = true;
+        }
+        for p in ids(preempted)? {
+            if is_urgent[p as usize] {
+                return Err(CheckError::Invalid(format!(
+                    "priority rule: event '{}' is both urgent and preempted",
+                    alphabet.name(EventId::from_u32(p))
+                )));
+            }
+            is_preempted[p as usize] = true;
+        }
+        Ok(Self {
+            urgent,
+            is_urgent,
+            is_preempted,
+        })
+    }
+
+    /// Removes the preempted transitions of `out[start..]` when an urgent one is among them.
+    #[inline]
+    fn apply(&self, out: &mut Vec<(u32, u64)>, start: usize) {
+        if out[start..]
+            .iter()
+            .any(|&(l, _)| self.is_urgent[l as usize])
+        {
+            let mut keep = start;
+            for i in start..out.len() {
+                if !self.is_preempted[out[i].0 as usize] {
+                    out[keep] = out[i];
+                    keep += 1;
+                }
+            }
+            out.truncate(keep);
+        }
+    }
+}
+
 /// A named predicate over the tuple of component states.
 type TuplePredicate = Box<dyn Fn(&[u32]) -> bool + Send + Sync>;
 
@@ -395,6 +488,7 @@ pub struct CompositionBuilder {
     parts: Vec<(Kind, Role)>,
     predicates: Vec<(String, TuplePredicate)>,
     initial: Option<Vec<Vec<u32>>>,
+    priority: Option<(Vec<String>, Vec<String>)>,
 }
 
 impl CompositionBuilder {
@@ -425,6 +519,15 @@ impl CompositionBuilder {
         bad: impl Fn(&[u32]) -> bool + Send + Sync + 'static,
     ) -> Self {
         self.predicates.push((name.into(), Box::new(bad)));
+        self
+    }
+
+    /// A priority rule (urgency): in a state where a transition labelled with one of the
+    /// `urgent` events is enabled, the transitions labelled with the `preempted` events are
+    /// removed. The closed loop of DESIGN.md section 4 uses it for stop requests, which are
+    /// issued before the next region crossing completes.
+    pub fn priority(mut self, urgent: Vec<String>, preempted: Vec<String>) -> Self {
+        self.priority = Some((urgent, preempted));
         self
     }
 
@@ -498,6 +601,10 @@ impl CompositionBuilder {
         }
         let pow2 = parts.iter().all(|p| p.size.is_power_of_two());
         let (alphabet, maps) = Alphabet::union(parts.iter().map(|p| &p.alphabet));
+        let priority = match &self.priority {
+            None => None,
+            Some((urgent, preempted)) => Some(Priority::new(&alphabet, urgent, preempted)?),
+        };
         let mut participants: Vec<Vec<(u32, u32)>> = vec![Vec::new(); alphabet.len()];
         for (i, map) in maps.iter().enumerate() {
             for (local, global) in map.iter().enumerate() {
@@ -629,7 +736,7 @@ impl CompositionBuilder {
             }
         }
         let inv_chunks = match &inverse {
-            Some(inv) if pow2 && words == 1 => {
+            Some(inv) if pow2 && words == 1 && inv.mask_base.iter().all(|&b| b != usize::MAX) => {
                 Some(Chunks::new(&digits, &parts, events_mask, |c, q| {
                     inv.mask[inv.mask_base[c] + q as usize]
                 }))
@@ -646,7 +753,11 @@ impl CompositionBuilder {
                 }
             })
         });
+        let exact_inverse =
+            priority.is_none() && parts.iter().all(|p| matches!(p.kind, Kind::Automaton(_)));
         let mut comp = Composition {
+            priority,
+            exact_inverse,
             marked,
             marked_base,
             inverse,
@@ -738,16 +849,43 @@ thread_local! {
     /// their successors here).
     static SCRATCH: RefCell<Scratch> =
         const { RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+
+    /// Scratch of [`Composition::checked_pred_step`].
+    static CHECKED_SCRATCH: RefCell<CheckedScratch> = const {
+        RefCell::new(CheckedScratch {
+            candidates: Vec::new(),
+            ranges: Vec::new(),
+            cursor: Vec::new(),
+            tuple: Vec::new(),
+            steps: Vec::new(),
+        })
+    };
+}
+
+/// The buffers of one confirmed predecessor step: the participants' candidate states and their
+/// ranges, the combination cursor, the candidate tuple and its forward steps.
+struct CheckedScratch {
+    candidates: Vec<u32>,
+    ranges: Vec<(usize, usize)>,
+    cursor: Vec<usize>,
+    tuple: Vec<u32>,
+    steps: Vec<(u32, u64)>,
 }
 
 /// A composition of components, explored on the fly; it implements [`Model`].
 pub struct Composition {
     parts: Vec<Part>,
+    /// The priority rule, when there is one.
+    priority: Option<Priority>,
+    /// Whether the inverse tables alone give exactly the predecessors (every component is an
+    /// automaton and there is no priority rule); otherwise every candidate is confirmed by a
+    /// forward step.
+    exact_inverse: bool,
     /// The markings of the automata, flat, from `marked_base[c]` (`usize::MAX` for a Rust
     /// component).
     marked: Vec<bool>,
     marked_base: Vec<usize>,
-    /// The inverse tables, when every component is an automaton.
+    /// The inverse tables of the automata components.
     inverse: Option<Inverse>,
     /// The grouped masks of the power-of-two fast path of successors, and of predecessors.
     chunks: Option<Chunks>,
@@ -928,6 +1066,14 @@ impl Composition {
                 !out.is_empty()
             }
         }
+    }
+
+    /// The first closed-loop controllability violation at `s`, by name: an uncontrollable
+    /// event that every plant component taking part in it enables and some supervisor
+    /// component disables, and that supervisor.
+    pub fn disabled_uncontrollable(&self, s: u64) -> Option<(&str, &str)> {
+        self.uncontrollable_disabled(s)
+            .map(|(e, c)| (self.alphabet.name(e), self.parts[c].name.as_str()))
     }
 
     /// The first closed-loop controllability violation at `s`: an uncontrollable event that
@@ -1145,6 +1291,61 @@ impl Model for Composition {
     }
 
     fn successors(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+        match &self.priority {
+            None => self.synchronized_successors(s, out),
+            Some(p) => {
+                let start = out.len();
+                self.synchronized_successors(s, out);
+                p.apply(out, start);
+            }
+        }
+    }
+
+    /// Supported when the inverse tables fit: the combinations of the participants'
+    /// predecessors (from the inverse tables, and [`Component::predecessors`] for Rust
+    /// components) under every event, each confirmed by a forward step when the composition
+    /// has Rust components or a priority rule.
+    fn predecessors(&self, s: u64, out: &mut Vec<u64>) -> bool {
+        let Some(inv) = &self.inverse else {
+            return false;
+        };
+        if self.exact_inverse {
+            self.inverse_predecessors(inv, s, out);
+        } else {
+            self.checked_predecessors(inv, s, out);
+        }
+        true
+    }
+
+    fn index_space(&self) -> Option<u64> {
+        Some(self.space)
+    }
+
+    fn is_marked(&self, s: u64) -> bool {
+        self.marked_at(s)
+    }
+
+    fn label_name(&self, label: u32) -> String {
+        self.alphabet.name(EventId::from_u32(label)).to_string()
+    }
+
+    fn state_name(&self, s: u64) -> String {
+        let t = self.decode(s);
+        self.parts
+            .iter()
+            .zip(&t)
+            .map(|(p, &q)| match &p.kind {
+                Kind::Automaton(b) => b.0.state_label(StateId::from_u32(q)),
+                Kind::Rust(r) => r.state_label(q),
+            })
+            .collect::<Vec<_>>()
+            .join("|")
+    }
+}
+
+impl Composition {
+    /// The transitions of the synchronous product at `s`, before any priority rule.
+    fn synchronized_successors(&self, s: u64, out: &mut Vec<(u32, u64)>) {
         if let Some(chunks) = &self.chunks {
             self.pow2_successors(chunks, s, out);
             return;
@@ -1203,12 +1404,10 @@ impl Model for Composition {
         }
     }
 
-    /// Supported when every component is an automaton: the combinations of the participants'
-    /// predecessors (from the inverse tables) under every event.
-    fn predecessors(&self, s: u64, out: &mut Vec<u64>) -> bool {
-        let Some(inv) = &self.inverse else {
-            return false;
-        };
+    /// The predecessors of `s` from the inverse tables alone (every component an automaton,
+    /// no priority rule): every combination of the participants' predecessors under every
+    /// event.
+    fn inverse_predecessors(&self, inv: &Inverse, s: u64, out: &mut Vec<u64>) {
         if let Some(chunks) = &self.inv_chunks {
             let mut bits = chunks.mask(s);
             while bits != 0 {
@@ -1229,7 +1428,7 @@ impl Model for Composition {
                     self.pred_step::<true>(inv, g, &[], s, out);
                 }
             }
-            return true;
+            return;
         }
         let mut t = [0u32; MAX_COMPONENTS];
         let t = &mut t[..self.parts.len()];
@@ -1238,7 +1437,7 @@ impl Model for Composition {
             for g in 0..self.participants.len() {
                 self.pred_step::<false>(inv, g, t, s, out);
             }
-            return true;
+            return;
         }
         if self.words == 1 {
             let mut bits = !0u64;
@@ -1253,7 +1452,7 @@ impl Model for Composition {
                 }
                 self.pred_step::<false>(inv, g, t, s, out);
             }
-            return true;
+            return;
         }
         // The events every component can have arrived by, or ignores.
         let mut into = [!0u64; MAX_MASK_WORDS];
@@ -1276,14 +1475,137 @@ impl Model for Composition {
                 self.pred_step::<false>(inv, g, t, s, out);
             }
         }
-        true
     }
 
-    fn index_space(&self) -> Option<u64> {
-        Some(self.space)
+    /// The predecessors of `s` when the inverse tables alone do not decide them (a Rust
+    /// component takes part, or a priority rule may remove the transition): every combination
+    /// of the participants' candidate predecessors under every event the automata can have
+    /// arrived by, kept when a forward step from it reaches `s` and no urgent event preempts
+    /// that step.
+    fn checked_predecessors(&self, inv: &Inverse, s: u64, out: &mut Vec<u64>) {
+        let mut t = [0u32; MAX_COMPONENTS];
+        let t = &mut t[..self.parts.len()];
+        self.decode_into(s, t);
+        if self.words == 0 {
+            for g in 0..self.participants.len() {
+                self.checked_pred_step(inv, g, t, s, out);
+            }
+            return;
+        }
+        // The events every automaton can have arrived by, or ignores (Rust components: all).
+        let mut into = [!0u64; MAX_MASK_WORDS];
+        let into = &mut into[..self.words];
+        for (c, &q) in t.iter().enumerate() {
+            let base = inv.mask_base[c];
+            if base == usize::MAX {
+                continue;
+            }
+            let at = base + q as usize * self.words;
+            for (e, &r) in into.iter_mut().zip(&inv.mask[at..at + self.words]) {
+                *e &= r;
+            }
+        }
+        for (w, &bits) in into.iter().enumerate() {
+            let mut bits = bits;
+            while bits != 0 {
+                let g = w * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if g >= self.participants.len() {
+                    break;
+                }
+                self.checked_pred_step(inv, g, t, s, out);
+            }
+        }
     }
 
-    fn is_marked(&self, s: u64) -> bool {
+    /// The confirmed predecessors of `s` (the tuple `t`) under event `g`.
+    fn checked_pred_step(&self, inv: &Inverse, g: usize, t: &[u32], s: u64, out: &mut Vec<u64>) {
+        let parts = &self.participants[g];
+        if parts.is_empty() {
+            return;
+        }
+        CHECKED_SCRATCH.with(|cell| {
+            let mut cell = cell.borrow_mut();
+            let CheckedScratch {
+                candidates,
+                ranges,
+                cursor,
+                tuple,
+                steps,
+            } = &mut *cell;
+            candidates.clear();
+            ranges.clear();
+            let (lo, _) = inv.range[g];
+            let mut automaton = lo as usize;
+            for &(c, le) in parts {
+                let c = c as usize;
+                let start = candidates.len();
+                match &self.parts[c].kind {
+                    Kind::Automaton(_) => {
+                        let x = &inv.parts[automaton];
+                        automaton += 1;
+                        let row = x.base + t[c] as usize * x.events as usize;
+                        let (a, b) = (inv.offsets[row] as usize, inv.offsets[row + 1] as usize);
+                        candidates.extend_from_slice(&inv.sources[a..b]);
+                    }
+                    Kind::Rust(r) => {
+                        r.predecessors(t[c], t, le as usize, candidates);
+                        candidates[start..].sort_unstable();
+                        let mut k = start;
+                        for i in start..candidates.len() {
+                            if (i == start || candidates[i] != candidates[k - 1])
+                                && u64::from(candidates[i]) < self.parts[c].size
+                            {
+                                candidates[k] = candidates[i];
+                                k += 1;
+                            }
+                        }
+                        candidates.truncate(k);
+                    }
+                }
+                if candidates.len() == start {
+                    return;
+                }
+                ranges.push((start, candidates.len()));
+            }
+            cursor.clear();
+            cursor.extend(ranges.iter().map(|r| r.0));
+            let preempted = self.priority.as_ref().filter(|p| p.is_preempted[g]);
+            loop {
+                tuple.clear();
+                tuple.extend_from_slice(t);
+                let mut p = s;
+                for (k, &(c, _)) in parts.iter().enumerate() {
+                    let c = c as usize;
+                    let q = candidates[cursor[k]];
+                    tuple[c] = q;
+                    p = p
+                        .wrapping_sub(u64::from(t[c]) * self.parts[c].mul)
+                        .wrapping_add(u64::from(q) * self.parts[c].mul);
+                }
+                steps.clear();
+                self.event_step(g, tuple, p, steps);
+                let reaches = steps.iter().any(|&(_, x)| x == s);
+                let kept = reaches
+                    && preempted.is_none_or(|pr| {
+                        pr.urgent.iter().all(|&u| {
+                            steps.clear();
+                            self.event_step(u as usize, tuple, p, steps);
+                            steps.is_empty()
+                        })
+                    });
+                if kept {
+                    out.push(p);
+                }
+                if !advance(cursor, ranges) {
+                    return;
+                }
+            }
+        });
+    }
+
+    /// Whether every component is marked at `s`.
+    fn marked_at(&self, s: u64) -> bool {
         if let Some(chunks) = &self.marked_chunks {
             return chunks.mask(s) != 0;
         }
@@ -1300,22 +1622,5 @@ impl Model for Composition {
                 Kind::Automaton(b) => b.0.is_marked(StateId::from_u32(q)),
             }
         })
-    }
-
-    fn label_name(&self, label: u32) -> String {
-        self.alphabet.name(EventId::from_u32(label)).to_string()
-    }
-
-    fn state_name(&self, s: u64) -> String {
-        let t = self.decode(s);
-        self.parts
-            .iter()
-            .zip(&t)
-            .map(|(p, &q)| match &p.kind {
-                Kind::Automaton(b) => b.0.state_label(StateId::from_u32(q)),
-                Kind::Rust(r) => r.state_label(q),
-            })
-            .collect::<Vec<_>>()
-            .join("|")
     }
 }

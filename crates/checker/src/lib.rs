@@ -12,6 +12,7 @@
 //! - The engine: level-synchronous BFS with `rayon`, a visited bitmap with atomic test-and-set
 //!   over the mixed-radix index (or an exact sharded hash set), each level numbered in state
 //!   order so that results are identical for every thread count.
+//! - [`lockstep`]: two deterministic models explored in lockstep (bisimulation with marking).
 //! - [`promela`]: export of a composition for SPIN.
 //!
 //! ## Example
@@ -32,6 +33,7 @@ mod error;
 mod explore;
 pub mod families;
 mod graph;
+pub mod lockstep;
 mod model;
 pub mod promela;
 mod visited;

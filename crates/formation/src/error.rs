@@ -16,6 +16,9 @@ pub enum FormationError {
         /// What is wrong.
         message: String,
     },
+    /// A model of the checker could not be built or run.
+    #[error(transparent)]
+    Check(#[from] checker::CheckError),
     /// An operation of the automata layer failed.
     #[error(transparent)]
     Des(#[from] des::DesError),

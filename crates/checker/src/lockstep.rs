@@ -37,11 +37,46 @@ pub struct Lockstep {
     pub transitions: u64,
 }
 
+/// What [`lockstep`] needs of a model. Every [`Model`] has it, with its `u64` states; a model
+/// whose states are wider (a pair of words, for example) implements it directly.
+pub trait Stepped {
+    /// A state.
+    type State: Copy + Eq + Ord + std::hash::Hash;
+    /// Appends the initial states to `out`, in a fixed order.
+    fn initial(&self, out: &mut Vec<Self::State>);
+    /// Appends the transitions `(label, successor)` leaving `s` to `out`.
+    fn step(&self, s: Self::State, out: &mut Vec<(u32, Self::State)>);
+    /// Whether `s` is marked.
+    fn marked(&self, s: Self::State) -> bool;
+    /// A printable name of a label.
+    fn label(&self, label: u32) -> String;
+}
+
+impl<M: Model> Stepped for M {
+    type State = u64;
+    fn initial(&self, out: &mut Vec<u64>) {
+        self.init_states(out);
+    }
+    fn step(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+        self.successors(s, out);
+    }
+    fn marked(&self, s: u64) -> bool {
+        self.is_marked(s)
+    }
+    fn label(&self, label: u32) -> String {
+        self.label_name(label)
+    }
+}
+
 /// Parent links: a pair, the pair and label it was first reached from.
-type Parents = rustc_hash::FxHashMap<(u64, u64), Option<((u64, u64), u32)>>;
+type Parents<X, Y> = rustc_hash::FxHashMap<(X, Y), Option<((X, Y), u32)>>;
 
 /// The labels of the path of parent links from an initial pair to `at`.
-fn path_to(parent: &Parents, mut at: (u64, u64), name: impl Fn(u32) -> String) -> Vec<String> {
+fn path_to<X: Copy + Eq + std::hash::Hash, Y: Copy + Eq + std::hash::Hash>(
+    parent: &Parents<X, Y>,
+    mut at: (X, Y),
+    name: impl Fn(u32) -> String,
+) -> Vec<String> {
     let mut events = Vec::new();
     while let Some(Some((from, l))) = parent.get(&at) {
         events.push(name(*l));
@@ -54,7 +89,7 @@ fn path_to(parent: &Parents, mut at: (u64, u64), name: impl Fn(u32) -> String) -
 /// Explores `a` and `b` in lockstep. `translate` maps a label of `b` to the same event's
 /// label in `a` (`None`: `a` has no such event, which is a difference as soon as `b` enables
 /// it). At most `max_pairs` pairs are explored.
-pub fn lockstep<A: Model, B: Model>(
+pub fn lockstep<A: Stepped, B: Stepped>(
     a: &A,
     b: &B,
     translate: &dyn Fn(u32) -> Option<u32>,
@@ -66,8 +101,8 @@ pub fn lockstep<A: Model, B: Model>(
         transitions,
     };
     let (mut ia, mut ib) = (Vec::new(), Vec::new());
-    a.init_states(&mut ia);
-    b.init_states(&mut ib);
+    a.initial(&mut ia);
+    b.initial(&mut ib);
     if ia.len() != ib.len() {
         return unknown(
             format!(
@@ -79,15 +114,15 @@ pub fn lockstep<A: Model, B: Model>(
             0,
         );
     }
-    let mut parent = Parents::default();
+    let mut parent = Parents::<A::State, B::State>::default();
     let mut queue = VecDeque::new();
     for (&x, &y) in ia.iter().zip(&ib) {
         if parent.insert((x, y), None).is_none() {
             queue.push_back((x, y));
         }
     }
-    let (mut sa, mut sb) = (Vec::new(), Vec::<(u32, u64)>::new());
-    let mut nb: Vec<(Option<u32>, u64)> = Vec::new();
+    let (mut sa, mut sb) = (Vec::new(), Vec::<(u32, B::State)>::new());
+    let mut nb: Vec<(Option<u32>, B::State)> = Vec::new();
     let mut transitions = 0u64;
     while let Some((x, y)) = queue.pop_front() {
         let pairs = parent.len() as u64;
@@ -96,8 +131,8 @@ pub fn lockstep<A: Model, B: Model>(
         }
         sa.clear();
         sb.clear();
-        a.successors(x, &mut sa);
-        b.successors(y, &mut sb);
+        a.step(x, &mut sa);
+        b.step(y, &mut sb);
         nb.clear();
         nb.extend(sb.iter().map(|&(l, t)| (translate(l), t)));
         sa.sort_unstable();
@@ -106,26 +141,26 @@ pub fn lockstep<A: Model, B: Model>(
             return unknown("a model is nondeterministic".into(), pairs, transitions);
         }
         let same = sa.len() == nb.len() && sa.iter().zip(&nb).all(|(p, q)| Some(p.0) == q.0);
-        if !same || a.is_marked(x) != b.is_marked(y) {
+        if !same || a.marked(x) != b.marked(y) {
             let only_a: Vec<String> = sa
                 .iter()
                 .filter(|p| !nb.iter().any(|q| q.0 == Some(p.0)))
-                .map(|p| a.label_name(p.0))
+                .map(|p| a.label(p.0))
                 .collect();
             let in_a: std::collections::HashSet<u32> = sa.iter().map(|p| p.0).collect();
             let only_b: Vec<String> = sb
                 .iter()
                 .filter(|q| translate(q.0).is_none_or(|l| !in_a.contains(&l)))
-                .map(|q| b.label_name(q.0))
+                .map(|q| b.label(q.0))
                 .collect();
             return Lockstep {
                 verdict: Verdict::Violated(Difference {
-                    events: path_to(&parent, (x, y), |l| a.label_name(l)),
+                    events: path_to(&parent, (x, y), |l| a.label(l)),
                     detail: format!(
                         "only the first enables {only_a:?}, only the second {only_b:?} \
                          (marked: {} / {})",
-                        a.is_marked(x),
-                        b.is_marked(y)
+                        a.marked(x),
+                        b.marked(y)
                     ),
                 }),
                 pairs,

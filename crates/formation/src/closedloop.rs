@@ -62,8 +62,6 @@ enum PairKind {
     Automata(usize),
     /// The corrected design's one component.
     Corrected,
-    /// The corrected design's two local supervisors.
-    Locals,
 }
 
 /// The refined closed loop of one design on one geometry.
@@ -106,16 +104,17 @@ impl ClosedLoop {
         pair_supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
     ) -> Result<Self, FormationError> {
-        Self::build(Arc::new(geometry), pair_supervisors, initial, None)
+        Self::build(Arc::new(geometry), pair_supervisors, initial, true)
     }
 
-    /// The closed loop; with `locals`, every corrected pair supervisor is replaced by its two
-    /// local supervisors observing the events `locals` shares.
+    /// The closed loop; unless `decides`, the corrected pair supervisors leave the commands to
+    /// the local supervisors of [`local::Decentralized`] (they still refuse stops and track
+    /// alarms).
     fn build(
         geometry: Arc<Geometry>,
         supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
-        locals: Option<&dyn Fn(&PairAlphabet) -> Sharing>,
+        decides: bool,
     ) -> Result<Self, FormationError> {
         let p = *geometry.partition();
         let n = geometry.followers();
@@ -159,7 +158,7 @@ impl ClosedLoop {
         let monitors: Vec<usize> = (0..pairs_idx.len())
             .map(|i| {
                 let m = at;
-                at += 1 + supervisor_width(&supervisors[i], locals.is_some());
+                at += 1 + supervisor_width(&supervisors[i]);
                 m
             })
             .collect();
@@ -174,46 +173,29 @@ impl ClosedLoop {
                 )),
                 Role::Plant,
             );
-            let kind = match (sup, locals) {
-                (PairSupervisor::Centralized(a), _) => {
+            let kind = match sup {
+                PairSupervisor::Centralized(a) => {
                     b = b.automaton(a.clone(), Role::Supervisor);
                     PairKind::Automata(1)
                 }
-                (PairSupervisor::Decentralized(ab), _) => {
+                PairSupervisor::Decentralized(ab) => {
                     b = b
                         .automaton(ab.0.clone(), Role::Supervisor)
                         .automaton(ab.1.clone(), Role::Supervisor);
                     PairKind::Automata(2)
                 }
-                (PairSupervisor::Corrected(plan), None) => {
+                PairSupervisor::Corrected(plan) => {
                     b = b.component(
                         Box::new(corrected::CorrectedSupervisor::new(
                             &geometry,
                             &names,
                             (k, l),
                             plan.clone(),
+                            decides,
                         )),
                         Role::Supervisor,
                     );
                     PairKind::Corrected
-                }
-                (PairSupervisor::Corrected(plan), Some(sharing)) => {
-                    let alphabet = PairAlphabet::new(&names, k, l, &p);
-                    let sharing = sharing(&alphabet);
-                    for side in 0..2 {
-                        b = b.component(
-                            Box::new(local::LocalSupervisor::new(
-                                &geometry,
-                                (k, l),
-                                side,
-                                plan.clone(),
-                                &alphabet,
-                                &sharing,
-                            )),
-                            Role::Supervisor,
-                        );
-                    }
-                    PairKind::Locals
                 }
             };
             pairs.push(((k, l), monitors[i], kind));
@@ -318,12 +300,10 @@ impl ClosedLoop {
 }
 
 /// How many components a pair supervisor takes.
-fn supervisor_width(s: &PairSupervisor, locals: bool) -> usize {
+fn supervisor_width(s: &PairSupervisor) -> usize {
     match s {
-        PairSupervisor::Centralized(_) => 1,
         PairSupervisor::Decentralized(_) => 2,
-        PairSupervisor::Corrected(_) if locals => 2,
-        PairSupervisor::Corrected(_) => 1,
+        PairSupervisor::Centralized(_) | PairSupervisor::Corrected(_) => 1,
     }
 }
 
@@ -365,18 +345,13 @@ fn initial_tuple(
         .collect();
     // `K_F` state 0 is `out`, 2 is `in` (models::KF_STATES).
     t.extend(regions.iter().map(|r| if r.ring == 1 { 2 } else { 0 }));
-    for (&((k, l), _, kind), sup) in pairs.iter().zip(supervisors) {
+    for (&((k, l), _, _), sup) in pairs.iter().zip(supervisors) {
         t.push(monitor::initial(g, k, regions[k], l, regions[l]));
         match sup {
             PairSupervisor::Centralized(a) => t.push(initial_of(a)?),
             PairSupervisor::Decentralized(ab) => {
                 t.push(initial_of(&ab.0)?);
                 t.push(initial_of(&ab.1)?);
-            }
-            PairSupervisor::Corrected(_) if kind == PairKind::Locals => {
-                // Each tracks the other's region (times 2; no alarm seen).
-                t.push(2 * p.index(regions[l]) as u32);
-                t.push(2 * p.index(regions[k]) as u32);
             }
             PairSupervisor::Corrected(_) => t.push(0),
         }
@@ -466,18 +441,6 @@ impl Model for ClosedLoop {
                     l + 1,
                     if t[m + 1] == 1 { "planning" } else { "free" }
                 )),
-                PairKind::Locals => {
-                    for (side, c) in [m + 1, m + 2].into_iter().enumerate() {
-                        let f = if side == 0 { k } else { l };
-                        parts.push(format!(
-                            "P_{}(K_C'{}{}) {}",
-                            f + 1,
-                            k + 1,
-                            l + 1,
-                            local::describe(p, t[c])
-                        ));
-                    }
-                }
             }
         }
         parts.join(", ")
@@ -573,13 +536,14 @@ pub fn lockstep_locals(
             "the local supervisors are those of the corrected design".into(),
         ));
     }
-    let decentral = ClosedLoop::build(
+    let inner = ClosedLoop::build(
         central.geometry.clone(),
         central.supervisors.clone(),
         &central.initial,
-        Some(sharing),
+        false,
     )?;
-    let map = translation(central, &decentral);
+    let decentral = local::Decentralized::new(inner, sharing)?;
+    let map = translation(central, decentral.closed_loop());
     let Lockstep {
         verdict,
         pairs,

@@ -34,18 +34,21 @@ pub(super) struct CorrectedSupervisor {
     k: usize,
     l: usize,
     plan: Plan,
+    /// Whether it decides the commands (otherwise the local supervisors do: obligation 5).
+    decides: bool,
     layout: RefinedLayout,
     events: Vec<Event>,
     kinds: Vec<Kind>,
 }
 
 impl CorrectedSupervisor {
-    /// `K_C'` of pair `(k, l)` with its plan.
+    /// `K_C'` of pair `(k, l)` with its plan; unless `decides`, it allows every command.
     pub(super) fn new(
         g: &Arc<Geometry>,
         names: &Names,
         (k, l): (usize, usize),
         plan: Plan,
+        decides: bool,
     ) -> Self {
         let mut events = Vec::new();
         let mut kinds = Vec::new();
@@ -70,6 +73,7 @@ impl CorrectedSupervisor {
             k,
             l,
             plan,
+            decides,
             layout: RefinedLayout {
                 n: g.followers(),
                 k,
@@ -103,6 +107,7 @@ impl Component for CorrectedSupervisor {
 
     fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>) {
         match self.kinds[event] {
+            Kind::Command(..) if !self.decides => out.push(own),
             Kind::Command(side, dir) => {
                 let p = self.geometry.partition();
                 let (rk, mk) = self.layout.decode(p, global[self.k] as usize);

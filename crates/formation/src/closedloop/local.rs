@@ -1,20 +1,182 @@
-//! The corrected design's local supervisor `P_k(K_C')` of one side of a pair, as a
-//! [`checker::Component`] of the decentralized closed loop: its state is the other follower's
-//! region as it knows it (from the other's move commands, when it observes them) and whether it
-//! has seen an alarm of the pair; its own follower's region and crossing it reads from its own
-//! plant. The rule is [`LocalState::step`], shown equal to the projection of `K_C'` by
+//! The corrected design's decentralized closed loop (obligation 5): the local supervisor
+//! `P_k(K_C')` of each side of each pair ([`LocalSupervisor`], a [`checker::Component`]) decides
+//! the commands instead of `K_C'`. Its state is the other follower's region as it knows it
+//! (from the other's move commands, when it observes them) and whether it has seen an alarm of
+//! the pair; its own follower's region and crossing it reads from its own plant. The rule is
+//! [`LocalState::step`], shown equal to the projection of `K_C'` by
 //! [`crate::split::direct_test`].
+//!
+//! The local supervisors' states do not fit the composition's 64-bit state beside the rest for
+//! three followers, so [`Decentralized`] keeps them in a second word: a state is the closed
+//! loop's (with `K_C'` leaving the commands alone) and the local supervisors' tuple, and every
+//! transition of the closed loop is kept when each local supervisor observing it allows it.
 
 use std::sync::Arc;
 
-use checker::Component;
+use checker::lockstep::Stepped;
+use checker::{Component, Model};
 use des::Event;
 
+use super::ClosedLoop;
+use crate::error::FormationError;
 use crate::corrected::Plan;
 use crate::geometry::Geometry;
 use crate::models::{Mode, RefinedLayout};
 use crate::partition::{Direction, Partition};
 use crate::split::{LocalState, PairAlphabet, PairEvent, Sharing};
+
+/// The decentralized closed loop of the corrected design: a state is the closed loop's state
+/// (its `K_C'` components leave commands alone) and the packed states of the local supervisors
+/// (two per pair, in pair order).
+pub(super) struct Decentralized {
+    inner: ClosedLoop,
+    locals: Vec<LocalSupervisor>,
+    /// Per local supervisor: the closed loop's label -> its own event index.
+    observes: Vec<Vec<Option<usize>>>,
+    radix: u64,
+    initial: Vec<(u64, u64)>,
+}
+
+impl Decentralized {
+    /// The local supervisors of every pair of `inner` (built with every pair corrected and
+    /// `decides` off), observing what `sharing` gives them.
+    pub(super) fn new(
+        inner: ClosedLoop,
+        sharing: &dyn Fn(&PairAlphabet) -> Sharing,
+    ) -> Result<Self, FormationError> {
+        let p = *inner.geometry.partition();
+        let mut locals = Vec::new();
+        for (pair, sup) in inner.pairs.iter().zip(&inner.supervisors) {
+            let super::PairSupervisor::Corrected(plan) = sup else {
+                return Err(FormationError::Parameter(
+                    "the local supervisors are those of the corrected design".into(),
+                ));
+            };
+            let (k, l) = pair.0;
+            let alphabet = PairAlphabet::new(&inner.names, k, l, &p);
+            let sharing = sharing(&alphabet);
+            for side in 0..2 {
+                locals.push(LocalSupervisor::new(
+                    &inner.geometry,
+                    (k, l),
+                    side,
+                    plan.clone(),
+                    &alphabet,
+                    &sharing,
+                ));
+            }
+        }
+        let alphabet = inner.alphabet();
+        let observes = locals
+            .iter()
+            .map(|loc| {
+                let mut map = vec![None; alphabet.len()];
+                for (i, e) in loc.events.iter().enumerate() {
+                    if let Some(g) = alphabet.get(&e.name) {
+                        map[g.index()] = Some(i);
+                    }
+                }
+                map
+            })
+            .collect();
+        let radix = 2 * p.num_regions() as u64;
+        if (0..locals.len())
+            .try_fold(1u64, |a, _| a.checked_mul(radix))
+            .is_none()
+        {
+            return Err(FormationError::Parameter(format!(
+                "the {} local supervisors' states do not fit in 64 bits",
+                locals.len()
+            )));
+        }
+        let mut me = Self {
+            inner,
+            locals,
+            observes,
+            radix,
+            initial: Vec::new(),
+        };
+        me.initial = me
+            .inner
+            .initial
+            .iter()
+            .zip(me.inner.initial_states())
+            .map(|(regions, &x)| {
+                // Each tracks the other's region (times 2: no alarm seen).
+                let y: Vec<u32> = me
+                    .inner
+                    .pairs
+                    .iter()
+                    .flat_map(|&((k, l), _, _)| [regions[l], regions[k]])
+                    .map(|r| 2 * p.index(r) as u32)
+                    .collect();
+                (x, me.encode(&y))
+            })
+            .collect();
+        Ok(me)
+    }
+
+    /// The closed loop the local supervisors fly.
+    pub(super) fn closed_loop(&self) -> &ClosedLoop {
+        &self.inner
+    }
+
+    fn encode(&self, y: &[u32]) -> u64 {
+        y.iter()
+            .rev()
+            .fold(0u64, |a, &x| a * self.radix + u64::from(x))
+    }
+
+    fn decode(&self, mut v: u64, y: &mut Vec<u32>) {
+        y.clear();
+        for _ in 0..self.locals.len() {
+            y.push((v % self.radix) as u32);
+            v /= self.radix;
+        }
+    }
+}
+
+impl Stepped for Decentralized {
+    type State = (u64, u64);
+
+    fn initial(&self, out: &mut Vec<(u64, u64)>) {
+        out.extend_from_slice(&self.initial);
+    }
+
+    fn step(&self, (x, yv): (u64, u64), out: &mut Vec<(u32, (u64, u64))>) {
+        let mut next = Vec::new();
+        self.inner.successors(x, &mut next);
+        let before = self.inner.composition.decode(x);
+        let mut y = Vec::new();
+        self.decode(yv, &mut y);
+        let mut y2 = Vec::with_capacity(y.len());
+        let mut buf = Vec::new();
+        'transitions: for (label, x2) in next {
+            y2.clear();
+            y2.extend_from_slice(&y);
+            for (i, loc) in self.locals.iter().enumerate() {
+                let Some(le) = self.observes[i][label as usize] else {
+                    continue;
+                };
+                buf.clear();
+                loc.step(y[i], &before, le, &mut buf);
+                match buf.first() {
+                    Some(&q) => y2[i] = q,
+                    None => continue 'transitions,
+                }
+            }
+            out.push((label, (x2, self.encode(&y2))));
+        }
+    }
+
+    fn marked(&self, (x, _): (u64, u64)) -> bool {
+        self.inner.is_marked(x)
+    }
+
+    fn label(&self, label: u32) -> String {
+        self.inner.label_name(label)
+    }
+}
 
 /// The local supervisor of one side of a pair.
 pub(super) struct LocalSupervisor {

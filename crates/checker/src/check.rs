@@ -22,6 +22,7 @@ use crate::backward;
 use crate::error::CheckError;
 use crate::explore::{Config, Exploration, Invariant, Progress, Stats, explore};
 use crate::graph::Graph;
+use crate::implicit;
 use crate::model::Model;
 
 /// A replayable counterexample: the events of a path and the states it visits.
@@ -241,7 +242,7 @@ impl<'a, M: Model> Checker<'a, M> {
         // transitions: a backward search over its predecessors into its own bitmap.
         let mut backward_done = false;
         if self.nonblocking
-            && self.convergence.is_none()
+            && !self.config.stored_graph
             && backward::applies(model, &x)
             && backward::estimate_bytes(&x)
                 <= self.config.memory_budget.saturating_sub(stats.peak_bytes)
@@ -257,7 +258,36 @@ impl<'a, M: Model> Checker<'a, M> {
             }
             backward_done = true;
         }
-        if !backward_done && (self.nonblocking || self.convergence.is_some()) {
+        // Otherwise, for a model that inverts its transitions, both without a stored graph.
+        let wanted_implicit = (self.nonblocking && !backward_done) || self.convergence.is_some();
+        if wanted_implicit
+            && !self.config.stored_graph
+            && implicit::applies(model, &x)
+            && implicit::estimate_bytes(&x)
+                <= self.config.memory_budget.saturating_sub(stats.peak_bytes)
+        {
+            let t0 = std::time::Instant::now();
+            let index = implicit::Index::build(&x);
+            let mut extra = index.bytes();
+            if self.nonblocking && !backward_done {
+                let first = implicit::first_blocking(model, &index);
+                nonblocking = Some(blocking_verdict(model, &x, first));
+                extra += x.states.len() as u64 / 8;
+                backward_done = true;
+            }
+            if let Some(exempt) = &self.convergence {
+                convergence = Some(implicit_convergence(model, &x, &index, exempt));
+                extra += 8 * x.states.len() as u64 + x.states.len() as u64 / 4;
+            }
+            stats.peak_bytes += extra;
+            stats.seconds += t0.elapsed().as_secs_f64();
+            if stats.states > 0 {
+                stats.bytes_per_state = stats.peak_bytes as f64 / stats.states as f64;
+            }
+        }
+        let need_graph = (self.nonblocking && !backward_done)
+            || (self.convergence.is_some() && convergence.is_none());
+        if need_graph {
             let t0 = std::time::Instant::now();
             let graph = if x.incomplete.is_some() {
                 Err("the exploration is incomplete".to_string())
@@ -277,19 +307,19 @@ impl<'a, M: Model> Checker<'a, M> {
             match graph {
                 Err(reason) => {
                     let u = |what: &str| Some(Verdict::Unknown(format!("{what}: {reason}")));
-                    if self.nonblocking {
+                    if self.nonblocking && !backward_done {
                         nonblocking = u("nonblocking");
                     }
-                    if self.convergence.is_some() {
+                    if self.convergence.is_some() && convergence.is_none() {
                         convergence = u("convergence");
                     }
                 }
                 Ok(g) => {
                     stats.peak_bytes += g.bytes();
-                    if self.nonblocking {
+                    if self.nonblocking && !backward_done {
                         nonblocking = Some(decide_nonblocking(model, &x, &g));
                     }
-                    if self.convergence.is_some() {
+                    if self.convergence.is_some() && convergence.is_none() {
                         convergence = Some(decide_convergence(
                             model,
                             &x,
@@ -333,6 +363,54 @@ fn blocking_verdict<M: Model>(model: &M, x: &Exploration, first: Option<usize>) 
     }
 }
 
+/// Convergence on the implicit graph ([`implicit::cyclic_core`]): the same lasso as
+/// [`decide_convergence`] finds on the stored graph.
+fn implicit_convergence<M: Model>(
+    model: &M,
+    x: &Exploration,
+    index: &implicit::Index,
+    exempt: &[u32],
+) -> PropertyVerdict {
+    let core = implicit::cyclic_core(model, index, exempt);
+    let Some((start, rank)) = core.first(index) else {
+        return Verdict::Holds;
+    };
+    let (states, labels) = x.path_to(model, start);
+    let (walk, cycle_at) = core.walk_to_cycle(model, index, exempt, rank);
+    lasso(model, states, labels, &walk, cycle_at, exempt)
+}
+
+/// The lasso of a shortest path to the core (`states`, `labels`) and a walk in it that closes
+/// a cycle at `cycle_at`.
+fn lasso<M: Model>(
+    model: &M,
+    mut states: Vec<u64>,
+    mut labels: Vec<u32>,
+    walk: &[u64],
+    cycle_at: usize,
+    exempt: &[u32],
+) -> PropertyVerdict {
+    let loop_start = states.len() - 1 + cycle_at;
+    let mut buf = Vec::new();
+    for w in walk.windows(2) {
+        let (from, to) = (w[0], w[1]);
+        buf.clear();
+        model.successors(from, &mut buf);
+        // A self-loop step of the cycle takes a label that is not exempt.
+        let l = buf
+            .iter()
+            .find(|&&(l, t)| t == to && (from != to || !exempt.contains(&l)))
+            .map(|&(l, _)| l)
+            .expect("the walk follows the model's successors");
+        states.push(to);
+        labels.push(l);
+    }
+    let mut c = Counterexample::new(model, states, labels);
+    c.loop_start = Some(loop_start);
+    c.detail = Some("a cycle of unmarked states".into());
+    Verdict::Violated(c)
+}
+
 fn decide_convergence<M: Model>(
     model: &M,
     x: &Exploration,
@@ -343,27 +421,10 @@ fn decide_convergence<M: Model>(
     let Some(start) = core.first_one() else {
         return Verdict::Holds;
     };
-    let (mut states, mut labels) = x.path_to(model, start);
+    let (states, labels) = x.path_to(model, start);
     let (walk, cycle_at) = g.walk_to_cycle(&core, start);
-    let loop_start = states.len() - 1 + cycle_at;
-    let mut buf = Vec::new();
-    for w in walk.windows(2) {
-        let (from, to) = (x.states[w[0]], x.states[w[1]]);
-        buf.clear();
-        model.successors(from, &mut buf);
-        // A self-loop step of the cycle takes a label that is not exempt.
-        let l = buf
-            .iter()
-            .find(|&&(l, t)| t == to && (from != to || !exempt.contains(&l)))
-            .map(|&(l, _)| l)
-            .expect("graph edges come from the model's successors");
-        states.push(to);
-        labels.push(l);
-    }
-    let mut c = Counterexample::new(model, states, labels);
-    c.loop_start = Some(loop_start);
-    c.detail = Some("a cycle of unmarked states".into());
-    Verdict::Violated(c)
+    let walk: Vec<u64> = walk.iter().map(|&q| x.states[q]).collect();
+    lasso(model, states, labels, &walk, cycle_at, exempt)
 }
 
 #[cfg(test)]

@@ -50,6 +50,9 @@ pub struct Config {
     pub dense_limit: u64,
     /// Which visited set to use.
     pub visited: VisitedMode,
+    /// Decide nonblocking and convergence on a stored transition graph even when the model
+    /// inverts its transitions (the reference the graph-free searches are tested against).
+    pub stored_graph: bool,
 }
 
 impl Default for Config {
@@ -60,6 +63,7 @@ impl Default for Config {
             memory_budget: 4 << 30,
             dense_limit: 512 << 20,
             visited: VisitedMode::Auto,
+            stored_graph: false,
         }
     }
 }

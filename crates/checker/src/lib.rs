@@ -33,6 +33,7 @@ mod error;
 mod explore;
 pub mod families;
 mod graph;
+mod implicit;
 pub mod lockstep;
 mod model;
 pub mod promela;

@@ -2,9 +2,14 @@
 //! (`Model::predecessors`, no transition graph) against the graph's backward search and against
 //! `des::compose::sync` with `des::nonblocking::is_nonblocking`, on random compositions of 2 to 6
 //! automata, deterministic and nondeterministic, with many blocking cases; on 1, 2 and 4
-//! threads. Also the law behind it: the predecessors are exactly the inverse of the successors.
+//! threads; the graph-free searches of a sparse exploration (`implicit`: nonblocking and
+//! convergence over the predecessors) against the stored graph; compositions with a Rust
+//! component and a priority rule, whose predecessors are confirmed by forward steps. Also the
+//! law behind it: the predecessors are exactly the inverse of the successors.
 
-use checker::{Checker, Component, Composition, CompositionBuilder, Config, Model, Report, Role};
+use checker::{
+    Checker, Component, Composition, CompositionBuilder, Config, Model, Report, Role, VisitedMode,
+};
 use des::{Automaton, Event};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
@@ -44,11 +49,31 @@ fn run<M: Model>(model: &M, threads: usize) -> Report {
         .expect("runs")
 }
 
+/// Nonblocking and convergence, on the implicit graph or (`stored`) on the stored one.
+fn run_both<M: Model>(model: &M, visited: VisitedMode, stored: bool) -> Report {
+    Checker::new(model)
+        .config(Config {
+            threads: 1,
+            visited,
+            stored_graph: stored,
+            ..Config::default()
+        })
+        .nonblocking()
+        .convergence(Vec::new())
+        .run()
+        .expect("runs")
+}
+
 /// Everything the two paths must agree on: counts, verdicts and the witnesses state by state.
 fn fingerprint(r: &Report) -> String {
     format!(
-        "{} {} {} {:?} {:?}",
-        r.stats.states, r.stats.transitions, r.stats.depth, r.deadlock, r.nonblocking
+        "{} {} {} {:?} {:?} {:?}",
+        r.stats.states,
+        r.stats.transitions,
+        r.stats.depth,
+        r.deadlock,
+        r.nonblocking,
+        r.convergence
     )
 }
 
@@ -67,7 +92,7 @@ fn predecessors_invert_successors(model: &Composition, r: &Report) {
         model.successors(s, &mut succ);
         for &(_, t) in &succ {
             pred.clear();
-            assert!(model.predecessors(t, &mut pred), "automata only");
+            assert!(model.predecessors(t, &mut pred), "invertible");
             assert!(pred.contains(&s), "{s} -> {t} but {s} is not a predecessor");
             if seen.insert(t) {
                 queue.push(t);
@@ -106,6 +131,15 @@ fn check(automata: Vec<Automaton>) -> bool {
             fingerprint(&run(&model, threads)),
             want,
             "backward, {threads}"
+        );
+    }
+    // Sparse: nonblocking and convergence without the graph, against the graph.
+    let stored = fingerprint(&run_both(&model, VisitedMode::Dense, true));
+    for visited in [VisitedMode::Dense, VisitedMode::Sparse] {
+        assert_eq!(
+            fingerprint(&run_both(&model, visited, false)),
+            stored,
+            "implicit, {visited:?}"
         );
     }
     let product = des::compose::sync(&refs);
@@ -179,8 +213,10 @@ fn the_transfer_line_is_nonblocking_by_the_backward_search() {
     assert_eq!(fingerprint(&fast), fingerprint(&run(&GraphOnly(&model), 2)));
 }
 
-/// A Rust component cannot be inverted: no predecessors, and the graph decides.
-struct Toggle;
+/// A Rust component: its candidate predecessors (all its states by default) are confirmed by
+/// forward steps. `flip` toggles it; its second event (`go`, or an event it shares with the
+/// automata) is allowed only while component 1 is in its state 0.
+struct Toggle(String);
 
 impl Component for Toggle {
     fn name(&self) -> &str {
@@ -193,26 +229,92 @@ impl Component for Toggle {
         vec![0]
     }
     fn events(&self) -> Vec<Event> {
-        vec![Event::controllable("flip")]
+        vec![
+            Event::controllable("flip"),
+            Event::controllable(self.0.clone()),
+        ]
     }
     fn is_marked(&self, own: u32) -> bool {
         own == 1
     }
-    fn step(&self, own: u32, _global: &[u32], _event: usize, out: &mut Vec<u32>) {
-        out.push(1 - own);
+    fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>) {
+        match event {
+            0 => out.push(1 - own),
+            _ if global.get(1).is_none_or(|&q| q == 0) => out.push(own),
+            _ => {}
+        }
     }
 }
 
 #[test]
-fn a_rust_component_falls_back_to_the_graph() {
+fn a_rust_component_has_confirmed_predecessors() {
     let model = CompositionBuilder::new()
-        .component(Box::new(Toggle), Role::Other)
+        .component(Box::new(Toggle("go".into())), Role::Other)
         .build()
         .unwrap();
     let mut out = Vec::new();
-    assert!(!model.predecessors(0, &mut out));
-    assert!(out.is_empty());
+    assert!(model.predecessors(0, &mut out));
+    assert_eq!(out, [1, 0], "flip from 1, go from 0");
     let r = run(&model, 1);
     assert_eq!(r.stats.states, 2);
     assert!(r.nonblocking.unwrap().holds());
+}
+
+/// The automata with a [`Toggle`] sharing the first automaton's first event, and with
+/// `urgent`, a priority rule: that event preempts `flip` and the automata's other events.
+fn with_rust_component(automata: Vec<Automaton>, urgent: bool) -> Composition {
+    let events: Vec<String> = automata[0]
+        .alphabet()
+        .events()
+        .iter()
+        .map(|e| e.name.clone())
+        .collect();
+    let shared = events.first().cloned().unwrap_or_else(|| "go".into());
+    let mut b = CompositionBuilder::new().component(Box::new(Toggle(shared.clone())), Role::Other);
+    let mut others: Vec<String> = vec!["flip".into()];
+    for a in automata {
+        for e in a.alphabet().events() {
+            if e.name != shared && !others.contains(&e.name) {
+                others.push(e.name.clone());
+            }
+        }
+        b = b.automaton(a, Role::Other);
+    }
+    if urgent {
+        b = b.priority(vec![shared], others);
+    }
+    b.build().expect("builds")
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// With a Rust component reading another component's state and a priority rule, the
+    /// predecessors are still exactly the inverse of the successors, and nonblocking and
+    /// convergence without the graph agree with the graph.
+    #[test]
+    fn rust_components_and_priorities_have_exact_predecessors(
+        a in common::automata(true, 30),
+        urgent in any::<bool>(),
+    ) {
+        let model = with_rust_component(a, urgent);
+        let r = run(&model, 1);
+        predecessors_invert_successors(&model, &r);
+        let stored = fingerprint(&run_both(&model, VisitedMode::Dense, true));
+        for visited in [VisitedMode::Dense, VisitedMode::Sparse] {
+            prop_assert_eq!(fingerprint(&run_both(&model, visited, false)), stored.clone());
+        }
+    }
+
+    #[test]
+    fn nondeterministic_rust_compositions_have_exact_predecessors(
+        a in common::automata(false, 30),
+        urgent in any::<bool>(),
+    ) {
+        let model = with_rust_component(a, urgent);
+        let r = run(&model, 1);
+        predecessors_invert_successors(&model, &r);
+        let stored = fingerprint(&run_both(&model, VisitedMode::Dense, true));
+        prop_assert_eq!(fingerprint(&run_both(&model, VisitedMode::Sparse, false)), stored);
+    }
 }

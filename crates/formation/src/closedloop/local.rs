@@ -18,8 +18,8 @@ use checker::{Component, Model};
 use des::Event;
 
 use super::ClosedLoop;
-use crate::error::FormationError;
 use crate::corrected::Plan;
+use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::{Mode, RefinedLayout};
 use crate::partition::{Direction, Partition};

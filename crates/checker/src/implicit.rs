@@ -1,0 +1,260 @@
+//! Nonblocking and convergence without a stored transition graph (DESIGN.md section 6), for a
+//! model that inverts its transitions ([`Model::predecessors`]): the graph stays implicit in
+//! the model's successor and predecessor functions, and only an index of the reachable states
+//! and a few bits and counters per state are kept.
+//!
+//! - [`coreachable`]: a backward breadth-first search from the marked states over the
+//!   predecessors, for explorations whose visited set was a hash set (a dense exploration uses
+//!   the parallel bitmap search of `crate::backward`).
+//! - [`cyclic_core`]: the unmarked states that lie on, or between, cycles of unmarked states,
+//!   by peeling (the Kahn elimination of `crate::graph`'s `cyclic_core`, with the same
+//!   result): first the states no cycle leads to (in-degree zero, over successors), then the
+//!   states that lead to no cycle (out-degree zero, over predecessors). What remains is empty
+//!   exactly when the unmarked part is acyclic, self-loops of exempt labels aside.
+//!
+//! Memory per reachable state: the sorted index (8 bytes) and its map back to exploration
+//! positions (4 bytes), plus 1 bit for [`coreachable`], or two 32-bit degree counters and 2
+//! bits for [`cyclic_core`]. `docs/checker.md` gives the totals.
+
+use bitvec::prelude::*;
+use rayon::prelude::*;
+
+use crate::explore::Exploration;
+use crate::model::Model;
+
+/// The reachable states in increasing order, and the exploration position of each.
+pub(crate) struct Index {
+    sorted: Vec<u64>,
+    position: Vec<u32>,
+}
+
+impl Index {
+    pub(crate) fn build(x: &Exploration) -> Self {
+        let mut pairs: Vec<(u64, u32)> = x
+            .states
+            .iter()
+            .enumerate()
+            .map(|(p, &s)| (s, p as u32))
+            .collect();
+        pairs.par_sort_unstable();
+        let (sorted, position) = pairs.into_iter().unzip();
+        Self { sorted, position }
+    }
+
+    /// The bytes it takes.
+    pub(crate) fn bytes(&self) -> u64 {
+        12 * self.sorted.len() as u64
+    }
+
+    /// The rank of a reachable state; `None` for a state that was never reached.
+    #[inline]
+    fn rank(&self, s: u64) -> Option<usize> {
+        self.sorted.binary_search(&s).ok()
+    }
+
+    fn len(&self) -> usize {
+        self.sorted.len()
+    }
+}
+
+/// The bytes [`coreachable`] and [`cyclic_core`] take at most for `x`, index included.
+pub(crate) fn estimate_bytes(x: &Exploration) -> u64 {
+    // Index, two degree counters, the bits and, at worst, a frontier of every state.
+    (12 + 8 + 8 + 1) * x.states.len() as u64
+}
+
+/// Whether the implicit searches apply: a complete exploration of a model that inverts its
+/// transitions.
+pub(crate) fn applies<M: Model>(model: &M, x: &Exploration) -> bool {
+    x.incomplete.is_none()
+        && x.states
+            .first()
+            .is_some_and(|&s| model.predecessors(s, &mut Vec::new()))
+}
+
+/// The exploration position of the first reachable state that cannot reach a marked state,
+/// by a backward search over the predecessors.
+pub(crate) fn first_blocking<M: Model>(model: &M, index: &Index) -> Option<usize> {
+    let n = index.len();
+    let mut co = bitvec![0; n];
+    let mut frontier: Vec<usize> = (0..n)
+        .filter(|&r| model.is_marked(index.sorted[r]))
+        .collect();
+    for &r in &frontier {
+        co.set(r, true);
+    }
+    let mut found = frontier.len();
+    let mut buf = Vec::new();
+    while !frontier.is_empty() && found < n {
+        let mut next = Vec::new();
+        for &r in &frontier {
+            buf.clear();
+            model.predecessors(index.sorted[r], &mut buf);
+            for &p in &buf {
+                if let Some(q) = index.rank(p)
+                    && !co[q]
+                {
+                    co.set(q, true);
+                    next.push(q);
+                }
+            }
+        }
+        found += next.len();
+        frontier = next;
+    }
+    co.iter_zeros().map(|r| index.position[r] as usize).min()
+}
+
+/// The cyclic core of the unmarked states, and which of them have a self-loop whose label is
+/// not in `exempt`, both over ranks of `index`.
+pub(crate) struct Core {
+    pub(crate) alive: BitVec,
+    pub(crate) bad_loop: BitVec,
+}
+
+/// The successors of `s` other than itself that are reachable, with multiplicity, as ranks; and
+/// whether `s` has a self-loop with a label outside `exempt`.
+fn successors_of<M: Model>(
+    model: &M,
+    index: &Index,
+    exempt: &[u32],
+    s: u64,
+    buf: &mut Vec<(u32, u64)>,
+    out: &mut Vec<usize>,
+) -> bool {
+    buf.clear();
+    out.clear();
+    model.successors(s, buf);
+    let mut looped = false;
+    for &(l, t) in buf.iter() {
+        if t == s {
+            looped |= !exempt.contains(&l);
+        } else if let Some(q) = index.rank(t) {
+            out.push(q);
+        }
+    }
+    looped
+}
+
+/// The cyclic core of the unmarked reachable states of `x` (self-loops count only when their
+/// label is not in `exempt`).
+pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index, exempt: &[u32]) -> Core {
+    let n = index.len();
+    let mut alive: BitVec = (0..n).map(|r| !model.is_marked(index.sorted[r])).collect();
+    let mut bad_loop = bitvec![0; n];
+    let mut indeg = vec![0u32; n];
+    let mut outdeg = vec![0u32; n];
+    let (mut buf, mut succ) = (Vec::new(), Vec::new());
+    let live: Vec<usize> = alive.iter_ones().collect();
+    for &q in &live {
+        if successors_of(model, index, exempt, index.sorted[q], &mut buf, &mut succ) {
+            bad_loop.set(q, true);
+            indeg[q] += 1;
+            outdeg[q] += 1;
+        }
+        for &t in &succ {
+            if alive[t] {
+                outdeg[q] += 1;
+                indeg[t] += 1;
+            }
+        }
+    }
+    // Peel the states without predecessors in the core (no cycle leads to them).
+    let mut stack: Vec<usize> = live.iter().copied().filter(|&q| indeg[q] == 0).collect();
+    while let Some(q) = stack.pop() {
+        alive.set(q, false);
+        successors_of(model, index, exempt, index.sorted[q], &mut buf, &mut succ);
+        for &t in &succ {
+            if alive[t] {
+                indeg[t] -= 1;
+                outdeg[q] -= 1;
+                if indeg[t] == 0 {
+                    stack.push(t);
+                }
+            }
+        }
+    }
+    // Then the states without successors in the core (they lead to no cycle), over the
+    // predecessors: each distinct live predecessor loses its edges to the peeled state.
+    let mut stack: Vec<usize> = alive.iter_ones().filter(|&q| outdeg[q] == 0).collect();
+    let mut preds = Vec::new();
+    let mut ranks = Vec::new();
+    while let Some(q) = stack.pop() {
+        if !alive[q] {
+            continue;
+        }
+        alive.set(q, false);
+        let s = index.sorted[q];
+        preds.clear();
+        model.predecessors(s, &mut preds);
+        ranks.clear();
+        ranks.extend(
+            preds
+                .iter()
+                .filter(|&&p| p != s)
+                .filter_map(|&p| index.rank(p)),
+        );
+        ranks.sort_unstable();
+        ranks.dedup();
+        for &p in &ranks {
+            if !alive[p] {
+                continue;
+            }
+            successors_of(model, index, exempt, index.sorted[p], &mut buf, &mut succ);
+            let edges = succ.iter().filter(|&&t| t == q).count() as u32;
+            outdeg[p] -= edges;
+            if outdeg[p] == 0 {
+                stack.push(p);
+            }
+        }
+    }
+    Core { alive, bad_loop }
+}
+
+impl Core {
+    /// The exploration position of the first state of the core, and its rank.
+    pub(crate) fn first(&self, index: &Index) -> Option<(usize, usize)> {
+        self.alive
+            .iter_ones()
+            .map(|r| (index.position[r] as usize, r))
+            .min()
+    }
+
+    /// A walk inside the core from rank `start` until it closes a cycle: the states visited and
+    /// the index where the cycle begins (the last state repeats that one). At each step it
+    /// takes the successor in the core that comes first in exploration order, as the stored
+    /// graph's walk does.
+    pub(crate) fn walk_to_cycle<M: Model>(
+        &self,
+        model: &M,
+        index: &Index,
+        exempt: &[u32],
+        start: usize,
+    ) -> (Vec<u64>, usize) {
+        let mut walk = vec![start];
+        let mut at = rustc_hash::FxHashMap::default();
+        at.insert(start, 0usize);
+        let (mut buf, mut succ) = (Vec::new(), Vec::new());
+        let mut q = start;
+        loop {
+            if self.bad_loop[q] {
+                let i = walk.len() - 1;
+                walk.push(q);
+                return (walk.iter().map(|&r| index.sorted[r]).collect(), i);
+            }
+            successors_of(model, index, exempt, index.sorted[q], &mut buf, &mut succ);
+            let next = succ
+                .iter()
+                .copied()
+                .filter(|&t| self.alive[t])
+                .min_by_key(|&t| index.position[t])
+                .expect("a state of the cyclic core has a successor in it");
+            walk.push(next);
+            if let Some(&i) = at.get(&next) {
+                return (walk.iter().map(|&r| index.sorted[r]).collect(), i);
+            }
+            at.insert(next, walk.len() - 1);
+            q = next;
+        }
+    }
+}

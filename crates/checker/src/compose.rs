@@ -753,6 +753,23 @@ impl CompositionBuilder {
                 }
             })
         });
+        // Closed-loop controllability looks only at uncontrollable events with a plant and a
+        // supervisor taking part.
+        let mut control_candidates = vec![0u64; alphabet.len().div_ceil(64).max(words)];
+        for (g, ps) in participants.iter().enumerate() {
+            let role = |r: Role| ps.iter().any(|&(c, _)| parts[c as usize].role == r);
+            if !alphabet.is_controllable(EventId::new(g)) && role(Role::Plant) && role(Role::Supervisor)
+            {
+                control_candidates[g / 64] |= 1 << (g % 64);
+            }
+        }
+        let plant_automata: Vec<usize> = (0..n)
+            .filter(|&c| {
+                parts[c].role == Role::Plant
+                    && matches!(parts[c].kind, Kind::Automaton(_))
+                    && !masks[c].is_empty()
+            })
+            .collect();
         let exact_inverse =
             priority.is_none() && parts.iter().all(|p| matches!(p.kind, Kind::Automaton(_)));
         let mut comp = Composition {
@@ -788,6 +805,8 @@ impl CompositionBuilder {
             space,
             initial: Vec::new(),
             predicates: self.predicates,
+            control_candidates,
+            plant_automata,
         };
         let tuples = match self.initial {
             Some(t) => t,
@@ -849,6 +868,9 @@ thread_local! {
     /// their successors here).
     static SCRATCH: RefCell<Scratch> =
         const { RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+
+    /// Scratch of [`Composition::enables`] for Rust components.
+    static ENABLE_SCRATCH: RefCell<Vec<u32>> = const { RefCell::new(Vec::new()) };
 
     /// Scratch of [`Composition::checked_pred_step`].
     static CHECKED_SCRATCH: RefCell<CheckedScratch> = const {
@@ -923,6 +945,11 @@ pub struct Composition {
     space: u64,
     initial: Vec<u64>,
     predicates: Vec<(String, TuplePredicate)>,
+    /// The uncontrollable events with a plant and a supervisor among their participants, as
+    /// a mask over the union events.
+    control_candidates: Vec<u64>,
+    /// The plant components that are automata (their masks filter the candidates).
+    plant_automata: Vec<usize>,
 }
 
 impl Composition {
@@ -1060,11 +1087,12 @@ impl Composition {
     fn enables(&self, c: usize, le: u32, t: &[u32]) -> bool {
         match &self.parts[c].kind {
             Kind::Automaton(b) => !b.1.row(t[c], le).is_empty(),
-            Kind::Rust(r) => {
-                let mut out = Vec::new();
+            Kind::Rust(r) => ENABLE_SCRATCH.with(|cell| {
+                let mut out = cell.borrow_mut();
+                out.clear();
                 r.step(t[c], t, le as usize, &mut out);
                 !out.is_empty()
-            }
+            }),
         }
     }
 
@@ -1080,26 +1108,49 @@ impl Composition {
     /// every plant component taking part in it enables and some supervisor component disables.
     /// Returns the event and the supervisor.
     fn uncontrollable_disabled(&self, s: u64) -> Option<(EventId, usize)> {
-        let t = self.decode(s);
-        for (g, parts) in self.participants.iter().enumerate() {
-            let id = EventId::new(g);
-            if self.alphabet.is_controllable(id) {
-                continue;
-            }
-            let mut plants = parts
+        let mut t = [0u32; MAX_COMPONENTS];
+        let t = &mut t[..self.parts.len()];
+        self.decode_into(s, t);
+        let check = |g: usize| -> Option<(EventId, usize)> {
+            let parts = &self.participants[g];
+            let plants_enable = parts
                 .iter()
                 .filter(|&&(c, _)| self.parts[c as usize].role == Role::Plant)
-                .peekable();
-            if plants.peek().is_none() {
-                continue;
+                .all(|&(c, le)| self.enables(c as usize, le, t));
+            if !plants_enable {
+                return None;
             }
-            if !plants.all(|&(c, le)| self.enables(c as usize, le, &t)) {
-                continue;
+            parts
+                .iter()
+                .find(|&&(c, le)| {
+                    self.parts[c as usize].role == Role::Supervisor
+                        && !self.enables(c as usize, le, t)
+                })
+                .map(|&(c, _)| (EventId::new(g), c as usize))
+        };
+        if self.words == 0 {
+            return (0..self.participants.len())
+                .filter(|&g| self.control_candidates[g / 64] & (1 << (g % 64)) != 0)
+                .find_map(check);
+        }
+        // The candidate events that every plant automaton enables (or ignores), in event order.
+        let mut bits = [0u64; MAX_MASK_WORDS];
+        let bits = &mut bits[..self.words];
+        bits.copy_from_slice(&self.control_candidates);
+        for &c in &self.plant_automata {
+            let row = &self.masks[c][t[c] as usize * self.words..(t[c] as usize + 1) * self.words];
+            for ((b, &r), &o) in bits.iter_mut().zip(row).zip(&self.outside[c]) {
+                *b &= r | o;
             }
-            if let Some(&(c, _)) = parts.iter().find(|&&(c, le)| {
-                self.parts[c as usize].role == Role::Supervisor && !self.enables(c as usize, le, &t)
-            }) {
-                return Some((id, c as usize));
+        }
+        for (w, &word) in bits.iter().enumerate() {
+            let mut word = word;
+            while word != 0 {
+                let g = w * 64 + word.trailing_zeros() as usize;
+                word &= word - 1;
+                if let Some(v) = check(g) {
+                    return Some(v);
+                }
             }
         }
         None

@@ -19,8 +19,6 @@
 #![deny(missing_docs)]
 
 pub mod closedloop;
-#[doc(hidden)]
-pub mod closedloop_legacy;
 pub mod corrected;
 pub mod error;
 pub mod geometry;

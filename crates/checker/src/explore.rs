@@ -25,8 +25,11 @@ use crate::visited::{AtomicBitmap, ShardedSet, Visited};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum VisitedMode {
-    /// A bitmap when the model has an index space whose bitmaps fit [`Config::dense_limit`],
-    /// else a hash set.
+    /// A bitmap when the model has an index space whose bitmaps fit [`Config::dense_limit`]
+    /// and are not far emptier than a hash set would be: at most [`SMALL_BITMAP`] bytes, or at
+    /// most [`BITMAP_BYTES_PER_INITIAL_STATE`] bytes per initial state (a model with many
+    /// initial states and a sparse index space, like the formation closed loop, gets a hash
+    /// set); else a hash set.
     #[default]
     Auto,
     /// Always a bitmap (falls back to a hash set when the model has no index space or the
@@ -35,6 +38,13 @@ pub enum VisitedMode {
     /// Always a hash set.
     Sparse,
 }
+
+/// Bitmaps up to this many bytes (both together) are always used in [`VisitedMode::Auto`].
+pub const SMALL_BITMAP: u64 = 64 << 20;
+
+/// Larger bitmaps are used in [`VisitedMode::Auto`] when they take at most this many bytes
+/// per initial state.
+pub const BITMAP_BYTES_PER_INITIAL_STATE: u64 = 64;
 
 /// Limits and resources of one run.
 #[derive(Clone, Debug)]
@@ -301,7 +311,10 @@ pub(crate) fn explore<M: Model>(
     let dense = match (config.visited, bitmap_bytes) {
         (VisitedMode::Sparse, _) | (_, None) => false,
         (VisitedMode::Dense, Some(b)) => b <= config.memory_budget,
-        (VisitedMode::Auto, Some(b)) => b <= config.dense_limit.min(config.memory_budget),
+        (VisitedMode::Auto, Some(b)) => {
+            b <= config.dense_limit.min(config.memory_budget)
+                && (b <= SMALL_BITMAP || b <= BITMAP_BYTES_PER_INITIAL_STATE * init.len() as u64)
+        }
     };
     let mut visited = if dense {
         let n = space.expect("dense implies an index space");

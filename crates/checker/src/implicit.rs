@@ -16,11 +16,14 @@
 //! positions (4 bytes), plus 1 bit for [`coreachable`], or two 32-bit degree counters and 2
 //! bits for [`cyclic_core`]. `docs/checker.md` gives the totals.
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use bitvec::prelude::*;
 use rayon::prelude::*;
 
-use crate::explore::Exploration;
+use crate::explore::{CHUNK, Exploration};
 use crate::model::Model;
+use crate::visited::AtomicBitmap;
 
 /// The reachable states in increasing order, and the exploration position of each.
 pub(crate) struct Index {
@@ -76,33 +79,41 @@ pub(crate) fn applies<M: Model>(model: &M, x: &Exploration) -> bool {
 /// by a backward search over the predecessors.
 pub(crate) fn first_blocking<M: Model>(model: &M, index: &Index) -> Option<usize> {
     let n = index.len();
-    let mut co = bitvec![0; n];
+    let co = AtomicBitmap::new(n as u64);
     let mut frontier: Vec<usize> = (0..n)
-        .filter(|&r| model.is_marked(index.sorted[r]))
+        .into_par_iter()
+        .filter(|&r| model.is_marked(index.sorted[r]) && co.test_and_set(r as u64))
         .collect();
-    for &r in &frontier {
-        co.set(r, true);
-    }
     let mut found = frontier.len();
-    let mut buf = Vec::new();
     while !frontier.is_empty() && found < n {
-        let mut next = Vec::new();
-        for &r in &frontier {
-            buf.clear();
-            model.predecessors(index.sorted[r], &mut buf);
-            for &p in &buf {
-                if let Some(q) = index.rank(p)
-                    && !co[q]
-                {
-                    co.set(q, true);
-                    next.push(q);
+        // Each level in parallel chunks; a rank enters the next level once (test-and-set).
+        frontier = frontier
+            .par_chunks(CHUNK)
+            .flat_map_iter(|chunk| {
+                let mut buf = Vec::new();
+                let mut next = Vec::new();
+                for &r in chunk {
+                    buf.clear();
+                    model.predecessors(index.sorted[r], &mut buf);
+                    for &p in &buf {
+                        if let Some(q) = index.rank(p)
+                            && !co.get(q as u64)
+                            && co.test_and_set(q as u64)
+                        {
+                            next.push(q);
+                        }
+                    }
                 }
-            }
-        }
-        found += next.len();
-        frontier = next;
+                next
+            })
+            .collect();
+        found += frontier.len();
     }
-    co.iter_zeros().map(|r| index.position[r] as usize).min()
+    (0..n)
+        .into_par_iter()
+        .filter(|&r| !co.get(r as u64))
+        .map(|r| index.position[r] as usize)
+        .min()
 }
 
 /// The cyclic core of the unmarked states, and which of them have a self-loop whose label is
@@ -141,24 +152,41 @@ fn successors_of<M: Model>(
 pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index, exempt: &[u32]) -> Core {
     let n = index.len();
     let mut alive: BitVec = (0..n).map(|r| !model.is_marked(index.sorted[r])).collect();
-    let mut bad_loop = bitvec![0; n];
-    let mut indeg = vec![0u32; n];
-    let mut outdeg = vec![0u32; n];
-    let (mut buf, mut succ) = (Vec::new(), Vec::new());
+    // The degrees inside the unmarked states, in parallel (self-loops with a label outside
+    // `exempt` count once each way).
     let live: Vec<usize> = alive.iter_ones().collect();
-    for &q in &live {
-        if successors_of(model, index, exempt, index.sorted[q], &mut buf, &mut succ) {
-            bad_loop.set(q, true);
-            indeg[q] += 1;
-            outdeg[q] += 1;
-        }
-        for &t in &succ {
-            if alive[t] {
-                outdeg[q] += 1;
-                indeg[t] += 1;
+    let indeg: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+    let counted: Vec<(usize, u32, bool)> = live
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            let (mut buf, mut succ) = (Vec::new(), Vec::new());
+            let mut out = Vec::with_capacity(chunk.len());
+            for &q in chunk {
+                let looped =
+                    successors_of(model, index, exempt, index.sorted[q], &mut buf, &mut succ);
+                let mut outdeg = u32::from(looped);
+                if looped {
+                    indeg[q].fetch_add(1, Ordering::Relaxed);
+                }
+                for &t in &succ {
+                    if alive[t] {
+                        outdeg += 1;
+                        indeg[t].fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                out.push((q, outdeg, looped));
             }
-        }
+            out
+        })
+        .collect();
+    let mut indeg: Vec<u32> = indeg.into_iter().map(AtomicU32::into_inner).collect();
+    let mut outdeg = vec![0u32; n];
+    let mut bad_loop = bitvec![0; n];
+    for (q, d, looped) in counted {
+        outdeg[q] = d;
+        bad_loop.set(q, looped);
     }
+    let (mut buf, mut succ) = (Vec::new(), Vec::new());
     // Peel the states without predecessors in the core (no cycle leads to them).
     let mut stack: Vec<usize> = live.iter().copied().filter(|&q| indeg[q] == 0).collect();
     while let Some(q) = stack.pop() {

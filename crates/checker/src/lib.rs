@@ -42,5 +42,7 @@ mod visited;
 pub use check::{Checker, Counterexample, PropertyVerdict, Report};
 pub use compose::{Component, Composition, CompositionBuilder, MAX_COMPONENTS, Role};
 pub use error::CheckError;
-pub use explore::{Config, Invariant, Progress, Stats, VisitedMode};
+pub use explore::{
+    BITMAP_BYTES_PER_INITIAL_STATE, Config, Invariant, Progress, SMALL_BITMAP, Stats, VisitedMode,
+};
 pub use model::Model;

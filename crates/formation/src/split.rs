@@ -937,14 +937,27 @@ mod tests {
 
     #[test]
     fn a_wrong_local_supervisor_is_caught() {
-        // The hand-written local supervisor checked against the projection of the paper's
-        // sharing (where it does not apply) must disagree somewhere.
+        // UAV1 no longer observes Ct+_2, but its hand-written local supervisor still assumes
+        // the full sharing: it and P_1(K_C') part ways. The direct test alone also fails under
+        // this sharing (with another witness), so the test asserts that the local-supervisor
+        // check is what reports it.
         let g = small();
         let plan = Plan::new(&g, 0, 1);
         let kc = KcPrime::new(&g, &plan, 0, 1).unwrap();
         let a = kc.alphabet();
         let reduced = Sharing::moves(a).without(0, a.move_id(1, Direction::AngularPlus));
-        let out = direct_test(&kc, &reduced, &roots(&g), true, None);
-        assert!(out.verdict.is_violated());
+        let rs = roots(&g);
+        let Verdict::Violated(local) = direct_test(&kc, &reduced, &rs, true, None).verdict else {
+            panic!("the local supervisor agrees with the reduced projection");
+        };
+        assert!(
+            local.detail.starts_with("the local supervisor of UAV1 "),
+            "{local:?}"
+        );
+        let Verdict::Violated(direct) = direct_test(&kc, &reduced, &rs, false, None).verdict else {
+            panic!("the reduced sharing decomposes");
+        };
+        assert!(direct.detail.contains("K_C'"), "{direct:?}");
+        assert_ne!(local, direct);
     }
 }

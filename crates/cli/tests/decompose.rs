@@ -7,31 +7,9 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-const CHOICE: &str = "<Generator name=\"choice\">
-<Alphabet> a b </Alphabet>
-<States> q0 q1 q2 </States>
-<TransRel>
-q0 a q1
-q0 b q2
-</TransRel>
-<InitStates> q0 </InitStates>
-<MarkedStates> q0 q1 q2 </MarkedStates>
-</Generator>
-";
-
-const DIAMOND: &str = "<Generator name=\"diamond\">
-<Alphabet> a b </Alphabet>
-<States> q0 q1 q2 q3 </States>
-<TransRel>
-q0 a q1
-q1 b q3
-q0 b q2
-q2 a q3
-</TransRel>
-<InitStates> q0 </InitStates>
-<MarkedStates> q0 q1 q2 q3 </MarkedStates>
-</Generator>
-";
+// The two automata of the README and docs/decompose.md examples, shared with `des_docs.rs`.
+const CHOICE: &str = include_str!("data/choice.gen");
+const DIAMOND: &str = include_str!("data/diamond.gen");
 
 const NONDETERMINISTIC: &str = "<Generator name=\"nd\">
 <Alphabet> a </Alphabet>

@@ -8,6 +8,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod support;
+use support::redact_seconds;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -84,23 +87,6 @@ fn committed_proofs_are_up_to_date() {
         );
     }
     let _ = std::fs::remove_dir_all(&out);
-}
-
-/// The table with its seconds column redacted (times vary from run to run).
-fn redact_seconds(text: &str) -> String {
-    text.lines()
-        .map(|l| {
-            let t = l.trim_end();
-            match t.rfind("  ") {
-                // The padding before the time depends on the widest time: drop it too.
-                Some(i) if t[i..].trim().parse::<f64>().is_ok() => {
-                    format!("{}  [s]", t[..i].trim_end())
-                }
-                _ => t.to_string(),
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 fn rows(stem: &str) -> Vec<serde_json::Value> {

@@ -205,6 +205,11 @@ fn lemma5_against_the_direct_test() {
     // Sufficiency (proved) means no case where the conditions hold and the test fails.
     assert_eq!(t.quotient[1][0], 0);
     assert_eq!(t.against_observer[1][0], 0);
+    // The table of docs/decompose.md ("Findings"), `[conditions][direct]`, pinned: the seed is
+    // fixed, so a change of any count is a change of the conditions or the direct test.
+    assert_eq!(t.quotient, [[5_352, 7], [0, 14_641]]);
+    assert_eq!(t.against_observer, [[4_841, 518], [0, 14_641]]);
+    assert_eq!(t.string_dc3, [[5_347, 7], [5, 14_641]]);
 }
 
 #[test]

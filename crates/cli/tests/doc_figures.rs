@@ -378,3 +378,46 @@ fn flight_table_matches_the_simulate_snapshots() {
     }
     assert!(checked >= 12, "checked {checked} flight figures");
 }
+
+#[test]
+fn the_scenario_start_paragraph_of_docs_verify_matches_the_notes() {
+    // "Each closed-loop row's note also says what happens from the scenario's own initial
+    // regions alone ...": its region pairs and state counts are in the notes of proofs/paper.json.
+    let doc = read("docs/verify.md");
+    let start = doc
+        .find("Each closed-loop row's note")
+        .expect("the paragraph");
+    let paragraph = &doc[start..start + doc[start..].find("\n\n").unwrap_or(doc.len() - start)];
+    let notes: Vec<String> = proof_rows("paper")
+        .iter()
+        .filter(|r| r["obligation"] == "collision-free")
+        .map(|r| r["note"].as_str().unwrap().to_string())
+        .collect();
+    let mut checked = 0;
+    for pair in paragraph.split('`').skip(1).step_by(2) {
+        let shown = format!("own initial regions {pair} alone");
+        assert!(
+            notes.iter().any(|n| n.contains(&shown)),
+            "docs/verify.md: {pair}"
+        );
+        checked += 1;
+    }
+    let flight = snapshot("simulate__paper_summary");
+    for (before, n, unit) in figures_in_context(paragraph) {
+        match (before.as_str(), unit.as_str()) {
+            (_, "states") => {
+                let shown = format!("({n} states)");
+                assert!(
+                    notes.iter().any(|x| x.contains(&shown)),
+                    "docs/verify.md: {shown}"
+                );
+            }
+            ("phase", _) => {}
+            // The paper's alarm time, as the flight summary quotes it.
+            (_, "s") => assert!(flight.contains(&format!("(paper: {n} s)")), "{n} s"),
+            _ => panic!("docs/verify.md: no check for {n} {unit}"),
+        }
+        checked += 1;
+    }
+    assert!(checked >= 3, "checked {checked}");
+}

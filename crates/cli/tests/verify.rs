@@ -254,3 +254,35 @@ collision-free = "violated"
     insta::assert_snapshot!("small_table", redact_seconds(&text));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn max_states_bounds_every_search_of_the_corrected_decomposition() {
+    // The direct test stops at the budget (unknown), and the root-by-root sharing searches take
+    // the smaller of their own 20000 triples and the user's budget, as the note says.
+    let out = verify()
+        .args(["models/paper17.toml", "--only", "decomposable"])
+        .args(["--max-states", "3000", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "the expected holds is not met");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let corrected: Vec<&serde_json::Value> = v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["design"] == "corrected")
+        .collect();
+    assert_eq!(corrected.len(), 2, "one row per formation");
+    for r in corrected {
+        assert_eq!(r["verdict"]["verdict"], "unknown", "{r}");
+        assert!(
+            r["verdict"]["reason"]
+                .as_str()
+                .unwrap()
+                .contains("more than 3000 triples"),
+            "{r}"
+        );
+        let note = r["note"].as_str().unwrap();
+        assert!(note.contains("at most 3000 triples each"), "{note}");
+    }
+}

@@ -344,7 +344,11 @@ fn initial_tuple(
         .map(|k| layouts[k].state(p, regions[k], Mode::Idle) as u32)
         .collect();
     // `K_F` state 0 is `out`, 2 is `in` (models::KF_STATES).
-    t.extend(regions.iter().map(|r| if r.ring == 1 { 2 } else { 0 }));
+    t.extend(
+        regions
+            .iter()
+            .map(|r| if r.is_first_circle() { 2 } else { 0 }),
+    );
     for (&((k, l), _, _), sup) in pairs.iter().zip(supervisors) {
         t.push(monitor::initial(g, k, regions[k], l, regions[l]));
         match sup {

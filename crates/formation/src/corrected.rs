@@ -43,8 +43,8 @@ impl Plan {
         let mut dist = vec![u32::MAX; n * n];
         let safe = |a: usize, b: usize| !g.is_collision(k, p.region(a), l, p.region(b));
         let mut queue = std::collections::VecDeque::new();
-        for a in (0..n).filter(|&a| p.region(a).ring == 1) {
-            for b in (0..n).filter(|&b| p.region(b).ring == 1) {
+        for a in (0..n).filter(|&a| p.region(a).is_first_circle()) {
+            for b in (0..n).filter(|&b| p.region(b).is_first_circle()) {
                 if safe(a, b) {
                     dist[a * n + b] = 0;
                     queue.push_back((a, b));
@@ -126,16 +126,6 @@ impl Plan {
     /// The number of region pairs with a plan (not collision pairs, goal reachable).
     pub fn covered(&self) -> usize {
         self.dist.iter().filter(|&&d| d != u32::MAX).count()
-    }
-
-    /// The largest plan length.
-    pub fn longest(&self) -> u32 {
-        self.dist
-            .iter()
-            .copied()
-            .filter(|&d| d != u32::MAX)
-            .max()
-            .unwrap_or(0)
     }
 }
 

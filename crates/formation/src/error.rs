@@ -1,9 +1,11 @@
 //! The error type of the formation models.
 
+use std::sync::Arc;
+
 use thiserror::Error;
 
-/// What is wrong with a scenario or a request on the formation models.
-#[derive(Debug, Clone, PartialEq, Error)]
+/// What is wrong with a scenario or a request on the formation models, or what stopped a run.
+#[derive(Debug, Clone, Error)]
 pub enum FormationError {
     /// A parameter is out of range or the parameters do not fit together.
     #[error("{0}")]
@@ -22,4 +24,13 @@ pub enum FormationError {
     /// An operation of the automata layer failed.
     #[error(transparent)]
     Des(#[from] des::DesError),
+    /// The worker threads of a run could not be started.
+    #[error("cannot start {threads} worker threads (0: one per core): {source}")]
+    ThreadPool {
+        /// The number of threads asked for.
+        threads: usize,
+        /// Rayon's error (shared, so the error stays `Clone`).
+        #[source]
+        source: Arc<rayon::ThreadPoolBuildError>,
+    },
 }

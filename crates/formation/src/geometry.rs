@@ -406,11 +406,6 @@ impl Geometry {
         let to_other = self.centroid(l, rl).sub(ck);
         to_goal.dot(to_other) > 0.0
     }
-
-    /// The largest region diameter of the partition.
-    pub fn max_region_diameter(&self) -> f64 {
-        self.partition.max_diameter()
-    }
 }
 
 #[cfg(test)]
@@ -521,8 +516,8 @@ mod tests {
             15.0,
         );
         let mut best = f64::INFINITY;
-        for a in p.regions().filter(|r| r.ring == 1) {
-            for b in p.regions().filter(|r| r.ring == 1) {
+        for a in p.regions().filter(|r| r.is_first_circle()) {
+            for b in p.regions().filter(|r| r.is_first_circle()) {
                 best = best.min(g.dmin(0, a, 1, b));
             }
         }

@@ -218,11 +218,6 @@ impl RefinedLayout {
     pub fn decode(&self, p: &Partition, s: usize) -> (Region, Mode) {
         (p.region(s / self.modes()), self.mode(s % self.modes()))
     }
-
-    /// Whether follower `h` holds the follower in mode `m`.
-    pub fn held_by(&self, m: Mode, h: usize) -> bool {
-        matches!(m, Mode::Held(set) if set & self.bit(h) != 0)
-    }
 }
 
 /// A printable name of a mode: `idle`, `Cr-` (moving), `held`.
@@ -258,7 +253,7 @@ pub fn refined_plant(names: &Names, k: usize, p: &Partition, initial: &[Region])
         let (r, m) = lay.decode(p, s);
         let q = StateId::new(s);
         b.set_state_name(q, Some(format!("{} {}", r, mode_name(m))));
-        if r.ring == 1 && !matches!(m, Mode::Moving(_)) {
+        if r.is_first_circle() && !matches!(m, Mode::Moving(_)) {
             b.set_marked(q, true);
         }
         let at = |m: Mode| StateId::new(lay.state(p, r, m));
@@ -329,7 +324,7 @@ pub fn reach_keep(names: &Names, k: usize, p: &Partition, start_in_ring1: bool) 
     b.add_transition(inn, e(&names.hover(k)), inn);
     for r in p.regions() {
         let d = e(&names.detection(k, r));
-        let (normal, free) = if r.ring == 1 {
+        let (normal, free) = if r.is_first_circle() {
             (inn, free_in)
         } else {
             (out, free_out)
@@ -445,7 +440,7 @@ pub fn paper_collision_avoidance(names: &Names, k: usize, l: usize, p: &Partitio
                 (approach, approach),
                 (approach_wait, approach),
             ] {
-                moves.push((from, d, if r.ring == 1 { ring1 } else { back }));
+                moves.push((from, d, if r.is_first_circle() { ring1 } else { back }));
             }
         }
         let clr = e(&names.clear(h, o));

@@ -104,7 +104,8 @@ impl Witness {
     }
 }
 
-/// One row of the table.
+/// One row of the table. `verify --json` and the proof files are this type serialized (and
+/// [`Report`]), so a new field shows in both.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
     /// DESIGN.md section 5 number.
@@ -113,10 +114,10 @@ pub struct Row {
     pub obligation: String,
     /// The design.
     pub design: String,
-    /// The formation, for obligations that depend on the geometry.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// The formation, for obligations that depend on the geometry (`null` otherwise).
     pub formation: Option<String>,
-    /// The verdict with its witness or reason.
+    /// The verdict with its witness or reason (a violation's reason is its summary).
+    #[serde(serialize_with = "serialize_verdict")]
     pub verdict: Verdict<Witness>,
     /// States explored (the checked product's size).
     pub states: u64,
@@ -125,20 +126,32 @@ pub struct Row {
     /// Wall-clock seconds.
     pub seconds: f64,
     /// What the scenario expects, if it says.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub expected: Option<Expected>,
+    /// Whether the verdict meets the expectation (`true` when there is none).
+    pub meets_expectation: bool,
     /// What exactly was checked.
     pub note: String,
 }
 
-impl Row {
-    /// Whether the verdict meets the expectation (`true` when there is none).
-    pub fn meets_expectation(&self) -> bool {
-        match self.expected {
-            None => true,
-            Some(e) => e.word() == self.verdict.word(),
-        }
-    }
+/// A row's verdict in the project's JSON convention (`des::Verdict`'s), with the violation in
+/// words as the reason of a violated verdict.
+fn serialize_verdict<S: serde::Serializer>(v: &Verdict<Witness>, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeStruct as _;
+    let mut out = s.serialize_struct("Verdict", 3)?;
+    out.serialize_field("verdict", v.word())?;
+    out.serialize_field("witness", &v.witness())?;
+    let reason = match v {
+        Verdict::Holds => None,
+        Verdict::Violated(w) => Some(w.summary.as_str()),
+        Verdict::Unknown(r) => Some(r.as_str()),
+    };
+    out.serialize_field("reason", &reason)?;
+    out.end()
+}
+
+/// Whether `verdict` meets the expectation (`true` when there is none).
+fn meets(expected: Option<Expected>, verdict: &Verdict<Witness>) -> bool {
+    expected.is_none_or(|e| e.word() == verdict.word())
 }
 
 /// The progress callback of a run: what is being explored, states found so far.
@@ -170,17 +183,12 @@ pub struct Report {
     pub scenario: String,
     /// Partition and thresholds, for the reader.
     pub parameters: String,
+    /// Whether every row meets its expectation.
+    pub result: bool,
     /// Remarks about the scenario (see [`Scenario::warnings`]).
     pub warnings: Vec<String>,
     /// Every row, in table order.
     pub rows: Vec<Row>,
-}
-
-impl Report {
-    /// Whether every row meets its expectation.
-    pub fn meets_expectations(&self) -> bool {
-        self.rows.iter().all(Row::meets_expectation)
-    }
 }
 
 struct Ctx<'a, 'b> {
@@ -189,13 +197,33 @@ struct Ctx<'a, 'b> {
     partition: Partition,
     names: Names,
     rows: Vec<Row>,
-    /// Obligation 1 does not depend on the collision-avoidance design: computed once.
-    kf_cache: Option<Row>,
+    /// The rows of obligations 1 and 7, which do not depend on the collision-avoidance
+    /// design: computed for the first design, copied for the others ([`Ctx::reuse_shared`]).
+    shared: Vec<Row>,
 }
 
 impl Ctx<'_, '_> {
     fn wanted(&self, name: &str) -> bool {
         self.options.only.is_empty() || self.options.only.iter().any(|o| o == name)
+    }
+
+    /// Copies the row of `name` computed for an earlier design, if there is one, for `design`.
+    fn reuse_shared(&mut self, name: &str, design: Design) -> bool {
+        let Some(row) = self.shared.iter().find(|r| r.obligation == name) else {
+            return false;
+        };
+        let mut row = row.clone();
+        row.design = design.word().to_string();
+        row.expected = self.scenario.expected(design, name, "");
+        row.meets_expectation = meets(row.expected, &row.verdict);
+        row.note = format!("{} (shared by every design)", row.note);
+        self.rows.push(row);
+        true
+    }
+
+    /// Keeps the row just pushed for the other designs (see [`Ctx::reuse_shared`]).
+    fn share_last(&mut self) {
+        self.shared.extend(self.rows.last().cloned());
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -213,6 +241,7 @@ impl Ctx<'_, '_> {
         let expected = self
             .scenario
             .expected(design, name, formation.unwrap_or(""));
+        let meets_expectation = meets(expected, &verdict);
         self.rows.push(Row {
             number: number(name),
             obligation: name.to_string(),
@@ -223,6 +252,7 @@ impl Ctx<'_, '_> {
             transitions,
             seconds,
             expected,
+            meets_expectation,
             note,
         });
     }
@@ -244,7 +274,7 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
         partition,
         names: Names::new(n),
         rows: Vec::new(),
-        kf_cache: None,
+        shared: Vec::new(),
     };
     for &design in &scenario.designs {
         run_design(&mut cx, design)?;
@@ -273,6 +303,7 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
             s.d_alarm,
             s.u_max
         ),
+        result: rows.iter().all(|r| r.meets_expectation),
         warnings: scenario.warnings(),
         rows,
     })
@@ -312,7 +343,7 @@ fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             closed_loop_rows(cx, design, &f)?;
         }
     }
-    if cx.wanted("vertex-conditions") {
+    if cx.wanted("vertex-conditions") && !cx.reuse_shared("vertex-conditions", design) {
         let t = Instant::now();
         let (verdict, count) = match cx.options.vertex_conditions {
             Some(check) => check(cx.scenario),
@@ -334,6 +365,7 @@ fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             "Belta-Habets vertex conditions of every region controller (DESIGN.md section 7)"
                 .into(),
         );
+        cx.share_last();
     }
     Ok(())
 }
@@ -383,12 +415,7 @@ fn controllability_witness(w: &des::control::ControllabilityWitness) -> Witness 
 }
 
 fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
-    if let Some(row) = &cx.kf_cache {
-        let mut row = row.clone();
-        row.design = design.word().to_string();
-        row.expected = cx.scenario.expected(design, "kf-controllable", "");
-        row.note = format!("{} (shared by every design)", row.note);
-        cx.rows.push(row);
+    if cx.reuse_shared("kf-controllable", design) {
         return Ok(());
     }
     let t = Instant::now();
@@ -417,7 +444,7 @@ fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             let g = plant_in_context(cx, k, r);
             states += g.num_states() as u64;
             transitions += g.num_transitions() as u64;
-            let spec = &specs[usize::from(r.ring == 1)];
+            let spec = &specs[usize::from(r.is_first_circle())];
             if let Verdict::Violated(w) = des::control::is_controllable(&g, spec)? {
                 let mut w = controllability_witness(&w);
                 w.summary = format!(
@@ -445,7 +472,7 @@ fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             cx.partition.num_regions()
         ),
     );
-    cx.kf_cache = cx.rows.last().cloned();
+    cx.share_last();
     Ok(())
 }
 
@@ -794,6 +821,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
         })
         .collect();
     let max_states = cx.options.max_states;
+    let per_root = sharing_budget(max_states);
     type Found = (
         split::SplitOutcome,
         Verdict<split::SplitWitness>,
@@ -809,14 +837,17 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
         let roots = safe_pairs(g, job.k, job.l);
         let sharing = split::Sharing::moves(kc.alphabet());
         let out = split::direct_test(&kc, &sharing, &roots, true, max_states);
-        let paper = split::paper_sharing(&kc, &roots, 20_000);
-        let needed = split::necessity(&kc, &roots, 20_000);
+        let paper = split::paper_sharing(&kc, &roots, per_root);
+        let needed = split::necessity(&kc, &roots, per_root);
         Some((out, paper, needed, roots.len(), t.elapsed().as_secs_f64()))
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cx.options.threads)
         .build()
-        .map_err(|e| FormationError::Parameter(format!("thread pool: {e}")))?;
+        .map_err(|e| FormationError::ThreadPool {
+            threads: cx.options.threads,
+            source: std::sync::Arc::new(e),
+        })?;
     let found: Vec<Option<Found>> = pool.install(|| {
         use rayon::prelude::*;
         jobs.par_iter().map(run).collect()
@@ -893,7 +924,9 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
                     "K_C' (one initial state per initial pair) = P_k(K_C') || P_l(K_C') from \
                      every initial pair that is not a collision, by lockstep subset \
                      construction (DC1-DC4 are sufficient conditions for this equality; it is \
-                     decided directly); the local supervisors flown are these projections; {}",
+                     decided directly); the local supervisors flown are these projections; \
+                     the sharing searches try one initial pair at a time, at most {per_root} \
+                     triples each (the smaller of {SHARING_TRIPLES} and --max-states); {}",
                     lines.join("; ")
                 ),
             );
@@ -957,6 +990,17 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
         }
     }
     Ok(())
+}
+
+/// The triples each root-by-root search of the sharing (the paper's sharing, each of the eight
+/// removals) may explore before it moves on to the next initial pair: a disagreement, when
+/// there is one, is near its root, so a small budget per root finds it sooner.
+const SHARING_TRIPLES: u64 = 20_000;
+
+/// The per-root budget of the sharing searches: [`SHARING_TRIPLES`], or the user's state budget
+/// when that is smaller.
+fn sharing_budget(max_states: Option<u64>) -> u64 {
+    max_states.map_or(SHARING_TRIPLES, |m| m.min(SHARING_TRIPLES))
 }
 
 /// The pair supervisors of a design on a geometry.
@@ -1059,8 +1103,7 @@ pub fn check_closed_loop(
     if let Some(p) = progress {
         c = c.progress(p);
     }
-    c.run()
-        .map_err(|e| FormationError::Parameter(format!("checker: {e}")))
+    c.run().map_err(FormationError::Check)
 }
 
 /// The same closed loop from the scenario's own initial regions only (the flight the paper

@@ -95,6 +95,12 @@ impl Region {
     pub const fn new(ring: usize, sector: usize) -> Self {
         Self { ring, sector }
     }
+
+    /// Whether the region is in ring 1, the first circle (the paper's `D_M`: the formation is
+    /// reached there).
+    pub const fn is_first_circle(self) -> bool {
+        self.ring == 1
+    }
 }
 
 impl std::fmt::Display for Region {
@@ -303,11 +309,6 @@ impl Partition {
     pub fn regions(&self) -> impl ExactSizeIterator<Item = Region> + Clone + use<> {
         let p = *self;
         (0..p.num_regions()).map(move |i| p.region(i))
-    }
-
-    /// The regions of ring 1 (the paper's `D_M`: the formation is reached there).
-    pub fn is_first_circle(&self, region: Region) -> bool {
-        region.ring == 1
     }
 
     /// The polar bounds of `region`.

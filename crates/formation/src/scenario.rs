@@ -329,7 +329,7 @@ impl Scenario {
             }
             let g = self.geometry(f)?;
             self.initial_regions(f)?;
-            let ring1: Vec<Region> = p.regions().filter(|r| r.ring == 1).collect();
+            let ring1: Vec<Region> = p.regions().filter(|r| r.is_first_circle()).collect();
             for k in 0..n {
                 for l in k + 1..n {
                     let gap = ring1

@@ -212,7 +212,7 @@ impl Law {
             })
         };
         Ok(match controller {
-            Controller::C0 if cell.region.ring == 1 => Law::Contract {
+            Controller::C0 if cell.region.is_first_circle() => Law::Contract {
                 k: gains.hover_gain,
             },
             Controller::C0 => field(&|v| Polar::new(centre_r(v), centre_t(v))),
@@ -220,7 +220,7 @@ impl Law {
                 return Err(unavailable("it would leave the control horizon"));
             }
             Controller::RPlus => field(&|v| Polar::new(gains.exit_speed, centre_t(v))),
-            Controller::RMinus if cell.region.ring == 1 => {
+            Controller::RMinus if cell.region.is_first_circle() => {
                 return Err(unavailable("ring 1 has no inner edge"));
             }
             Controller::RMinus => field(&|v| Polar::new(-gains.exit_speed, centre_t(v))),
@@ -239,14 +239,6 @@ impl Law {
         match self {
             Law::MultiAffine(f) => f.w,
             Law::Contract { k } => cell.vertices().map(|v| Polar::new(-k * v.r, 0.0)),
-        }
-    }
-
-    /// The polar velocity at the polar point `(r, theta)` of `cell`.
-    pub fn polar_velocity(&self, cell: &Cell, r: f64, theta: f64) -> Polar {
-        match self {
-            Law::MultiAffine(f) => f.eval(cell, r, theta),
-            Law::Contract { k } => Polar::new(-k * r, 0.0),
         }
     }
 

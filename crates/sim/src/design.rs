@@ -27,7 +27,7 @@ use formation::split::{LocalState, PairAlphabet, Sharing};
 use formation::{Partition, Region};
 
 use crate::discrete::Running;
-use crate::flight::{Design, LocalSupervisor, Replay};
+use crate::flight::{Design, DesignError, LocalSupervisor, Replay};
 
 /// A design of the formation models, by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,7 +36,7 @@ pub struct FormationDesign(pub DesignName);
 fn own_automata(names: &Names, k: usize, p: &Partition, initial: Region) -> [Automaton; 2] {
     [
         refined_plant(names, k, p, &[initial]),
-        reach_keep(names, k, p, initial.ring == 1),
+        reach_keep(names, k, p, initial.is_first_circle()),
     ]
 }
 
@@ -45,9 +45,11 @@ impl Design for FormationDesign {
         &self,
         geometry: &Geometry,
         initial: &[Region],
-    ) -> Result<Vec<Box<dyn LocalSupervisor>>, String> {
+    ) -> Result<Vec<Box<dyn LocalSupervisor>>, DesignError> {
         if geometry.followers() != 2 || initial.len() != 2 {
-            return Err("the simulator flies two followers".into());
+            return Err(DesignError::Followers {
+                given: geometry.followers().max(initial.len()),
+            });
         }
         let p = geometry.partition();
         let names = Names::new(2);
@@ -63,10 +65,13 @@ impl Design for FormationDesign {
                         .collect();
                     let keep: Vec<&str> = keep.iter().map(String::as_str).collect();
                     let local = des::project::project_observer(&kc, &keep)
-                        .map_err(|e| e.to_string())?
+                        .map_err(|source| DesignError::Projection {
+                            follower: k + 1,
+                            source,
+                        })?
                         .with_name(format!("A_C{}", k + 1));
                     let [g, kf] = own_automata(&names, k, p, start);
-                    let r = Running::new(vec![g, kf, local]).map_err(|e| e.to_string())?;
+                    let r = Running::new(vec![g, kf, local])?;
                     out.push(Box::new(r));
                 }
             }
@@ -77,8 +82,7 @@ impl Design for FormationDesign {
                     .map(|e| (alphabet.name(e).to_string(), e))
                     .collect();
                 for (k, &start) in initial.iter().enumerate() {
-                    let own = Running::new(own_automata(&names, k, p, start).into())
-                        .map_err(|e| e.to_string())?;
+                    let own = Running::new(own_automata(&names, k, p, start).into())?;
                     out.push(Box::new(CorrectedLocal {
                         k,
                         own,
@@ -104,14 +108,14 @@ impl Design for FormationDesign {
         &self,
         geometry: &Geometry,
         initial: &[Region],
-    ) -> Result<Box<dyn Replay>, String> {
+    ) -> Result<Box<dyn Replay>, DesignError> {
         let sups = pair_supervisors(self.0, geometry);
         let model = ClosedLoop::new(geometry.clone(), sups, &[initial.to_vec()])
-            .map_err(|e| e.to_string())?;
+            .map_err(DesignError::ClosedLoop)?;
         let state = *model
             .initial_states()
             .first()
-            .ok_or("the closed loop has no initial state")?;
+            .ok_or(DesignError::NoClosedLoopState)?;
         Ok(Box::new(ModelReplay { model, state }))
     }
 }

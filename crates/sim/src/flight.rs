@@ -26,7 +26,7 @@ use std::fmt;
 use formation::{Direction, Geometry, Partition, Point, Region};
 
 use crate::controller::{Controller, ControllerError, Edge, Gains, Law};
-use crate::discrete::{Event, Running};
+use crate::discrete::{Event, NoInitialState, Running};
 use crate::flow::{locate_crossing, outside, rk4_step};
 use crate::multiaffine::Cell;
 #[cfg(test)]
@@ -128,14 +128,49 @@ pub trait Design {
         &self,
         geometry: &Geometry,
         initial: &[Region],
-    ) -> Result<Vec<Box<dyn LocalSupervisor>>, String>;
+    ) -> Result<Vec<Box<dyn LocalSupervisor>>, DesignError>;
 
     /// The verified closed loop of the phase, ready to replay events from its initial state.
     fn closed_loop(
         &self,
         geometry: &Geometry,
         initial: &[Region],
-    ) -> Result<Box<dyn Replay>, String>;
+    ) -> Result<Box<dyn Replay>, DesignError>;
+}
+
+/// Why a [`Design`] could not give the automata of a phase.
+#[derive(Clone, Debug, thiserror::Error)]
+pub enum DesignError {
+    /// The design flies a different number of followers.
+    #[error("the simulator flies two followers, not {given}")]
+    Followers {
+        /// The number of followers (or initial regions) given.
+        given: usize,
+    },
+    /// The design gave the wrong number of local supervisors.
+    #[error("the design gave {given} local supervisors for two followers")]
+    Supervisors {
+        /// The number it gave.
+        given: usize,
+    },
+    /// A follower's local supervisor could not be projected from the pair's supervisor.
+    #[error("the local supervisor of follower {follower}: {source}")]
+    Projection {
+        /// The follower (1-based).
+        follower: usize,
+        /// The automata layer's error.
+        #[source]
+        source: des::DesError,
+    },
+    /// An automaton of a local supervisor or of the replay has no initial state.
+    #[error(transparent)]
+    NoInitialState(#[from] NoInitialState),
+    /// The verified closed loop could not be built.
+    #[error("the verified closed loop: {0}")]
+    ClosedLoop(#[source] formation::FormationError),
+    /// The verified closed loop has no initial state for the phase's regions.
+    #[error("the verified closed loop has no initial state")]
+    NoClosedLoopState,
 }
 
 /// A closed loop that replays a trace event by event (see [`crate::trace`]).
@@ -157,7 +192,7 @@ impl Replay for Running {
 }
 
 /// Why a flight could not be flown.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Debug, thiserror::Error)]
 pub enum FlightError {
     /// The parameters do not fit together.
     #[error("{0}")]
@@ -179,7 +214,7 @@ pub enum FlightError {
     Controller(#[from] ControllerError),
     /// The design could not build its automata.
     #[error("design: {0}")]
-    Design(String),
+    Design(#[from] DesignError),
     /// Discrete events kept enabling each other without time passing.
     #[error("no progress: more than {0} discrete events at t = {1:.3} s")]
     Zeno(usize, f64),
@@ -465,15 +500,12 @@ impl Engine<'_> {
                     .map_or(0.0, |a| a.dist(self.abs_position(k, phase.start)))
             })
             .collect();
-        self.supervisors = self
-            .design
-            .local_supervisors(&self.geometry, &regions)
-            .map_err(FlightError::Design)?;
+        self.supervisors = self.design.local_supervisors(&self.geometry, &regions)?;
         if self.supervisors.len() != 2 {
-            return Err(FlightError::Design(format!(
-                "the design gave {} local supervisors for two followers",
-                self.supervisors.len()
-            )));
+            return Err(DesignError::Supervisors {
+                given: self.supervisors.len(),
+            }
+            .into());
         }
         self.flight.phases.push(PhaseSummary {
             start: phase.start,
@@ -483,7 +515,7 @@ impl Engine<'_> {
             jumps,
             reach: regions
                 .iter()
-                .map(|r| (r.ring == 1).then_some(0.0))
+                .map(|r| r.is_first_circle().then_some(0.0))
                 .collect(),
         });
         self.alarm = None;
@@ -571,7 +603,7 @@ impl Engine<'_> {
         f.region = next;
         f.moving = None;
         f.waiting = true;
-        if next.ring == 1 {
+        if next.is_first_circle() {
             let summary = &mut self.flight.phases[self.phase];
             let start = summary.start;
             summary.reach[k].get_or_insert(self.time - start);
@@ -827,8 +859,8 @@ mod tests {
         b.add_transition(inside, c0, inside);
         for r in p.regions() {
             let d = id(&b, Event::Detect { k, region: r });
-            b.add_transition(out, d, if r.ring == 1 { inside } else { out });
-            if r.ring == 1 {
+            b.add_transition(out, d, if r.is_first_circle() { inside } else { out });
+            if r.is_first_circle() {
                 b.add_transition(inside, d, inside);
             }
         }
@@ -840,21 +872,25 @@ mod tests {
             &self,
             g: &Geometry,
             initial: &[Region],
-        ) -> Result<Vec<Box<dyn LocalSupervisor>>, String> {
+        ) -> Result<Vec<Box<dyn LocalSupervisor>>, DesignError> {
             (0..2)
                 .map(|k| {
-                    let a = reach_supervisor(g.partition(), k + 1, initial[k].ring == 1);
-                    let r = Running::new(vec![a]).map_err(|e| e.to_string())?;
+                    let a = reach_supervisor(g.partition(), k + 1, initial[k].is_first_circle());
+                    let r = Running::new(vec![a])?;
                     Ok(Box::new(r) as Box<dyn LocalSupervisor>)
                 })
                 .collect()
         }
 
-        fn closed_loop(&self, g: &Geometry, initial: &[Region]) -> Result<Box<dyn Replay>, String> {
+        fn closed_loop(
+            &self,
+            g: &Geometry,
+            initial: &[Region],
+        ) -> Result<Box<dyn Replay>, DesignError> {
             let all = (0..2)
-                .map(|k| reach_supervisor(g.partition(), k + 1, initial[k].ring == 1))
+                .map(|k| reach_supervisor(g.partition(), k + 1, initial[k].is_first_circle()))
                 .collect();
-            Ok(Box::new(Running::new(all).map_err(|e| e.to_string())?))
+            Ok(Box::new(Running::new(all)?))
         }
     }
 

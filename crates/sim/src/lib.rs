@@ -31,7 +31,8 @@ pub mod vertex;
 pub use controller::{Controller, Gains, Law};
 pub use discrete::{Event, Running};
 pub use flight::{
-    Design, Flight, FlightError, FlightParams, Leader, LocalSupervisor, Phase, Replay, fly,
+    Design, DesignError, Flight, FlightError, FlightParams, Leader, LocalSupervisor, Phase, Replay,
+    fly,
 };
 pub use multiaffine::{Cell, Polar, VertexField};
 pub use trace::TraceVerdict;

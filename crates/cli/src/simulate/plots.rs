@@ -38,13 +38,13 @@ fn bounds(points: impl Iterator<Item = Point>, pad: f64) -> ((f64, f64), (f64, f
     ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad))
 }
 
-/// The alarm events of a flight as (time, name).
-fn alarms(flight: &Flight) -> Vec<(f64, String)> {
+/// The times of the alarm events of a flight.
+fn alarms(flight: &Flight) -> Vec<f64> {
     flight
         .events
         .iter()
         .filter(|e| matches!(e.event, Event::Alarm { .. }))
-        .map(|e| (e.time, e.event.name()))
+        .map(|e| e.time)
         .collect()
 }
 
@@ -116,7 +116,7 @@ fn absolute_panel(area: &DrawingArea<SVGBackend, Shift>, flight: &Flight) -> Res
             }
         }
     }
-    for (t, _) in alarms(flight) {
+    for t in alarms(flight) {
         if let Some(x) = s.iter().find(|x| x.time >= t) {
             for k in 0..2 {
                 let p = x.followers[k];
@@ -307,7 +307,7 @@ pub fn regions(flight: &Flight) -> Result<String> {
                     ))
                     .map_err(err)?;
             }
-            for (t, _) in alarms(flight) {
+            for t in alarms(flight) {
                 chart
                     .draw_series(DashedLineSeries::new(
                         vec![(t, 0.0), (t, max as f64 + 1.0)],
@@ -380,7 +380,7 @@ pub fn separation(flight: &Flight) -> Result<String> {
                 .label(format!("{name} = {d} m"))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
         }
-        for (t, _) in alarms(flight) {
+        for t in alarms(flight) {
             if let Some(e) = flight.events.iter().find(|e| e.time >= t) {
                 chart
                     .draw_series(std::iter::once(Circle::new(

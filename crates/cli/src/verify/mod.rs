@@ -167,7 +167,7 @@ fn run(args: &Args) -> Result<bool> {
         };
         let report = obligations::run(scenario, &options)
             .with_context(|| format!("verifying {}", scenario.name))?;
-        all_met &= report.meets_expectations();
+        all_met &= report.result;
         reports.push((stem.clone(), report));
     }
     if let Some(b) = &bar {

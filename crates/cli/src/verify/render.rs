@@ -4,46 +4,18 @@
 use std::fmt::Write as _;
 
 use des::Verdict;
-use formation::obligations::{Report, Row, Witness};
-use serde_json::{Value, json};
+use formation::obligations::{Report, Witness};
+use serde_json::Value;
 
-fn verdict_json(v: &Verdict<Witness>) -> Value {
-    match v {
-        Verdict::Holds => json!({"verdict": "holds", "witness": null, "reason": null}),
-        Verdict::Violated(w) => json!({
-            "verdict": "violated",
-            "witness": serde_json::to_value(w).unwrap_or(Value::Null),
-            "reason": w.summary,
-        }),
-        Verdict::Unknown(r) => json!({"verdict": "unknown", "witness": null, "reason": r}),
-    }
-}
-
-fn row_json(r: &Row, redact: bool) -> Value {
-    json!({
-        "number": r.number,
-        "obligation": r.obligation,
-        "design": r.design,
-        "formation": r.formation,
-        "verdict": verdict_json(&r.verdict),
-        "expected": r.expected.map(|e| e.word()),
-        "meets_expectation": r.meets_expectation(),
-        "states": r.states,
-        "transitions": r.transitions,
-        "seconds": if redact { json!("[redacted]") } else { json!(r.seconds) },
-        "note": r.note,
-    })
-}
-
-/// The JSON report; `redact` replaces every time by `"[redacted]"`.
+/// The JSON report: [`Report`] serialized; `redact` replaces every time by `"[redacted]"`.
 pub fn json(report: &Report, redact: bool) -> Value {
-    json!({
-        "scenario": report.scenario,
-        "parameters": report.parameters,
-        "result": report.meets_expectations(),
-        "warnings": report.warnings,
-        "rows": report.rows.iter().map(|r| row_json(r, redact)).collect::<Vec<_>>(),
-    })
+    let mut value = serde_json::to_value(report).unwrap_or(Value::Null);
+    if redact {
+        for row in value["rows"].as_array_mut().into_iter().flatten() {
+            row["seconds"] = Value::from("[redacted]");
+        }
+    }
+    value
 }
 
 /// The committed proof file of a report: pretty JSON, times redacted, newline-terminated.
@@ -81,7 +53,7 @@ pub fn table(report: &Report) -> String {
         }
         let expected = match r.expected {
             None => "-".to_string(),
-            Some(e) if r.meets_expectation() => e.word().to_string(),
+            Some(e) if r.meets_expectation => e.word().to_string(),
             Some(e) => format!("{} (MISMATCH)", e.word()),
         };
         cells.push(vec![

@@ -15,25 +15,38 @@
 //! </Generator>
 //! ```
 //!
-//! Reading accepts what libFAUDES writes and reads:
-//! - the root element `<Generator>` or `<System>`, with any attributes (`name` is used, the rest
-//!   ignored), and the old form where the name is a quoted string right after the root tag;
-//! - `%` comments to the end of the line, quoted names (`"a name"`), empty elements (`<InitStates/>`);
-//! - event flag tokens after an event: `+C+` controllable, `+o+` unobservable, combined as in
-//!   `+Co+`; lower-case `c` / upper-case `O` clear them again, other letters (`F` forcible, `A`, ...)
-//!   are accepted and ignored. A plain `Generator` file has no flags, so its events are
-//!   uncontrollable and observable (flags that do appear are honoured);
-//! - named states, anonymous states (a number `>= 1`, libFAUDES's state index), both mixed, the
-//!   `name#index` form libFAUDES writes when indices are not consecutive, and
-//!   `<Consecutive> first last </Consecutive>` ranges of anonymous states. A named state without
-//!   an explicit index takes its 1-based position in `<States>` as index, as libFAUDES does;
-//! - `<Alphabet>`, `<States>`, `<TransRel>` are required; `<InitStates>` and `<MarkedStates>` may
-//!   be missing (empty). A file without initial states is a valid `.gen` file; operations that
-//!   need one initial state report its absence. Unknown elements are skipped.
+//! Reading accepts what libFAUDES 2.34's token reader accepts for generators and systems
+//! (`vGenerator::DoRead`, native form), and rejects what it rejects, naming the line:
+//! - **Tokens**: `%` comments, bare, `"quoted"` and `'quoted'` strings (entity
+//!   references decoded; a quoted string is never a number), numbers as libFAUDES interprets
+//!   them (a bare `12` is the state with index 12, `0x03` a flag mask), options `+C+`, empty
+//!   elements `<InitStates/>`, XML comments. Names must be libFAUDES symbols: printable ASCII
+//!   without blanks, `"` or `#`.
+//! - **Sections in libFAUDES's order**: the root `<Generator>` (what precedes it is skipped; the
+//!   `name` attribute, or the old form's string right after the tag, is the name), then
+//!   `<Alphabet>` (or `<A>`), `<States>` (or `<S>`), `<TransRel>` (or `<T>`, required),
+//!   `<InitStates>` (or `<I>`) and `<MarkedStates>` (or `<M>`), each optional but
+//!   `<TransRel>`. What follows, or comes out of this order, is skipped up to `</Generator>`
+//!   (libFAUDES ignores it), with a warning.
+//! - **The short form**: without declared states, `<TransRel>` introduces them (numbered or
+//!   named, whichever comes first; the other kind is then an unknown state); without declared
+//!   events it introduces the events. With declarations, an undeclared state or event is an
+//!   error.
+//! - **Events**: flags after an event, one option (`C` / `c` set / clear controllable, `O` / `o`
+//!   observable; clearing wins) or a hexadecimal mask (`0x01` controllable, `0x02` observable).
+//!   Default uncontrollable and observable, also in a plain `Generator` file. An event declared
+//!   twice takes the flags of its last declaration.
+//! - **States**: numbered (libFAUDES's index), named (index = position in `<States>`), all
+//!   named ones as `name#index`, and `<Consecutive> first last </Consecutive>` ranges (of at
+//!   most [`MAX_CONSECUTIVE_STATES`] states). A state declared twice (by name or index) is an
+//!   error. `<InitStates>` and `<MarkedStates>` name declared states; repeats are merged.
+//! - **Attributes**: whatever follows an element and is not the next element (options,
+//!   hexadecimal, boolean and fractional numbers, whole `<...>` sections), as libFAUDES's
+//!   `AttributeVoid::Skip`, is skipped and reported as a [`Warning`]; so are event flags other
+//!   than controllable and observable (forcible `F`, ...).
 //!
-//! Stricter than libFAUDES on purpose: a transition or state set naming a state that `<States>`
-//! does not declare is an error (libFAUDES silently adds numbered states), as is an event missing
-//! from `<Alphabet>`.
+//! Not supported: libFAUDES's XML form (`XWrite`, with `<StateSet>` and
+//! `<TransitionRelation>`), refused with an error naming the line.
 //!
 //! Writing produces `ftype="System"` files that libFAUDES reads (`System.FromString`, `Read`):
 //! every state in id order, by name when its name is a valid libFAUDES symbol (printable ASCII
@@ -42,29 +55,36 @@
 //! state's implicit index equals its number, so names and numbers never collide. Event names must
 //! be valid symbols: an automaton with another event name cannot be written.
 
+mod read;
+mod token;
+
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
-use crate::alphabet::{Alphabet, Event};
-use crate::automaton::{Automaton, AutomatonBuilder};
+use crate::automaton::Automaton;
 use crate::error::{DesError, Result};
-use crate::id::{EventId, StateId};
 
-/// The largest `<Consecutive>` range accepted: a few bytes of text must not make the reader
-/// allocate without bound.
-pub const MAX_CONSECUTIVE_STATES: u64 = 1 << 28;
+pub use read::MAX_CONSECUTIVE_STATES;
 
-/// Parses a libFAUDES `.gen` text into an automaton (see the module docs for what is accepted).
+/// Something the reader skipped because it has no meaning for an [`Automaton`] (an attribute, a
+/// flag, a section libFAUDES ignores): the file is read, and the binaries print the warning.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Warning {
+    /// The 1-based line of the first occurrence.
+    pub line: usize,
+    /// What was skipped (with the number of further occurrences of the same kind).
+    pub message: String,
+}
+
+/// Parses a libFAUDES `.gen` text into an automaton (see the module docs for what is accepted),
+/// dropping the warnings.
 pub fn parse(text: &str) -> Result<Automaton> {
-    Parser {
-        lexer: Lexer {
-            text,
-            i: 0,
-            line: 1,
-        },
-        peeked: None,
-    }
-    .generator()
+    parse_with_warnings(text).map(|(a, _)| a)
+}
+
+/// Parses a libFAUDES `.gen` text into an automaton, with what was skipped.
+pub fn parse_with_warnings(text: &str) -> Result<(Automaton, Vec<Warning>)> {
+    read::Reader::new(text).generator()
 }
 
 /// Writes an automaton as a libFAUDES `.gen` text (`ftype="System"`, with `+C+` and `+o+`
@@ -170,743 +190,6 @@ fn state_tokens(a: &Automaton) -> Vec<String> {
         .collect()
 }
 
-/// One lexical token of a `.gen` file, borrowing from the text.
-#[derive(Clone, Debug, PartialEq, Eq)]
-enum Tok<'a> {
-    /// `<Name attr="v" ...>`, or `<Name .../>` when `empty`.
-    Begin {
-        name: &'a str,
-        attrs: Vec<(&'a str, &'a str)>,
-        empty: bool,
-    },
-    /// `</Name>`.
-    End(&'a str),
-    /// A symbol, bare or quoted.
-    Name(&'a str),
-    /// A bare unsigned integer (a state index).
-    Int(u64),
-    /// A flag token `+...+`.
-    Flags(&'a str),
-}
-
-impl Tok<'_> {
-    fn describe(&self) -> String {
-        match self {
-            Tok::Begin { name, .. } => format!("<{name}>"),
-            Tok::End(name) => format!("</{name}>"),
-            Tok::Name(n) => format!("'{n}'"),
-            Tok::Int(i) => format!("'{i}'"),
-            Tok::Flags(f) => format!("'{f}'"),
-        }
-    }
-}
-
-fn format_err(line: usize, message: impl Into<String>) -> DesError {
-    DesError::Format {
-        line: Some(line),
-        message: message.into(),
-    }
-}
-
-/// Splits the text into tokens on demand (files of millions of transitions are read without
-/// materializing their tokens), with 1-based line numbers.
-struct Lexer<'a> {
-    text: &'a str,
-    i: usize,
-    line: usize,
-}
-
-impl<'a> Lexer<'a> {
-    /// The last line of the file, for errors at its end.
-    fn eof_line(&self) -> usize {
-        if self.text.ends_with('\n') && self.line > 1 {
-            self.line - 1
-        } else {
-            self.line
-        }
-    }
-
-    fn lex(&mut self) -> Result<Option<(Tok<'a>, usize)>> {
-        let text = self.text;
-        let bytes = text.as_bytes();
-        while self.i < bytes.len() {
-            let c = bytes[self.i];
-            let line = self.line;
-            if c == b'\n' {
-                self.line += 1;
-                self.i += 1;
-            } else if c.is_ascii_whitespace() {
-                self.i += 1;
-            } else if c == b'%' {
-                while self.i < bytes.len() && bytes[self.i] != b'\n' {
-                    self.i += 1;
-                }
-            } else if c == b'"' {
-                let start = self.i + 1;
-                let Some(len) = text[start..].find(['"', '\n']) else {
-                    return Err(format_err(line, "unterminated quoted name"));
-                };
-                if bytes[start + len] == b'\n' {
-                    return Err(format_err(
-                        line,
-                        "quoted name runs past the end of the line",
-                    ));
-                }
-                self.i = start + len + 1;
-                return Ok(Some((Tok::Name(&text[start..start + len]), line)));
-            } else if c == b'<' {
-                let (tok, next) = tag(text, self.i, line)?;
-                self.i = next;
-                return Ok(Some((tok, line)));
-            } else if c == b'>' {
-                return Err(format_err(line, "unexpected '>'"));
-            } else {
-                let start = self.i;
-                while self.i < bytes.len()
-                    && !bytes[self.i].is_ascii_whitespace()
-                    && !matches!(bytes[self.i], b'<' | b'>' | b'"')
-                {
-                    self.i += 1;
-                }
-                let word = &text[start..self.i];
-                let tok =
-                    if word.bytes().all(|b| b.is_ascii_digit()) {
-                        Tok::Int(word.parse().map_err(|_| {
-                            format_err(line, format!("number '{word}' is too large"))
-                        })?)
-                    } else if word.len() >= 2 && word.starts_with('+') && word.ends_with('+') {
-                        Tok::Flags(&word[1..word.len() - 1])
-                    } else {
-                        Tok::Name(word)
-                    };
-                return Ok(Some((tok, line)));
-            }
-        }
-        Ok(None)
-    }
-}
-
-/// Reads one `<...>` tag starting at byte `start`; returns the token and the byte after it.
-fn tag(text: &str, start: usize, line: usize) -> Result<(Tok<'_>, usize)> {
-    let bytes = text.as_bytes();
-    let mut i = start + 1;
-    let closing = bytes.get(i) == Some(&b'/');
-    if closing {
-        i += 1;
-    }
-    let name_start = i;
-    while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
-        i += 1;
-    }
-    let name = &text[name_start..i];
-    if name.is_empty() {
-        return Err(format_err(line, "a '<' not followed by an element name"));
-    }
-    let mut attrs = Vec::new();
-    loop {
-        while i < bytes.len() && bytes[i].is_ascii_whitespace() && bytes[i] != b'\n' {
-            i += 1;
-        }
-        match bytes.get(i) {
-            None | Some(b'\n') => {
-                return Err(format_err(
-                    line,
-                    format!("tag <{name}> is not closed by '>'"),
-                ));
-            }
-            Some(b'>') => {
-                let tok = if closing {
-                    Tok::End(name)
-                } else {
-                    Tok::Begin {
-                        name,
-                        attrs,
-                        empty: false,
-                    }
-                };
-                return Ok((tok, i + 1));
-            }
-            Some(b'/') if !closing && bytes.get(i + 1) == Some(&b'>') => {
-                return Ok((
-                    Tok::Begin {
-                        name,
-                        attrs,
-                        empty: true,
-                    },
-                    i + 2,
-                ));
-            }
-            Some(_) if !closing => {
-                let key_start = i;
-                while i < bytes.len()
-                    && !bytes[i].is_ascii_whitespace()
-                    && !matches!(bytes[i], b'=' | b'>' | b'/')
-                {
-                    i += 1;
-                }
-                let key = &text[key_start..i];
-                if bytes.get(i) != Some(&b'=') || bytes.get(i + 1) != Some(&b'"') {
-                    return Err(format_err(
-                        line,
-                        format!("malformed attribute '{key}' in <{name}>: expected {key}=\"...\""),
-                    ));
-                }
-                let vstart = i + 2;
-                let Some(len) = text[vstart..].find('"') else {
-                    return Err(format_err(
-                        line,
-                        format!("unterminated value of attribute '{key}'"),
-                    ));
-                };
-                attrs.push((key, &text[vstart..vstart + len]));
-                i = vstart + len + 1;
-            }
-            Some(&c) => {
-                return Err(format_err(
-                    line,
-                    format!("unexpected '{}' in </{name}>", c as char),
-                ));
-            }
-        }
-    }
-}
-
-/// A reference to a state in `<TransRel>`, `<InitStates>` or `<MarkedStates>`.
-#[derive(Clone, Debug)]
-enum StateRef<'a> {
-    Index(u64),
-    Name(&'a str),
-}
-
-/// The state tables hash with `rustc-hash`: a file's own names need no protection against
-/// collision attacks, and the default SipHash was a third of the reading time on large files.
-type FxMap<K, V> = rustc_hash::FxHashMap<K, V>;
-
-impl StateRef<'_> {
-    /// Whether two references are written the same way (and so name the same state).
-    fn same(&self, other: &StateRef<'_>) -> bool {
-        match (self, other) {
-            (StateRef::Index(a), StateRef::Index(b)) => a == b,
-            (StateRef::Name(a), StateRef::Name(b)) => a == b,
-            _ => false,
-        }
-    }
-}
-
-/// Where the declared states are found by name and index.
-#[derive(Default)]
-struct StateTable {
-    by_index: FxMap<u64, StateId>,
-    by_name: FxMap<String, StateId>,
-    names: Vec<Option<String>>,
-}
-
-impl StateTable {
-    fn declare(&mut self, index: u64, name: Option<&str>, line: usize) -> Result<()> {
-        if index == 0 {
-            return Err(format_err(
-                line,
-                "state index 0 is invalid (libFAUDES numbers states from 1)",
-            ));
-        }
-        if self.names.len() >= StateId::MAX {
-            return Err(format_err(line, "too many states"));
-        }
-        let id = StateId::new(self.names.len());
-        if self.by_index.insert(index, id).is_some() {
-            return Err(format_err(
-                line,
-                format!("state index {index} is declared twice in <States>"),
-            ));
-        }
-        if let Some(n) = name
-            && self.by_name.insert(n.to_string(), id).is_some()
-        {
-            return Err(format_err(
-                line,
-                format!("state '{n}' is declared twice in <States>"),
-            ));
-        }
-        self.names.push(name.map(str::to_string));
-        Ok(())
-    }
-
-    fn resolve(&self, r: &StateRef<'_>, line: usize, section: &str) -> Result<StateId> {
-        let found = match r {
-            StateRef::Index(i) => self.by_index.get(i).copied(),
-            StateRef::Name(n) => self
-                .by_name
-                .get(*n)
-                .copied()
-                .or_else(|| split_index(n).and_then(|(_, i)| self.by_index.get(&i).copied())),
-        };
-        found.ok_or_else(|| {
-            let shown = match r {
-                StateRef::Index(i) => i.to_string(),
-                StateRef::Name(n) => n.to_string(),
-            };
-            format_err(
-                line,
-                format!("unknown state '{shown}' in <{section}> (not declared in <States>)"),
-            )
-        })
-    }
-}
-
-/// Splits the `name#index` form.
-fn split_index(word: &str) -> Option<(&str, u64)> {
-    let (name, idx) = word.rsplit_once('#')?;
-    if name.is_empty() || idx.is_empty() || !idx.bytes().all(|b| b.is_ascii_digit()) {
-        return None;
-    }
-    Some((name, idx.parse().ok()?))
-}
-
-/// The transitions of `<TransRel>`: resolved while reading when `<Alphabet>` and `<States>` came
-/// first (as libFAUDES writes them), else kept as references until the end.
-enum Transitions<'a> {
-    Resolved(Vec<(StateId, EventId, StateId)>),
-    Pending(Vec<(StateRef<'a>, &'a str, StateRef<'a>, usize)>),
-}
-
-struct Parser<'a> {
-    lexer: Lexer<'a>,
-    peeked: Option<(Tok<'a>, usize)>,
-}
-
-impl<'a> Parser<'a> {
-    fn peek(&mut self) -> Result<Option<&Tok<'a>>> {
-        if self.peeked.is_none() {
-            self.peeked = self.lexer.lex()?;
-        }
-        Ok(self.peeked.as_ref().map(|(t, _)| t))
-    }
-
-    /// The line of the next token (or of the end of the file).
-    fn line(&mut self) -> Result<usize> {
-        self.peek()?;
-        Ok(self
-            .peeked
-            .as_ref()
-            .map_or(self.lexer.eof_line(), |&(_, l)| l))
-    }
-
-    fn next(&mut self) -> Result<Option<(Tok<'a>, usize)>> {
-        match self.peeked.take() {
-            Some(t) => Ok(Some(t)),
-            None => self.lexer.lex(),
-        }
-    }
-
-    fn generator(mut self) -> Result<Automaton> {
-        let line = self.line()?;
-        let (root, attrs, empty) = match self.next()? {
-            Some((Tok::Begin { name, attrs, empty }, _)) => (name, attrs, empty),
-            Some((t, l)) => {
-                return Err(format_err(
-                    l,
-                    format!("expected <Generator>, found {}", t.describe()),
-                ));
-            }
-            None => return Err(format_err(line, "empty file: expected <Generator>")),
-        };
-        if root != "Generator" && root != "System" {
-            return Err(format_err(
-                line,
-                format!("expected <Generator> or <System>, found <{root}>"),
-            ));
-        }
-        if empty {
-            return Err(format_err(line, format!("<{root}/> has no <Alphabet>")));
-        }
-        let mut name = attrs
-            .iter()
-            .find(|(k, _)| *k == "name")
-            .map(|(_, v)| v.to_string());
-        if let Some(&Tok::Name(n)) = self.peek()? {
-            // The old format: the name as the first string inside the root element.
-            name = Some(n.to_string());
-            self.next()?;
-        }
-        let mut alphabet: Option<Alphabet> = None;
-        let mut states: Option<StateTable> = None;
-        let mut trans: Option<Transitions<'a>> = None;
-        let mut init: Option<Vec<(StateRef<'a>, usize)>> = None;
-        let mut marked: Option<Vec<(StateRef<'a>, usize)>> = None;
-        let end_line = loop {
-            let line = self.line()?;
-            match self.next()? {
-                None => {
-                    return Err(format_err(
-                        line,
-                        format!("unexpected end of file: missing </{root}>"),
-                    ));
-                }
-                Some((Tok::End(n), l)) if n == root => break l,
-                Some((Tok::Begin { name, empty, .. }, l)) => {
-                    let twice = || format_err(l, format!("section <{name}> appears twice"));
-                    match name {
-                        "Alphabet" => {
-                            if alphabet.is_some() {
-                                return Err(twice());
-                            }
-                            alphabet = Some(self.alphabet(empty)?);
-                        }
-                        "States" => {
-                            if states.is_some() {
-                                return Err(twice());
-                            }
-                            states = Some(self.states(empty)?);
-                        }
-                        "TransRel" => {
-                            if trans.is_some() {
-                                return Err(twice());
-                            }
-                            let known = alphabet.as_ref().zip(states.as_ref());
-                            trans = Some(self.transitions(empty, known)?);
-                        }
-                        "InitStates" | "MarkedStates" => {
-                            let set = self.state_set(name, empty)?;
-                            let slot = if name == "InitStates" {
-                                &mut init
-                            } else {
-                                &mut marked
-                            };
-                            if slot.is_some() {
-                                return Err(twice());
-                            }
-                            *slot = Some(set);
-                        }
-                        _ => self.skip_element(name, empty, l)?,
-                    }
-                }
-                Some((t, l)) => {
-                    return Err(format_err(
-                        l,
-                        format!("unexpected {} inside <{root}>", t.describe()),
-                    ));
-                }
-            }
-        };
-        let missing = |s: &str| format_err(end_line, format!("missing <{s}> section"));
-        let alphabet = alphabet.ok_or_else(|| missing("Alphabet"))?;
-        let table = states.ok_or_else(|| missing("States"))?;
-        let trans = trans.ok_or_else(|| missing("TransRel"))?;
-        let resolved = match trans {
-            Transitions::Resolved(v) => v,
-            Transitions::Pending(refs) => refs
-                .iter()
-                .map(|(q, e, t, line)| resolve_transition(&alphabet, &table, q, e, t, *line))
-                .collect::<Result<_>>()?,
-        };
-        let mut b = AutomatonBuilder::new(name.unwrap_or_else(|| "Generator".into()), alphabet);
-        for n in table.names.iter() {
-            b.add_state(n.clone());
-        }
-        for (q, e, t) in resolved {
-            b.add_transition(q, e, t);
-        }
-        for (r, line) in init.unwrap_or_default() {
-            let q = table.resolve(&r, line, "InitStates")?;
-            b.add_initial(q);
-        }
-        for (r, line) in marked.unwrap_or_default() {
-            let q = table.resolve(&r, line, "MarkedStates")?;
-            b.set_marked(q, true);
-        }
-        Ok(b.build())
-    }
-
-    /// Skips an element and everything nested in it (attributes libFAUDES may attach).
-    fn skip_element(&mut self, name: &str, empty: bool, line: usize) -> Result<()> {
-        if empty {
-            return Ok(());
-        }
-        let mut stack = vec![name.to_string()];
-        while let Some(open) = stack.last().cloned() {
-            match self.next()? {
-                None => {
-                    return Err(format_err(
-                        line,
-                        format!("element <{open}> is never closed"),
-                    ));
-                }
-                Some((Tok::Begin { name, empty, .. }, _)) if !empty => stack.push(name.into()),
-                Some((Tok::End(n), l)) => {
-                    if n != open {
-                        return Err(format_err(
-                            l,
-                            format!("</{n}> closes <{open}>, expected </{open}>"),
-                        ));
-                    }
-                    stack.pop();
-                }
-                Some(_) => {}
-            }
-        }
-        Ok(())
-    }
-
-    /// Checks that `found` is the end tag of `section`, or reports what was found instead.
-    fn expect_end(&mut self, section: &str, found: Option<(Tok<'a>, usize)>) -> Result<()> {
-        match found {
-            Some((Tok::End(n), _)) if n == section => Ok(()),
-            Some((t, l)) => Err(format_err(
-                l,
-                format!("unexpected {} in <{section}>", t.describe()),
-            )),
-            None => Err(format_err(
-                self.lexer.eof_line(),
-                format!("unexpected end of file: missing </{section}>"),
-            )),
-        }
-    }
-
-    fn alphabet(&mut self, empty: bool) -> Result<Alphabet> {
-        let mut alphabet = Alphabet::new();
-        if empty {
-            return Ok(alphabet);
-        }
-        let mut last: Option<EventId> = None;
-        loop {
-            match self.next()? {
-                Some((Tok::Name(n), l)) => {
-                    if alphabet.contains(n) {
-                        return Err(format_err(
-                            l,
-                            format!("event '{n}' is declared twice in <Alphabet>"),
-                        ));
-                    }
-                    last = Some(alphabet.insert(Event::uncontrollable(n)));
-                }
-                Some((Tok::Flags(f), l)) => {
-                    let Some(e) = last else {
-                        return Err(format_err(
-                            l,
-                            format!("flags '+{f}+' before any event in <Alphabet>"),
-                        ));
-                    };
-                    for c in f.chars() {
-                        match c {
-                            'C' => alphabet.set_controllable(e, true),
-                            'c' => alphabet.set_controllable(e, false),
-                            'o' => alphabet.set_observable(e, false),
-                            'O' => alphabet.set_observable(e, true),
-                            _ => {}
-                        }
-                    }
-                }
-                Some((Tok::Int(i), l)) => {
-                    return Err(format_err(
-                        l,
-                        format!("'{i}' is not a valid event name (event names are not numbers)"),
-                    ));
-                }
-                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(name, empty, l)?,
-                other => {
-                    self.expect_end("Alphabet", other)?;
-                    return Ok(alphabet);
-                }
-            }
-        }
-    }
-
-    fn states(&mut self, empty: bool) -> Result<StateTable> {
-        let mut table = StateTable::default();
-        if empty {
-            return Ok(table);
-        }
-        loop {
-            let position = table.names.len() as u64 + 1;
-            match self.next()? {
-                Some((Tok::Int(i), l)) => table.declare(i, None, l)?,
-                Some((Tok::Name(n), l)) => match split_index(n) {
-                    Some((base, i)) => table.declare(i, Some(base), l)?,
-                    None => table.declare(position, Some(n), l)?,
-                },
-                Some((Tok::Flags(_), _)) => {}
-                Some((Tok::Begin { name, empty, .. }, l)) if name == "Consecutive" && !empty => {
-                    let (first, last) = self.consecutive(l)?;
-                    for i in first..=last {
-                        table.declare(i, None, l)?;
-                    }
-                }
-                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(name, empty, l)?,
-                other => {
-                    self.expect_end("States", other)?;
-                    return Ok(table);
-                }
-            }
-        }
-    }
-
-    /// Reads `first last </Consecutive>` after `<Consecutive>`.
-    fn consecutive(&mut self, line: usize) -> Result<(u64, u64)> {
-        let range = match (self.next()?, self.next()?, self.next()?) {
-            (Some((Tok::Int(a), _)), Some((Tok::Int(b), _)), Some((Tok::End(e), _)))
-                if e == "Consecutive" && a <= b =>
-            {
-                (a, b)
-            }
-            _ => {
-                return Err(format_err(
-                    line,
-                    "malformed <Consecutive>: expected '<Consecutive> first last </Consecutive>'",
-                ));
-            }
-        };
-        if range.1 - range.0 >= MAX_CONSECUTIVE_STATES {
-            return Err(format_err(
-                line,
-                format!(
-                    "<Consecutive> range of {} states exceeds the limit of {MAX_CONSECUTIVE_STATES}",
-                    range.1 - range.0 + 1
-                ),
-            ));
-        }
-        Ok(range)
-    }
-
-    fn state_set(&mut self, section: &str, empty: bool) -> Result<Vec<(StateRef<'a>, usize)>> {
-        let mut out = Vec::new();
-        if empty {
-            return Ok(out);
-        }
-        loop {
-            match self.next()? {
-                Some((Tok::Int(i), l)) => out.push((StateRef::Index(i), l)),
-                Some((Tok::Name(n), l)) => out.push((StateRef::Name(n), l)),
-                Some((Tok::Flags(_), _)) => {}
-                Some((Tok::Begin { name, empty, .. }, l)) if name == "Consecutive" && !empty => {
-                    let (first, last) = self.consecutive(l)?;
-                    out.extend((first..=last).map(|i| (StateRef::Index(i), l)));
-                }
-                Some((Tok::Begin { name, empty, .. }, l)) => self.skip_element(name, empty, l)?,
-                other => {
-                    self.expect_end(section, other)?;
-                    return Ok(out);
-                }
-            }
-        }
-    }
-
-    fn state_ref(&mut self, what: &str, line: usize) -> Result<StateRef<'a>> {
-        match self.next()? {
-            Some((Tok::Int(i), _)) => Ok(StateRef::Index(i)),
-            Some((Tok::Name(n), _)) => Ok(StateRef::Name(n)),
-            Some((t, l)) => Err(format_err(
-                l,
-                format!(
-                    "incomplete transition in <TransRel>: expected the {what} state, found {}",
-                    t.describe()
-                ),
-            )),
-            None => Err(format_err(line, "unexpected end of file in <TransRel>")),
-        }
-    }
-
-    fn transitions(
-        &mut self,
-        empty: bool,
-        known: Option<(&Alphabet, &StateTable)>,
-    ) -> Result<Transitions<'a>> {
-        let mut resolved = Vec::new();
-        let mut pending = Vec::new();
-        let finish = |resolved, pending| match known {
-            Some(_) => Transitions::Resolved(resolved),
-            None => Transitions::Pending(pending),
-        };
-        if empty {
-            return Ok(finish(resolved, pending));
-        }
-        let mut any = false;
-        // libFAUDES sorts transitions by source: remember the last one looked up.
-        let mut last_source: Option<(StateRef<'a>, StateId)> = None;
-        loop {
-            let line = self.line()?;
-            let source = match self.peek()? {
-                Some(Tok::Int(_) | Tok::Name(_)) => self.state_ref("source", line)?,
-                Some(Tok::Flags(_)) => {
-                    self.next()?;
-                    continue;
-                }
-                Some(Tok::Begin { .. }) if any => {
-                    // Transition attributes follow their transition.
-                    if let Some((Tok::Begin { name, empty, .. }, l)) = self.next()? {
-                        self.skip_element(name, empty, l)?;
-                    }
-                    continue;
-                }
-                _ => {
-                    let t = self.next()?;
-                    self.expect_end("TransRel", t)?;
-                    return Ok(finish(resolved, pending));
-                }
-            };
-            let event = match self.next()? {
-                Some((Tok::Name(n), _)) => n,
-                Some((Tok::Int(i), l)) => {
-                    return Err(format_err(
-                        l,
-                        format!("'{i}' is not a valid event name in <TransRel>"),
-                    ));
-                }
-                Some((t, l)) => {
-                    return Err(format_err(
-                        l,
-                        format!(
-                            "incomplete transition in <TransRel>: expected an event, found {}",
-                            t.describe()
-                        ),
-                    ));
-                }
-                None => return Err(format_err(line, "unexpected end of file in <TransRel>")),
-            };
-            let target = self.state_ref("target", line)?;
-            any = true;
-            match known {
-                Some((alphabet, table)) => {
-                    let q = match &last_source {
-                        Some((r, q)) if r.same(&source) => *q,
-                        _ => {
-                            let q = table.resolve(&source, line, "TransRel")?;
-                            last_source = Some((source, q));
-                            q
-                        }
-                    };
-                    let t = table.resolve(&target, line, "TransRel")?;
-                    resolved.push((q, resolve_event(alphabet, event, line)?, t));
-                }
-                None => pending.push((source, event, target, line)),
-            }
-        }
-    }
-}
-
-/// Looks up the states and the event of one transition.
-fn resolve_transition(
-    alphabet: &Alphabet,
-    table: &StateTable,
-    source: &StateRef<'_>,
-    event: &str,
-    target: &StateRef<'_>,
-    line: usize,
-) -> Result<(StateId, EventId, StateId)> {
-    let q = table.resolve(source, line, "TransRel")?;
-    let t = table.resolve(target, line, "TransRel")?;
-    Ok((q, resolve_event(alphabet, event, line)?, t))
-}
-
-/// Looks up the event of a transition.
-fn resolve_event(alphabet: &Alphabet, event: &str, line: usize) -> Result<EventId> {
-    alphabet.get(event).ok_or_else(|| {
-        format_err(
-            line,
-            format!("unknown event '{event}' in <TransRel> (not declared in <Alphabet>)"),
-        )
-    })
-}
-
 /// Textbook automata whose renderings in every format are pinned by snapshots.
 #[cfg(test)]
 pub(super) fn textbook() -> Vec<(&'static str, Automaton)> {
@@ -993,7 +276,7 @@ pub(super) fn named_automata() -> impl proptest::strategy::Strategy<Value = Auto
                 for (e, h) in ab.ids().zip(&hidden) {
                     ab.set_observable(e, !h);
                 }
-                let mut b = AutomatonBuilder::new(a.name(), ab);
+                let mut b = crate::automaton::AutomatonBuilder::new(a.name(), ab);
                 for (q, choice) in a.states().zip(&names) {
                     let name = choice.map(|c| match NAMES.get(c) {
                         Some(fixed) => fixed.to_string(),
@@ -1017,6 +300,7 @@ pub(super) fn named_automata() -> impl proptest::strategy::Strategy<Value = Auto
 mod tests {
     use super::*;
     use crate::automaton::from_lists;
+    use crate::id::StateId;
 
     /// The example written by libFAUDES's `Write()`, verbatim from `LIBFAUDES.md`.
     const MACHINE: &str = r#"<Generator name="machine" ftype="System">
@@ -1220,121 +504,226 @@ idle
         );
     }
 
-    #[test]
-    fn old_format_plain_generator_and_consecutive() {
-        let a = parse(
-            "% a plain generator\n<Generator>\n\"old name\"\n<Alphabet> \"a\" \"b\" </Alphabet>\n\
-             <States> <Consecutive> 1 3 </Consecutive> \"s 4\" </States>\n\
-             <TransRel> 1 a 2 2 b \"s 4\" </TransRel>\n<InitStates> <Consecutive> 1 2 </Consecutive> \
-             </InitStates>\n<MarkedStates> </MarkedStates>\n</Generator>",
-        )
-        .unwrap();
-        assert_eq!(a.name(), "old name");
-        assert_eq!(a.num_states(), 4);
-        assert_eq!(a.initial().len(), 2);
-        assert!(
-            a.alphabet()
-                .events()
+    /// A one-line summary of what was read, to compare with libFAUDES's answers: states (name
+    /// or `#index`), events (`!` controllable, `~` unobservable), transitions, initial, marked.
+    fn summary(a: &Automaton) -> String {
+        let st = |q: StateId| a.state_label(q);
+        let events: Vec<String> = a
+            .alphabet()
+            .events()
+            .iter()
+            .map(|e| {
+                let c = if e.controllable { "!" } else { "" };
+                let o = if e.observable { "" } else { "~" };
+                format!("{}{c}{o}", e.name)
+            })
+            .collect();
+        let trans: Vec<String> = a
+            .transitions()
+            .map(|(q, e, t)| format!("{}-{}-{}", st(q), a.alphabet().name(e), st(t)))
+            .collect();
+        format!(
+            "Q={} E={} T={} I={} M={}",
+            a.states().map(st).collect::<Vec<_>>().join(","),
+            events.join(","),
+            trans.join(","),
+            a.initial()
                 .iter()
-                .all(|e| !e.controllable && e.observable)
-        );
-        assert_eq!(a.state_name(StateId::new(3)), Some("s 4"));
-    }
-
-    #[test]
-    fn other_root_attributes_and_unknown_elements_are_skipped() {
-        let a = parse(
-            "<System name=\"s\" version=\"2\" ftype=\"System\"> <Alphabet> a </Alphabet> \
-             <States> x </States> <StateAttributes> <Foo> 1 </Foo> </StateAttributes> \
-             <TransRel> x a x </TransRel> </System>",
+                .map(|&q| st(q))
+                .collect::<Vec<_>>()
+                .join(","),
+            a.marked_states().map(st).collect::<Vec<_>>().join(",")
         )
-        .unwrap();
-        assert_eq!(a.name(), "s");
-        assert_eq!(a.num_transitions(), 1);
-        assert!(a.initial().is_empty(), "a file without InitStates is valid");
     }
 
+    /// Known answers: each file was given to libFAUDES 2.34.5 (`System.FromString`) and the
+    /// expected summary (or the error's line) is what it answered.
     #[test]
-    fn sections_in_any_order() {
-        let a = parse(
-            "<Generator>\n<TransRel> x a y y b x </TransRel>\n<MarkedStates> y </MarkedStates>\n\
-             <States> x y </States>\n<Alphabet> a b +C+ </Alphabet>\n<InitStates> x </InitStates>\n\
-             </Generator>",
-        )
-        .unwrap();
-        assert_eq!(a.num_transitions(), 2);
-        assert_eq!(a.run_names(&["a", "b", "a"]), Some(StateId::new(1)));
-        let (l, m) = err_of(
-            "<Generator>\n<TransRel>\nx a y\ny c x\n</TransRel>\n<States> x y </States>\n\
-             <Alphabet> a </Alphabet>\n</Generator>",
-        );
-        assert_eq!((l, m.contains("unknown event 'c'")), (Some(4), true), "{m}");
-    }
-
-    #[test]
-    fn errors_name_the_line() {
-        let head = "<Generator name=\"g\">\n<Alphabet> a </Alphabet>\n<States> x y </States>\n";
-        let cases: &[(&str, usize, &str)] = &[
+    fn known_answers_of_libfaudes() {
+        let g = |body: &str| format!("<Generator>\n{body}\n</Generator>");
+        let ok: &[(&str, &str)] = &[
+            // The short form: states and events introduced by <T>, sets by <I>, <M>.
             (
-                "<TransRel>\nx a q\n</TransRel>\n</Generator>",
-                5,
-                "unknown state 'q'",
+                "<T> a x b b y a </T>\n<I> a </I>\n<M> b </M>",
+                "Q=a,b E=x,y T=a-x-b,b-y-a I=a M=b",
             ),
             (
-                "<TransRel>\nx b y\n</TransRel>\n</Generator>",
-                5,
+                "<T> 1 x 2 2 y 1 </T>\n<I> 1 </I>",
+                "Q=#1,#2 E=x,y T=#1-x-#2,#2-y-#1 I=#1 M=",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<TransRel> x a y </TransRel>",
+                "Q=x,y E=a T=x-a-y I= M=",
+            ),
+            // Flags: one option, clearing wins; hex masks; the last declaration wins.
+            (
+                "<A> a +o+ b 0x03 c 0x00 d +Co+ e +cC+ f 0x0b </A>\n<S> x </S>\n<T> x a x </T>",
+                "Q=x E=a~,b!,c~,d!~,e,f! T=x-a-x I= M=",
+            ),
+            (
+                "<Alphabet> a +C+ a </Alphabet>\n<States> x </States>\n<TransRel> </TransRel>",
+                "Q=x E=a T= I= M=",
+            ),
+            (
+                "<Alphabet> +C+ a </Alphabet>\n<States> x </States>\n<TransRel/>",
+                "Q=x E=C,a T= I= M=",
+            ),
+            // Attributes after states and transitions are skipped, sections too.
+            (
+                "<Alphabet> a b </Alphabet>\n<States> \"busy\" 0x01 x <Foo/> y <Bar> z </Bar> </States>\n\
+                 <TransRel> x a y <Attr> 1 2 </Attr> y b x 0x01 +F+ x b y </TransRel>",
+                "Q=busy,x,y E=a,b T=x-a-y,x-b-y,y-b-x I= M=",
+            ),
+            // Numbers: a quoted number is a name, `true` is the index 1.
+            (
+                "<Alphabet> 12 a </Alphabet>\n<States> \"12\" x </States>\n<TransRel> x 12 x </TransRel>",
+                "Q=12,x E=12,a T=x-12-x I= M=",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> true </States>\n<TransRel> 1 a 1 </TransRel>",
+                "Q=#1 E=a T=#1-a-#1 I= M=",
+            ),
+            // Explicit indices, consecutive ranges, sets by index.
+            (
+                "<Alphabet> a </Alphabet>\n<States> x#1 y#5 </States>\n<TransRel> x a y 5 a 1 </TransRel>\n<I> 5 </I>",
+                "Q=x,y E=a T=x-a-y,y-a-x I=y M=",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> <Consecutive> 1 3 </Consecutive> x </States>\n\
+                 <TransRel> x a 1 </TransRel>\n<InitStates> <Consecutive> 2 3 </Consecutive> </InitStates>",
+                "Q=#1,#2,#3,x E=a T=x-a-#1 I=#2,#3 M=",
+            ),
+            // Out of order or unknown sections after <TransRel> are ignored.
+            (
+                "<Alphabet> a </Alphabet>\n<States> x y </States>\n<TransRel> x a y </TransRel>\n<MarkedStates> y </MarkedStates>\n<InitStates> x </InitStates>",
+                "Q=x,y E=a T=x-a-y I= M=y",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x y </States>\n<TransRel> x a y </TransRel>\n<I> x </I>\n<Bogus> 1 </Bogus>\n<M> y </M>",
+                "Q=x,y E=a T=x-a-y I=x M=",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x </States>\n<TransRel> x a x </TransRel>\n<Extra> \"unterminated </Extra>",
+                "Q=x E=a T=x-a-x I= M=",
+            ),
+            // Repeats in sets and transitions merge.
+            (
+                "<Alphabet> a </Alphabet>\n<States> x 'y' </States>\n<TransRel> x a 'y' x a y </TransRel>\n<I> x x </I>",
+                "Q=x,y E=a T=x-a-y I=x M=",
+            ),
+            // The old form: the name as a string after the root tag.
+            (
+                "\"old\" <Alphabet> a </Alphabet>\n<TransRel> 1 a 2 </TransRel>\n<InitStates> 1 </InitStates>",
+                "Q=#1,#2 E=a T=#1-a-#2 I=#1 M=",
+            ),
+        ];
+        for (body, want) in ok {
+            let a = parse(&g(body)).unwrap_or_else(|e| panic!("{body}: {e}"));
+            assert_eq!(summary(&a), *want, "{body}");
+        }
+        let bad: &[(&str, usize, &str)] = &[
+            (
+                "<Alphabet> a </Alphabet>\n<TransRel> 1 a 2 2 a x </TransRel>",
+                3,
+                "unknown state 'x'",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x y </States>\n<TransRel> x b y </TransRel>",
+                4,
                 "unknown event 'b'",
             ),
             (
-                "<TransRel>\n</TransRel>\n<InitStates> z </InitStates>\n</Generator>",
-                6,
-                "unknown state 'z' in <InitStates>",
+                "<Alphabet> a </Alphabet>\n<States> x y </States>\n<TransRel> x a y 1 2 3 </TransRel>",
+                4,
+                "unknown event '2'",
             ),
             (
-                "<TransRel>\n</TransRel>\n<MarkedStates> 7 </MarkedStates>\n</Generator>",
-                6,
-                "unknown state '7' in <MarkedStates>",
+                "<Alphabet> a </Alphabet>\n<States> \"x y\" </States>\n<TransRel/>",
+                3,
+                "not a valid state name",
             ),
             (
-                "<TransRel>\nx a\n</TransRel>\n</Generator>",
-                6,
+                "<Alphabet> \"a b\" </Alphabet>\n<TransRel/>",
+                2,
+                "not a valid event name",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x x </States>\n<TransRel/>",
+                3,
+                "declared twice",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x#2 y </States>\n<TransRel/>",
+                3,
+                "declared twice",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x# </States>\n<TransRel/>",
+                3,
+                "not a valid state name",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x#1 y#3 </States>\n<TransRel> x#1 a y </TransRel>",
+                4,
+                "unknown state 'x#1'",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x y </States>\n<TransRel> x a y </TransRel>\n<I> x </Foo>",
+                5,
+                "</Foo>",
+            ),
+            (
+                "<Alphabet> a </Alphabet>\n<States> x y </States>\n<TransRel> x a </TransRel>",
+                4,
                 "incomplete transition",
             ),
-            ("<TransRel>\n</TransRel>\n", 5, "missing </Generator>"),
-            ("</Generator>", 4, "missing <TransRel> section"),
             (
-                "<TransRel> x a y </TransRel>\n<TransRel> </TransRel> </Generator>",
-                5,
-                "appears twice",
-            ),
-            (
-                "<TransRel x a y </TransRel> </Generator>",
+                "<Alphabet> a </Alphabet>\n<States> x </States>",
                 4,
-                "malformed attribute",
+                "expected <TransRel>",
             ),
         ];
-        for &(tail, line, msg) in cases {
-            let (l, m) = err_of(&format!("{head}{tail}"));
-            assert_eq!(l, Some(line), "{tail}: {m}");
-            assert!(m.contains(msg), "{tail}: '{m}' lacks '{msg}'");
+        for (body, line, msg) in bad {
+            let (l, m) = err_of(&g(body));
+            assert_eq!(l, Some(*line), "{body}: {m}");
+            assert!(m.contains(msg), "{body}: '{m}' lacks '{msg}'");
         }
-        let (l, m) = err_of("<Automaton>\n</Automaton>");
-        assert_eq!((l, m.contains("expected <Generator>")), (Some(1), true));
-        let (l, m) = err_of("<Generator>\n<Alphabet> a </Alphabet>\n<States> 0 </States>");
-        assert_eq!((l, m.contains("index 0")), (Some(3), true));
+        let (l, m) = err_of("<System>\n<Alphabet> a </Alphabet>\n<TransRel/>\n</System>");
+        assert_eq!((l, m.contains("no <Generator>")), (Some(4), true), "{m}");
+        let (l, m) = err_of("<Generator>\n<Alphabet> a </Alphabet>\n<TransRel/>");
+        assert_eq!(
+            (l, m.contains("missing </Generator>")),
+            (Some(3), true),
+            "{m}"
+        );
         let (l, m) = err_of(
             "<Generator>\n<Alphabet> a </Alphabet>\n<States> <Consecutive> 1 999999999999 </Consecutive>",
         );
         assert_eq!((l, m.contains("exceeds the limit")), (Some(3), true), "{m}");
-        let (l, m) = err_of("<Generator>\n<Alphabet> a a </Alphabet>");
-        assert_eq!((l, m.contains("twice")), (Some(2), true));
-        let (l, m) = err_of("<Generator>\n<Alphabet> a </Alphabet>\n<States> x\n1 </States>");
+    }
+
+    #[test]
+    fn skipped_attributes_are_warned_about_once_per_kind() {
+        let (a, w) = parse_with_warnings(
+            "junk <Generator>\n<Alphabet> a +CF+ b </Alphabet>\n<States> x 0x01 y 0x02 </States>\n\
+             <TransRel> x a y +F+ </TransRel>\n<Extra/>\n</Generator>",
+        )
+        .unwrap();
+        assert_eq!(a.num_states(), 2);
+        let got: Vec<(usize, &str)> = w.iter().map(|w| (w.line, w.message.as_str())).collect();
         assert_eq!(
-            (l, m.contains("index 1 is declared twice")),
-            (Some(4), true)
+            got,
+            [
+                (1, "skipped token before <Generator>: 'junk'"),
+                (
+                    2,
+                    "skipped event flag other than controllable / observable: 'F' in '+CF+'"
+                ),
+                (3, "skipped attribute of a state: '0x01' and 1 more"),
+                (4, "skipped attribute of a transition: '+F+'"),
+                (5, "skipped section libFAUDES does not read here: <Extra>"),
+            ]
         );
-        let (l, _) = err_of("");
-        assert_eq!(l, Some(1));
     }
 
     #[test]

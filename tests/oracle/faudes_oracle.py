@@ -10,6 +10,8 @@ JOBS.json is a list of jobs; each job is an object with
   "event_sets": lists of event names (for "decomposable_direct"),
   "output":  path of a .gen file to write the resulting generator to (optional),
   "compare": path of a .gen file (our result) to compare with libFAUDES's result (optional).
+The "read" job only reads its input file (as a System, state names on) and answers with
+  "generator": its name, states, events with flags, transitions, initial and marked states.
 RESULTS.json receives one object per job, in order:
   "ok" (false with "error" when libFAUDES raised), "result" (boolean answers),
   "states", "transitions", "initial", "marked", "deterministic" (of a resulting generator),
@@ -197,6 +199,28 @@ def op_parallel_stats(job):
     return r, {"result": bool(faudes.IsNonblocking(r))}
 
 
+def label(q):
+    """A state as ToLists gives it: its name, or "#index" for an anonymous state."""
+    return "#%d" % q if isinstance(q, int) else q
+
+
+def op_read(job):
+    """The generator a .gen file holds, as libFAUDES's System reader reads it (state names on):
+    states, events with their flags, transitions, initial and marked states, by label."""
+    g = faudes.System()
+    g.StateNamesEnabled(True)
+    g.Read(job["inputs"][0])
+    q, sigma, _, delta, q0, qm = g.ToLists()
+    return None, {"generator": {
+        "name": g.Name(),
+        "states": [label(x) for x in q],
+        "events": [[e, bool(g.Controllable(e)), bool(g.Observable(e))] for e in sigma],
+        "transitions": [[label(a), e, label(b)] for a, e, b in delta],
+        "initial": [label(x) for x in q0],
+        "marked": [label(x) for x in qm],
+    }}
+
+
 OPS = {
     "parallel": op_parallel,
     "product": op_product,
@@ -212,6 +236,7 @@ OPS = {
     "trim": op_trim,
     "decomposable_direct": op_decomposable_direct,
     "parallel_stats": op_parallel_stats,
+    "read": op_read,
 }
 
 

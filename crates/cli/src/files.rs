@@ -93,11 +93,11 @@ pub fn load(path: &Path) -> Result<Automaton, InputError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError::new(path, format!("cannot read: {e}")))?;
     let parsed = match format {
-        Format::Gen => format::faudes::parse_with_warnings(&text).map(|(a, warnings)| {
-            for w in warnings {
+        Format::Gen => format::faudes::parse_full(&text).map(|parsed| {
+            for w in parsed.warnings {
                 eprintln!("des: {}:{}: warning: {}", path.display(), w.line, w.message);
             }
-            a
+            parsed.automaton
         }),
         Format::Json => format::json::parse(&text),
         Format::Dot => unreachable!("rejected above"),

@@ -306,7 +306,7 @@ fn bad_input_contract() {
         ),
         (
             vec!["trim".into(), data("unknown_state.gen")],
-            format!("{}:6: unknown state 'z'", data("unknown_state.gen")),
+            format!("{}:8: unknown state 'z'", data("unknown_state.gen")),
         ),
         (
             vec!["trim".into(), data("unknown_event.gen")],

@@ -281,6 +281,9 @@ pub enum Op {
     /// `Parallel` of all inputs with its counts and `IsNonblocking` of it in
     /// [`Outcome::result`] (issue 4).
     ParallelStats,
+    /// Reads the input `.gen` file as a `System` and answers with what it holds in
+    /// [`Outcome::generator`] (issue 13; the input is raw text, see [`Batch::push_text`]).
+    Read,
 }
 
 impl Op {
@@ -300,6 +303,7 @@ impl Op {
             Op::Trim => "trim",
             Op::DecomposableDirect(_) => "decomposable_direct",
             Op::ParallelStats => "parallel_stats",
+            Op::Read => "read",
         }
     }
 
@@ -318,7 +322,11 @@ impl Op {
     fn produces_generator(&self) -> bool {
         !matches!(
             self,
-            Op::IsControllable | Op::IsNonblocking | Op::LanguageEquality | Op::LanguageInclusion
+            Op::IsControllable
+                | Op::IsNonblocking
+                | Op::LanguageEquality
+                | Op::LanguageInclusion
+                | Op::Read
         )
     }
 }
@@ -364,6 +372,26 @@ pub struct Outcome {
     /// The result generator, read back.
     #[serde(skip)]
     pub output: Option<Automaton>,
+    /// What a [`Op::Read`] job's file holds, as libFAUDES read it.
+    pub generator: Option<ReadGenerator>,
+}
+
+/// A generator as libFAUDES's reader sees it ([`Op::Read`]). A state is labelled by its name,
+/// or `#index` when it is anonymous; lists are in libFAUDES's order (by index, events by name).
+#[derive(Clone, Debug, Default, Deserialize, PartialEq, Eq)]
+pub struct ReadGenerator {
+    /// The generator's name.
+    pub name: String,
+    /// The states' labels.
+    pub states: Vec<String>,
+    /// The events with their controllable and observable flags.
+    pub events: Vec<(String, bool, bool)>,
+    /// The transitions `(source, event, target)` by label.
+    pub transitions: Vec<(String, String, String)>,
+    /// The initial states' labels.
+    pub initial: Vec<String>,
+    /// The marked states' labels.
+    pub marked: Vec<String>,
 }
 
 static BATCHES: AtomicUsize = AtomicUsize::new(0);
@@ -465,6 +493,20 @@ impl Batch {
             op.name()
         );
         self.push_job(op, inputs, Some(ours))
+    }
+
+    /// Adds a job on one input given as raw `.gen` text (for [`Op::Read`]); returns its index.
+    pub fn push_text(&mut self, op: Op, text: &str) -> Result<usize, OracleError> {
+        let job = self.jobs.len();
+        let path = self.dir.join(format!("job{job:05}-in0.gen"));
+        std::fs::write(&path, text).map_err(io_err(format!("cannot write {}", path.display())))?;
+        self.jobs.push(json!({"op": op.name(), "inputs": [&path]}));
+        self.files.push(JobFiles {
+            op: op.name().to_string(),
+            inputs: vec![path],
+            ..JobFiles::default()
+        });
+        Ok(job)
     }
 
     fn push_job(

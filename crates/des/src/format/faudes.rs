@@ -76,14 +76,26 @@ pub struct Warning {
     pub message: String,
 }
 
+/// A `.gen` file as read: the automaton, each state's libFAUDES index, what was skipped.
+#[derive(Clone, Debug)]
+pub struct Parsed {
+    /// The automaton.
+    pub automaton: Automaton,
+    /// The libFAUDES index of each state (by [`crate::StateId`]): the number an anonymous
+    /// state is written as.
+    pub indices: Vec<u64>,
+    /// What the reader skipped.
+    pub warnings: Vec<Warning>,
+}
+
 /// Parses a libFAUDES `.gen` text into an automaton (see the module docs for what is accepted),
 /// dropping the warnings.
 pub fn parse(text: &str) -> Result<Automaton> {
-    parse_with_warnings(text).map(|(a, _)| a)
+    parse_full(text).map(|p| p.automaton)
 }
 
-/// Parses a libFAUDES `.gen` text into an automaton, with what was skipped.
-pub fn parse_with_warnings(text: &str) -> Result<(Automaton, Vec<Warning>)> {
+/// Parses a libFAUDES `.gen` text, with the state indices and the warnings.
+pub fn parse_full(text: &str) -> Result<Parsed> {
     read::Reader::new(text).generator()
 }
 
@@ -555,6 +567,11 @@ idle
                 "<Alphabet> a </Alphabet>\n<TransRel> x a y </TransRel>",
                 "Q=x,y E=a T=x-a-y I= M=",
             ),
+            // Undeclared states are added (numbered or named, whichever comes first).
+            (
+                "<Alphabet> a </Alphabet>\n<States> 1 2 </States>\n<TransRel> 1 a ghost </TransRel>",
+                "Q=#1,#2,ghost E=a T=#1-a-ghost I= M=",
+            ),
             // Flags: one option, clearing wins; hex masks; the last declaration wins.
             (
                 "<A> a +o+ b 0x03 c 0x00 d +Co+ e +cC+ f 0x0b </A>\n<S> x </S>\n<T> x a x </T>",
@@ -665,7 +682,7 @@ idle
             (
                 "<Alphabet> a </Alphabet>\n<States> x#1 y#3 </States>\n<TransRel> x#1 a y </TransRel>",
                 4,
-                "unknown state 'x#1'",
+                "not a valid state name",
             ),
             (
                 "<Alphabet> a </Alphabet>\n<States> x y </States>\n<TransRel> x a y </TransRel>\n<I> x </Foo>",
@@ -704,7 +721,11 @@ idle
 
     #[test]
     fn skipped_attributes_are_warned_about_once_per_kind() {
-        let (a, w) = parse_with_warnings(
+        let Parsed {
+            automaton: a,
+            warnings: w,
+            ..
+        } = parse_full(
             "junk <Generator>\n<Alphabet> a +CF+ b </Alphabet>\n<States> x 0x01 y 0x02 </States>\n\
              <TransRel> x a y +F+ </TransRel>\n<Extra/>\n</Generator>",
         )

@@ -4,10 +4,10 @@
 
 use std::borrow::Cow;
 
-use super::Warning;
 use super::token::{Lexer, Tok, format_err};
+use super::{Parsed, Warning};
 use crate::alphabet::{Alphabet, Event};
-use crate::automaton::{Automaton, AutomatonBuilder};
+use crate::automaton::AutomatonBuilder;
 use crate::error::Result;
 use crate::id::{EventId, StateId};
 
@@ -33,6 +33,8 @@ struct StateTable<'a> {
     by_index: FxMap<u64, StateId>,
     by_name: FxMap<Cow<'a, str>, StateId>,
     names: Vec<Option<Cow<'a, str>>>,
+    indices: Vec<u64>,
+    max_index: u64,
 }
 
 impl<'a> StateTable<'a> {
@@ -56,6 +58,8 @@ impl<'a> StateTable<'a> {
             }
         }
         self.names.push(name);
+        self.indices.push(index);
+        self.max_index = self.max_index.max(index);
         Ok(id)
     }
 
@@ -65,7 +69,7 @@ impl<'a> StateTable<'a> {
 
     /// The next free libFAUDES index (for states that a transition introduces by name).
     fn next_index(&self) -> u64 {
-        self.by_index.keys().max().map_or(1, |m| m + 1)
+        self.max_index + 1
     }
 }
 
@@ -79,13 +83,15 @@ fn invalid_symbol(what: &str, name: &str, line: usize) -> crate::error::DesError
     )
 }
 
-/// How `<TransRel>` may introduce what `<Alphabet>` and `<States>` left out (libFAUDES 2.24e's
-/// short form): states only when no state was declared (numbered or named, whichever comes
-/// first), events only when no event was declared.
+/// How `<TransRel>` may introduce what `<Alphabet>` and `<States>` left out (libFAUDES's short
+/// form): undeclared states always, numbered or named, whichever it introduces first (the other
+/// kind is then an error); undeclared events only when no event was declared.
 struct Implicit {
     numbered: bool,
     named: bool,
     events: bool,
+    /// Whether `<States>` declared states (an undeclared one is then warned about).
+    declared: bool,
 }
 
 /// Warnings of one kind, reported once with their count and first line.
@@ -243,7 +249,7 @@ impl<'a> Reader<'a> {
     }
 
     /// The whole generator.
-    pub(super) fn generator(mut self) -> Result<(Automaton, Vec<Warning>)> {
+    pub(super) fn generator(mut self) -> Result<Parsed> {
         let name = self.root()?;
         if let Some(label) = self.begins(&["Alphabet", "A"])? {
             self.alphabet_section(label)?;
@@ -474,11 +480,17 @@ impl<'a> Reader<'a> {
             }
             if implicit.numbered {
                 implicit.named = false;
+                if implicit.declared {
+                    self.warn("undeclared", line, || format!("'{index}'"));
+                }
                 return self.states.add(index, None, line);
             }
             return Err(format_err(
                 line,
-                format!("unknown state '{index}' in <TransRel> (not declared in <States>)"),
+                format!(
+                    "unknown state '{index}' in <TransRel>: a numbered state after named ones \
+                     that <TransRel> introduced"
+                ),
             ));
         }
         let name = tok.string_value();
@@ -487,6 +499,9 @@ impl<'a> Reader<'a> {
         }
         if implicit.named {
             implicit.numbered = false;
+            if implicit.declared {
+                self.warn("undeclared", line, || format!("'{name}'"));
+            }
             let index = self.states.next_index();
             let owned = match tok {
                 Tok::Word { text, .. } | Tok::Option(text) => text.clone(),
@@ -496,7 +511,10 @@ impl<'a> Reader<'a> {
         }
         Err(format_err(
             line,
-            format!("unknown state '{name}' in <TransRel> (not declared in <States>)"),
+            format!(
+                "unknown state '{name}' in <TransRel>: a named state after numbered ones that \
+                 <TransRel> introduced"
+            ),
         ))
     }
 
@@ -538,9 +556,10 @@ impl<'a> Reader<'a> {
     fn transitions_section(&mut self, label: &str) -> Result<()> {
         self.next()?;
         let mut implicit = Implicit {
-            numbered: self.states.is_empty(),
-            named: self.states.is_empty(),
+            numbered: true,
+            named: true,
             events: self.alphabet.is_empty(),
+            declared: !self.states.is_empty(),
         };
         // libFAUDES writes transitions sorted by source: remember the last one looked up.
         let mut last_source: Option<(Tok<'a>, StateId)> = None;
@@ -643,7 +662,7 @@ impl<'a> Reader<'a> {
         Ok((first, last))
     }
 
-    fn finish(self, name: String) -> (Automaton, Vec<Warning>) {
+    fn finish(self, name: String) -> Parsed {
         let mut b = AutomatonBuilder::new(name, self.alphabet);
         for n in self.states.names {
             b.add_state(n.map(Cow::into_owned));
@@ -659,13 +678,14 @@ impl<'a> Reader<'a> {
         }
         let warnings = self.tallies.into_iter().map(|(kind, t)| {
             let what = match kind {
-                "event" => "attribute of an event",
-                "state" => "attribute of a state",
-                "transition" => "attribute of a transition",
-                "flag" => "event flag other than controllable / observable",
-                "set" => "section inside a state set",
-                "prefix" => "token before <Generator>",
-                _ => "section libFAUDES does not read here",
+                "event" => "skipped attribute of an event",
+                "state" => "skipped attribute of a state",
+                "transition" => "skipped attribute of a transition",
+                "flag" => "skipped event flag other than controllable / observable",
+                "set" => "skipped section inside a state set",
+                "prefix" => "skipped token before <Generator>",
+                "undeclared" => "state not declared in <States>, added as libFAUDES does",
+                _ => "skipped section libFAUDES does not read here",
             };
             let more = match t.count {
                 1 => String::new(),
@@ -673,10 +693,14 @@ impl<'a> Reader<'a> {
             };
             Warning {
                 line: t.first_line,
-                message: format!("skipped {what}: {}{more}", t.first),
+                message: format!("{what}: {}{more}", t.first),
             }
         });
-        (b.build(), warnings.collect())
+        Parsed {
+            automaton: b.build(),
+            indices: self.states.indices,
+            warnings: warnings.collect(),
+        }
     }
 }
 

@@ -3,8 +3,9 @@
 //! `'quoted'`, `<![CDATA[...]]>`), numbers, options (`+C+`) and binary strings (`=...=`).
 //!
 //! The classification follows libFAUDES's, because the reader's decisions depend on it: a bare
-//! word is a number when libFAUDES's `InterpretNumber` says so (decimal, `0x` hexadecimal,
-//! `true` / `false`, `inf`, decimals and negative numbers as floats), a quoted word never is.
+//! word is a number when libFAUDES 2.34 says so (decimal, `0x` hexadecimal, `true` / `false`,
+//! `inf`; a decimal fraction is the integer of its integral part, a negative number a float), a
+//! quoted word never is.
 //! An empty element `<Name/>` is a begin token followed by its end token. XML comments, `<!...>`
 //! declarations and `<?...?>` instructions are skipped.
 
@@ -17,13 +18,14 @@ use crate::error::{DesError, Result};
 pub(super) enum Number {
     /// Not a number: a name.
     None,
-    /// A decimal integer (or `inf`): libFAUDES's `Integer`.
+    /// A decimal integer, or `inf`, or a decimal fraction (its integral part): libFAUDES's
+    /// `Integer`.
     Int(u64),
     /// A `0x` hexadecimal integer: `Integer16` (event flags as a bit mask).
     Hex(u64),
     /// `true` / `false`: `Boolean` (an integer 1 / 0).
     Bool(u64),
-    /// A decimal fraction or a negative number: `Float`.
+    /// A negative number: `Float`.
     Float,
 }
 
@@ -490,8 +492,9 @@ fn interpret_number(word: &str, line: usize) -> Result<Number> {
     if !any {
         return Ok(Number::None);
     }
-    let fraction = dot.is_some_and(|k| k + 1 < digits.len());
-    if minus || fraction {
+    // libFAUDES 2.34 reads a decimal fraction as the integer of its integral part (`1.5` is
+    // the state index 1), a negative number as a float.
+    if minus {
         return Ok(Number::Float);
     }
     let integral = &digits[..dot.unwrap_or(digits.len())];
@@ -532,7 +535,7 @@ mod tests {
             ("0x1f", Number::Hex(31)),
             ("true", Number::Bool(1)),
             ("False", Number::Bool(0)),
-            ("1.5", Number::Float),
+            ("1.5", Number::Int(1)),
             ("-3", Number::Float),
             ("2.", Number::Int(2)),
             ("x12", Number::None),

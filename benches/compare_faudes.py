@@ -12,6 +12,12 @@ those files
 checks that both find the same state and transition counts and the same verdict, and prints the
 medians and the ratio (also written to benches/out/compare_faudes.json).
 
+It also times the file round trip (issue 13) with the release `des` binary: `des sync` of the 19
+files to a .gen file (named states `I|W|E|...`, 248 MB), then `des nonblocking` of that file,
+each a separate process, start to end; and the same with `--anonymous` (numbered states).
+Its ratio is libFAUDES's `Parallel` + `IsNonblocking` (median, same run) over the round trip's
+median; the target is at least 10.
+
 Run it with the oracle's Python: `cargo xtask bench-compare [--repeat N] [--faudes-repeat M]`
 (or `.venv/bin/python benches/compare_faudes.py` after `cargo xtask oracle-setup`).
 """
@@ -68,15 +74,46 @@ def write_transfer_line(directory, machines):
     return paths
 
 
-def build_ours():
+def build(what, path):
+    """Builds a release binary (cargo arguments `what`) and returns its path under target/."""
     cargo = os.environ.get("CARGO", "cargo")
-    cmd = [cargo, "build", "--release", "--quiet", "-p", "oracle", "--example", "sync_nonblocking"]
+    cmd = [cargo, "build", "--release", "--quiet"] + what
     print("building ours: %s" % " ".join(cmd), flush=True)
     subprocess.run(cmd, cwd=ROOT, check=True)
     target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     if not target.is_absolute():
         target = ROOT / target
-    return target / "release" / "examples" / "sync_nonblocking"
+    return target / "release" / path
+
+
+def build_ours():
+    return build(["-p", "oracle", "--example", "sync_nonblocking"],
+                 pathlib.Path("examples") / "sync_nonblocking")
+
+
+def run_round_trip(des, paths, directory, repeat, anonymous):
+    """Seconds of `des sync PATHS -o line.gen` then `des nonblocking line.gen` (two processes),
+    per repetition, with the file's size and the verdict."""
+    out = directory / ("line-anonymous.gen" if anonymous else "line.gen")
+    flag = ["--anonymous"] if anonymous else []
+    seconds, sync_s, read_s = [], [], []
+    verdict = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run([str(des)] + flag + ["sync"] + [str(p) for p in paths] + ["-o", str(out)],
+                       check=True, capture_output=True)
+        t1 = time.perf_counter()
+        r = subprocess.run([str(des), "nonblocking", str(out)], check=True, capture_output=True,
+                           text=True)
+        t2 = time.perf_counter()
+        verdict = r.stdout.split("\n")[0] == "true"
+        seconds.append(t2 - t0)
+        sync_s.append(t1 - t0)
+        read_s.append(t2 - t1)
+        print("  round trip%s: %.2f s (sync + write %.2f s, read + nonblocking %.2f s)"
+              % (" --anonymous" if anonymous else "", t2 - t0, t1 - t0, t2 - t1), flush=True)
+    return {"seconds": seconds, "sync_seconds": sync_s, "nonblocking_seconds": read_s,
+            "bytes": out.stat().st_size, "nonblocking": verdict}
 
 
 def run_ours(binary, paths, repeat):
@@ -129,6 +166,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=11, help="runs of ours (default 11)")
     ap.add_argument("--faudes-repeat", type=int, default=3, help="runs of libFAUDES (default 3)")
     ap.add_argument("--ours", help="our sync_nonblocking binary (default: build it)")
+    ap.add_argument("--round-trip-repeat", type=int, default=5,
+                    help="runs of the file round trip, each form (default 5; 0 skips it)")
     ap.add_argument("--out", default=str(ROOT / "benches" / "out"))
     args = ap.parse_args()
     try:
@@ -146,10 +185,17 @@ def main():
 
     print("ours: %d runs" % args.repeat, flush=True)
     ours = run_ours(binary, paths, args.repeat)
+    trips = {}
+    if args.round_trip_repeat > 0:
+        des = build(["-p", "cli", "--bin", "des"], pathlib.Path("des"))
+        for anonymous in (False, True):
+            trips["anonymous" if anonymous else "named"] = run_round_trip(
+                des, paths, out, args.round_trip_repeat, anonymous)
     print("libFAUDES: %d runs" % args.faudes_repeat, flush=True)
     theirs = run_faudes(paths, args.faudes_repeat)
 
     agree = all(ours[k] == theirs[k] for k in ("states", "transitions", "nonblocking"))
+    agree = agree and all(trip["nonblocking"] == theirs["nonblocking"] for trip in trips.values())
     med = statistics.median
     o, t = med(ours["seconds"]), med(theirs["seconds"])
     summary = {
@@ -169,6 +215,15 @@ def main():
         "ours_runs": len(ours["seconds"]),
         "faudes_runs": len(theirs["seconds"]),
     }
+    for form, trip in trips.items():
+        summary["round_trip_%s" % form] = {
+            "median_seconds": med(trip["seconds"]),
+            "sync_write_median_seconds": med(trip["sync_seconds"]),
+            "read_nonblocking_median_seconds": med(trip["nonblocking_seconds"]),
+            "file_bytes": trip["bytes"],
+            "runs": len(trip["seconds"]),
+            "ratio": t / med(trip["seconds"]),
+        }
     (out / "compare_faudes.json").write_text(json.dumps(summary, indent=2) + "\n")
 
     print()
@@ -181,6 +236,13 @@ def main():
                                             summary["faudes_parallel_median_seconds"],
                                             summary["faudes_nonblocking_median_seconds"]))
     print("  ratio (libFAUDES / ours): %.1f" % summary["ratio"])
+    for form in trips:
+        r = summary["round_trip_%s" % form]
+        print("  file round trip, %s states (%.0f MB): %.2f s (sync + write %.2f s, read + "
+              "nonblocking %.2f s); ratio (libFAUDES / round trip): %.1f"
+              % (form, r["file_bytes"] / 1e6, r["median_seconds"],
+                 r["sync_write_median_seconds"], r["read_nonblocking_median_seconds"],
+                 r["ratio"]))
     if not agree:
         print("DISAGREEMENT: ours %s, libFAUDES %s"
               % ({k: ours[k] for k in ("states", "transitions", "nonblocking")},

@@ -12,7 +12,7 @@ use std::collections::BTreeSet;
 
 use common::{cases, draw, runner};
 use des::format::faudes::{Parsed, parse_full};
-use oracle::{Batch, Op, Oracle, ReadGenerator, Report};
+use oracle::{Batch, Op, Oracle, Outcome, ReadGenerator, Report};
 use proptest::prelude::any;
 
 /// Random choices for one file.
@@ -260,6 +260,41 @@ fn normalize(g: &mut ReadGenerator) {
     g.marked.sort();
 }
 
+/// Compares our reading of `text` with libFAUDES's answer `o` on job `job`; returns whether
+/// both accepted (`Some(true)`), both rejected (`Some(false)`), or they disagree (`None`).
+fn compare(report: &mut Report, job: usize, text: &str, o: &Outcome) -> Option<bool> {
+    report.case();
+    match (parse_full(text), &o.error, &o.generator) {
+        (Ok(p), None, Some(theirs)) => {
+            let mut theirs = theirs.clone();
+            normalize(&mut theirs);
+            let mine = ours(&p);
+            let same = mine == theirs;
+            report.check(job, same, || {
+                format!("read differently: ours {mine:?}, libFAUDES {theirs:?}")
+            });
+            same.then_some(true)
+        }
+        (Err(e), Some(_), _) => {
+            let lined = matches!(e, des::DesError::Format { line: Some(_), .. });
+            report.check(job, lined, || format!("our error has no line: {e}"));
+            lined.then_some(false)
+        }
+        (Ok(_), Some(err), _) => {
+            report.disagree(job, format!("libFAUDES rejects ({err}), we accept"));
+            None
+        }
+        (Err(e), None, _) => {
+            report.disagree(job, format!("we reject ({e}), libFAUDES accepts"));
+            None
+        }
+        (Ok(_), None, None) => {
+            report.disagree(job, "libFAUDES gave no generator");
+            None
+        }
+    }
+}
+
 #[test]
 fn gen_reader_agrees_with_libfaudes() {
     let Some(faudes) = Oracle::for_tests() else {
@@ -278,32 +313,10 @@ fn gen_reader_agrees_with_libfaudes() {
     let mut report = Report::new();
     let (mut accepted, mut rejected) = (0, 0);
     for (job, (text, o)) in texts.iter().zip(&outcomes).enumerate() {
-        report.case();
-        match (parse_full(text), &o.error, &o.generator) {
-            (Ok(p), None, Some(theirs)) => {
-                accepted += 1;
-                let mut theirs = theirs.clone();
-                normalize(&mut theirs);
-                let mine = ours(&p);
-                report.check(job, mine == theirs, || {
-                    format!("read differently: ours {mine:?}, libFAUDES {theirs:?}")
-                });
-            }
-            (Err(e), Some(_), _) => {
-                rejected += 1;
-                report.check(
-                    job,
-                    matches!(e, des::DesError::Format { line: Some(_), .. }),
-                    || format!("our error has no line: {e}"),
-                );
-            }
-            (Ok(_), Some(err), _) => {
-                report.disagree(job, format!("libFAUDES rejects ({err}), we accept"))
-            }
-            (Err(e), None, _) => {
-                report.disagree(job, format!("we reject ({e}), libFAUDES accepts"))
-            }
-            (Ok(_), None, None) => report.disagree(job, "libFAUDES gave no generator"),
+        match compare(&mut report, job, text, o) {
+            Some(true) => accepted += 1,
+            Some(false) => rejected += 1,
+            None => {}
         }
     }
     eprintln!("oracle: gen_reader: {accepted} files accepted by both, {rejected} rejected by both");
@@ -312,4 +325,60 @@ fn gen_reader_agrees_with_libfaudes() {
         "{accepted} accepted, {rejected} rejected"
     );
     report.finish("gen_reader", &mut batch);
+}
+
+/// The corpus `tests/data/gen/`: one file per syntax form (from libFAUDES's documentation of the
+/// format), files libFAUDES 2.34.5 wrote (`written_*`), and files it rejects (`bad_*`).
+fn corpus() -> Vec<(String, String)> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/gen");
+    let mut files: Vec<(String, String)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read_to_string(&p).unwrap())
+        })
+        .collect();
+    files.sort();
+    assert!(files.len() >= 30, "{} corpus files", files.len());
+    files
+}
+
+#[test]
+fn corpus_files_are_read_or_refused_as_named() {
+    for (name, text) in corpus() {
+        let result = parse_full(&text);
+        if name.starts_with("bad_") {
+            let e = result.expect_err(&name);
+            assert!(
+                matches!(e, des::DesError::Format { line: Some(_), .. }),
+                "{name}: {e}"
+            );
+        } else {
+            let p = result.unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(p.automaton.num_states() > 0, "{name}");
+        }
+    }
+}
+
+#[test]
+fn corpus_reads_as_libfaudes_reads_it() {
+    let Some(faudes) = Oracle::for_tests() else {
+        return;
+    };
+    let files = corpus();
+    let mut batch = Batch::new("gen_corpus").unwrap();
+    for (_, text) in &files {
+        batch.push_text(Op::Read, text).unwrap();
+    }
+    let outcomes = faudes.run(&mut batch).unwrap();
+    let mut report = Report::new();
+    for (job, ((name, text), o)) in files.iter().zip(&outcomes).enumerate() {
+        let want = !name.starts_with("bad_");
+        let got = compare(&mut report, job, text, o);
+        report.check(job, got.is_none() || got == Some(want), || {
+            format!("{name}: both {}", if want { "reject" } else { "accept" })
+        });
+    }
+    report.finish("gen_corpus", &mut batch);
 }

@@ -140,7 +140,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir)
             .map_err(|e| InputError::new(dir, format!("cannot create the directory: {e}")))?;
         for (i, (path, _)) in outputs.iter().enumerate() {
-            files::save(&locals[i], path)?;
+            ctx.save(&locals[i], path)?;
         }
     }
 

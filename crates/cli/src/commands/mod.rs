@@ -41,6 +41,10 @@ pub struct Cli {
     /// Print one JSON object instead of text.
     #[arg(long, global = true)]
     pub json: bool,
+    /// Write automata with numbered states (1, 2, ...), as libFAUDES writes them with state
+    /// names off: smaller files, faster to write and read.
+    #[arg(long, global = true)]
+    pub anonymous: bool,
     /// The subcommand.
     #[command(subcommand)]
     pub command: Command,
@@ -83,7 +87,10 @@ pub enum Command {
 
 /// Runs a parsed command line.
 pub fn run(cli: &Cli) -> anyhow::Result<()> {
-    let ctx = Ctx { json: cli.json };
+    let ctx = Ctx {
+        json: cli.json,
+        anonymous: cli.anonymous,
+    };
     match &cli.command {
         Command::Info(a) => info::run(a, &ctx),
         Command::Sync(a) => sync::run(a, &ctx),
@@ -108,6 +115,8 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
 pub struct Ctx {
     /// Print one JSON object instead of text.
     pub json: bool,
+    /// Write automata without state names (`--anonymous`).
+    pub anonymous: bool,
 }
 
 impl Ctx {
@@ -133,7 +142,17 @@ impl Ctx {
         }
     }
 
-    /// Writes `a` to `out` and reports it: `wrote OUT: N states, M events, K transitions`, or
+    /// Writes `a` to `out`, without state names under `--anonymous`.
+    pub fn save(&self, a: &Automaton, out: &Path) -> anyhow::Result<()> {
+        if self.anonymous {
+            files::save(&a.anonymous(), out)?;
+        } else {
+            files::save(a, out)?;
+        }
+        Ok(())
+    }
+
+    /// Writes `a` to `out` (see [`Ctx::save`]) and reports it: `wrote OUT: N states, M events, K transitions`, or
     /// the counts as JSON with `"output"`. `extra` fields are added to the JSON and printed as
     /// `key: value` lines.
     pub fn save_and_report(
@@ -142,7 +161,7 @@ impl Ctx {
         out: &Path,
         extra: &[(&str, Value)],
     ) -> anyhow::Result<()> {
-        files::save(a, out)?;
+        self.save(a, out)?;
         let mut v = report::counts_json(a);
         let obj = v.as_object_mut().expect("counts_json makes an object");
         obj.insert("output".into(), Value::from(out.display().to_string()));

@@ -18,7 +18,8 @@ pub struct Args {
     pub output: PathBuf,
 }
 
-/// Composes the inputs; product states are named `q1|q2|...` after their components.
+/// Composes the inputs; product states are named `q1|q2|...` after their components (not
+/// under `--anonymous`, which saves building the names).
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     files::check_output(&args.output)?;
     let operands = args
@@ -28,7 +29,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let refs: Vec<_> = operands.iter().collect();
     let options = ComposeOptions {
-        name_states: true,
+        name_states: !ctx.anonymous,
         max_states: None,
     };
     let result = sync_with(&refs, &options)?;

@@ -49,16 +49,17 @@
 //! `<TransitionRelation>`), refused with an error naming the line.
 //!
 //! Writing produces `ftype="System"` files that libFAUDES reads (`System.FromString`, `Read`):
-//! every state in id order, by name when its name is a valid libFAUDES symbol (printable ASCII
-//! without blanks, `"`, `#`, `<`, `>`, not all digits) and unique, otherwise by its number
-//! (id + 1; libFAUDES numbers states from 1). Because states are written in order, a named
-//! state's implicit index equals its number, so names and numbers never collide. Event names must
-//! be valid symbols: an automaton with another event name cannot be written.
+//! every state in id order, by name when its name is a valid libFAUDES symbol and unique
+//! (quoted when a bare word would read differently: a number, `true`, a flag), otherwise by its
+//! number (id + 1; libFAUDES numbers states from 1), runs of three or more numbered states as a
+//! `<Consecutive>` range. Because states are written in order, a named state's implicit index
+//! equals its number, so names and numbers never collide. Event names must be valid symbols: an
+//! automaton with another event name cannot be written.
 
 mod read;
 mod token;
 
-use std::collections::HashMap;
+use std::borrow::Cow;
 use std::fmt::Write as _;
 
 use crate::automaton::Automaton;
@@ -100,9 +101,12 @@ pub fn parse_full(text: &str) -> Result<Parsed> {
 }
 
 /// Writes an automaton as a libFAUDES `.gen` text (`ftype="System"`, with `+C+` and `+o+`
-/// flags); fails when an event name is not a valid libFAUDES symbol.
+/// flags); fails when an event name is not a valid libFAUDES symbol. Runs of three or more
+/// anonymous states are written as `<Consecutive>` ranges, as libFAUDES does.
 pub fn write(a: &Automaton) -> Result<String> {
-    let mut out = String::new();
+    let labels = state_tokens(a);
+    let label_bytes: usize = labels.iter().map(|l| l.len()).sum();
+    let mut out = String::with_capacity(256 + label_bytes + 24 * a.num_transitions());
     let name: String = a
         .name()
         .chars()
@@ -116,12 +120,45 @@ pub fn write(a: &Automaton) -> Result<String> {
         a.alphabet().len(),
         a.num_transitions()
     );
+    write_alphabet(a, &mut out)?;
+    write_states(a, &labels, &mut out);
+    out.push_str("\n<TransRel>\n");
+    let events: Vec<Cow<str>> = a.alphabet().names().map(symbol).collect();
+    for (q, e, t) in a.transitions() {
+        for piece in [
+            &labels[q.index()],
+            " ",
+            &events[e.index()],
+            " ",
+            &labels[t.index()],
+            "\n",
+        ] {
+            out.push_str(piece);
+        }
+    }
+    out.push_str("</TransRel>\n");
+    write_set(
+        &mut out,
+        "InitStates",
+        a.initial().iter().map(|q| &labels[q.index()]),
+    );
+    write_set(
+        &mut out,
+        "MarkedStates",
+        a.marked_states().map(|q| &labels[q.index()]),
+    );
+    out.push_str("\n</Generator>\n");
+    Ok(out)
+}
+
+/// `<Alphabet>` with each event's flags.
+fn write_alphabet(a: &Automaton, out: &mut String) -> Result<()> {
     out.push_str("\n<Alphabet>\n");
     for e in a.alphabet().events() {
         if !valid_symbol(&e.name) {
             return Err(DesError::Invalid(format!(
                 "event name '{}' cannot be written in the .gen format (libFAUDES symbols are \
-                 printable ASCII without blanks, '\"', '#', '<', '>', and not all digits)",
+                 printable ASCII without blanks, '\"' or '#')",
                 e.name
             )));
         }
@@ -135,60 +172,71 @@ pub fn write(a: &Automaton) -> Result<String> {
         out.push_str(flags);
         out.push('\n');
     }
-    out.push_str("</Alphabet>\n\n<States>\n");
-    let labels = state_tokens(a);
-    for label in &labels {
+    out.push_str("</Alphabet>\n");
+    Ok(())
+}
+
+/// `<States>`: each state's token, runs of anonymous states as `<Consecutive>`.
+fn write_states(a: &Automaton, labels: &[Cow<str>], out: &mut String) {
+    out.push_str("\n<States>\n");
+    let anonymous = |i: usize| labels[i].as_bytes()[0].is_ascii_digit();
+    let mut i = 0;
+    while i < labels.len() {
+        let mut j = i;
+        while j < labels.len() && anonymous(j) {
+            j += 1;
+        }
+        if j - i >= 3 {
+            let _ = writeln!(out, "<Consecutive> {} {} </Consecutive>", i + 1, j);
+            i = j;
+            continue;
+        }
+        out.push_str(&labels[i]);
+        out.push('\n');
+        i += 1;
+    }
+    debug_assert_eq!(labels.len(), a.num_states());
+    out.push_str("</States>\n");
+}
+
+/// `<InitStates>` or `<MarkedStates>` with these state tokens.
+fn write_set<'l>(out: &mut String, section: &str, states: impl Iterator<Item = &'l Cow<'l, str>>) {
+    let _ = writeln!(out, "\n<{section}>");
+    for label in states {
         out.push_str(label);
         out.push('\n');
     }
-    out.push_str("</States>\n\n<TransRel>\n");
-    for (q, e, t) in a.transitions() {
-        let _ = writeln!(
-            out,
-            "{} {} {}",
-            labels[q.index()],
-            symbol(a.alphabet().name(e)),
-            labels[t.index()]
-        );
-    }
-    out.push_str("</TransRel>\n\n<InitStates>\n");
-    for q in a.initial() {
-        out.push_str(&labels[q.index()]);
-        out.push('\n');
-    }
-    out.push_str("</InitStates>\n\n<MarkedStates>\n");
-    for q in a.marked_states() {
-        out.push_str(&labels[q.index()]);
-        out.push('\n');
-    }
-    out.push_str("</MarkedStates>\n\n</Generator>\n");
-    Ok(out)
+    let _ = writeln!(out, "</{section}>");
 }
 
 /// Whether libFAUDES accepts `name` as a state or event symbol.
 fn valid_symbol(name: &str) -> bool {
-    !name.is_empty()
-        && name
-            .bytes()
-            .all(|b| b.is_ascii_graphic() && !matches!(b, b'"' | b'#' | b'<' | b'>'))
-        && !name.bytes().all(|b| b.is_ascii_digit())
+    read::libfaudes_symbol(name)
 }
 
-/// A valid symbol as a token: bare when it reads back as a symbol, quoted otherwise (a leading
-/// digit, sign or `+` would read as a number or a flag; `%` could start a comment).
-fn symbol(name: &str) -> String {
+/// A valid symbol as a token: bare when it reads back as that name, otherwise quoted, with `&`,
+/// `<` and `>` as entity references (a leading digit, sign or `+` would read as a number or a
+/// flag, `true` / `false` / `inf` as numbers, `%` could start a comment).
+fn symbol(name: &str) -> Cow<'_, str> {
     let first = name.as_bytes()[0];
-    if (first.is_ascii_alphabetic() || first == b'_') && !name.contains('%') {
-        name.to_string()
-    } else {
-        format!("\"{name}\"")
+    let bare = (first.is_ascii_alphabetic() || first == b'_')
+        && !matches!(name, "true" | "True" | "false" | "False" | "inf")
+        && !name.contains(['%', '<', '>', '&']);
+    if bare {
+        return Cow::Borrowed(name);
     }
+    let escaped = name
+        .replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;");
+    Cow::Owned(format!("\"{escaped}\""))
 }
 
 /// The token that names each state in a written file: its name when valid and unique, else its
 /// number.
-fn state_tokens(a: &Automaton) -> Vec<String> {
-    let mut count: HashMap<&str, usize> = HashMap::new();
+fn state_tokens(a: &Automaton) -> Vec<Cow<'_, str>> {
+    let mut count: rustc_hash::FxHashMap<&str, usize> =
+        rustc_hash::FxHashMap::with_capacity_and_hasher(a.num_states(), Default::default());
     for q in a.states() {
         if let Some(n) = a.state_name(q) {
             *count.entry(n).or_default() += 1;
@@ -197,7 +245,7 @@ fn state_tokens(a: &Automaton) -> Vec<String> {
     a.states()
         .map(|q| match a.state_name(q) {
             Some(n) if count[n] == 1 && valid_symbol(n) => symbol(n),
-            _ => (q.index() + 1).to_string(),
+            _ => Cow::Owned((q.index() + 1).to_string()),
         })
         .collect()
 }
@@ -793,11 +841,16 @@ idle
         assert_eq!(names.len(), 5);
         let text = write(&a).unwrap();
         assert!(
-            text.contains("<States>\n1\n2\ndup\n4\nok\n</States>"),
+            text.contains("<States>\n\"7\"\n2\ndup\n4\nok\n</States>"),
             "{text}"
         );
         let b = parse(&text).unwrap();
         assert_eq!(b.num_transitions(), 4);
+        assert_eq!(
+            b.state_name(StateId::new(0)),
+            Some("7"),
+            "a quoted number is a name"
+        );
         assert_eq!(b.state_name(StateId::new(4)), Some("ok"));
         assert_eq!(b.run_names(&["a", "a", "a", "a"]), Some(StateId::new(4)));
     }
@@ -810,7 +863,12 @@ idle
         assert_eq!(parse(&text).unwrap(), a);
         let bad = from_lists("g", &[("q", "a b", "q")], &["q"], &[], &[]);
         assert!(matches!(write(&bad), Err(DesError::Invalid(_))));
-        let numeric = from_lists("g", &[("q", "12", "q")], &["q"], &[], &[]);
-        assert!(write(&numeric).is_err());
+        let numeric = from_lists("g", &[("true", "12", "a<&>b")], &["true"], &[], &[]);
+        let text = write(&numeric).unwrap();
+        assert!(
+            text.contains("\"true\" \"12\" \"a&lt;&amp;&gt;b\""),
+            "{text}"
+        );
+        assert_eq!(parse(&text).unwrap(), numeric);
     }
 }

@@ -27,10 +27,16 @@ pub(super) fn libfaudes_symbol(name: &str) -> bool {
             .all(|b| b.is_ascii_graphic() && b != b'"' && b != b'#')
 }
 
+/// Indices below this are looked up in a dense table (4 bytes per index), larger ones in a
+/// hash map: files number their states from 1 and a table lookup is several times faster.
+const DENSE_INDICES: u64 = 1 << 22;
+
 /// The states read so far, by libFAUDES index and by name.
 #[derive(Default)]
 struct StateTable<'a> {
-    by_index: FxMap<u64, StateId>,
+    /// `dense[i]` is the state of index `i` plus one, or 0.
+    dense: Vec<u32>,
+    sparse: FxMap<u64, StateId>,
     by_name: FxMap<Cow<'a, str>, StateId>,
     names: Vec<Option<Cow<'a, str>>>,
     indices: Vec<u64>,
@@ -40,7 +46,7 @@ struct StateTable<'a> {
 impl<'a> StateTable<'a> {
     fn add(&mut self, index: u64, name: Option<Cow<'a, str>>, line: usize) -> Result<StateId> {
         let id = StateId::new(self.names.len());
-        if self.by_index.insert(index, id).is_some() {
+        if !self.insert_index(index, id) {
             return Err(format_err(
                 line,
                 format!("state index {index} is declared twice in <States>"),
@@ -61,6 +67,34 @@ impl<'a> StateTable<'a> {
         self.indices.push(index);
         self.max_index = self.max_index.max(index);
         Ok(id)
+    }
+
+    /// Records `id` under `index`; false if the index was taken.
+    fn insert_index(&mut self, index: u64, id: StateId) -> bool {
+        if index >= DENSE_INDICES {
+            return self.sparse.insert(index, id).is_none();
+        }
+        let i = index as usize;
+        if i >= self.dense.len() {
+            self.dense.resize((i + 1).max(2 * self.dense.len()), 0);
+        }
+        let slot = &mut self.dense[i];
+        if *slot != 0 {
+            return false;
+        }
+        *slot = id.index() as u32 + 1;
+        true
+    }
+
+    /// The state of libFAUDES index `index`.
+    fn by_index(&self, index: u64) -> Option<StateId> {
+        if index >= DENSE_INDICES {
+            return self.sparse.get(&index).copied();
+        }
+        match self.dense.get(index as usize) {
+            Some(&v) if v != 0 => Some(StateId::new(v as usize - 1)),
+            _ => None,
+        }
     }
 
     fn is_empty(&self) -> bool {
@@ -283,10 +317,14 @@ impl<'a> Reader<'a> {
         Ok(self.finish(name))
     }
 
-    /// Finds `<Generator>` (libFAUDES's `ReadBegin` skips what comes before it) and reads the
-    /// name: the `name` attribute, or the old form's string right after the tag.
+    /// Finds `<Generator>` (libFAUDES's `ReadBegin` skips what comes before it, as character
+    /// data: a `<` or `>` in a `%` comment there is an error) and reads the name: the `name`
+    /// attribute, or the old form's string right after the tag.
     fn root(&mut self) -> Result<String> {
         loop {
+            if self.peeked.is_none() {
+                self.lexer.skip_character_data()?;
+            }
             let line = self.line()?;
             match self.next()? {
                 None => {
@@ -475,7 +513,7 @@ impl<'a> Reader<'a> {
         implicit: &mut Implicit,
     ) -> Result<StateId> {
         if let Some(index) = tok.integer() {
-            if let Some(&q) = self.states.by_index.get(&index) {
+            if let Some(q) = self.states.by_index(index) {
                 return Ok(q);
             }
             if implicit.numbered {
@@ -518,10 +556,23 @@ impl<'a> Reader<'a> {
         ))
     }
 
-    /// The event of a transition, introduced when the short form allows it.
-    fn transition_event(&mut self, tok: &Tok<'a>, line: usize, implicit: bool) -> Result<EventId> {
+    /// The event of a transition, introduced when the short form allows it; `seen` caches the
+    /// events found so far by their text (the alphabet's own map hashes more slowly).
+    fn transition_event(
+        &mut self,
+        tok: &Tok<'a>,
+        line: usize,
+        implicit: bool,
+        seen: &mut FxMap<Cow<'a, str>, EventId>,
+    ) -> Result<EventId> {
         let name = tok.string_value();
+        if let Some(&e) = seen.get(name) {
+            return Ok(e);
+        }
         if let Some(e) = self.alphabet.get(name) {
+            if let Tok::Word { text, .. } | Tok::Option(text) = tok {
+                seen.insert(text.clone(), e);
+            }
             return Ok(e);
         }
         if !implicit {
@@ -563,6 +614,7 @@ impl<'a> Reader<'a> {
         };
         // libFAUDES writes transitions sorted by source: remember the last one looked up.
         let mut last_source: Option<(Tok<'a>, StateId)> = None;
+        let mut seen = FxMap::default();
         while !self.eos(label)? {
             let line = self.line()?;
             if matches!(self.peek()?, Some(Tok::Begin { .. })) {
@@ -582,7 +634,7 @@ impl<'a> Reader<'a> {
                 }
             };
             let (event_tok, el) = self.transition_token("event")?;
-            let e = self.transition_event(&event_tok, el, implicit.events)?;
+            let e = self.transition_event(&event_tok, el, implicit.events, &mut seen)?;
             let (target_tok, tl) = self.transition_token("target state")?;
             let t = self.transition_state(&target_tok, tl, &mut implicit)?;
             self.builder_transitions.push((q, e, t));
@@ -608,10 +660,9 @@ impl<'a> Reader<'a> {
                 )
             };
             if let Some(index) = tok.integer() {
-                let q = *self
+                let q = self
                     .states
-                    .by_index
-                    .get(&index)
+                    .by_index(index)
                     .ok_or_else(|| unknown(&index.to_string()))?;
                 out.push(q);
             } else if tok.is_string() {
@@ -627,7 +678,7 @@ impl<'a> Reader<'a> {
                 if name == "Consecutive" {
                     let (first, last) = self.consecutive_set(line, label)?;
                     for index in first..=last {
-                        out.push(*self.states.by_index.get(&index).ok_or_else(|| {
+                        out.push(self.states.by_index(index).ok_or_else(|| {
                             format_err(
                                 line,
                                 format!("<Consecutive> {first} {last} in <{label}> names undeclared state {index}"),

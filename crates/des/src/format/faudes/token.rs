@@ -243,6 +243,13 @@ impl<'a> Lexer<'a> {
             return Err(format_err(line, "unexpected '>'"));
         }
         let word = &self.text[start..self.i];
+        if word.contains('&') {
+            // Entity references are decoded in bare words too.
+            return Ok(Tok::Word {
+                text: Cow::Owned(decode(word)),
+                number: Number::None,
+            });
+        }
         Ok(Tok::Word {
             text: Cow::Borrowed(word),
             number: interpret_number(word, line)?,
@@ -498,9 +505,15 @@ fn interpret_number(word: &str, line: usize) -> Result<Number> {
         return Ok(Number::Float);
     }
     let integral = &digits[..dot.unwrap_or(digits.len())];
-    let text = std::str::from_utf8(integral).expect("ASCII digits");
-    let value = u64::from_str_radix(text, radix)
-        .map_err(|_| format_err(line, format!("number '{word}' is too large")))?;
+    let too_large = || format_err(line, format!("number '{word}' is too large"));
+    let mut value: u64 = 0;
+    for &c in integral {
+        let digit = (c as char).to_digit(radix).expect("checked above");
+        value = value
+            .checked_mul(u64::from(radix))
+            .and_then(|v| v.checked_add(u64::from(digit)))
+            .ok_or_else(too_large)?;
+    }
     Ok(if hex {
         Number::Hex(value)
     } else {

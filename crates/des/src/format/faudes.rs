@@ -783,7 +783,7 @@ idle
         assert_eq!(
             got,
             [
-                (1, "skipped token before <Generator>: 'junk'"),
+                (1, "skipped text before <Generator>: 'junk'"),
                 (
                     2,
                     "skipped event flag other than controllable / observable: 'F' in '+CF+'"

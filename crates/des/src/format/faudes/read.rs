@@ -322,8 +322,10 @@ impl<'a> Reader<'a> {
     /// attribute, or the old form's string right after the tag.
     fn root(&mut self) -> Result<String> {
         loop {
-            if self.peeked.is_none() {
-                self.lexer.skip_character_data()?;
+            if self.peeked.is_none()
+                && let Some((word, line)) = self.lexer.skip_character_data()?
+            {
+                self.warn("prefix", line, || format!("'{word}'"));
             }
             let line = self.line()?;
             match self.next()? {
@@ -734,7 +736,7 @@ impl<'a> Reader<'a> {
                 "transition" => "skipped attribute of a transition",
                 "flag" => "skipped event flag other than controllable / observable",
                 "set" => "skipped section inside a state set",
-                "prefix" => "skipped token before <Generator>",
+                "prefix" => "skipped text before <Generator>",
                 "undeclared" => "state not declared in <States>, added as libFAUDES does",
                 _ => "skipped section libFAUDES does not read here",
             };

@@ -140,11 +140,14 @@ impl<'a> Lexer<'a> {
 
     /// Skips character data up to the next `<` (libFAUDES's `ReadCharacterData` while it looks
     /// for the end of a section): a `<` or `>` inside a `%` comment is an error there.
-    pub(super) fn skip_character_data(&mut self) -> Result<()> {
+    /// Returns the first word skipped outside comments, if any, with its line.
+    pub(super) fn skip_character_data(&mut self) -> Result<Option<(&'a str, usize)>> {
         if self.pending_end.is_some() {
-            return Ok(());
+            return Ok(None);
         }
         let bytes = self.text.as_bytes();
+        let start = self.i;
+        let start_line = self.line;
         let mut comment = false;
         while let Some(&c) = bytes.get(self.i) {
             if comment && (c == b'<' || c == b'>') {
@@ -162,7 +165,14 @@ impl<'a> Lexer<'a> {
             }
             self.i += 1;
         }
-        Ok(())
+        let skipped = &self.text[start..self.i];
+        Ok(skipped.lines().enumerate().find_map(|(k, l)| {
+            let before_comment = l.split('%').next().unwrap_or("");
+            before_comment
+                .split_whitespace()
+                .next()
+                .map(|w| (w, start_line + k))
+        }))
     }
 
     /// Skips white space, control characters and `%` comments (to the end of the line).

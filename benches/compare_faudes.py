@@ -16,7 +16,9 @@ It also times the file round trip (issue 13) with the release `des` binary: `des
 files to a .gen file (named states `I|W|E|...`, 248 MB), then `des nonblocking` of that file,
 each a separate process, start to end; and the same with `--anonymous` (numbered states).
 Its ratio is libFAUDES's `Parallel` + `IsNonblocking` (median, same run) over the round trip's
-median; the target is at least 10.
+median; the target is at least 10. The CPU ratio (user + system seconds, libFAUDES's process
+time over the two `des` processes') is also printed: on a machine that other work shares, it is
+the steadier of the two.
 
 Run it with the oracle's Python: `cargo xtask bench-compare [--repeat N] [--faudes-repeat M]`
 (or `.venv/bin/python benches/compare_faudes.py` after `cargo xtask oracle-setup`).
@@ -28,6 +30,7 @@ import io
 import json
 import os
 import pathlib
+import resource
 import statistics
 import subprocess
 import sys
@@ -96,9 +99,10 @@ def run_round_trip(des, paths, directory, repeat, anonymous):
     per repetition, with the file's size and the verdict."""
     out = directory / ("line-anonymous.gen" if anonymous else "line.gen")
     flag = ["--anonymous"] if anonymous else []
-    seconds, sync_s, read_s = [], [], []
+    seconds, sync_s, read_s, cpu = [], [], [], []
     verdict = None
     for _ in range(repeat):
+        c0 = children_cpu()
         t0 = time.perf_counter()
         subprocess.run([str(des)] + flag + ["sync"] + [str(p) for p in paths] + ["-o", str(out)],
                        check=True, capture_output=True)
@@ -107,13 +111,21 @@ def run_round_trip(des, paths, directory, repeat, anonymous):
                            text=True)
         t2 = time.perf_counter()
         verdict = r.stdout.split("\n")[0] == "true"
+        cpu.append(children_cpu() - c0)
         seconds.append(t2 - t0)
         sync_s.append(t1 - t0)
         read_s.append(t2 - t1)
         print("  round trip%s: %.2f s (sync + write %.2f s, read + nonblocking %.2f s)"
               % (" --anonymous" if anonymous else "", t2 - t0, t1 - t0, t2 - t1), flush=True)
     return {"seconds": seconds, "sync_seconds": sync_s, "nonblocking_seconds": read_s,
-            "bytes": out.stat().st_size, "nonblocking": verdict}
+            "cpu_seconds": cpu, "bytes": out.stat().st_size, "nonblocking": verdict}
+
+
+def children_cpu():
+    """User + system CPU seconds of the finished child processes (a fair measure when other
+    work shares the cores)."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def run_ours(binary, paths, repeat):
@@ -131,9 +143,10 @@ def run_faudes(paths, repeat):
         g = faudes.System()
         g.Read(str(p))
         gens.append(g)
-    par, nb, total = [], [], []
+    par, nb, total, cpu = [], [], [], []
     result = None
     for _ in range(repeat):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         r = faudes.Generator(gens[0])
         for g in gens[1:]:
@@ -143,6 +156,7 @@ def run_faudes(paths, repeat):
         t1 = time.perf_counter()
         nonblocking = bool(faudes.IsNonblocking(r))
         t2 = time.perf_counter()
+        cpu.append(time.process_time() - c0)
         par.append(t1 - t0)
         nb.append(t2 - t1)
         total.append(t2 - t0)
@@ -157,6 +171,7 @@ def run_faudes(paths, repeat):
         "seconds": total,
         "parallel_seconds": par,
         "nonblocking_seconds": nb,
+        "cpu_seconds": cpu,
     }
 
 
@@ -223,6 +238,8 @@ def main():
             "file_bytes": trip["bytes"],
             "runs": len(trip["seconds"]),
             "ratio": t / med(trip["seconds"]),
+            "cpu_median_seconds": med(trip["cpu_seconds"]),
+            "cpu_ratio": med(theirs["cpu_seconds"]) / med(trip["cpu_seconds"]),
         }
     (out / "compare_faudes.json").write_text(json.dumps(summary, indent=2) + "\n")
 
@@ -239,10 +256,11 @@ def main():
     for form in trips:
         r = summary["round_trip_%s" % form]
         print("  file round trip, %s states (%.0f MB): %.2f s (sync + write %.2f s, read + "
-              "nonblocking %.2f s); ratio (libFAUDES / round trip): %.1f"
+              "nonblocking %.2f s); ratio (libFAUDES / round trip): %.1f; CPU %.2f s, CPU ratio "
+              "%.1f"
               % (form, r["file_bytes"] / 1e6, r["median_seconds"],
                  r["sync_write_median_seconds"], r["read_nonblocking_median_seconds"],
-                 r["ratio"]))
+                 r["ratio"], r["cpu_median_seconds"], r["cpu_ratio"]))
     if not agree:
         print("DISAGREEMENT: ours %s, libFAUDES %s"
               % ({k: ours[k] for k in ("states", "transitions", "nonblocking")},

@@ -423,6 +423,7 @@ impl<'a> Reader<'a> {
     /// its named states or for none.
     fn states_section(&mut self, label: &str) -> Result<()> {
         self.next()?;
+        self.reserve_states(label);
         let (mut implicit, mut explicit) = (false, false);
         while !self.eos(label)? {
             let line = self.line()?;
@@ -477,6 +478,20 @@ impl<'a> Reader<'a> {
             ));
         }
         Ok(())
+    }
+
+    /// Reserves the state tables for the words up to `</label>` (an upper bound of the states
+    /// declared; growing the name table was a tenth of the reading time on large files).
+    fn reserve_states(&mut self, label: &str) {
+        if self.peeked.is_some() {
+            return;
+        }
+        let rest = self.lexer.rest();
+        let end = rest.find(&format!("</{label}>")).unwrap_or(0);
+        let words = rest[..end].split_ascii_whitespace().count();
+        self.states.by_name.reserve(words);
+        self.states.names.reserve(words);
+        self.states.indices.reserve(words);
     }
 
     /// `first last </Consecutive>` after `<Consecutive>` (in `<States>`).

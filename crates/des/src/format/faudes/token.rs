@@ -129,6 +129,11 @@ impl<'a> Lexer<'a> {
         }
     }
 
+    /// The unread text (for size estimates).
+    pub(super) fn rest(&self) -> &'a str {
+        &self.text[self.i..]
+    }
+
     /// The last line of the file, for errors at its end.
     pub(super) fn eof_line(&self) -> usize {
         if self.text.ends_with('\n') && self.line > 1 {

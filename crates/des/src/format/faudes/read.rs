@@ -107,6 +107,11 @@ impl<'a> StateTable<'a> {
     }
 }
 
+/// A token that has no place in section `label`.
+fn unexpected(line: usize, tok: &Tok<'_>, label: &str) -> crate::error::DesError {
+    format_err(line, format!("unexpected {} in <{label}>", tok.describe()))
+}
+
 fn invalid_symbol(what: &str, name: &str, line: usize) -> crate::error::DesError {
     format_err(
         line,
@@ -365,10 +370,7 @@ impl<'a> Reader<'a> {
                 unreachable!("eos reports the end of the file")
             };
             if !tok.is_string() {
-                return Err(format_err(
-                    line,
-                    format!("unexpected {} in <{label}>", tok.describe()),
-                ));
+                return Err(unexpected(line, &tok, label));
             }
             let name = tok.string_value();
             if !libfaudes_symbol(name) {
@@ -462,10 +464,7 @@ impl<'a> Reader<'a> {
                 }
                 continue;
             } else {
-                return Err(format_err(
-                    line,
-                    format!("unexpected {} in <{label}>", tok.describe()),
-                ));
+                return Err(unexpected(line, &tok, label));
             }
             self.skip_attributes("state")?;
         }
@@ -708,10 +707,7 @@ impl<'a> Reader<'a> {
                 }
                 continue;
             } else {
-                return Err(format_err(
-                    line,
-                    format!("unexpected {} in <{label}>", tok.describe()),
-                ));
+                return Err(unexpected(line, &tok, label));
             }
             self.skip_attributes("state")?;
         }

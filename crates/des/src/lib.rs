@@ -12,7 +12,9 @@
 //! - [`reach`], [`determinize`], [`minimize`], [`project`] (both natural projections),
 //!   [`language`], [`bisim`] (Definition 4), [`control`] (controllability and `supcon`,
 //!   Lemma 1), [`nonblocking`] (Lemma 2), [`decompose`] (Lemma 5, DC1-DC4).
-//! - [`format`]: libFAUDES `.gen`, JSON, DOT.
+//! - [`Module`]: named components with their kinds (plant, spec, supervisor, property), as
+//!   Supremica and CIF files hold them.
+//! - [`format`]: libFAUDES `.gen`, JSON, DOT, DESUMA `.fsm`, Waters `.wmod`, CIF.
 //!
 //! This crate does no IO: formats go to and from strings.
 //!
@@ -41,6 +43,7 @@ pub mod format;
 pub mod id;
 pub mod language;
 pub mod minimize;
+pub mod module;
 pub mod nonblocking;
 pub mod project;
 pub mod reach;
@@ -50,4 +53,5 @@ pub use alphabet::{Alphabet, Event};
 pub use automaton::{Automaton, AutomatonBuilder, Edge};
 pub use error::{DesError, Result};
 pub use id::{EventId, StateId};
+pub use module::{Component, Kind, Module};
 pub use verdict::Verdict;

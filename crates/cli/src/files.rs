@@ -1,5 +1,10 @@
-//! Loading and saving automata by file extension: `.gen` (libFAUDES), `.json` (the project's
-//! format), `.dot` (Graphviz, output only); see `docs/des.md`.
+//! Loading and saving automata and modules by file extension: `.gen` (libFAUDES), `.json` (the
+//! project's format), `.fsm` (DESUMA), `.wmod` (Supremica/Waters modules), `.cif` (Eclipse
+//! ESCET), `.dot` (Graphviz, output only); see `docs/des.md`.
+//!
+//! A `.wmod` or `.cif` file holds a module of several components; every other file one
+//! automaton, read as a module of one plant. `FILE#NAME` selects the component `NAME` wherever a
+//! file is read.
 //!
 //! Every problem with an input file becomes an [`InputError`] that names the file and, where
 //! there is one, the line. Saving renders the whole output first and then replaces the target in
@@ -8,7 +13,7 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use des::{Automaton, DesError, format};
+use des::{Automaton, DesError, Module, format};
 
 /// A problem with one input or output file, displayed as `FILE:LINE: message` (or
 /// `FILE: message` when no line applies).
@@ -64,8 +69,21 @@ pub enum Format {
     Gen,
     /// The project's JSON, read and write.
     Json,
+    /// DESUMA / UMDES `.fsm`, read and write.
+    Fsm,
+    /// Supremica / Waters modules `.wmod`, read and write.
+    Wmod,
+    /// Eclipse ESCET CIF `.cif` (plain automata), read and write.
+    Cif,
     /// Graphviz DOT, write only.
     Dot,
+}
+
+impl Format {
+    /// Whether a file of this format holds a module of several components.
+    pub fn is_module(self) -> bool {
+        matches!(self, Format::Wmod | Format::Cif)
+    }
 }
 
 /// The format of `path` by its extension.
@@ -73,37 +91,124 @@ pub fn format_of(path: &Path) -> Result<Format, InputError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("gen") => Ok(Format::Gen),
         Some("json") => Ok(Format::Json),
+        Some("fsm") => Ok(Format::Fsm),
+        Some("wmod") => Ok(Format::Wmod),
+        Some("cif") => Ok(Format::Cif),
         Some("dot") => Ok(Format::Dot),
         _ => Err(InputError::new(
             path,
-            "unknown file extension: use .gen (libFAUDES), .json, or .dot (output only)",
+            "unknown file extension: use .gen (libFAUDES), .json, .fsm (DESUMA), .wmod (Supremica), .cif (CIF), or .dot (output only)",
         )),
     }
 }
 
-/// Reads and parses an automaton file.
-pub fn load(path: &Path) -> Result<Automaton, InputError> {
-    let format = format_of(path)?;
+/// Splits `FILE#NAME` into the file and the selected component. The file must have a known
+/// extension, so a `#` elsewhere in a path is left alone.
+pub fn split_selection(arg: &Path) -> (PathBuf, Option<String>) {
+    if let Some((file, name)) = arg.to_str().and_then(|s| s.rsplit_once('#')) {
+        let file = PathBuf::from(file);
+        if !name.contains('/') && format_of(&file).is_ok() {
+            return (file, Some(name.to_string()));
+        }
+    }
+    (arg.to_path_buf(), None)
+}
+
+/// The file's stem, the name of what a format without names (`.fsm`, CIF modules) holds.
+fn stem(path: &Path) -> String {
+    path.file_stem().map_or_else(
+        || "automaton".to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
+}
+
+/// Reads and parses a file as a module (one plant for the one-automaton formats); `FILE#NAME`
+/// gives the module of that one component.
+pub fn load_module(arg: &Path) -> Result<Module, InputError> {
+    let (path, selected) = split_selection(arg);
+    let format = format_of(&path)?;
     if format == Format::Dot {
         return Err(InputError::new(
-            path,
-            "DOT is an output-only format: read .gen or .json files",
+            &path,
+            "DOT is an output-only format: read .gen, .json, .fsm, .wmod or .cif files",
         ));
     }
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(path, format!("cannot read: {e}")))?;
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| InputError::new(&path, format!("cannot read: {e}")))?;
     let parsed = match format {
-        Format::Gen => format::faudes::parse(&text),
-        Format::Json => format::json::parse(&text),
+        Format::Gen => format::faudes::parse(&text).map(Module::single),
+        Format::Json => format::json::parse(&text).map(Module::single),
+        Format::Fsm => format::fsm::parse(&text, &stem(&path)).map(Module::single),
+        Format::Wmod => format::wmod::parse(&text),
+        Format::Cif => format::cif::parse(&text, &stem(&path)),
         Format::Dot => unreachable!("rejected above"),
     };
-    parsed.map_err(|e| InputError::from_des(path, e))
+    let module = parsed.map_err(|e| InputError::from_des(&path, e))?;
+    let Some(name) = selected else {
+        return Ok(module);
+    };
+    match module.get(&name) {
+        Some(c) => Ok(Module::new(module.name(), vec![c.clone()]).expect("one component")),
+        None => Err(InputError::new(
+            &path,
+            format!(
+                "no component named '{name}' (the components are: {})",
+                component_names(&module)
+            ),
+        )),
+    }
+}
+
+fn component_names(m: &Module) -> String {
+    m.components()
+        .iter()
+        .map(|c| c.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Reads and parses one automaton: a file of one automaton, a module of one component, or
+/// `FILE#NAME`.
+pub fn load(arg: &Path) -> Result<Automaton, InputError> {
+    let m = load_module(arg)?;
+    if m.components().len() != 1 {
+        let (path, _) = split_selection(arg);
+        return Err(InputError::new(
+            &path,
+            format!(
+                "module '{}' has {} components ({}): select one as {}#NAME",
+                m.name(),
+                m.components().len(),
+                component_names(&m),
+                path.display()
+            ),
+        ));
+    }
+    Ok(m.into_automata().remove(0))
+}
+
+/// Every automaton of the files, in order, a module giving all its components; each must have
+/// an initial state.
+pub fn load_operands(args: &[PathBuf]) -> Result<Vec<Automaton>, InputError> {
+    let mut out = Vec::new();
+    for arg in args {
+        for a in load_module(arg)?.into_automata() {
+            out.push(load_operand_of(arg, a)?);
+        }
+    }
+    Ok(out)
 }
 
 /// Loads an operand of an operation: it must have at least one initial state.
 pub fn load_operand(path: &Path) -> Result<Automaton, InputError> {
-    let a = load(path)?;
+    load_operand_of(path, load(path)?)
+}
+
+/// `a`, read from `path`, as an operand: it must have an initial state.
+pub fn load_operand_of(path: &Path, a: Automaton) -> Result<Automaton, InputError> {
     if a.initial().is_empty() {
+        let (path, _) = split_selection(path);
+        let path = path.as_path();
         return Err(InputError::new(
             path,
             format!(
@@ -128,19 +233,49 @@ pub fn check_output(path: &Path) -> Result<Format, InputError> {
     format_of(path)
 }
 
-/// Renders `a` in the format of `path`.
+/// Renders `a` in the format of `path` (a module of one plant for `.wmod` and `.cif`).
 pub fn render(a: &Automaton, path: &Path) -> Result<String, InputError> {
-    match format_of(path)? {
-        Format::Gen => format::faudes::write(a).map_err(|e| InputError::from_des(path, e)),
+    let format = format_of(path)?;
+    let text = match format {
+        Format::Gen => format::faudes::write(a),
         Format::Json => Ok(format::json::write(a)),
+        Format::Fsm => format::fsm::write(a),
         Format::Dot => Ok(format::dot::write(a)),
-    }
+        Format::Wmod | Format::Cif => return render_module(&Module::single(a.clone()), path),
+    };
+    text.map_err(|e| InputError::from_des(path, e))
+}
+
+/// Renders a module in the format of `path`; a format of one automaton takes a module of one
+/// component.
+pub fn render_module(m: &Module, path: &Path) -> Result<String, InputError> {
+    let text = match format_of(path)? {
+        Format::Wmod => format::wmod::write(m),
+        Format::Cif => format::cif::write(m),
+        _ => match m.components() {
+            [one] => return render(&one.automaton, path),
+            many => {
+                return Err(InputError::new(
+                    path,
+                    format!(
+                        "a module of {} components needs .wmod, .cif or a directory DIR/ (one file per component)",
+                        many.len()
+                    ),
+                ));
+            }
+        },
+    };
+    text.map_err(|e| InputError::from_des(path, e))
 }
 
 /// Renders `a` and writes it to `path` atomically (a temporary file in the same directory,
 /// then a rename), so `path` is either untouched or complete.
 pub fn save(a: &Automaton, path: &Path) -> Result<(), InputError> {
-    let text = render(a, path)?;
+    write_atomically(path, &render(a, path)?)
+}
+
+/// Writes rendered `text` to `path` atomically, as [`save`] does.
+pub fn write_atomically(path: &Path, text: &str) -> Result<(), InputError> {
     let file_name = path
         .file_name()
         .ok_or_else(|| InputError::new(path, "not a file name"))?;

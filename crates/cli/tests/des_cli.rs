@@ -405,7 +405,7 @@ fn bad_input_contract() {
 #[test]
 fn usage_errors_exit_2() {
     for args in [
-        vec!["sync", "a.gen"],
+        vec!["sync", "-o", "x.gen"],
         vec!["trim"],
         vec!["trim", "a.gen"],
         vec!["frobnicate"],
@@ -572,4 +572,212 @@ fn reads_files_written_by_libfaudes() {
         (v["accessible"].as_u64(), v["unobservable"].as_u64()),
         (Some(29), Some(1))
     );
+}
+
+// Modules and the formats of issue 13: .wmod, .fsm, CIF.
+
+#[test]
+fn info_of_a_module_lists_its_components() {
+    let v = ok_json(&["info", &data("breakdown.wmod")]);
+    assert_eq!(v["name"], "breakdown");
+    let rows: Vec<(String, String, u64, u64, u64, u64, u64)> = v["components"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let n = |k: &str| c[k].as_u64().unwrap();
+            let name = c["name"].as_str().unwrap().to_string();
+            let kind = c["kind"].as_str().unwrap().to_string();
+            (
+                name,
+                kind,
+                n("states"),
+                n("events"),
+                n("transitions"),
+                n("initial"),
+                n("marked"),
+            )
+        })
+        .collect();
+    let row = |n: &str, k: &str, s, e, t, i, m| (n.to_string(), k.to_string(), s, e, t, i, m);
+    assert_eq!(
+        rows,
+        [
+            row("M1", "plant", 3, 4, 4, 1, 1),
+            row("M2", "plant", 2, 2, 2, 1, 1),
+            row("Buffer", "spec", 2, 2, 2, 1, 1),
+            row("NeverBreaks", "property", 1, 1, 0, 1, 1),
+            row("Repairs", "supervisor", 1, 2, 2, 1, 1),
+        ]
+    );
+    assert_eq!(v.as_object().unwrap().len(), 2, "name and components only");
+    let text = ok(&["info", &data("factory.wmod")]);
+    assert_eq!(text.lines().count(), 5, "{text}");
+    assert!(
+        text.starts_with("module: factory\ncomponent  kind"),
+        "{text}"
+    );
+    // A selected component is an automaton.
+    assert_eq!(
+        ok_json(&["info", &format!("{}#M1", data("factory.wmod"))])["name"],
+        "M1"
+    );
+}
+
+#[test]
+fn check_explores_every_component_of_a_module() {
+    let v = ok_json(&["check", &data("transfer_line.wmod")]);
+    assert_eq!(v["components"], 19);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(524_288), Some(2_883_584))
+    );
+    assert_eq!(v["nonblocking"]["verdict"], "holds");
+    // The property blocks the breakdown, so machine 1 never breaks: 8 states, 12 transitions.
+    let v = ok_json(&["check", &data("breakdown.wmod")]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(8), Some(12))
+    );
+    assert_eq!(v["deadlock"]["verdict"], "holds");
+}
+
+#[test]
+fn supcon_of_a_module_takes_plants_and_specs_by_kind() {
+    let out = temp("factory_sup.gen");
+    let v = ok_json(&["supcon", &data("factory.wmod"), "-o", s(&out)]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(6), Some(8))
+    );
+    let out = temp("breakdown_sup.cif");
+    let v = ok_json(&["supcon", &data("breakdown.wmod"), "-o", s(&out)]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(8), Some(13))
+    );
+    assert_eq!(ok(&["nonblocking", s(&out)]), "true\n");
+    // The same supervisor from the components selected one by one.
+    let plant = temp("breakdown_plant.json");
+    let m = data("breakdown.wmod");
+    ok(&[
+        "sync",
+        &format!("{m}#M1"),
+        &format!("{m}#M2"),
+        "-o",
+        s(&plant),
+    ]);
+    let sup = temp("breakdown_sup.json");
+    ok(&["supcon", s(&plant), &format!("{m}#Buffer"), "-o", s(&sup)]);
+    assert_eq!(ok(&["equal", s(&out), s(&sup)]), "true\n");
+    let x = temp("nothing.gen");
+    bad(
+        &["supcon", &data("m1.gen"), "-o", s(&x)],
+        "no component of kind spec",
+    );
+    assert!(!x.exists());
+}
+
+#[test]
+fn every_format_converts_to_every_other_and_back() {
+    let m1 = data("m1.gen");
+    for ext in ["gen", "json", "fsm", "wmod", "cif"] {
+        let there = temp(&format!("m1_there.{ext}"));
+        ok(&["convert", &m1, "-o", s(&there)]);
+        for back_ext in ["gen", "json", "fsm", "wmod", "cif"] {
+            let back = temp(&format!("m1_back_{ext}.{back_ext}"));
+            ok(&["convert", s(&there), "-o", s(&back)]);
+            assert_eq!(
+                ok(&["equal", &m1, s(&back)]),
+                "true\n",
+                "{ext} -> {back_ext}"
+            );
+            assert_eq!(
+                ok(&["controllable", s(&back), &m1]),
+                "true\n",
+                "{ext} -> {back_ext}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_module_converts_to_a_directory_and_to_another_module_format() {
+    let dir = temp("factory_dir");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = ok(&[
+        "convert",
+        &data("factory.wmod"),
+        "-o",
+        &format!("{}/", dir.display()),
+        "--to",
+        "fsm",
+    ]);
+    assert_eq!(out.lines().count(), 3, "{out}");
+    for name in ["M1", "M2", "Buffer"] {
+        let part = dir.join(format!("{name}.fsm"));
+        let selected = format!("{}#{name}", data("factory.wmod"));
+        assert_eq!(ok(&["equal", s(&part), &selected]), "true\n", "{name}");
+    }
+    let cif = temp("factory.cif");
+    ok(&["convert", &data("factory.wmod"), "-o", s(&cif)]);
+    let back = temp("factory_back.wmod");
+    ok(&["convert", s(&cif), "-o", s(&back)]);
+    let v = ok_json(&["info", s(&back)]);
+    let kinds: Vec<&str> = v["components"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(kinds, ["plant", "plant", "spec"]);
+    let x = temp("factory_one.gen");
+    bad(
+        &["convert", &data("factory.wmod"), "-o", s(&x)],
+        "select one as",
+    );
+    assert!(!x.exists());
+    bad(
+        &["info", &format!("{}#M9", data("factory.wmod"))],
+        "no component named 'M9' (the components are: M1, M2, Buffer)",
+    );
+}
+
+#[test]
+fn bad_input_in_every_new_format() {
+    let x = temp("never.gen");
+    for (file, needle) in [
+        ("bad_xml.wmod", "bad_xml.wmod:4: not well-formed XML"),
+        (
+            "bad_namespace.wmod",
+            "bad_namespace.wmod:1: <Module> is in namespace",
+        ),
+        ("bad_kind.wmod", "component 'G' has unknown Kind 'OBSERVER'"),
+        (
+            "bad_edge.wmod",
+            "component 'G': an edge's Target 'q' is not a node",
+        ),
+        (
+            "variable.wmod",
+            "component 'count' is a variable (VariableComponent)",
+        ),
+        ("bad.fsm", "bad.fsm:7: unknown target state 'X'"),
+        ("bad.cif", "bad.cif:3: '[' is outside the CIF subset"),
+    ] {
+        bad(&["trim", &data(file), "-o", s(&x)], needle);
+        bad(&["check", &data(file)], needle);
+        assert!(!x.exists(), "{file}");
+    }
+    // What a format cannot hold is refused when writing, without an output file.
+    let fsm = temp("blocked.fsm");
+    bad(
+        &[
+            "convert",
+            &format!("{}#NeverBreaks", data("breakdown.wmod")),
+            "-o",
+            s(&fsm),
+        ],
+        "event 'b1' is on no transition",
+    );
+    assert!(!fsm.exists());
 }

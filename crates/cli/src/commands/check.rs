@@ -1,6 +1,7 @@
-//! `des check A B [C...]`: explores the parallel composition of the files on the fly with the
-//! parallel checker (`checker` crate, DESIGN.md section 6) and prints the reachable states and
-//! transitions, and the deadlock and nonblocking verdicts with shortest witnesses.
+//! `des check A [B...]`: explores the parallel composition of the files (a module file gives all
+//! its components) on the fly with the parallel checker (`checker` crate, DESIGN.md section 6)
+//! and prints the reachable states and transitions, and the deadlock and nonblocking verdicts
+//! with shortest witnesses.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -18,7 +19,8 @@ use crate::report::verdict_json;
 /// Arguments of `des check`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The component automata (shared events synchronize by name).
+    /// The component automata (shared events synchronize by name); a module file (.wmod,
+    /// .cif) gives all its components.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Worker threads (default: one per core).
@@ -48,11 +50,7 @@ fn verdict_text(name: &str, v: &PropertyVerdict) -> String {
 
 /// Loads the files, explores, prints.
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
-    let automata = args
-        .inputs
-        .iter()
-        .map(|p| files::load_operand(p))
-        .collect::<Result<Vec<_>, _>>()?;
+    let automata = files::load_operands(&args.inputs)?;
     let model = Composition::of(&automata.iter().collect::<Vec<_>>())
         .context("cannot compose the inputs")?;
     let bar = if ctx.json {

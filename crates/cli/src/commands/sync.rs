@@ -1,4 +1,5 @@
-//! `des sync A B [C...] -o OUT`: parallel composition (the paper's Definition 2).
+//! `des sync A [B...] -o OUT`: parallel composition (the paper's Definition 2); a module file
+//! contributes all its components.
 
 use std::path::PathBuf;
 
@@ -10,8 +11,8 @@ use crate::files;
 /// Arguments of `des sync`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Two or more automata.
-    #[arg(required = true, num_args = 2..)]
+    /// The automata; a module file (.wmod, .cif) gives all its components.
+    #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// The output file (.gen, .json or .dot).
     #[arg(short, long)]
@@ -21,11 +22,7 @@ pub struct Args {
 /// Composes the inputs; product states are named `q1|q2|...` after their components.
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     files::check_output(&args.output)?;
-    let operands = args
-        .inputs
-        .iter()
-        .map(|p| files::load_operand(p))
-        .collect::<Result<Vec<_>, _>>()?;
+    let operands = files::load_operands(&args.inputs)?;
     let refs: Vec<_> = operands.iter().collect();
     let options = ComposeOptions {
         name_states: true,

@@ -26,7 +26,9 @@
 //! imports, invariants, ...) is refused with its line.
 //!
 //! CIF has no unobservable events, no module name (the caller gives it, normally the file stem)
-//! and no automaton without a location: writing those is refused.
+//! and no automaton without a location: writing those is refused, as is an event name that is
+//! not an identifier. An automaton name that is not an identifier is written with `_` for each
+//! other character; states get the writers' shared unique names.
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -219,20 +221,32 @@ pub fn write(m: &Module) -> Result<String> {
             let _ = writeln!(out, "{keyword} {};", names.join(", "));
         }
     }
+    let mut taken = std::collections::HashSet::new();
     for c in m.components() {
-        write_automaton(&mut out, c).map_err(refuse)?;
+        let mut name = identifier_for(c.name());
+        while !taken.insert(name.clone()) {
+            name.push('_');
+        }
+        write_automaton(&mut out, c, &name).map_err(refuse)?;
     }
     Ok(out)
 }
 
-fn write_automaton(out: &mut String, c: &Component) -> std::result::Result<(), String> {
-    let a = &c.automaton;
-    if !is_identifier(a.name()) {
-        return Err(format!(
-            "automaton name '{}' is not a CIF identifier",
-            a.name()
-        ));
+/// An automaton name as a CIF identifier: other characters become `_`, and a leading digit gets
+/// a `_` before it (`supcon(M1||M2,B)` is written `supcon_M1__M2_B_`).
+fn identifier_for(name: &str) -> String {
+    let mut out: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    if !out.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_') {
+        out.insert(0, '_');
     }
+    out
+}
+
+fn write_automaton(out: &mut String, c: &Component, name: &str) -> std::result::Result<(), String> {
+    let a = &c.automaton;
     if a.num_states() == 0 {
         return Err(format!(
             "automaton '{}' has no state and a CIF automaton needs a location",
@@ -242,12 +256,7 @@ fn write_automaton(out: &mut String, c: &Component) -> std::result::Result<(), S
     let ab = a.alphabet();
     let names = unique_state_names(a, "s", is_identifier);
     let alphabet: Vec<String> = ab.names().map(escaped).collect();
-    let _ = write!(
-        out,
-        "\n{} {}:\n  alphabet",
-        cif_kind(c.kind),
-        escaped(a.name())
-    );
+    let _ = write!(out, "\n{} {}:\n  alphabet", cif_kind(c.kind), escaped(name));
     if !alphabet.is_empty() {
         let _ = write!(out, " {}", alphabet.join(", "));
     }

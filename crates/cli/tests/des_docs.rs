@@ -60,5 +60,6 @@ fn every_documented_example_prints_what_the_docs_show() {
         assert_eq!(&got, expected, "output of `{cmd}` differs from docs/des.md");
     }
     assert!(!dir.join("x.gen").exists(), "a failed example wrote x.gen");
+    assert!(!dir.join("never.fsm").exists(), "a failed example wrote never.fsm");
     let _ = std::fs::remove_dir_all(&dir);
 }

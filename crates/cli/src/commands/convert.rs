@@ -51,10 +51,11 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     });
     ctx.emit(
         &format!(
-            "wrote {}: module '{}' of {} components\n",
+            "wrote {}: module '{}', {} component{}\n",
             args.output.display(),
             m.name(),
-            m.components().len()
+            m.components().len(),
+            if m.components().len() == 1 { "" } else { "s" }
         ),
         &value,
     )

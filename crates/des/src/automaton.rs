@@ -303,6 +303,16 @@ impl Automaton {
         out
     }
 
+    /// The same automaton with state `q` named `names[q]`.
+    ///
+    /// # Panics
+    /// Panics when `names` does not have one entry per state: a bug of the caller.
+    pub fn with_state_names(mut self, names: Vec<Option<String>>) -> Automaton {
+        assert_eq!(names.len(), self.num_states(), "one name per state");
+        self.state_names = names;
+        self
+    }
+
     /// The same automaton with its states anonymous.
     pub fn anonymous(&self) -> Automaton {
         let mut out = self.clone();

@@ -49,18 +49,11 @@ fn shape(a: &Automaton) -> Shape {
 
 /// The same automaton with states named `q0`, `q1`, ... (valid in every format).
 fn named(a: &Automaton, name: &str) -> Automaton {
-    let mut b = AutomatonBuilder::new(name, a.alphabet().clone());
-    for q in a.states() {
-        let s = b.add_state(Some(format!("q{}", q.index())));
-        b.set_marked(s, a.is_marked(q));
-    }
-    for &q in a.initial() {
-        b.add_initial(q);
-    }
-    for (s, e, t) in a.transitions() {
-        b.add_transition(s, e, t);
-    }
-    b.build()
+    let names = a
+        .states()
+        .map(|q| Some(format!("q{}", q.index())))
+        .collect();
+    a.clone().with_state_names(names).with_name(name)
 }
 
 /// The same automaton without the events on no transition (`.fsm` has no event list).

@@ -13,7 +13,7 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use des::{Automaton, DesError, Module, format};
+use des::{Automaton, Component, DesError, Kind, Module, format};
 
 /// A problem with one input or output file, displayed as `FILE:LINE: message` (or
 /// `FILE: message` when no line applies).
@@ -235,13 +235,25 @@ pub fn check_output(path: &Path) -> Result<Format, InputError> {
 
 /// Renders `a` in the format of `path` (a module of one plant for `.wmod` and `.cif`).
 pub fn render(a: &Automaton, path: &Path) -> Result<String, InputError> {
+    render_as(a, Kind::Plant, path)
+}
+
+/// Renders `a` in the format of `path`, as a component of this kind in `.wmod` and `.cif`.
+pub fn render_as(a: &Automaton, kind: Kind, path: &Path) -> Result<String, InputError> {
     let format = format_of(path)?;
     let text = match format {
         Format::Gen => format::faudes::write(a),
         Format::Json => Ok(format::json::write(a)),
         Format::Fsm => format::fsm::write(a),
         Format::Dot => Ok(format::dot::write(a)),
-        Format::Wmod | Format::Cif => return render_module(&Module::single(a.clone()), path),
+        Format::Wmod | Format::Cif => {
+            let component = Component {
+                kind,
+                automaton: a.clone(),
+            };
+            let m = Module::new(a.name(), vec![component]).expect("one component");
+            return render_module(&m, path);
+        }
     };
     text.map_err(|e| InputError::from_des(path, e))
 }
@@ -271,7 +283,12 @@ pub fn render_module(m: &Module, path: &Path) -> Result<String, InputError> {
 /// Renders `a` and writes it to `path` atomically (a temporary file in the same directory,
 /// then a rename), so `path` is either untouched or complete.
 pub fn save(a: &Automaton, path: &Path) -> Result<(), InputError> {
-    write_atomically(path, &render(a, path)?)
+    save_as(a, Kind::Plant, path)
+}
+
+/// Saves `a` as [`save`] does, as a component of this kind in `.wmod` and `.cif`.
+pub fn save_as(a: &Automaton, kind: Kind, path: &Path) -> Result<(), InputError> {
+    write_atomically(path, &render_as(a, kind, path)?)
 }
 
 /// Writes rendered `text` to `path` atomically, as [`save`] does.

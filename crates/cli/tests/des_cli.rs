@@ -657,6 +657,10 @@ fn supcon_of_a_module_takes_plants_and_specs_by_kind() {
         (Some(8), Some(13))
     );
     assert_eq!(ok(&["nonblocking", s(&out)]), "true\n");
+    assert_eq!(
+        ok_json(&["info", s(&out)])["components"][0]["kind"],
+        "supervisor"
+    );
     // The same supervisor from the components selected one by one.
     let plant = temp("breakdown_plant.json");
     let m = data("breakdown.wmod");
@@ -780,4 +784,21 @@ fn bad_input_in_every_new_format() {
         "event 'b1' is on no transition",
     );
     assert!(!fsm.exists());
+    // A module that does not fit the directory's format leaves no file behind, not even the
+    // components that would fit.
+    let dir = temp("breakdown_parts");
+    let _ = std::fs::remove_dir_all(&dir);
+    let target = format!("{}/", dir.display());
+    bad(
+        &[
+            "convert",
+            &data("breakdown.wmod"),
+            "-o",
+            &target,
+            "--to",
+            "fsm",
+        ],
+        "event 'b1' is on no transition",
+    );
+    assert!(!dir.exists());
 }

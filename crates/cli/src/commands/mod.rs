@@ -13,7 +13,7 @@ use std::path::Path;
 use clap::{Parser, Subcommand};
 use serde_json::Value;
 
-use des::Automaton;
+use des::{Automaton, Kind};
 
 use crate::files;
 use crate::report::{self, BooleanReport};
@@ -142,7 +142,19 @@ impl Ctx {
         out: &Path,
         extra: &[(&str, Value)],
     ) -> anyhow::Result<()> {
-        files::save(a, out)?;
+        self.save_and_report_as(a, Kind::Plant, out, extra)
+    }
+
+    /// [`Self::save_and_report`], writing `a` as a component of this kind to `.wmod` and
+    /// `.cif`.
+    pub fn save_and_report_as(
+        &self,
+        a: &Automaton,
+        kind: Kind,
+        out: &Path,
+        extra: &[(&str, Value)],
+    ) -> anyhow::Result<()> {
+        files::save_as(a, kind, out)?;
         let mut v = report::counts_json(a);
         let obj = v.as_object_mut().expect("counts_json makes an object");
         obj.insert("output".into(), Value::from(out.display().to_string()));

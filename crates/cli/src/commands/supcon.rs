@@ -72,8 +72,8 @@ fn operands(args: &Args) -> anyhow::Result<(Automaton, Automaton)> {
     ))
 }
 
-/// Writes the trim supervisor, states named `plant|spec`; an empty result (no state) means no
-/// nonblocking supervisor exists.
+/// Writes the trim supervisor, states named `plant|spec` (a `SUPERVISOR` component in `.wmod`
+/// and `.cif`); an empty result (no state) means no nonblocking supervisor exists.
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     files::check_output(&args.output)?;
     let (plant, spec) = operands(args)?;
@@ -84,8 +84,9 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         other => anyhow::Error::from(other),
     })?;
     let exists = result.num_states() > 0;
-    ctx.save_and_report(
+    ctx.save_and_report_as(
         &result,
+        Kind::Supervisor,
         &args.output,
         &[("supervisor_exists", Value::Bool(exists))],
     )

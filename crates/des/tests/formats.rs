@@ -340,7 +340,7 @@ fn bad_modules_are_refused_naming_the_construct_and_the_component() {
         ),
         (
             module_text(r#"<ConstantAliasList><ConstantAlias Name="N"/></ConstantAliasList>"#),
-            "module 'm' has constants or parameters (ConstantAliasList)",
+            "module 'm': 'N' is a constant or parameter (ConstantAliasList)",
         ),
         (
             module_text(
@@ -355,10 +355,29 @@ fn bad_modules_are_refused_naming_the_construct_and_the_component() {
             "event 'a' is an event array (RangeList)",
         ),
     ];
+    let cases = cases.into_iter().chain([(
+        module_text(r#"<EventAliasList><EventAlias Name="both"/></EventAliasList>"#),
+        "module 'm': 'both' is an event alias (EventAliasList)",
+    )]);
     for (text, needle) in cases {
         let e = wmod_error(&text);
         assert!(e.contains(needle), "'{e}' lacks '{needle}' for\n{text}");
     }
+}
+
+#[test]
+fn empty_alias_lists_and_unknown_decorations_are_accepted() {
+    let text = module_text(
+        r#"<B:Comment xmlns:B="http://waters.sourceforge.net/xsd/base">hello</B:Comment>
+<ConstantAliasList/><EventAliasList/>
+<EventDeclList><EventDecl Kind="UNCONTROLLABLE" Name="a" Observable="false"><ColorGeometry/></EventDecl></EventDeclList>
+<ComponentList><SimpleComponent Kind="SPEC" Name="G"><Graph Deterministic="false"><NodeList><SimpleNode Name="p" Initial="true"><PointGeometry><Point X="1" Y="2"/></PointGeometry></SimpleNode></NodeList>
+<EdgeList><Edge Source="p" Target="p"><LabelBlock><SimpleIdentifier Name="a"/><LabelGeometry Anchor="NW"><Point X="0" Y="0"/></LabelGeometry></LabelBlock><StartPointGeometry><Point X="1" Y="2"/></StartPointGeometry></Edge></EdgeList></Graph></SimpleComponent></ComponentList>"#,
+    );
+    let m = wmod::parse(&text).unwrap();
+    let a = &m.components()[0].automaton;
+    assert_eq!((a.num_states(), a.num_transitions()), (1, 1));
+    assert!(!a.alphabet().is_observable(a.alphabet().get("a").unwrap()));
 }
 
 #[test]

@@ -59,9 +59,9 @@ struct XModule {
     #[serde(rename = "@Name", default)]
     name: Option<String>,
     #[serde(rename = "ConstantAliasList", default)]
-    constants: Option<IgnoredAny>,
+    constants: XList<XNamed>,
     #[serde(rename = "EventAliasList", default)]
-    aliases: Option<IgnoredAny>,
+    aliases: XList<XNamed>,
     #[serde(rename = "EventDeclList", default)]
     events: XList<XEventDecl>,
     #[serde(rename = "ComponentList", default)]
@@ -479,14 +479,16 @@ pub fn parse(text: &str) -> Result<Module> {
     let x: XModule = quick_xml::de::from_str(text)
         .map_err(|e| err(format!("not a Waters module of plain automata: {e}")))?;
     let module = x.name.unwrap_or_else(|| "module".to_string());
-    if x.constants.is_some() {
+    if let Some(c) = x.constants.items.first() {
         return Err(err(format!(
-            "module '{module}' has constants or parameters (ConstantAliasList), which plain automata cannot express"
+            "module '{module}': '{}' is a constant or parameter (ConstantAliasList), which plain automata cannot express",
+            c.name.as_deref().unwrap_or("")
         )));
     }
-    if x.aliases.is_some() {
+    if let Some(a) = x.aliases.items.first() {
         return Err(err(format!(
-            "module '{module}' has event aliases (EventAliasList), which are not supported"
+            "module '{module}': '{}' is an event alias (EventAliasList), which is not supported",
+            a.name.as_deref().unwrap_or("")
         )));
     }
     let (decls, order) = declarations(&module, &x.events.items)?;

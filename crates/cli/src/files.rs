@@ -102,6 +102,21 @@ pub fn format_of(path: &Path) -> Result<Format, InputError> {
     }
 }
 
+/// The extensions `des` writes, for `--format EXT` of the commands that write into a directory.
+pub const EXTENSIONS: [&str; 6] = ["gen", "json", "fsm", "wmod", "cif", "dot"];
+
+/// Checks a `--format EXT` for files written into a directory.
+pub fn check_format_name(ext: &str) -> anyhow::Result<()> {
+    if EXTENSIONS.contains(&ext) {
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "--format must be one of {}, not '{ext}'",
+            EXTENSIONS.join(", ")
+        )
+    }
+}
+
 /// Splits `FILE#NAME` into the file and the selected component. The file must have a known
 /// extension, so a `#` elsewhere in a path is left alone.
 pub fn split_selection(arg: &Path) -> (PathBuf, Option<String>) {
@@ -289,6 +304,17 @@ pub fn save(a: &Automaton, path: &Path) -> Result<(), InputError> {
 /// Saves `a` as [`save`] does, as a component of this kind in `.wmod` and `.cif`.
 pub fn save_as(a: &Automaton, kind: Kind, path: &Path) -> Result<(), InputError> {
     write_atomically(path, &render_as(a, kind, path)?)
+}
+
+/// Writes rendered files into `dir` (created if missing), each atomically. Callers render every
+/// file first, so bad output leaves no partial set of files behind.
+pub fn write_all_in(dir: &Path, rendered: &[(PathBuf, String)]) -> Result<(), InputError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| InputError::new(dir, format!("cannot create the directory: {e}")))?;
+    for (path, text) in rendered {
+        write_atomically(path, text)?;
+    }
+    Ok(())
 }
 
 /// Writes rendered `text` to `path` atomically, as [`save`] does.

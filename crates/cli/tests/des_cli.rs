@@ -714,7 +714,7 @@ fn a_module_converts_to_a_directory_and_to_another_module_format() {
         &data("factory.wmod"),
         "-o",
         &format!("{}/", dir.display()),
-        "--to",
+        "--format",
         "fsm",
     ]);
     assert_eq!(out.lines().count(), 3, "{out}");
@@ -795,7 +795,7 @@ fn bad_input_in_every_new_format() {
             &data("breakdown.wmod"),
             "-o",
             &target,
-            "--to",
+            "--format",
             "fsm",
         ],
         "event 'b1' is on no transition",

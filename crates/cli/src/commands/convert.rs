@@ -19,9 +19,9 @@ pub struct Args {
     /// file per component.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// The extension of the files written into a directory.
-    #[arg(long, default_value = "gen")]
-    pub to: String,
+    /// The format of the files written into a directory: gen, json, fsm, wmod, cif or dot.
+    #[arg(long, default_value = "gen", value_name = "EXT")]
+    pub format: String,
 }
 
 /// Whether `out` names a directory: it ends with `/` or is one.
@@ -77,32 +77,27 @@ fn file_name(m: &Module, name: &str, input: &Path) -> Result<String, InputError>
 
 /// Writes every component to `DIR/NAME.EXT`, after rendering all of them.
 fn to_directory(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
+    files::check_format_name(&args.format)?;
     let m = files::load_module(&args.input)?;
-    let dir = &args.output;
     let mut rendered = Vec::new();
     for c in m.components() {
-        let path = dir.join(format!(
-            "{}.{}",
-            file_name(&m, c.name(), &args.input)?,
-            args.to
-        ));
-        files::check_output(&path)?;
-        rendered.push((files::render(&c.automaton, &path)?, path, c));
+        let name = file_name(&m, c.name(), &args.input)?;
+        let path = args.output.join(format!("{name}.{}", args.format));
+        rendered.push((path.clone(), files::render_as(&c.automaton, c.kind, &path)?));
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| InputError::new(dir, format!("cannot create the directory: {e}")))?;
+    files::write_all_in(&args.output, &rendered)?;
     let mut text = String::new();
     let mut written = Vec::new();
-    for (content, path, c) in &rendered {
-        files::write_atomically(path, content)?;
+    for ((path, _), c) in rendered.iter().zip(m.components()) {
+        let a = &c.automaton;
         text.push_str(&format!(
             "wrote {}: {} {}, {} states, {} events, {} transitions\n",
             path.display(),
             c.kind,
             c.name(),
-            c.automaton.num_states(),
-            c.automaton.alphabet().len(),
-            c.automaton.num_transitions()
+            a.num_states(),
+            a.alphabet().len(),
+            a.num_transitions()
         ));
         written.push(json!({"output": path.display().to_string(), "name": c.name(), "kind": c.kind.as_str()}));
     }

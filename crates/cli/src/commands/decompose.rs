@@ -39,7 +39,7 @@ pub struct Args {
     /// Write the local automata to this directory as agent1.gen, agent2.gen, ...
     #[arg(short, long, value_name = "DIR")]
     pub output: Option<PathBuf>,
-    /// The format of the local automata written with -o: gen, json or dot.
+    /// The format of the local automata written with -o: gen, json, fsm, wmod, cif or dot.
     #[arg(long, default_value = "gen", value_name = "EXT")]
     pub format: String,
     /// The largest observer projection or team composition built; beyond it the verdicts that
@@ -76,12 +76,8 @@ fn read_agents(path: &Path) -> Result<Vec<(usize, Vec<String>)>, InputError> {
 
 /// Decides decomposability, writes the local automata if asked, and reports.
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
-    let ext = match args.format.as_str() {
-        "gen" | "json" | "dot" => args.format.as_str(),
-        other => {
-            anyhow::bail!("--format must be gen, json or dot, not '{other}'");
-        }
-    };
+    files::check_format_name(&args.format)?;
+    let ext = args.format.as_str();
     let a = files::load_deterministic(&args.input)?;
     // Every set with where it came from, so that an unknown event names its source.
     let mut sets: Vec<Vec<String>> = args.agent.iter().map(|s| split_events(s)).collect();
@@ -137,11 +133,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
             let path = dir.join(format!("agent{}.{ext}", i + 1));
             outputs.push((path.clone(), files::render(l, &path)?));
         }
-        std::fs::create_dir_all(dir)
-            .map_err(|e| InputError::new(dir, format!("cannot create the directory: {e}")))?;
-        for (i, (path, _)) in outputs.iter().enumerate() {
-            files::save(&locals[i], path)?;
-        }
+        files::write_all_in(dir, &outputs)?;
     }
 
     let mut text = report.render(form);

@@ -10,7 +10,7 @@ use crate::files;
 pub struct Args {
     /// The automaton (may be nondeterministic).
     pub input: PathBuf,
-    /// The output file (.gen, .json or .dot).
+    /// The output file (.gen, .json, .fsm, .wmod, .cif or .dot).
     #[arg(short, long)]
     pub output: PathBuf,
 }

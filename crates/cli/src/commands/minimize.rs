@@ -10,7 +10,7 @@ use crate::files::{self, InputError};
 pub struct Args {
     /// The automaton (must be deterministic: determinize it first otherwise).
     pub input: PathBuf,
-    /// The output file (.gen, .json or .dot).
+    /// The output file (.gen, .json, .fsm, .wmod, .cif or .dot).
     #[arg(short, long)]
     pub output: PathBuf,
 }

@@ -34,7 +34,8 @@ pub mod supcon;
 pub mod sync;
 pub mod trim;
 
-/// `des`: the automata toolbox on `.gen` (libFAUDES) and `.json` files.
+/// `des`: the automata toolbox on `.gen` (libFAUDES), `.json`, `.fsm` (DESUMA), `.wmod`
+/// (Supremica) and `.cif` (CIF) files.
 #[derive(Debug, Parser)]
 #[command(name = "des", version, about, long_about = None)]
 pub struct Cli {
@@ -73,7 +74,7 @@ pub enum Command {
     Equal(equal::Args),
     /// Whether A and B are strongly bisimilar.
     Bisim(bisim::Args),
-    /// Convert between formats (.gen, .json; .dot for output).
+    /// Convert between formats (.gen, .json, .fsm, .wmod, .cif; .dot for output), a module whole or to DIR/.
     Convert(convert::Args),
     /// Whether A is decomposable into its agents' projections (DC1-DC4 with witnesses, and the direct test).
     Decompose(decompose::Args),

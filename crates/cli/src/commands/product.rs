@@ -14,7 +14,7 @@ pub struct Args {
     pub a: PathBuf,
     /// The second automaton.
     pub b: PathBuf,
-    /// The output file (.gen, .json or .dot).
+    /// The output file (.gen, .json, .fsm, .wmod, .cif or .dot).
     #[arg(short, long)]
     pub output: PathBuf,
 }

@@ -28,7 +28,7 @@ pub struct Args {
     /// The paper's quotient (merge states related by erased events) instead of the observer.
     #[arg(long)]
     pub quotient: bool,
-    /// The output file (.gen, .json or .dot).
+    /// The output file (.gen, .json, .fsm, .wmod, .cif or .dot).
     #[arg(short, long)]
     pub output: PathBuf,
 }

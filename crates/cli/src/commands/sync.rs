@@ -14,7 +14,7 @@ pub struct Args {
     /// The automata; a module file (.wmod, .cif) gives all its components.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// The output file (.gen, .json or .dot).
+    /// The output file (.gen, .json, .fsm, .wmod, .cif or .dot).
     #[arg(short, long)]
     pub output: PathBuf,
 }

@@ -134,7 +134,7 @@ fn same_modules(m: &Module, back: &Module) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     #[test]
     fn automata_survive_gen_json_and_wmod(a in automaton(params(true, false))) {

@@ -674,6 +674,15 @@ fn supcon_of_a_module_takes_plants_and_specs_by_kind() {
     let sup = temp("breakdown_sup.json");
     ok(&["supcon", s(&plant), &format!("{m}#Buffer"), "-o", s(&sup)]);
     assert_eq!(ok(&["equal", s(&out), s(&sup)]), "true\n");
+    // The ten-machine transfer line: the counted supervisor of `des::control`'s unit test,
+    // 2 * 3^9 states and 2*3^8 + 9*2*3^8 + 3^9 + 8*2*3^7 + 3^8 transitions.
+    let out = temp("line_sup.json");
+    let v = ok_json(&["supcon", &data("transfer_line.wmod"), "-o", s(&out)]);
+    assert_eq!(
+        (v["states"].as_u64(), v["transitions"].as_u64()),
+        (Some(39_366), Some(192_456))
+    );
+    assert_eq!(ok(&["nonblocking", s(&out)]), "true\n");
     let x = temp("nothing.gen");
     bad(
         &["supcon", &data("m1.gen"), "-o", s(&x)],

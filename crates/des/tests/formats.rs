@@ -461,3 +461,31 @@ fn cif_reads_keywords_escaped_comments_and_self_loops() {
     assert!(back.contains("requirement automaton $plant:"), "{back}");
     assert!(back.contains("edge $initial, u goto $end;"), "{back}");
 }
+
+/// More than 2^16 nodes with geometry, whose skipped subtrees once overflowed quick-xml's
+/// namespace nesting counter (a panic in debug builds, fixed in quick-xml 0.39).
+#[test]
+fn a_module_with_more_than_65536_nodes_reads_back() {
+    let n = 70_000;
+    let mut b = AutomatonBuilder::new(
+        "ring",
+        Alphabet::from_events([des::Event::controllable("a")]),
+    );
+    b.add_states(n);
+    b.add_initial(StateId::new(0));
+    b.set_marked(StateId::new(0), true);
+    for q in 0..n {
+        b.add_transition(
+            StateId::new(q),
+            des::EventId::new(0),
+            StateId::new((q + 1) % n),
+        );
+    }
+    let ring = b.build();
+    let m = wmod::parse(&wmod::write(&Module::single(ring)).unwrap()).unwrap();
+    let a = &m.components()[0].automaton;
+    assert_eq!(
+        (a.num_states(), a.num_transitions(), a.num_marked()),
+        (n, n, 1)
+    );
+}

@@ -105,6 +105,15 @@ enum XComponent {
     Other,
 }
 
+/// Any element, read whole. Decorations (geometry, colours) are read into this rather than
+/// skipped: quick-xml's deserializer leaks one level of its namespace nesting counter (a `u16`)
+/// per skipped subtree, which panics in debug builds after 65,535 of them.
+#[derive(Deserialize)]
+struct XAny {
+    #[serde(rename = "$value", default)]
+    _children: Vec<XAny>,
+}
+
 #[derive(Deserialize)]
 struct XNamed {
     #[serde(rename = "@Name", default)]
@@ -147,6 +156,12 @@ struct XSimpleNode {
     initial: bool,
     #[serde(rename = "EventList", default)]
     propositions: XList<XLabel>,
+    #[serde(rename = "PointGeometry", default)]
+    _point: Option<XAny>,
+    #[serde(rename = "InitialArrowGeometry", default)]
+    _arrow: Option<XAny>,
+    #[serde(rename = "LabelGeometry", default)]
+    _label: Option<XAny>,
 }
 
 #[derive(Deserialize)]
@@ -166,6 +181,12 @@ struct XEdge {
     labels: XList<XLabel>,
     #[serde(rename = "GuardActionBlock", default)]
     guards: Option<IgnoredAny>,
+    #[serde(rename = "SplineGeometry", default)]
+    _spline: Option<XAny>,
+    #[serde(rename = "StartPointGeometry", default)]
+    _start: Option<XAny>,
+    #[serde(rename = "EndPointGeometry", default)]
+    _end: Option<XAny>,
 }
 
 #[derive(Deserialize)]
@@ -173,7 +194,7 @@ enum XLabel {
     SimpleIdentifier(XNamed),
     IndexedIdentifier(IgnoredAny),
     QualifiedIdentifier(IgnoredAny),
-    LabelGeometry(IgnoredAny),
+    LabelGeometry(#[allow(dead_code)] XAny),
     #[serde(other)]
     Other,
 }

@@ -758,7 +758,9 @@ impl CompositionBuilder {
         let mut control_candidates = vec![0u64; alphabet.len().div_ceil(64).max(words)];
         for (g, ps) in participants.iter().enumerate() {
             let role = |r: Role| ps.iter().any(|&(c, _)| parts[c as usize].role == r);
-            if !alphabet.is_controllable(EventId::new(g)) && role(Role::Plant) && role(Role::Supervisor)
+            if !alphabet.is_controllable(EventId::new(g))
+                && role(Role::Plant)
+                && role(Role::Supervisor)
             {
                 control_candidates[g / 64] |= 1 << (g % 64);
             }

@@ -3,7 +3,8 @@
 //! documentation cannot drift from the binary. `$ echo $?` checks the exit code of the example
 //! before it. The timing line of `des check` (`explored in ...`) is compared with its numbers
 //! redacted. The README's command table is run too: each example must succeed and print every
-//! fragment shown after its arrow.
+//! fragment shown after its arrow. A paragraph of `docs/des.md` ending in "`des convert IN -o
+//! OUT` writes:" is checked too: the code block after it must be the file that command writes.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -123,7 +124,12 @@ fn every_documented_example_prints_what_the_docs_show() {
     let dir = scratch("des");
     let n = check_examples("docs/des.md", &dir);
     assert!(n >= 25, "found {n} examples");
+    check_written_files(&read_doc("docs/des.md"), &dir);
     assert!(!dir.join("x.gen").exists(), "a failed example wrote x.gen");
+    assert!(
+        !dir.join("never.fsm").exists(),
+        "a failed example wrote never.fsm"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -173,4 +179,44 @@ fn every_readme_example_prints_what_the_readme_shows() {
     let n = check_examples("README.md", &dir);
     assert!(n >= 5, "found {n} README examples");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs every "`des convert IN -o OUT` writes:" of the document in `dir` and compares OUT with
+/// the code block that follows.
+fn check_written_files(doc: &str, dir: &Path) {
+    let mut lines = doc.lines();
+    let mut checked = 0;
+    while let Some(line) = lines.next() {
+        let Some(cmd) = line
+            .split('`')
+            .nth(1)
+            .filter(|_| line.trim_end().ends_with("` writes:"))
+        else {
+            continue;
+        };
+        let args: Vec<&str> = cmd.split_whitespace().collect();
+        assert_eq!(args[..2], ["des", "convert"], "{line}");
+        let out = dir.join(args.last().unwrap());
+        let _ = std::fs::remove_file(&out);
+        let o = Command::new(env!("CARGO_BIN_EXE_des"))
+            .args(&args[1..])
+            .current_dir(dir)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{cmd}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let block: String = lines
+            .by_ref()
+            .skip_while(|l| !l.starts_with("```"))
+            .skip(1)
+            .take_while(|l| !l.starts_with("```"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), block, "{cmd}");
+        checked += 1;
+    }
+    assert!(checked >= 3, "found {checked} written files");
 }

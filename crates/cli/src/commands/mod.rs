@@ -13,7 +13,7 @@ use std::path::Path;
 use clap::{Parser, Subcommand};
 use serde_json::Value;
 
-use des::Automaton;
+use des::{Automaton, Component, Kind, Module};
 
 use crate::files;
 use crate::report::{self, BooleanReport};
@@ -34,7 +34,8 @@ pub mod supcon;
 pub mod sync;
 pub mod trim;
 
-/// `des`: the automata toolbox on `.gen` (libFAUDES) and `.json` files.
+/// `des`: the automata toolbox on `.gen` (libFAUDES), `.json`, `.fsm` (DESUMA), `.wmod`
+/// (Supremica) and `.cif` (CIF) files.
 #[derive(Debug, Parser)]
 #[command(name = "des", version, about, long_about = None)]
 pub struct Cli {
@@ -77,7 +78,7 @@ pub enum Command {
     Equal(equal::Args),
     /// Whether A and B are strongly bisimilar.
     Bisim(bisim::Args),
-    /// Convert between formats (.gen, .json; .dot for output).
+    /// Convert between formats (.gen, .json, .fsm, .wmod, .cif; .dot for output), a module whole or to DIR/.
     Convert(convert::Args),
     /// Whether A is decomposable into its agents' projections (DC1-DC4 with witnesses, and the direct test).
     Decompose(decompose::Args),
@@ -142,13 +143,41 @@ impl Ctx {
         }
     }
 
-    /// Writes `a` to `out`, without state names under `--anonymous`.
-    pub fn save(&self, a: &Automaton, out: &Path) -> anyhow::Result<()> {
+    /// `a` as the writing commands write it: without state names under `--anonymous`.
+    pub fn written<'a>(&self, a: &'a Automaton) -> std::borrow::Cow<'a, Automaton> {
         if self.anonymous {
-            files::save(&a.anonymous(), out)?;
+            std::borrow::Cow::Owned(a.anonymous())
         } else {
-            files::save(a, out)?;
+            std::borrow::Cow::Borrowed(a)
         }
+    }
+
+    /// `m` as the writing commands write it: its components without state names under
+    /// `--anonymous`.
+    pub fn written_module(&self, m: &Module) -> Module {
+        if !self.anonymous {
+            return m.clone();
+        }
+        let components = m
+            .components()
+            .iter()
+            .map(|c| Component {
+                kind: c.kind,
+                automaton: c.automaton.anonymous(),
+            })
+            .collect();
+        Module::new(m.name(), components).expect("renaming states keeps a module consistent")
+    }
+
+    /// Writes `a` to `out` (as a plant component in `.wmod` and `.cif`), without state names
+    /// under `--anonymous`.
+    pub fn save(&self, a: &Automaton, out: &Path) -> anyhow::Result<()> {
+        self.save_as(a, Kind::Plant, out)
+    }
+
+    /// [`Ctx::save`], writing `a` as a component of this kind to `.wmod` and `.cif`.
+    pub fn save_as(&self, a: &Automaton, kind: Kind, out: &Path) -> anyhow::Result<()> {
+        files::save_as(&self.written(a), kind, out)?;
         Ok(())
     }
 
@@ -161,7 +190,19 @@ impl Ctx {
         out: &Path,
         extra: &[(&str, Value)],
     ) -> anyhow::Result<()> {
-        self.save(a, out)?;
+        self.save_and_report_as(a, Kind::Plant, out, extra)
+    }
+
+    /// [`Self::save_and_report`], writing `a` as a component of this kind to `.wmod` and
+    /// `.cif`.
+    pub fn save_and_report_as(
+        &self,
+        a: &Automaton,
+        kind: Kind,
+        out: &Path,
+        extra: &[(&str, Value)],
+    ) -> anyhow::Result<()> {
+        self.save_as(a, kind, out)?;
         let mut v = report::counts_json(a);
         let obj = v.as_object_mut().expect("counts_json makes an object");
         obj.insert("output".into(), Value::from(out.display().to_string()));

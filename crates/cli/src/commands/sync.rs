@@ -1,4 +1,5 @@
-//! `des sync A B [C...] -o OUT`: parallel composition (the paper's Definition 2).
+//! `des sync A [B...] -o OUT`: parallel composition (the paper's Definition 2); a module file
+//! contributes all its components.
 
 use std::path::PathBuf;
 
@@ -10,10 +11,10 @@ use crate::files;
 /// Arguments of `des sync`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Two or more automata.
-    #[arg(required = true, num_args = 2..)]
+    /// The automata; a module file (.wmod, .cif) gives all its components.
+    #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// The output file (.gen, .json or .dot).
+    /// The output file (.gen, .json, .fsm, .wmod, .cif or .dot).
     #[arg(short, long)]
     pub output: PathBuf,
 }
@@ -22,11 +23,7 @@ pub struct Args {
 /// under `--anonymous`, which saves building the names).
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     files::check_output(&args.output)?;
-    let operands = args
-        .inputs
-        .iter()
-        .map(|p| files::load_operand(p))
-        .collect::<Result<Vec<_>, _>>()?;
+    let operands = files::load_operands(&args.inputs)?;
     let refs: Vec<_> = operands.iter().collect();
     let options = ComposeOptions {
         name_states: !ctx.anonymous,

@@ -60,14 +60,20 @@ fn the_paper_scenario_flies_consistently() {
 }
 
 #[test]
-fn the_paper_design_stops_and_releases() {
+fn the_paper_design_stops_and_releases_then_circles_after_the_switch() {
     let out = simulate(&["--design", "paper", "--no-files"]);
     let text = String::from_utf8_lossy(&out.stdout).to_string();
-    assert_eq!(out.status.code(), Some(0), "{text}");
+    // The second formation is not reached: follower 2 circles with follower 1 held (exit 1).
+    assert_eq!(out.status.code(), Some(1), "{text}");
     assert!(
         text.contains("follower 1 stopped follower 2 (Stop_2)"),
         "{text}"
     );
+    assert!(
+        text.contains("follower 2 stopped follower 1 (Stop_1)"),
+        "{text}"
+    );
+    assert!(text.contains("follower 1 does not reach ring 1"), "{text}");
     insta::assert_snapshot!("paper_design_summary", text);
 }
 

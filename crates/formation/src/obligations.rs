@@ -297,15 +297,8 @@ fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             }
         }
     }
-    let closed = [
-        "collision-free",
-        "deadlock-free",
-        "nonblocking",
-        "convergence",
-        "closed-loop-controllable",
-    ];
     let corrected_shared = ["kc-controllable", "nonconflicting"];
-    if closed.iter().any(|n| cx.wanted(n))
+    if CLOSED_LOOP.iter().any(|(n, _)| cx.wanted(n))
         || (design == Design::Corrected && corrected_shared.iter().any(|n| cx.wanted(n)))
     {
         for f in cx.scenario.formations.clone() {
@@ -1063,11 +1056,107 @@ pub fn check_closed_loop(
         .map_err(|e| FormationError::Parameter(format!("checker: {e}")))
 }
 
+/// The closed-loop obligations (6), each with what its counterexample shows when the checker
+/// gives no detail.
+pub const CLOSED_LOOP: [(&str, &str); 5] = [
+    ("collision-free", "collision"),
+    ("deadlock-free", "deadlock: no event is enabled"),
+    (
+        "nonblocking",
+        "blocking: the formation can no longer be reached",
+    ),
+    ("convergence", "a cycle outside the formation"),
+    (
+        "closed-loop-controllable",
+        "a supervisor disables an uncontrollable event",
+    ),
+];
+
+/// The verdict of closed-loop obligation `name` (see [`CLOSED_LOOP`]) in a checker report.
+fn property<'r>(report: &'r checker::Report, name: &str) -> Option<&'r checker::PropertyVerdict> {
+    match name {
+        "deadlock-free" => Some(&report.deadlock),
+        "nonblocking" => report.nonblocking.as_ref(),
+        "convergence" => report.convergence.as_ref(),
+        other => report.invariant(other),
+    }
+}
+
+/// The closed-loop rows (obligation 6) of one design and formation, found again: the closed
+/// loop and, for every obligation of [`CLOSED_LOOP`], its verdict with the checker's path
+/// (packed states, for replay) and the witness `verify` prints.
+pub struct ClosedLoopCounterexamples {
+    /// The refined closed loop of the design on the formation, from every safe initial tuple.
+    pub closed_loop: ClosedLoop,
+    /// Each obligation of [`CLOSED_LOOP`], in order, with its verdict.
+    pub rows: Vec<(&'static str, Verdict<(Counterexample, Witness)>)>,
+}
+
+impl ClosedLoopCounterexamples {
+    /// The verdict of `obligation`, `None` when it is not a closed-loop obligation.
+    pub fn get(&self, obligation: &str) -> Option<&Verdict<(Counterexample, Witness)>> {
+        self.rows
+            .iter()
+            .find(|(n, _)| *n == obligation)
+            .map(|(_, v)| v)
+    }
+}
+
+/// The closed-loop rows of `design` on formation `formation`, found again by the same
+/// exploration as [`run`] (the checker's results do not depend on the thread count, so each
+/// counterexample is the same shortest trace `verify` prints).
+pub fn closed_loop_counterexamples(
+    scenario: &Scenario,
+    design: Design,
+    formation: &str,
+    threads: usize,
+    max_states: Option<u64>,
+) -> Result<ClosedLoopCounterexamples, FormationError> {
+    let Some(f) = scenario.formations.iter().find(|f| f.name == formation) else {
+        let known: Vec<&str> = scenario
+            .formations
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect();
+        return Err(FormationError::Parameter(format!(
+            "the scenario has no formation '{formation}' (it has: {})",
+            known.join(", ")
+        )));
+    };
+    let cl = closed_loop(scenario, design, f)?;
+    let report = check_closed_loop(&cl, threads, max_states, None)?;
+    let rows = CLOSED_LOOP
+        .iter()
+        .map(|&(name, what)| {
+            let verdict = match property(&report, name) {
+                None => Verdict::Unknown("not checked".into()),
+                Some(Verdict::Holds) => Verdict::Holds,
+                Some(Verdict::Unknown(r)) => Verdict::Unknown(r.clone()),
+                Some(Verdict::Violated(c)) => {
+                    let summary = c.detail.clone().unwrap_or_else(|| what.to_string());
+                    Verdict::Violated((c.clone(), closed_loop_witness(&cl, c, summary)))
+                }
+            };
+            (name, verdict)
+        })
+        .collect();
+    Ok(ClosedLoopCounterexamples {
+        closed_loop: cl,
+        rows,
+    })
+}
+
 /// The same closed loop from the scenario's own initial regions only (the flight the paper
 /// simulates), summarised in one sentence for the rows' note.
 fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String, FormationError> {
     let g = cx.scenario.geometry(f)?;
-    let start = cx.scenario.initial_regions(f)?;
+    let Some(start) = cx.scenario.initial_regions(f)? else {
+        return Ok(format!(
+            "formation '{}' states no initial regions: it starts where the previous formation \
+             left the followers",
+            f.name
+        ));
+    };
     let shown = start
         .iter()
         .map(|r| r.to_string())
@@ -1128,42 +1217,15 @@ fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), F
     );
     let note = format!("{note}; {}", from_scenario_start(cx, design, f)?);
     let missing = Verdict::Unknown("not requested".into());
-    let rows: Vec<(&str, Verdict<Witness>)> = vec![
-        (
-            "collision-free",
-            conv(
-                report.invariant("collision-free").unwrap_or(&missing),
-                "collision",
-            ),
-        ),
-        (
-            "deadlock-free",
-            conv(&report.deadlock, "deadlock: no event is enabled"),
-        ),
-        (
-            "nonblocking",
-            conv(
-                report.nonblocking.as_ref().unwrap_or(&missing),
-                "blocking: the formation can no longer be reached",
-            ),
-        ),
-        (
-            "convergence",
-            conv(
-                report.convergence.as_ref().unwrap_or(&missing),
-                "a cycle outside the formation",
-            ),
-        ),
-        (
-            "closed-loop-controllable",
-            conv(
-                report
-                    .invariant("closed-loop-controllable")
-                    .unwrap_or(&missing),
-                "a supervisor disables an uncontrollable event",
-            ),
-        ),
-    ];
+    let rows: Vec<(&str, Verdict<Witness>)> = CLOSED_LOOP
+        .iter()
+        .map(|&(name, what)| {
+            (
+                name,
+                conv(property(&report, name).unwrap_or(&missing), what),
+            )
+        })
+        .collect();
     for (name, verdict) in rows {
         let shown = if cx.wanted(name) { Some(name) } else { None };
         if let Some(name) = shown {

@@ -101,8 +101,11 @@ pub struct Formation {
     pub name: String,
     /// Each follower's desired offset from the leader `Delta_d_k`.
     pub offsets: Vec<[f64; 2]>,
-    /// Each follower's initial offset from its desired position `Delta_0_k`.
-    pub initial: Vec<[f64; 2]>,
+    /// Each follower's initial offset from its desired position `Delta_0_k`. Required for the
+    /// first formation; a later one without it starts where the previous formation left the
+    /// followers (the simulator's continuous switch; the proofs cover every initial pair).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<Vec<[f64; 2]>>,
     /// The time the formation starts in the simulation (seconds; informative here).
     #[serde(default)]
     pub start_time: f64,
@@ -203,10 +206,14 @@ impl Scenario {
         ))
     }
 
-    /// The initial regions of formation `f` (validated to exist).
-    pub fn initial_regions(&self, f: &Formation) -> Result<Vec<Region>, FormationError> {
+    /// The initial regions of formation `f` (validated to exist), `None` when the formation
+    /// states no initial offsets.
+    pub fn initial_regions(&self, f: &Formation) -> Result<Option<Vec<Region>>, FormationError> {
         let p = self.partition()?;
-        f.initial
+        let Some(initial) = &f.initial else {
+            return Ok(None);
+        };
+        initial
             .iter()
             .enumerate()
             .map(|(k, d)| {
@@ -222,7 +229,8 @@ impl Scenario {
                     ))
                 })
             })
-            .collect()
+            .collect::<Result<_, _>>()
+            .map(Some)
     }
 
     /// Remarks about the scenario that are not errors: initial positions whose regions are
@@ -230,7 +238,7 @@ impl Scenario {
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         for f in &self.formations {
-            let (Ok(g), Ok(init)) = (self.geometry(f), self.initial_regions(f)) else {
+            let (Ok(g), Ok(Some(init))) = (self.geometry(f), self.initial_regions(f)) else {
                 continue;
             };
             for k in 0..init.len() {
@@ -298,6 +306,12 @@ impl Scenario {
         if self.formations.is_empty() {
             return bad("at least one [[formation]] is needed".into());
         }
+        if self.formations[0].initial.is_none() {
+            return bad(format!(
+                "formation '{}': the first formation needs initial offsets",
+                self.formations[0].name
+            ));
+        }
         let n = self.followers();
         if !(2..=4).contains(&n) {
             return bad(format!(
@@ -310,15 +324,17 @@ impl Scenario {
             if !names.insert(f.name.as_str()) {
                 return bad(format!("two formations are called '{}'", f.name));
             }
-            if f.offsets.len() != n || f.initial.len() != n {
+            let initial = f.initial.as_deref().unwrap_or_default();
+            if f.offsets.len() != n || (f.initial.is_some() && initial.len() != n) {
                 return bad(format!(
-                    "formation '{}': every formation needs {} offsets and {} initial offsets",
+                    "formation '{}': every formation needs {} offsets and, when it states them, \
+                     {} initial offsets",
                     f.name, n, n
                 ));
             }
             if f.offsets
                 .iter()
-                .chain(&f.initial)
+                .chain(initial)
                 .flatten()
                 .any(|v| !v.is_finite())
             {
@@ -432,8 +448,10 @@ mod tests {
         let f = &s.formations[0];
         assert_eq!(
             s.initial_regions(f).unwrap(),
-            vec![Region::new(9, 17), Region::new(4, 16)]
+            Some(vec![Region::new(9, 17), Region::new(4, 16)])
         );
+        // The second formation starts where the first left the followers.
+        assert_eq!(s.initial_regions(&s.formations[1]).unwrap(), None);
     }
 
     #[test]
@@ -456,6 +474,10 @@ mod tests {
             .contains("raise alarms")
         );
         assert!(message(with("[-41.9, -0.9]", "[-60.0, 0.0]")).contains("outside"));
+        assert!(
+            message(with("initial = [[-41.9, -0.9], [-17.5, 0.5]]", ""))
+                .contains("formation 'phase1': the first formation needs initial offsets")
+        );
         let e = with("n_theta = 33", "n_theta = \"x\"").unwrap_err();
         assert!(
             matches!(e, FormationError::Parse { line: Some(_), .. }),

@@ -124,6 +124,16 @@ impl Edge {
             Edge::ThetaHi => "E_theta+",
         }
     }
+
+    /// The direction of the neighbour a crossing of this edge enters.
+    pub fn direction(self) -> Direction {
+        match self {
+            Edge::ROuter => Direction::RadialOut,
+            Edge::RInner => Direction::RadialIn,
+            Edge::ThetaHi => Direction::AngularPlus,
+            Edge::ThetaLo => Direction::AngularMinus,
+        }
+    }
 }
 
 /// The controller gains, as speeds so that one set fits every cell (MATH.md 1.6).

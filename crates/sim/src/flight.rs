@@ -23,7 +23,7 @@
 
 use std::fmt;
 
-use formation::{Direction, Geometry, Partition, Point, Region};
+use formation::{Geometry, Partition, Point, Region};
 
 use crate::controller::{Controller, ControllerError, Edge, Gains, Law};
 use crate::discrete::{Event, Running};
@@ -60,7 +60,8 @@ pub struct Phase {
     /// Each follower's desired offset from the leader.
     pub desired: Vec<Point>,
     /// Each follower's offset from its desired position when the phase starts; `None` keeps the
-    /// followers where the previous phase left them (required for the first phase).
+    /// followers where the previous phase left them (required for the first phase). A later
+    /// phase that gives offsets flies the followers there first ([`PhaseSummary::switch`]).
     pub initial: Option<Vec<Point>>,
 }
 
@@ -180,6 +181,17 @@ pub enum FlightError {
     /// The design could not build its automata.
     #[error("design: {0}")]
     Design(String),
+    /// The followers did not reach a phase's stated initial offsets before the phase ended.
+    #[error(
+        "formation {phase}: the followers did not reach their stated initial offsets (within \
+         {TRANSIT_TOLERANCE} m) before t = {time:.2} s"
+    )]
+    Transit {
+        /// The phase (1-based).
+        phase: usize,
+        /// When the phase ended.
+        time: f64,
+    },
     /// Discrete events kept enabling each other without time passing.
     #[error("no progress: more than {0} discrete events at t = {1:.3} s")]
     Zeno(usize, f64),
@@ -240,13 +252,29 @@ pub struct PhaseSummary {
     pub initial_regions: Vec<Region>,
     /// Each follower's offset from its desired position when the phase started.
     pub initial_offsets: Vec<Point>,
-    /// How far each follower jumped when the phase placed it at its stated initial offset (0
-    /// when the phase keeps the followers where they were).
-    pub jumps: Vec<f64>,
+    /// For every phase but the first: where the switch found the followers.
+    pub switch: Option<Switch>,
     /// Each follower's first entry into ring 1, seconds after the phase start (0 when it started
     /// there), or `None` if it never got there.
     pub reach: Vec<Option<f64>>,
 }
+
+/// A formation switch: where it found the followers, and their flight to the phase's stated
+/// initial offsets when it gives some.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Switch {
+    /// When the switch happened (the phase's `start`, s).
+    pub time: f64,
+    /// Each follower's offset from its new desired position at the switch.
+    pub offsets: Vec<Point>,
+    /// How long the followers flew to the stated initial offsets before the phase started (s),
+    /// `None` when the phase starts at the switch from where they were.
+    pub transit: Option<f64>,
+}
+
+/// The largest distance (m) from its stated initial offset at which a follower flown there by
+/// a transit starts its phase.
+pub const TRANSIT_TOLERANCE: f64 = 0.05;
 
 /// A flown mission.
 #[derive(Clone, Debug)]
@@ -409,44 +437,32 @@ impl Engine<'_> {
             .dist(self.abs_position(1, self.time))
     }
 
-    fn start_phase(&mut self, p: usize) -> Result<(), FlightError> {
-        let phase = &self.params.phases[p];
-        let old: Vec<Point> = (0..self.followers.len())
-            .map(|k| self.abs_position(k, phase.start))
-            .collect();
-        self.time = phase.start;
-        self.phase = p;
-        if p > 0 {
-            self.geometry = Geometry::new(
-                self.params.partition,
-                phase.desired.clone(),
-                self.params.d_safe,
-                self.params.d_alarm,
-            );
-        }
-        self.flight.geometries.push(self.geometry.clone());
-        let leader = self.params.leader.at(phase.start);
-        let offsets: Vec<Point> = match &phase.initial {
-            Some(v) => v.clone(),
-            None => old
-                .iter()
-                .zip(&phase.desired)
-                .map(|(a, d)| Point::new(a.x - leader.x - d.x, a.y - leader.y - d.y))
-                .collect(),
-        };
-        let mut regions = Vec::new();
-        for (k, o) in offsets.iter().enumerate() {
-            let region = self
-                .params
-                .partition
-                .locate(*o)
-                .ok_or(FlightError::OutsideHorizon {
-                    follower: k + 1,
-                    time: phase.start,
-                    r: o.norm(),
-                })?;
-            regions.push(region);
-        }
+    /// Follower `k`'s offset from `centre` (an offset from the leader) now.
+    fn offset_from(&self, k: usize, centre: Point) -> Point {
+        let l = self.params.leader.at(self.time);
+        let a = self.abs_position(k, self.time);
+        Point::new(a.x - l.x - centre.x, a.y - l.y - centre.y)
+    }
+
+    /// The region of `offset` in the partition, or the follower outside its horizon.
+    fn locate(&self, k: usize, offset: Point) -> Result<Region, FlightError> {
+        self.params
+            .partition
+            .locate(offset)
+            .ok_or(FlightError::OutsideHorizon {
+                follower: k + 1,
+                time: self.time,
+                r: offset.norm(),
+            })
+    }
+
+    /// Places the followers at `offsets` from the current geometry's desired positions, idle.
+    fn place(&mut self, offsets: &[Point]) -> Result<Vec<Region>, FlightError> {
+        let regions = offsets
+            .iter()
+            .enumerate()
+            .map(|(k, o)| self.locate(k, *o))
+            .collect::<Result<Vec<_>, _>>()?;
         self.followers = offsets
             .iter()
             .zip(&regions)
@@ -459,12 +475,50 @@ impl Engine<'_> {
                 waiting: true,
             })
             .collect();
-        let jumps = (0..2)
-            .map(|k| {
-                old.get(k)
-                    .map_or(0.0, |a| a.dist(self.abs_position(k, phase.start)))
-            })
-            .collect();
+        Ok(regions)
+    }
+
+    /// Starts phase `p`. The first phase places the followers at its initial offsets; every
+    /// later one keeps them where the previous phase left them (a continuous switch), after
+    /// flying them to the phase's stated initial offsets first when it gives some.
+    fn start_phase(&mut self, p: usize) -> Result<(), FlightError> {
+        let params = self.params;
+        let phase = &params.phases[p];
+        self.time = phase.start;
+        self.phase = p;
+        let geometry = Geometry::new(
+            self.params.partition,
+            phase.desired.clone(),
+            self.params.d_safe,
+            self.params.d_alarm,
+        );
+        let offsets_now = |e: &Self| -> Vec<Point> {
+            (0..2)
+                .map(|k| e.offset_from(k, geometry.offsets()[k]))
+                .collect()
+        };
+        let (offsets, switch) = if p == 0 {
+            let initial = phase
+                .initial
+                .clone()
+                .expect("validated: the first phase has offsets");
+            (initial, None)
+        } else {
+            let found = offsets_now(self);
+            let transit = match &phase.initial {
+                Some(targets) => Some(self.transit(&geometry, targets, p)?),
+                None => None,
+            };
+            let switch = Switch {
+                time: phase.start,
+                offsets: found,
+                transit,
+            };
+            (offsets_now(self), Some(switch))
+        };
+        self.geometry = geometry;
+        self.flight.geometries.push(self.geometry.clone());
+        let regions = self.place(&offsets)?;
         self.supervisors = self
             .design
             .local_supervisors(&self.geometry, &regions)
@@ -476,11 +530,11 @@ impl Engine<'_> {
             )));
         }
         self.flight.phases.push(PhaseSummary {
-            start: phase.start,
-            end: phase.start,
+            start: self.time,
+            end: self.time,
             initial_regions: regions.clone(),
             initial_offsets: offsets,
-            jumps,
+            switch,
             reach: regions
                 .iter()
                 .map(|r| (r.ring == 1).then_some(0.0))
@@ -496,6 +550,77 @@ impl Engine<'_> {
         self.settle()
     }
 
+    /// Flies the followers from where they are to within [`TRANSIT_TOLERANCE`] of their
+    /// `targets` (offsets from `next`'s desired positions) before phase `p` starts: the same
+    /// region controllers on a partition centred at each target, `Cr-` down to ring 1, then
+    /// `C0` (`u = -k x` there). No supervisor runs and no event is logged; the separation is
+    /// sampled. Returns how long it took.
+    fn transit(
+        &mut self,
+        next: &Geometry,
+        targets: &[Point],
+        p: usize,
+    ) -> Result<f64, FlightError> {
+        let centres: Vec<Point> = next
+            .offsets()
+            .iter()
+            .zip(targets)
+            .map(|(d, t)| Point::new(d.x + t.x, d.y + t.y))
+            .collect();
+        let here: Vec<Point> = (0..2).map(|k| self.offset_from(k, centres[k])).collect();
+        self.geometry = Geometry::new(
+            self.params.partition,
+            centres,
+            self.params.d_safe,
+            self.params.d_alarm,
+        );
+        self.place(&here)?;
+        let start = self.time;
+        let deadline = self
+            .params
+            .phases
+            .get(p + 1)
+            .map_or(self.params.end_time, |n| n.start);
+        let homing = |f: &Follower| {
+            if f.region.ring > 1 {
+                Controller::RMinus
+            } else {
+                Controller::C0
+            }
+        };
+        for f in &mut self.followers {
+            f.law = homing(f);
+        }
+        while self
+            .followers
+            .iter()
+            .any(|f| f.x[0].hypot(f.x[1]) > TRANSIT_TOLERANCE)
+        {
+            if self.time >= deadline - 1e-12 {
+                return Err(FlightError::Transit {
+                    phase: p + 1,
+                    time: self.time,
+                });
+            }
+            if let Some((k, edge)) = self.advance(deadline)? {
+                let region = self.followers[k].region;
+                let next = self.params.partition.neighbour(region, edge.direction());
+                let f = &self.followers[k];
+                let r = f.x[0].hypot(f.x[1]);
+                let next = next.ok_or(FlightError::OutsideHorizon {
+                    follower: k + 1,
+                    time: self.time,
+                    r,
+                })?;
+                let f = &mut self.followers[k];
+                f.region = next;
+                f.law = homing(f);
+            }
+            self.sample();
+        }
+        Ok(self.time - start)
+    }
+
     fn law(&self, k: usize) -> Result<(Cell, Law), FlightError> {
         let f = &self.followers[k];
         let cell = Cell::of(&self.params.partition, f.region);
@@ -508,30 +633,35 @@ impl Engine<'_> {
         Ok((cell, law))
     }
 
-    fn run_until(&mut self, end: f64) -> Result<(), FlightError> {
-        let h = self.params.step;
-        while self.time < end - 1e-12 {
-            let h = h.min(end - self.time);
-            let laws = [self.law(0)?, self.law(1)?];
-            // The earliest crossing within this step, if any.
-            let mut first: Option<(f64, usize, Edge)> = None;
-            for (k, (cell, law)) in laws.iter().enumerate() {
-                let x0 = self.followers[k].x;
-                let next = rk4_step(|x| law.velocity(cell, x), x0, h);
-                if outside(cell, next).is_some() {
-                    let c = locate_crossing(cell, law, x0, h, self.params.tolerance);
-                    if first.is_none_or(|(dt, _, _)| c.dt < dt) {
-                        first = Some((c.dt, k, c.edge));
-                    }
+    /// One RK4 step of both followers under their laws, shortened to the first crossing out of
+    /// a region within it; returns that crossing (the follower and the edge).
+    fn advance(&mut self, end: f64) -> Result<Option<(usize, Edge)>, FlightError> {
+        let h = self.params.step.min(end - self.time);
+        let laws = [self.law(0)?, self.law(1)?];
+        // The earliest crossing within this step, if any.
+        let mut first: Option<(f64, usize, Edge)> = None;
+        for (k, (cell, law)) in laws.iter().enumerate() {
+            let x0 = self.followers[k].x;
+            let next = rk4_step(|x| law.velocity(cell, x), x0, h);
+            if outside(cell, next).is_some() {
+                let c = locate_crossing(cell, law, x0, h, self.params.tolerance);
+                if first.is_none_or(|(dt, _, _)| c.dt < dt) {
+                    first = Some((c.dt, k, c.edge));
                 }
             }
-            let dt = first.map_or(h, |(dt, _, _)| dt);
-            for (k, (cell, law)) in laws.iter().enumerate() {
-                let x0 = self.followers[k].x;
-                self.followers[k].x = rk4_step(|x| law.velocity(cell, x), x0, dt);
-            }
-            self.time += dt;
-            if let Some((_, k, edge)) = first {
+        }
+        let dt = first.map_or(h, |(dt, _, _)| dt);
+        for (k, (cell, law)) in laws.iter().enumerate() {
+            let x0 = self.followers[k].x;
+            self.followers[k].x = rk4_step(|x| law.velocity(cell, x), x0, dt);
+        }
+        self.time += dt;
+        Ok(first.map(|(_, k, edge)| (k, edge)))
+    }
+
+    fn run_until(&mut self, end: f64) -> Result<(), FlightError> {
+        while self.time < end - 1e-12 {
+            if let Some((k, edge)) = self.advance(end)? {
                 self.cross(k, edge)?;
                 self.settle()?;
             }
@@ -542,12 +672,7 @@ impl Engine<'_> {
 
     /// Follower `k` crossed `edge` of its region: the detection of the region entered.
     fn cross(&mut self, k: usize, edge: Edge) -> Result<(), FlightError> {
-        let dir = match edge {
-            Edge::ROuter => Direction::RadialOut,
-            Edge::RInner => Direction::RadialIn,
-            Edge::ThetaHi => Direction::AngularPlus,
-            Edge::ThetaLo => Direction::AngularMinus,
-        };
+        let dir = edge.direction();
         let f = &self.followers[k];
         let Some(next) = self.params.partition.neighbour(f.region, dir) else {
             let r = f.x[0].hypot(f.x[1]);
@@ -919,6 +1044,77 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The paper's first formation, then a second one from t = 40 s (the desired offsets
+    /// swapped), with or without stated initial offsets.
+    fn two_phases(initial: Option<Vec<Point>>) -> FlightParams {
+        let mut p = paper_phase1();
+        p.phases.push(Phase {
+            start: 40.0,
+            desired: vec![Point::new(-12.0, -10.0), Point::new(12.0, 10.0)],
+            initial,
+        });
+        p.end_time = 120.0;
+        p
+    }
+
+    /// The largest speed of a follower relative to the leader between two samples.
+    fn max_relative_speed(flight: &Flight) -> f64 {
+        let mut top: f64 = 0.0;
+        for w in flight.samples.windows(2) {
+            let dt = w[1].time - w[0].time;
+            if dt > 1e-6 {
+                for k in 0..2 {
+                    let rel = |s: &Sample| s.followers[k] - s.leader;
+                    top = top.max((rel(&w[1]) - rel(&w[0])).norm() / dt);
+                }
+            }
+        }
+        top
+    }
+
+    #[test]
+    fn a_switch_keeps_the_followers_where_they_are() {
+        let flight = fly(&two_phases(None), &ReachOnly).unwrap();
+        let first = &flight.samples.iter().rfind(|s| s.phase == 0).unwrap();
+        let second = &flight.phases[1];
+        let switch = second.switch.as_ref().unwrap();
+        assert_eq!(
+            (switch.time, switch.transit, second.start),
+            (40.0, None, 40.0)
+        );
+        for k in 0..2 {
+            // The offset from the new desired position is where the old formation left it.
+            let d = flight.params.phases[1].desired[k];
+            let at = first.followers[k] - first.leader - d;
+            assert!((at - switch.offsets[k]).norm() < 1e-9, "{at:?}");
+            assert_eq!(second.initial_offsets[k], switch.offsets[k]);
+        }
+        assert!(max_relative_speed(&flight) <= 1.5 + 1e-9);
+        assert!(crate::trace::check(&flight, &ReachOnly).is_consistent());
+    }
+
+    #[test]
+    fn stated_initial_offsets_are_flown_to_not_jumped_to() {
+        let target = vec![Point::new(-20.0, 3.0), Point::new(15.0, -8.0)];
+        let flight = fly(&two_phases(Some(target.clone())), &ReachOnly).unwrap();
+        let second = &flight.phases[1];
+        let transit = second.switch.as_ref().unwrap().transit.unwrap();
+        assert!(transit > 5.0, "{transit}");
+        assert!((second.start - (40.0 + transit)).abs() < 1e-9);
+        for (at, want) in second.initial_offsets.iter().zip(&target) {
+            assert!((*at - *want).norm() <= TRANSIT_TOLERANCE);
+        }
+        // Never faster than the region controllers allow: no teleport.
+        assert!(max_relative_speed(&flight) <= 1.5 + 1e-9);
+        // A target nobody can reach before the end of the flight is an error.
+        let mut short = two_phases(Some(target));
+        short.end_time = 41.0;
+        assert!(matches!(
+            fly(&short, &ReachOnly),
+            Err(FlightError::Transit { phase: 2, .. })
+        ));
     }
 
     #[test]

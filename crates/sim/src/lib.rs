@@ -12,13 +12,16 @@
 //! - [`flight`]: the leader, the followers, their local supervisors and the geometry monitor,
 //!   flown through the phases of a mission;
 //! - [`scenario`]: the `[simulation]` table of a scenario file;
-//! - [`trace`]: the replay of a flight's events on the verified closed loop.
+//! - [`trace`]: the replay of a flight's events on the verified closed loop;
+//! - [`counterexample`]: a closed-loop counterexample flown, and classified as real, spurious
+//!   or diverged.
 //!
 //! This crate does no IO.
 
 #![deny(missing_docs)]
 
 pub mod controller;
+pub mod counterexample;
 pub mod design;
 pub mod discrete;
 pub mod flight;

@@ -14,8 +14,10 @@
 //! # reference = { reach = [[34.8, 14.3]], alarm = [[], [55.8]] }  # printed beside ours
 //! ```
 //!
-//! The formations' `start_time` fields give the phase switches; each phase starts from its
-//! formation's `initial` offsets.
+//! The formations' `start_time` fields give the phase switches. The first phase starts from its
+//! formation's `initial` offsets; every later one from where the previous phase left the
+//! followers, flying them to its `initial` offsets first when the formation gives some
+//! ([`crate::flight::Switch`]).
 
 use formation::Point;
 use formation::scenario::{Design as DesignName, Scenario};
@@ -251,7 +253,7 @@ impl SimulationSpec {
             .map(|f| Phase {
                 start: f.start_time,
                 desired: f.offsets.iter().map(point).collect(),
-                initial: Some(f.initial.iter().map(point).collect()),
+                initial: f.initial.as_ref().map(|v| v.iter().map(point).collect()),
             })
             .collect();
         Ok(FlightParams {

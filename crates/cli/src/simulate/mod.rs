@@ -2,6 +2,7 @@
 //! the trace against the verified closed loop, and writes `trace.csv` and SVG plots (see
 //! `docs/simulate.md`).
 
+mod counterexample;
 mod csv;
 mod plots;
 mod summary;
@@ -45,6 +46,11 @@ struct Args {
     /// Write the SVG plots only, not trace.csv (how `docs/img/` is regenerated).
     #[arg(long)]
     plots_only: bool,
+    /// Fly the counterexample `verify` finds for this closed-loop row of the design instead of
+    /// the scenario (the formation defaults to the first); writes cx-xy.svg,
+    /// cx-separation.svg and cx-flight.svg (animated).
+    #[arg(long, value_name = "OBLIGATION[:FORMATION]")]
+    counterexample: Option<String>,
 }
 
 fn parse_design(s: &str) -> Result<DesignName, String> {
@@ -142,6 +148,16 @@ fn run(args: &Args) -> Result<bool, Failure> {
             .map_err(|e| bad(e.to_string()))?,
     };
     let vertex = sim::check_all(&params.partition, params.u_max, &params.gains);
+    if let Some(text) = &args.counterexample {
+        if !vertex.verdict.holds() {
+            return Err(bad(format!(
+                "the controller gains fail their vertex conditions ({}): nothing is flown",
+                vertex.verdict.word()
+            )));
+        }
+        let request = counterexample::request(text, &loaded.scenario).map_err(bad)?;
+        return fly_counterexample(args, &loaded, &params, design, request, &file);
+    }
     let mut s = summary::Summary::new(&loaded, design, &params, &vertex);
     if !vertex.verdict.holds() {
         // The abstraction's transitions are not real without the vertex conditions: no flight.
@@ -174,6 +190,53 @@ fn run(args: &Args) -> Result<bool, Failure> {
     }
     s.print(args.json);
     Ok(s.ok())
+}
+
+/// `--counterexample`: flies the row's counterexample and reports it; `Ok(true)` whatever the
+/// classification (the flight ran), bad input when the row has no counterexample.
+fn fly_counterexample(
+    args: &Args,
+    loaded: &Loaded,
+    params: &sim::FlightParams,
+    design: DesignName,
+    request: counterexample::Request,
+    file: &Path,
+) -> Result<bool, Failure> {
+    let flown = counterexample::fly(&loaded.scenario, params, design, request)
+        .map_err(|m| Failure::Input(InputError::new(file, m)))?;
+    let mut lines = counterexample::text(&flown, &loaded.source);
+    let mut json = counterexample::json(&flown);
+    if !args.no_files {
+        let f = &flown.flight.flight;
+        let regions = plots::trace_regions(&flown.flight);
+        let title = format!(
+            "{} ({}, {}): {}, leader frame",
+            flown.request.obligation,
+            flown.design.word(),
+            flown.request.formation,
+            flown.flight.classification.word()
+        );
+        let files = [
+            ("cx-xy.svg", plots::xy_counterexample(f, &title, &regions)?),
+            ("cx-separation.svg", plots::separation(f)?),
+            ("cx-flight.svg", plots::animated(f, &title, &regions)?),
+        ];
+        fs::create_dir_all(&args.out)
+            .with_context(|| format!("cannot create {}", args.out.display()))?;
+        for (name, text) in &files {
+            let path = args.out.join(name);
+            write_atomically(&path, text)?;
+            counterexample::wrote(&mut lines, &mut json, &path);
+        }
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        for l in &lines {
+            println!("{l}");
+        }
+    }
+    Ok(true)
 }
 
 /// Writes `text` to a temporary file beside `path`, then renames it into place.

@@ -9,9 +9,10 @@
 //! Each plot is rendered into a string; the binary writes the files.
 
 use anyhow::{Result, anyhow};
-use formation::Point;
+use formation::{Point, Region};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use sim::counterexample::CounterexampleFlight;
 use sim::flight::Flight;
 use sim::{Event, Phase};
 
@@ -38,6 +39,13 @@ fn bounds(points: impl Iterator<Item = Point>, pad: f64) -> ((f64, f64), (f64, f
     ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad))
 }
 
+/// A bounding box widened to a square around its centre (so that circles stay round).
+fn square(((x0, x1), (y0, y1)): ((f64, f64), (f64, f64))) -> ((f64, f64), (f64, f64)) {
+    let h = 0.5 * (x1 - x0).max(y1 - y0);
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    ((cx - h, cx + h), (cy - h, cy + h))
+}
+
 /// The alarm events of a flight as (time, name).
 fn alarms(flight: &Flight) -> Vec<(f64, String)> {
     flight
@@ -59,7 +67,16 @@ pub fn xy(flight: &Flight) -> Result<String> {
         let panels = root.split_evenly((1, 1 + phases.len()));
         absolute_panel(&panels[0], flight)?;
         for (p, phase) in phases.iter().enumerate() {
-            leader_frame_panel(&panels[p + 1], flight, p, phase)?;
+            let panel = Panel {
+                title: format!(
+                    "formation {} (t = {:.0} s), leader frame",
+                    p + 1,
+                    phase.start
+                ),
+                shade: &[],
+                paths: true,
+            };
+            leader_frame_panel(&panels[p + 1], flight, p, phase, &panel)?;
         }
         root.present().map_err(err)?;
     }
@@ -140,27 +157,72 @@ fn absolute_panel(area: &DrawingArea<SVGBackend, Shift>, flight: &Flight) -> Res
     Ok(())
 }
 
+/// What a leader-frame panel shows besides the partitions: regions shaded per follower (the
+/// view is then zoomed onto them and the paths), and whether the paths are drawn.
+struct Panel<'a> {
+    title: String,
+    shade: &'a [Vec<Region>],
+    paths: bool,
+}
+
+/// A polar cell of follower `k`'s partition as a polygon in the leader frame.
+fn cell_outline(part: &formation::Partition, centre: Point, r: Region) -> Vec<(f64, f64)> {
+    let b = part.bounds(r);
+    let arc = |radius: f64, rev: bool| -> Vec<(f64, f64)> {
+        let mut v: Vec<(f64, f64)> = (0..=12)
+            .map(|m| {
+                let t = b.theta_lo + (b.theta_hi - b.theta_lo) * m as f64 / 12.0;
+                (centre.x + radius * t.cos(), centre.y + radius * t.sin())
+            })
+            .collect();
+        if rev {
+            v.reverse();
+        }
+        v
+    };
+    let mut pts = arc(b.r_lo, false);
+    pts.extend(arc(b.r_hi, true));
+    pts
+}
+
+/// Where a drawn panel put the followers: each one's samples of the phase as (time, pixel), and
+/// the scale in pixels per metre.
+struct PixelPaths {
+    paths: Vec<Vec<(f64, (i32, i32))>>,
+    per_metre: f64,
+}
+
 fn leader_frame_panel(
     area: &DrawingArea<SVGBackend, Shift>,
     flight: &Flight,
     p: usize,
     phase: &Phase,
-) -> Result<()> {
+    panel: &Panel,
+) -> Result<PixelPaths> {
     let part = &flight.params.partition;
     let rm = part.r_max();
     let centres = &phase.desired;
-    let corners = centres.iter().flat_map(|c| {
-        [
-            Point::new(c.x - rm, c.y - rm),
-            Point::new(c.x + rm, c.y + rm),
-        ]
-    });
-    let ((x0, x1), (y0, y1)) = bounds(corners, 2.0);
-    let title = format!(
-        "formation {} (t = {:.0} s), leader frame",
-        p + 1,
-        phase.start
-    );
+    let ((x0, x1), (y0, y1)) = if panel.shade.iter().all(Vec::is_empty) {
+        let corners = centres.iter().flat_map(|c| {
+            [
+                Point::new(c.x - rm, c.y - rm),
+                Point::new(c.x + rm, c.y + rm),
+            ]
+        });
+        bounds(corners, 2.0)
+    } else {
+        let cells = panel.shade.iter().enumerate().flat_map(|(k, rs)| {
+            rs.iter()
+                .flat_map(move |&r| cell_outline(part, centres[k], r))
+                .map(|(x, y)| Point::new(x, y))
+        });
+        let paths = flight
+            .samples
+            .iter()
+            .flat_map(|x| x.followers.iter().map(move |f| *f - x.leader));
+        square(bounds(cells.chain(paths), 3.0))
+    };
+    let title = panel.title.clone();
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 20))
         .margin(10)
@@ -175,6 +237,18 @@ fn leader_frame_panel(
         .y_desc("y - y_leader (m)")
         .draw()
         .map_err(err)?;
+    // The shaded regions, under the partitions' lines: the last one of each follower darker.
+    for (k, regions) in panel.shade.iter().enumerate() {
+        for (i, &r) in regions.iter().enumerate() {
+            let alpha = if i + 1 == regions.len() { 0.45 } else { 0.2 };
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    cell_outline(part, centres[k], r),
+                    FOLLOWER[k].mix(alpha).filled(),
+                )))
+                .map_err(err)?;
+        }
+    }
     // The partitions: circles r_i and rays theta_j around each desired position.
     for (k, c) in centres.iter().enumerate() {
         let style = GRID[k].stroke_width(1);
@@ -205,24 +279,38 @@ fn leader_frame_panel(
             LEADER.filled(),
         )))
         .map_err(err)?;
+    let per_metre =
+        f64::from(chart.backend_coord(&(x0 + 1.0, y0)).0 - chart.backend_coord(&(x0, y0)).0);
+    let mut pixels = Vec::new();
     for k in 0..2 {
         let c = FOLLOWER[k];
-        let pts: Vec<(f64, f64)> = flight
+        let timed: Vec<(f64, (f64, f64))> = flight
             .samples
             .iter()
             .filter(|x| x.phase == p)
             .map(|x| {
                 let d = x.followers[k] - x.leader;
-                (d.x, d.y)
+                (x.time, (d.x, d.y))
             })
             .collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
-            .map_err(err)?;
-        if let Some(&first) = pts.first() {
+        pixels.push(
+            timed
+                .iter()
+                .map(|&(t, xy)| (t, chart.backend_coord(&xy)))
+                .collect(),
+        );
+        let pts: Vec<(f64, f64)> = timed.into_iter().map(|(_, xy)| xy).collect();
+        if panel.paths {
             chart
-                .draw_series(std::iter::once(Circle::new(first, 4, c.filled())))
-                .map_err(err)?;
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .map_err(err)?
+                .label(format!("follower {}", k + 1))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            if let Some(&first) = pts.first() {
+                chart
+                    .draw_series(std::iter::once(Circle::new(first, 4, c.filled())))
+                    .map_err(err)?;
+            }
         }
         let d = centres[k];
         chart
@@ -233,7 +321,19 @@ fn leader_frame_panel(
             )))
             .map_err(err)?;
     }
-    Ok(())
+    if panel.paths && !panel.shade.iter().all(Vec::is_empty) {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(PixelPaths {
+        paths: pixels,
+        per_metre,
+    })
 }
 
 /// The figure of traversed regions: ring and sector index against time.
@@ -409,4 +509,112 @@ pub fn separation(flight: &Flight) -> Result<String> {
         root.present().map_err(err)?;
     }
     Ok(svg)
+}
+
+/// The regions each follower visits in a counterexample's trace, in order of first visit (the
+/// last is where the trace leaves it).
+pub fn trace_regions(cx: &CounterexampleFlight) -> Vec<Vec<Region>> {
+    (0..2)
+        .map(|k| {
+            let mut out: Vec<Region> = Vec::new();
+            let all = std::iter::once(cx.script.initial[k])
+                .chain(cx.script.steps.iter().map(|s| s.regions[k]));
+            for r in all {
+                if let Some(i) = out.iter().position(|&x| x == r) {
+                    out.remove(i);
+                }
+                out.push(r);
+            }
+            out
+        })
+        .collect()
+}
+
+/// Size of the counterexample figures (a square leader-frame panel).
+const CX_SIZE: (u32, u32) = (640, 640);
+
+fn counterexample_panel(
+    flight: &Flight,
+    title: &str,
+    shade: &[Vec<Region>],
+    paths: bool,
+) -> Result<(String, PixelPaths)> {
+    let phase = &flight.params.phases[0];
+    let mut svg = String::new();
+    let pixels;
+    {
+        let root = SVGBackend::with_string(&mut svg, CX_SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let panel = Panel {
+            title: title.to_string(),
+            shade,
+            paths,
+        };
+        pixels = leader_frame_panel(&root, flight, 0, phase, &panel)?;
+        root.present().map_err(err)?;
+    }
+    Ok((svg, pixels))
+}
+
+/// The x-y figure of a counterexample flight: the leader frame zoomed onto the trace's regions
+/// (shaded, each follower's last region darker), both partitions and both paths.
+pub fn xy_counterexample(flight: &Flight, title: &str, shade: &[Vec<Region>]) -> Result<String> {
+    Ok(counterexample_panel(flight, title, shade, true)?.0)
+}
+
+/// How many positions the animation interpolates between, at most.
+const FRAMES: usize = 300;
+
+/// The animated figure (SVG with SMIL, plays in a browser): the x-y figure's background without
+/// the paths, each follower a dot moving along its path, follower 1 with a circle of radius
+/// `d_safe`; the flight is played in 10 s (or in real time when shorter), looping.
+pub fn animated(flight: &Flight, title: &str, shade: &[Vec<Region>]) -> Result<String> {
+    let (svg, pixels) = counterexample_panel(flight, title, shade, false)?;
+    let (Some(first), Some(last)) = (flight.samples.first(), flight.samples.last()) else {
+        return Err(anyhow!("plot: the flight has no samples"));
+    };
+    let span = (last.time - first.time).max(1e-9);
+    let duration = span.min(10.0);
+    let mut moving = String::new();
+    for (k, path) in pixels.paths.iter().enumerate() {
+        let step = path.len().div_ceil(FRAMES).max(1);
+        let frames: Vec<&(f64, (i32, i32))> =
+            path.iter().step_by(step).chain(path.last()).collect();
+        let key_times: Vec<String> = frames
+            .iter()
+            .map(|(t, _)| format!("{:.4}", ((t - first.time) / span).clamp(0.0, 1.0)))
+            .collect();
+        let xs: Vec<String> = frames.iter().map(|(_, (x, _))| x.to_string()).collect();
+        let ys: Vec<String> = frames.iter().map(|(_, (_, y))| y.to_string()).collect();
+        let RGBColor(r, g, b) = FOLLOWER[k];
+        let anim = |attr: &str, values: &[String]| {
+            format!(
+                "<animate attributeName=\"{attr}\" dur=\"{duration:.2}s\" repeatCount=\"indefinite\" \
+                 calcMode=\"linear\" keyTimes=\"{}\" values=\"{}\"/>",
+                key_times.join(";"),
+                values.join(";")
+            )
+        };
+        let (x0, y0) = frames.first().map_or((0, 0), |f| f.1);
+        moving += &format!(
+            "<circle class=\"follower{}\" cx=\"{x0}\" cy=\"{y0}\" r=\"6\" fill=\"rgb({r},{g},{b})\">{}{}</circle>\n",
+            k + 1,
+            anim("cx", &xs),
+            anim("cy", &ys)
+        );
+        if k == 0 {
+            // Follower 2's dot inside this circle is a separation below d_safe.
+            moving += &format!(
+                "<circle class=\"d_safe\" cx=\"{x0}\" cy=\"{y0}\" r=\"{:.1}\" fill=\"none\" \
+                 stroke=\"rgb(200,0,0)\" stroke-dasharray=\"4 3\">{}{}</circle>\n",
+                flight.params.d_safe * pixels.per_metre,
+                anim("cx", &xs),
+                anim("cy", &ys)
+            );
+        }
+    }
+    let Some(end) = svg.rfind("</svg>") else {
+        return Err(anyhow!("plot: the SVG backend wrote no closing tag"));
+    };
+    Ok(format!("{}{moving}{}", &svg[..end], &svg[end..]))
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 use sim::Event;
-use sim::flight::{Flight, FlightParams};
+use sim::flight::{Flight, FlightParams, Switch};
 use sim::scenario::Reference;
 use sim::trace::TraceVerdict;
 use sim::vertex::VertexReport;
@@ -30,6 +30,37 @@ fn reach_text(t: Option<f64>) -> String {
         Some(t) => format!("reaches ring 1 after {t:.1} s"),
         None => "does not reach ring 1".into(),
     }
+}
+
+/// Where a formation switch found the followers (offsets from the new desired positions) and,
+/// for a formation with stated initial offsets, how long they flew there.
+fn switch_text(w: &Switch) -> String {
+    let at: Vec<String> = w
+        .offsets
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            format!(
+                "follower {} at ({:.2}, {:.2}), {:.2} m from its new place",
+                k + 1,
+                o.x,
+                o.y,
+                o.norm()
+            )
+        })
+        .collect();
+    let mut line = format!(
+        "  the switch at t = {:.1} s found {}",
+        w.time,
+        at.join(", ")
+    );
+    if let Some(t) = w.transit {
+        line += &format!(
+            "; they flew {t:.1} s to the formation's stated initial offsets (within {} m)",
+            sim::flight::TRANSIT_TOLERANCE
+        );
+    }
+    line
 }
 
 impl Summary {
@@ -118,14 +149,8 @@ impl Summary {
                 "{} from t = {:.1} s: follower 1 starts in {}, follower 2 in {}",
                 names[p], s.start, s.initial_regions[0], s.initial_regions[1]
             ));
-            for (k, jump) in s.jumps.iter().enumerate() {
-                if *jump > 0.005 {
-                    self.lines.push(format!(
-                        "  follower {} placed at its stated initial offset, {jump:.2} m from \
-                         where the previous formation left it",
-                        k + 1
-                    ));
-                }
+            if let Some(w) = &s.switch {
+                self.lines.push(switch_text(w));
             }
             let mut reach_json = Vec::new();
             for k in 0..2 {
@@ -180,7 +205,11 @@ impl Summary {
                 "start": s.start,
                 "initial_regions": s.initial_regions.iter().map(|r| r.to_string()).collect::<Vec<_>>(),
                 "reach": reach_json,
-                "jumps": s.jumps,
+                "switch": s.switch.as_ref().map(|w| json!({
+                    "time": w.time,
+                    "offsets": w.offsets.iter().map(|o| [o.x, o.y]).collect::<Vec<_>>(),
+                    "transit": w.transit,
+                })),
                 "alarms": alarms_json,
             }));
         }

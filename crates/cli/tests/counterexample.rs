@@ -4,23 +4,13 @@
 //! by headless Chromium (a screenshot that is not blank, and two moments of the animation that
 //! differ), and bad input (exit 2, one line).
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
+
+use common::{scratch, simulate};
 use std::sync::OnceLock;
-
-fn simulate(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_simulate"))
-        .args(args)
-        .output()
-        .expect("the simulate binary runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// The phase-1 collision counterexample of the paper's design, flown once: its printed report
 /// and output directory.

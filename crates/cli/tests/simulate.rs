@@ -1,22 +1,12 @@
 //! End-to-end tests of the `simulate` binary: the paper's scenario (summary snapshot, exit code,
 //! files), and bad input (exit code 2, one line naming the file).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn simulate(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_simulate"))
-        .args(args)
-        .output()
-        .expect("the simulate binary runs")
-}
+use std::path::Path;
+use std::process::Output;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{scratch, simulate};
 
 /// The summary with the output directory replaced, so the snapshot does not depend on it.
 fn stdout_of(out: &Output, dir: &Path) -> String {

@@ -180,6 +180,72 @@ fn the_paper_design_fails_with_a_short_collision_and_the_corrected_one_holds_eve
 }
 
 #[test]
+fn the_paper_decomposition_row_has_a_verdict_for_each_condition() {
+    let paper = rows("paper");
+    let row = paper
+        .iter()
+        .find(|r| r["obligation"] == "decomposable" && r["design"] == "paper")
+        .unwrap();
+    for name in [
+        "dc1",
+        "dc2",
+        "dc3",
+        "dc4",
+        "direct_observer",
+        "direct_quotient",
+    ] {
+        assert_eq!(row[name]["verdict"], "holds", "{name}: {row}");
+    }
+    // Only the paper design's row rests on these conditions.
+    let corrected = paper
+        .iter()
+        .find(|r| r["obligation"] == "decomposable" && r["design"] == "corrected")
+        .unwrap();
+    assert!(corrected.get("dc1").is_none(), "{corrected}");
+}
+
+#[test]
+fn fly_adds_the_classification_to_the_collision_rows() {
+    let dir = temp_dir("fly");
+    let path = dir.join("paper-only.toml");
+    let text = std::fs::read_to_string(root().join("models/paper.toml"))
+        .unwrap()
+        .replace(
+            "designs = [\"paper\", \"corrected\"]",
+            "designs = [\"paper\"]",
+        );
+    std::fs::write(&path, text).unwrap();
+    let out = verify()
+        .arg(&path)
+        .args(["--only", "collision-free", "--fly", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let notes: Vec<&str> = v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["note"].as_str().unwrap())
+        .collect();
+    assert_eq!(notes.len(), 2);
+    assert!(
+        notes[0].ends_with(
+            "flown (simulate --counterexample collision-free:phase1): real, min separation 1.90 m"
+        ),
+        "{}",
+        notes[0]
+    );
+    assert!(
+        notes[1].ends_with(
+            "flown (simulate --counterexample collision-free:phase2): real, min separation 0.41 m"
+        ),
+        "{}",
+        notes[1]
+    );
+}
+
+#[test]
 fn bad_input_exits_2_with_one_line() {
     let out = verify().arg("models/no-such-file.toml").output().unwrap();
     assert_eq!(out.status.code(), Some(2));

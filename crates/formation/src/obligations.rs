@@ -84,6 +84,11 @@ pub struct Witness {
     /// The full state at the end of the trace, when known.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub last_state: Option<String>,
+    /// Each follower's region at the start and after every step, when the witness lives in the
+    /// refined closed loop (empty otherwise): the trace typed, for replay (`simulate
+    /// --counterexample` flies it).
+    #[serde(skip)]
+    pub path: Vec<Vec<Region>>,
 }
 
 impl Witness {
@@ -100,6 +105,7 @@ impl Witness {
                 .collect(),
             loop_start: None,
             last_state: None,
+            path: Vec::new(),
         }
     }
 }
@@ -129,6 +135,129 @@ pub struct Row {
     pub expected: Option<Expected>,
     /// What exactly was checked.
     pub note: String,
+    /// The conditions the row's verdict rests on, each decided on its own (the paper design's
+    /// `decomposable` row: DC1-DC4 and the direct test); the expectation applies to the row.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub conditions: Option<Conditions>,
+}
+
+/// The conditions of Lemma 5 for the paper's `A_C` of every pair (DESIGN.md section 5,
+/// obligation 3), each with its verdict and witness: the first pair that violates it, or that
+/// leaves it unknown, decides. DC3 and DC4 depend on the projection form and are decided in
+/// both (observer and the paper's quotient).
+#[derive(Clone, Debug, Serialize)]
+pub struct Conditions {
+    /// DC1 (choice): two events no agent shares, both enabled, can happen in both orders.
+    pub dc1: Verdict<Witness>,
+    /// DC2 (order): what follows does not depend on the order of such two events.
+    pub dc2: Verdict<Witness>,
+    /// DC3 (interleaving): `L(P_1(A_C) || P_2(A_C)) ⊆ L(A_C)`, both projection forms.
+    pub dc3: Verdict<Witness>,
+    /// DC4 (determinism): each `P_k(A_C)` deterministic up to the languages of its successors,
+    /// both projection forms.
+    pub dc4: Verdict<Witness>,
+    /// The direct test `A_C ≅ P_1(A_C) || P_2(A_C)` with observer projections.
+    pub direct_observer: Verdict<Witness>,
+    /// The direct test with the paper's quotient projections.
+    pub direct_quotient: Verdict<Witness>,
+}
+
+impl Conditions {
+    /// Every condition as (field name, label in the paper's words, verdict), in table order.
+    pub fn named(&self) -> [(&'static str, &'static str, &Verdict<Witness>); 6] {
+        [
+            ("dc1", "DC1 (choice)", &self.dc1),
+            ("dc2", "DC2 (order)", &self.dc2),
+            ("dc3", "DC3 (interleaving)", &self.dc3),
+            ("dc4", "DC4 (determinism)", &self.dc4),
+            (
+                "direct_observer",
+                "A_C ≅ ||P_k(A_C), observer",
+                &self.direct_observer,
+            ),
+            (
+                "direct_quotient",
+                "A_C ≅ ||P_k(A_C), quotient",
+                &self.direct_quotient,
+            ),
+        ]
+    }
+
+    /// The conditions of the pairs' decomposition reports (pair, report).
+    fn of_reports(reports: &[((usize, usize), des::decompose::Report)]) -> Conditions {
+        use des::decompose::Projection::{Observer, Quotient};
+        fn first<'r, W: std::fmt::Display + 'r>(
+            verdicts: impl Iterator<Item = (String, &'r Verdict<W>, Vec<String>)>,
+        ) -> Verdict<Witness> {
+            let mut unknown = None;
+            for (label, v, events) in verdicts {
+                match v {
+                    Verdict::Violated(w) => {
+                        return Verdict::Violated(Witness::of_string(
+                            format!("{label}: {w}"),
+                            &events,
+                        ));
+                    }
+                    Verdict::Unknown(r) => {
+                        unknown.get_or_insert_with(|| format!("{label}: {r}"));
+                    }
+                    Verdict::Holds => {}
+                }
+            }
+            unknown.map_or(Verdict::Holds, Verdict::Unknown)
+        }
+        let label =
+            |r: &des::decompose::Report, form: Option<des::decompose::Projection>| match form {
+                Some(f) => format!("{} ({} projection)", r.automaton, f.word()),
+                None => r.automaton.clone(),
+            };
+        let both = [Observer, Quotient];
+        Conditions {
+            dc1: first(reports.iter().map(|(_, r)| {
+                let ev = r
+                    .dc1
+                    .witness()
+                    .map(|w| w.reached_by.clone())
+                    .unwrap_or_default();
+                (label(r, None), &r.dc1, ev)
+            })),
+            dc2: first(reports.iter().map(|(_, r)| {
+                let ev = r
+                    .dc2
+                    .witness()
+                    .map(|w| w.reached_by.clone())
+                    .unwrap_or_default();
+                (label(r, None), &r.dc2, ev)
+            })),
+            dc3: first(reports.iter().flat_map(|(_, r)| {
+                both.iter().map(move |&f| {
+                    let v = &r.form(f).dc3;
+                    let ev = v.witness().map(|w| w.trace.clone()).unwrap_or_default();
+                    (label(r, Some(f)), v, ev)
+                })
+            })),
+            dc4: first(reports.iter().flat_map(|(_, r)| {
+                both.iter().map(move |&f| {
+                    let v = &r.form(f).dc4;
+                    let ev = v
+                        .witness()
+                        .map(|w| w.reached_by.clone())
+                        .unwrap_or_default();
+                    (label(r, Some(f)), v, ev)
+                })
+            })),
+            direct_observer: first(reports.iter().map(|(_, r)| {
+                let v = &r.observer.direct;
+                let ev = v.witness().map(|w| w.trace.clone()).unwrap_or_default();
+                (label(r, Some(Observer)), v, ev)
+            })),
+            direct_quotient: first(reports.iter().map(|(_, r)| {
+                let v = &r.quotient.direct;
+                let ev = v.witness().map(|w| w.trace.clone()).unwrap_or_default();
+                (label(r, Some(Quotient)), v, ev)
+            })),
+        }
+    }
 }
 
 impl Row {
@@ -224,6 +353,7 @@ impl Ctx<'_, '_> {
             seconds,
             expected,
             note,
+            conditions: None,
         });
     }
 }
@@ -532,6 +662,7 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                             steps: Vec::new(),
                             loop_start: None,
                             last_state: Some(text),
+                            path: Vec::new(),
                         })
                     } else {
                         Verdict::Unknown(text)
@@ -561,6 +692,9 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                  projections; the two forms differ for {differ} local supervisor(s)"
             ),
         );
+        if let Some(row) = cx.rows.last_mut() {
+            row.conditions = Some(Conditions::of_reports(&reports));
+        }
     }
     // Obligation 4.
     if cx.wanted("nonconflicting") {
@@ -1003,6 +1137,11 @@ pub fn closed_loop_witness(cl: &ClosedLoop, c: &Counterexample, summary: String)
         steps,
         loop_start: c.loop_start,
         last_state: c.raw_states.last().map(|&s| cl.state_name(s)),
+        path: c
+            .raw_states
+            .iter()
+            .map(|&s| cl.positions(s).iter().map(|(r, _)| *r).collect())
+            .collect(),
     }
 }
 
@@ -1082,36 +1221,17 @@ fn property<'r>(report: &'r checker::Report, name: &str) -> Option<&'r checker::
     }
 }
 
-/// The closed-loop rows (obligation 6) of one design and formation, found again: the closed
-/// loop and, for every obligation of [`CLOSED_LOOP`], its verdict with the checker's path
-/// (packed states, for replay) and the witness `verify` prints.
-pub struct ClosedLoopCounterexamples {
-    /// The refined closed loop of the design on the formation, from every safe initial tuple.
-    pub closed_loop: ClosedLoop,
-    /// Each obligation of [`CLOSED_LOOP`], in order, with its verdict.
-    pub rows: Vec<(&'static str, Verdict<(Counterexample, Witness)>)>,
-}
-
-impl ClosedLoopCounterexamples {
-    /// The verdict of `obligation`, `None` when it is not a closed-loop obligation.
-    pub fn get(&self, obligation: &str) -> Option<&Verdict<(Counterexample, Witness)>> {
-        self.rows
-            .iter()
-            .find(|(n, _)| *n == obligation)
-            .map(|(_, v)| v)
-    }
-}
-
-/// The closed-loop rows of `design` on formation `formation`, found again by the same
-/// exploration as [`run`] (the checker's results do not depend on the thread count, so each
-/// counterexample is the same shortest trace `verify` prints).
+/// The verdicts of the closed-loop rows (obligation 6) of one design and formation, found again
+/// by the same exploration as [`run`] (the checker's results do not depend on the thread count,
+/// so each counterexample is the same shortest trace `verify` prints, with its typed
+/// [`Witness::path`]): each obligation of [`CLOSED_LOOP`], in order.
 pub fn closed_loop_counterexamples(
     scenario: &Scenario,
     design: Design,
     formation: &str,
     threads: usize,
     max_states: Option<u64>,
-) -> Result<ClosedLoopCounterexamples, FormationError> {
+) -> Result<Vec<(&'static str, Verdict<Witness>)>, FormationError> {
     let Some(f) = scenario.formations.iter().find(|f| f.name == formation) else {
         let known: Vec<&str> = scenario
             .formations
@@ -1125,7 +1245,7 @@ pub fn closed_loop_counterexamples(
     };
     let cl = closed_loop(scenario, design, f)?;
     let report = check_closed_loop(&cl, threads, max_states, None)?;
-    let rows = CLOSED_LOOP
+    Ok(CLOSED_LOOP
         .iter()
         .map(|&(name, what)| {
             let verdict = match property(&report, name) {
@@ -1134,16 +1254,12 @@ pub fn closed_loop_counterexamples(
                 Some(Verdict::Unknown(r)) => Verdict::Unknown(r.clone()),
                 Some(Verdict::Violated(c)) => {
                     let summary = c.detail.clone().unwrap_or_else(|| what.to_string());
-                    Verdict::Violated((c.clone(), closed_loop_witness(&cl, c, summary)))
+                    Verdict::Violated(closed_loop_witness(&cl, c, summary))
                 }
             };
             (name, verdict)
         })
-        .collect();
-    Ok(ClosedLoopCounterexamples {
-        closed_loop: cl,
-        rows,
-    })
+        .collect())
 }
 
 /// The same closed loop from the scenario's own initial regions only (the flight the paper
@@ -1269,4 +1385,52 @@ fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), F
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use des::automaton::from_lists;
+    use des::decompose::{Agents, Options as DcOptions, check};
+
+    use super::*;
+
+    fn report(transitions: &[(&str, &str, &str)]) -> des::decompose::Report {
+        let a = from_lists("A_C12", transitions, &["q0"], &[], &[]);
+        let agents = Agents::new(&a, &[vec!["a"], vec!["b"]]).unwrap();
+        check(&a, &agents, &DcOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn each_condition_is_decided_on_its_own_with_its_witness() {
+        // The choice counterexample: `a` and `b` enabled, neither order possible. DC1 fails
+        // with the state's string; DC2 holds (no order is defined to differ).
+        let choice = report(&[("q0", "a", "q1"), ("q0", "b", "q2")]);
+        let diamond = report(&[
+            ("q0", "a", "q1"),
+            ("q1", "b", "q3"),
+            ("q0", "b", "q2"),
+            ("q2", "a", "q3"),
+        ]);
+        let c = Conditions::of_reports(&[((0, 1), diamond.clone()), ((0, 1), choice)]);
+        let dc1 = c.dc1.witness().expect("DC1 is violated");
+        assert!(dc1.summary.starts_with("A_C12: "), "{}", dc1.summary);
+        assert!(dc1.steps.is_empty(), "reached by the empty string");
+        assert!(c.dc2.holds());
+        assert!(c.direct_observer.is_violated() && c.direct_quotient.is_violated());
+        let names: Vec<&str> = c.named().iter().map(|(n, _, _)| *n).collect();
+        assert_eq!(
+            names,
+            [
+                "dc1",
+                "dc2",
+                "dc3",
+                "dc4",
+                "direct_observer",
+                "direct_quotient"
+            ]
+        );
+        // The full diamond alone satisfies everything.
+        let c = Conditions::of_reports(&[((0, 1), diamond)]);
+        assert!(c.named().iter().all(|(_, _, v)| v.holds()));
+    }
 }

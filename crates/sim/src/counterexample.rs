@@ -27,8 +27,7 @@
 //! Only a collision can be spurious: for the others what fails is the discrete behaviour
 //! itself, which the flight either reproduces or leaves.
 
-use checker::{Counterexample, Model};
-use formation::closedloop::ClosedLoop;
+use formation::obligations::Witness;
 use formation::{Geometry, Point, Region};
 use serde::Serialize;
 
@@ -62,6 +61,17 @@ pub struct ScriptStep {
     pub regions: Vec<Region>,
 }
 
+impl Ending {
+    /// The ending of a counterexample of closed-loop obligation `obligation`.
+    pub fn of_obligation(obligation: &str) -> Ending {
+        match obligation {
+            "collision-free" => Ending::Collision,
+            "nonblocking" => Ending::Blocking,
+            _ => Ending::Trace,
+        }
+    }
+}
+
 /// A counterexample of the refined closed loop, as the flight follows it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Script {
@@ -90,37 +100,34 @@ pub enum Ending {
 }
 
 impl Script {
-    /// The script of checker counterexample `c` of closed loop `cl`.
-    pub fn of_closed_loop(
-        cl: &ClosedLoop,
-        c: &Counterexample,
-        ending: Ending,
-    ) -> Result<Script, FlightError> {
-        let regions = |s: u64| cl.positions(s).iter().map(|(r, _)| *r).collect();
-        let steps = c
-            .raw_labels
+    /// The script of a closed-loop witness of `verify` (its events and its typed
+    /// [`Witness::path`]).
+    pub fn of_witness(w: &Witness, ending: Ending) -> Result<Script, FlightError> {
+        let bad = |m: String| FlightError::Parameter(format!("the counterexample {m}"));
+        if w.path.len() != w.steps.len() + 1 {
+            return Err(bad(format!(
+                "has {} steps but {} region tuples: it is not a closed-loop witness",
+                w.steps.len(),
+                w.path.len()
+            )));
+        }
+        let steps = w
+            .steps
             .iter()
-            .zip(c.raw_states.iter().skip(1))
-            .map(|(&l, &s)| {
-                let name = cl.label_name(l);
-                let event = Event::parse(&name).ok_or_else(|| {
-                    FlightError::Parameter(format!(
-                        "the counterexample's event '{name}' cannot be flown"
-                    ))
-                })?;
+            .zip(&w.path[1..])
+            .map(|(step, regions)| {
+                let event = Event::parse(&step.event)
+                    .ok_or_else(|| bad(format!("event '{}' cannot be flown", step.event)))?;
                 Ok(ScriptStep {
                     event,
-                    regions: regions(s),
+                    regions: regions.clone(),
                 })
             })
             .collect::<Result<_, FlightError>>()?;
-        let initial = c.raw_states.first().map(|&s| regions(s)).ok_or_else(|| {
-            FlightError::Parameter("the counterexample has no initial state".into())
-        })?;
         Ok(Script {
-            initial,
+            initial: w.path[0].clone(),
             steps,
-            loop_start: c.loop_start,
+            loop_start: w.loop_start,
             ending,
         })
     }

@@ -7,7 +7,7 @@
 use des::Verdict;
 use std::sync::OnceLock;
 
-use formation::obligations::{ClosedLoopCounterexamples, closed_loop_counterexamples};
+use formation::obligations::{CLOSED_LOOP, Witness, closed_loop_counterexamples};
 use formation::scenario::{Design as DesignName, Scenario};
 use formation::{Point, Region};
 use sim::counterexample::{
@@ -31,8 +31,9 @@ fn desired(formation: &str) -> Vec<Point> {
 }
 
 /// The paper design's closed-loop rows of `formation`, explored once per test run.
-fn rows(formation: &str) -> &'static ClosedLoopCounterexamples {
-    static ROWS: [OnceLock<ClosedLoopCounterexamples>; 2] = [OnceLock::new(), OnceLock::new()];
+fn rows(formation: &str) -> &'static [(&'static str, Verdict<Witness>)] {
+    type Rows = Vec<(&'static str, Verdict<Witness>)>;
+    static ROWS: [OnceLock<Rows>; 2] = [OnceLock::new(), OnceLock::new()];
     let i = usize::from(formation == "phase2");
     ROWS[i].get_or_init(|| {
         closed_loop_counterexamples(&Scenario::paper(), DesignName::Paper, formation, 0, None)
@@ -43,15 +44,23 @@ fn rows(formation: &str) -> &'static ClosedLoopCounterexamples {
 /// The paper design's counterexample of `obligation` in `formation`, flown; with the witness's
 /// event names `verify` prints.
 fn flown(obligation: &str, formation: &str, ending: Ending) -> (CounterexampleFlight, Vec<String>) {
-    let found = rows(formation);
-    let Some(Verdict::Violated((c, witness))) = found.get(obligation) else {
+    let Some((_, Verdict::Violated(witness))) =
+        rows(formation).iter().find(|(n, _)| *n == obligation)
+    else {
         panic!("{obligation} ({formation}) is not violated");
     };
-    let script = Script::of_closed_loop(&found.closed_loop, c, ending).unwrap();
+    let script = Script::of_witness(witness, ending).unwrap();
     let design = FormationDesign(DesignName::Paper);
     let cx = fly_script(&params(), &desired(formation), &script, &design).unwrap();
     let events = witness.steps.iter().map(|s| s.event.clone()).collect();
     (cx, events)
+}
+
+fn witness_of(obligation: &str) -> Witness {
+    match rows("phase1").iter().find(|(n, _)| *n == obligation) {
+        Some((_, Verdict::Violated(w))) => w.clone(),
+        _ => panic!("{obligation} holds"),
+    }
 }
 
 fn rounded(x: f64) -> f64 {
@@ -127,7 +136,15 @@ fn a_formation_that_does_not_exist_is_an_error() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("no formation 'phase9'"), "{e}");
-    assert!(rows("phase1").get("decomposable").is_none());
+    let names: Vec<&str> = rows("phase1").iter().map(|(n, _)| *n).collect();
+    assert_eq!(
+        names,
+        CLOSED_LOOP.iter().map(|(n, _)| *n).collect::<Vec<_>>()
+    );
+    // A witness without its typed path (not from the closed loop) is refused.
+    let mut w = witness_of("collision-free");
+    w.path.clear();
+    assert!(Script::of_witness(&w, Ending::Collision).is_err());
 }
 
 /// A hand-made script on the first formation: follower 1 starts in `(5,17)`, follower 2 far

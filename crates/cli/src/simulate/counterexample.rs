@@ -106,12 +106,12 @@ pub fn fly(
     );
     let found = closed_loop_counterexamples(scenario, design, &request.formation, 0, None)
         .map_err(|e| e.to_string())?;
-    let (counterexample, witness) = match found.get(&request.obligation) {
-        Some(Verdict::Violated(c)) => c,
-        Some(Verdict::Holds) => {
+    let witness = match found.iter().find(|(n, _)| *n == request.obligation) {
+        Some((_, Verdict::Violated(w))) => w,
+        Some((_, Verdict::Holds)) => {
             return Err(format!("{row} holds: there is no counterexample to fly"));
         }
-        Some(Verdict::Unknown(r)) => {
+        Some((_, Verdict::Unknown(r))) => {
             return Err(format!(
                 "{row} is unknown ({r}): there is no counterexample to fly"
             ));
@@ -124,12 +124,7 @@ pub fn fly(
         .find(|f| f.name == request.formation)
         .expect("checked by request");
     let desired: Vec<Point> = f.offsets.iter().map(|o| Point::new(o[0], o[1])).collect();
-    let ending = match request.obligation.as_str() {
-        "collision-free" => Ending::Collision,
-        "nonblocking" => Ending::Blocking,
-        _ => Ending::Trace,
-    };
-    let script = Script::of_closed_loop(&found.closed_loop, counterexample, ending)
+    let script = Script::of_witness(witness, Ending::of_obligation(&request.obligation))
         .map_err(|e| e.to_string())?;
     let flight =
         sim::counterexample::fly_script(params, &desired, &script, &FormationDesign(design))

@@ -11,6 +11,8 @@ use anyhow::{Context as _, Result, anyhow};
 use clap::Parser;
 use formation::obligations::{self, Options, Witness};
 use formation::scenario::Scenario;
+use sim::counterexample::{Ending, Script, fly_script};
+use sim::design::FormationDesign;
 
 /// Verifies the proof obligations of a formation scenario.
 #[derive(Parser, Debug)]
@@ -34,6 +36,10 @@ struct Args {
     /// Only these obligations (repeatable or comma-separated), e.g. `collision-free`.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
+    /// Fly every violated collision row's counterexample (as `simulate --counterexample` does)
+    /// and add its classification (real, spurious, diverged) to the row's note.
+    #[arg(long)]
+    fly: bool,
     /// Write each model's JSON report, times redacted, to DIR/<file stem>.json.
     #[arg(long, value_name = "DIR")]
     write_proofs: Option<PathBuf>,
@@ -90,6 +96,47 @@ fn flown_gains(s: &Scenario) -> std::result::Result<sim::Gains, sim::scenario::S
         .gains(s)
 }
 
+/// For a violated collision row: its counterexample flown (`sim::counterexample`), in one
+/// phrase for the note.
+fn flown_note(scenario: &Scenario, row: &obligations::Row) -> Option<String> {
+    let des::Verdict::Violated(w) = &row.verdict else {
+        return None;
+    };
+    if row.obligation != "collision-free" {
+        return None;
+    }
+    let formation = row.formation.as_deref()?;
+    let f = scenario.formations.iter().find(|f| f.name == formation)?;
+    let design = *scenario.designs.iter().find(|d| d.word() == row.design)?;
+    let flown = || -> std::result::Result<String, String> {
+        if scenario.followers() != 2 {
+            return Err("the simulator flies two followers".into());
+        }
+        let params = sim::scenario::SimulationSpec::from_scenario(scenario)
+            .map_err(|e| e.to_string())?
+            .unwrap_or_else(sim::scenario::SimulationSpec::paper)
+            .flight_params(scenario)
+            .map_err(|e| e.to_string())?;
+        let desired: Vec<formation::Point> = f
+            .offsets
+            .iter()
+            .map(|o| formation::Point::new(o[0], o[1]))
+            .collect();
+        let script = Script::of_witness(w, Ending::Collision).map_err(|e| e.to_string())?;
+        let cx = fly_script(&params, &desired, &script, &FormationDesign(design))
+            .map_err(|e| e.to_string())?;
+        Ok(format!(
+            "{}, min separation {:.2} m",
+            cx.classification.word(),
+            cx.min_separation.0
+        ))
+    };
+    Some(match flown() {
+        Ok(text) => format!("flown (simulate --counterexample collision-free:{formation}): {text}"),
+        Err(e) => format!("not flown: {e}"),
+    })
+}
+
 fn validate_only(only: &[String]) -> Result<()> {
     for o in only {
         if !obligations::NAMES.contains(&o.as_str()) {
@@ -119,6 +166,7 @@ fn vertex_check(s: &Scenario) -> (des::Verdict<Witness>, u64) {
         steps: Vec::new(),
         loop_start: None,
         last_state: None,
+        path: Vec::new(),
     });
     (verdict, r.conditions as u64)
 }
@@ -165,8 +213,15 @@ fn run(args: &Args) -> Result<bool> {
             progress: Some(&tick),
             vertex_conditions: Some(&vertex_check),
         };
-        let report = obligations::run(scenario, &options)
+        let mut report = obligations::run(scenario, &options)
             .with_context(|| format!("verifying {}", scenario.name))?;
+        if args.fly {
+            for row in &mut report.rows {
+                if let Some(note) = flown_note(scenario, row) {
+                    row.note = format!("{}; {note}", row.note);
+                }
+            }
+        }
         all_met &= report.meets_expectations();
         reports.push((stem.clone(), report));
     }

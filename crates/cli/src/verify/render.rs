@@ -20,7 +20,7 @@ fn verdict_json(v: &Verdict<Witness>) -> Value {
 }
 
 fn row_json(r: &Row, redact: bool) -> Value {
-    json!({
+    let mut value = json!({
         "number": r.number,
         "obligation": r.obligation,
         "design": r.design,
@@ -32,7 +32,14 @@ fn row_json(r: &Row, redact: bool) -> Value {
         "transitions": r.transitions,
         "seconds": if redact { json!("[redacted]") } else { json!(r.seconds) },
         "note": r.note,
-    })
+    });
+    // The conditions the verdict rests on, one field each (`dc1` .. `dc4`, the direct tests).
+    if let (Some(c), Some(obj)) = (&r.conditions, value.as_object_mut()) {
+        for (name, _, v) in c.named() {
+            obj.insert(name.into(), verdict_json(v));
+        }
+    }
+    value
 }
 
 /// The JSON report; `redact` replaces every time by `"[redacted]"`.
@@ -51,6 +58,25 @@ pub fn proof_text(report: &Report) -> String {
     let mut s = serde_json::to_string_pretty(&json(report, true)).unwrap_or_default();
     s.push('\n');
     s
+}
+
+/// A verdict printed below the table: a row's, or one of its conditions'.
+struct Note<'r> {
+    /// The obligation, with the condition for a sub-row.
+    obligation: String,
+    row: &'r Row,
+    verdict: &'r Verdict<Witness>,
+}
+
+/// The verdict's word for the table; a verdict other than `holds` also goes below the table,
+/// and the word points to it.
+fn noted<'r>(notes: &mut Vec<Note<'r>>, note: Note<'r>) -> String {
+    let w = note.verdict.word().to_string();
+    if matches!(note.verdict, Verdict::Holds) {
+        return w;
+    }
+    notes.push(note);
+    format!("{w} [{}]", notes.len())
 }
 
 /// The table and, below it, every counterexample and every reason for an unknown verdict.
@@ -72,13 +98,16 @@ pub fn table(report: &Report) -> String {
         "seconds",
     ];
     let mut cells: Vec<Vec<String>> = Vec::new();
-    let mut notes = Vec::new();
+    let mut notes: Vec<Note> = Vec::new();
     for r in &report.rows {
-        let mut verdict = r.verdict.word().to_string();
-        if !matches!(r.verdict, Verdict::Holds) {
-            notes.push(r);
-            verdict = format!("{verdict} [{}]", notes.len());
-        }
+        let verdict = noted(
+            &mut notes,
+            Note {
+                obligation: r.obligation.clone(),
+                row: r,
+                verdict: &r.verdict,
+            },
+        );
         let expected = match r.expected {
             None => "-".to_string(),
             Some(e) if r.meets_expectation() => e.word().to_string(),
@@ -95,6 +124,21 @@ pub fn table(report: &Report) -> String {
             r.transitions.to_string(),
             format!("{:.2}", r.seconds),
         ]);
+        // The conditions the row rests on, as sub-rows (the expectation is the row's).
+        for (_, label, v) in r.conditions.iter().flat_map(|c| c.named()) {
+            let verdict = noted(
+                &mut notes,
+                Note {
+                    obligation: format!("{}: {label}", r.obligation),
+                    row: r,
+                    verdict: v,
+                },
+            );
+            let mut c = vec![String::new(); header.len()];
+            c[1] = format!("  {label}");
+            c[4] = verdict;
+            cells.push(c);
+        }
     }
     let widths: Vec<usize> = (0..header.len())
         .map(|i| {
@@ -128,20 +172,21 @@ pub fn table(report: &Report) -> String {
     for c in &cells {
         line(&mut out, c);
     }
-    for (i, r) in notes.iter().enumerate() {
+    for (i, n) in notes.iter().enumerate() {
         let _ = writeln!(out);
+        let r = n.row;
         let place = r
             .formation
             .as_ref()
             .map(|f| format!(", {f}"))
             .unwrap_or_default();
-        match &r.verdict {
+        match n.verdict {
             Verdict::Violated(w) => {
                 let _ = writeln!(
                     out,
                     "[{}] {} ({}{}) violated: {}",
                     i + 1,
-                    r.obligation,
+                    n.obligation,
                     r.design,
                     place,
                     w.summary
@@ -153,7 +198,7 @@ pub fn table(report: &Report) -> String {
                     out,
                     "[{}] {} ({}{}) unknown: {}",
                     i + 1,
-                    r.obligation,
+                    n.obligation,
                     r.design,
                     place,
                     reason

@@ -1,5 +1,6 @@
 //! End-to-end tests of `simulate --counterexample`: the paper design's collision
-//! counterexamples of both formations flown and classified (text snapshot, JSON fields), the
+//! counterexamples of both formations flown and classified (phase 1 real: text snapshot;
+//! phase 2 spurious: JSON fields), the
 //! structure of the three plots (insta snapshots of what they draw), the animated SVG rendered
 //! by headless Chromium (a screenshot that is not blank, and two moments of the animation that
 //! differ), and bad input (exit 2, one line).
@@ -45,7 +46,7 @@ fn the_phase1_collision_is_flown_event_by_event_and_is_real() {
 }
 
 #[test]
-fn the_phase2_collision_is_real_in_json() {
+fn the_phase2_collision_is_spurious_in_json() {
     let dir = scratch("cx-phase2");
     let out = simulate(&[
         "--design",
@@ -61,10 +62,10 @@ fn the_phase2_collision_is_real_in_json() {
     assert_eq!(cx["obligation"], "collision-free");
     assert_eq!(cx["formation"], "phase2");
     assert_eq!(cx["design"], "paper");
-    assert_eq!(cx["classification"], "real");
+    assert_eq!(cx["classification"], "spurious");
     assert!(cx["diverged_at"].is_null());
     let d = cx["min_separation"]["distance"].as_f64().unwrap();
-    assert!((d - 0.41).abs() < 0.005, "{d}");
+    assert!((d - 4.76).abs() < 0.005, "{d}");
     let events: Vec<&str> = cx["events"]
         .as_array()
         .unwrap()

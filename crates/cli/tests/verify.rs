@@ -231,14 +231,14 @@ fn fly_adds_the_classification_to_the_collision_rows() {
     assert_eq!(notes.len(), 2);
     assert!(
         notes[0].ends_with(
-            "flown (simulate --counterexample collision-free:phase1): real, min separation 1.90 m"
+            "flown (simulate --counterexample collision-free:phase1): real, min separation 2.35 m"
         ),
         "{}",
         notes[0]
     );
     assert!(
         notes[1].ends_with(
-            "flown (simulate --counterexample collision-free:phase2): real, min separation 0.41 m"
+            "flown (simulate --counterexample collision-free:phase2): spurious, min separation 4.76 m"
         ),
         "{}",
         notes[1]

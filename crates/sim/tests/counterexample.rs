@@ -79,19 +79,30 @@ fn reproduced(cx: &CounterexampleFlight, witness: &[String]) {
 }
 
 #[test]
-fn the_paper_collisions_are_real_in_both_formations() {
-    // The handler turns anticlockwise into the region of the follower it stopped, and on: the
-    // UAVs pass closer than d_safe = 3 m while in the collision pair.
-    for (formation, initial, separation) in [
-        ("phase1", [Region::new(6, 19), Region::new(2, 1)], 1.90),
-        ("phase2", [Region::new(9, 2), Region::new(2, 1)], 0.41),
+fn the_paper_collision_is_real_in_phase1_and_spurious_in_phase2() {
+    // The handler turns anticlockwise into the region of the follower it stopped, and on. In
+    // phase 1 the UAVs pass closer than d_safe = 3 m while in the collision pair; in phase 2
+    // they stay 4.76 m apart until the handler leaves it.
+    for (formation, initial, separation, class) in [
+        (
+            "phase1",
+            [Region::new(6, 19), Region::new(1, 1)],
+            2.35,
+            Classification::Real,
+        ),
+        (
+            "phase2",
+            [Region::new(9, 2), Region::new(1, 1)],
+            4.76,
+            Classification::Spurious,
+        ),
     ] {
         let (cx, witness) = flown("collision-free", formation, Ending::Collision);
         assert_eq!(cx.script.initial, initial, "{formation}");
         assert_eq!(witness.len(), 4, "{witness:?}");
         assert_eq!(&witness[..3], ["Ca_12F", "Stop_2", "Ct+_1"]);
         reproduced(&cx, &witness);
-        assert_eq!(cx.classification, Classification::Real, "{formation}");
+        assert_eq!(cx.classification, class, "{formation}");
         assert_eq!(rounded(cx.min_separation.0), separation, "{formation}");
         // The followers start inside their initial regions.
         let p = &cx.flight.params.partition;

@@ -1,22 +1,12 @@
 //! End-to-end tests of the `simulate` binary: the paper's scenario (summary snapshot, exit code,
 //! files), and bad input (exit code 2, one line naming the file).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn simulate(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_simulate"))
-        .args(args)
-        .output()
-        .expect("the simulate binary runs")
-}
+use std::path::Path;
+use std::process::Output;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{scratch, simulate};
 
 /// The summary with the output directory replaced, so the snapshot does not depend on it.
 fn stdout_of(out: &Output, dir: &Path) -> String {
@@ -60,14 +50,20 @@ fn the_paper_scenario_flies_consistently() {
 }
 
 #[test]
-fn the_paper_design_stops_and_releases() {
+fn the_paper_design_stops_and_releases_then_circles_after_the_switch() {
     let out = simulate(&["--design", "paper", "--no-files"]);
     let text = String::from_utf8_lossy(&out.stdout).to_string();
-    assert_eq!(out.status.code(), Some(0), "{text}");
+    // The second formation is not reached: follower 2 circles with follower 1 held (exit 1).
+    assert_eq!(out.status.code(), Some(1), "{text}");
     assert!(
         text.contains("follower 1 stopped follower 2 (Stop_2)"),
         "{text}"
     );
+    assert!(
+        text.contains("follower 2 stopped follower 1 (Stop_1)"),
+        "{text}"
+    );
+    assert!(text.contains("follower 1 does not reach ring 1"), "{text}");
     insta::assert_snapshot!("paper_design_summary", text);
 }
 

@@ -83,7 +83,10 @@ fn to_directory(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     for c in m.components() {
         let name = file_name(&m, c.name(), &args.input)?;
         let path = args.output.join(format!("{name}.{}", args.format));
-        rendered.push((path.clone(), files::render_as(&ctx.written(&c.automaton), c.kind, &path)?));
+        rendered.push((
+            path.clone(),
+            files::render_as(&ctx.written(&c.automaton), c.kind, &path)?,
+        ));
     }
     files::write_all_in(&args.output, &rendered)?;
     let mut text = String::new();

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use des::Verdict;
-use formation::obligations::{Report, Witness};
+use formation::obligations::{Report, Row, Witness};
 use serde_json::Value;
 
 /// The JSON report: [`Report`] serialized; `redact` replaces every time by `"[redacted]"`.
@@ -23,6 +23,25 @@ pub fn proof_text(report: &Report) -> String {
     let mut s = serde_json::to_string_pretty(&json(report, true)).unwrap_or_default();
     s.push('\n');
     s
+}
+
+/// A verdict printed below the table: a row's, or one of its conditions'.
+struct Note<'r> {
+    /// The obligation, with the condition for a sub-row.
+    obligation: String,
+    row: &'r Row,
+    verdict: &'r Verdict<Witness>,
+}
+
+/// The verdict's word for the table; a verdict other than `holds` also goes below the table,
+/// and the word points to it.
+fn noted<'r>(notes: &mut Vec<Note<'r>>, note: Note<'r>) -> String {
+    let w = note.verdict.word().to_string();
+    if matches!(note.verdict, Verdict::Holds) {
+        return w;
+    }
+    notes.push(note);
+    format!("{w} [{}]", notes.len())
 }
 
 /// The table and, below it, every counterexample and every reason for an unknown verdict.
@@ -44,13 +63,16 @@ pub fn table(report: &Report) -> String {
         "seconds",
     ];
     let mut cells: Vec<Vec<String>> = Vec::new();
-    let mut notes = Vec::new();
+    let mut notes: Vec<Note> = Vec::new();
     for r in &report.rows {
-        let mut verdict = r.verdict.word().to_string();
-        if !matches!(r.verdict, Verdict::Holds) {
-            notes.push(r);
-            verdict = format!("{verdict} [{}]", notes.len());
-        }
+        let verdict = noted(
+            &mut notes,
+            Note {
+                obligation: r.obligation.clone(),
+                row: r,
+                verdict: &r.verdict,
+            },
+        );
         let expected = match r.expected {
             None => "-".to_string(),
             Some(e) if r.meets_expectation => e.word().to_string(),
@@ -67,6 +89,21 @@ pub fn table(report: &Report) -> String {
             r.transitions.to_string(),
             format!("{:.2}", r.seconds),
         ]);
+        // The conditions the row rests on, as sub-rows (the expectation is the row's).
+        for (_, label, v) in r.conditions.iter().flat_map(|c| c.named()) {
+            let verdict = noted(
+                &mut notes,
+                Note {
+                    obligation: format!("{}: {label}", r.obligation),
+                    row: r,
+                    verdict: v,
+                },
+            );
+            let mut c = vec![String::new(); header.len()];
+            c[1] = format!("  {label}");
+            c[4] = verdict;
+            cells.push(c);
+        }
     }
     let widths: Vec<usize> = (0..header.len())
         .map(|i| {
@@ -100,20 +137,21 @@ pub fn table(report: &Report) -> String {
     for c in &cells {
         line(&mut out, c);
     }
-    for (i, r) in notes.iter().enumerate() {
+    for (i, n) in notes.iter().enumerate() {
         let _ = writeln!(out);
+        let r = n.row;
         let place = r
             .formation
             .as_ref()
             .map(|f| format!(", {f}"))
             .unwrap_or_default();
-        match &r.verdict {
+        match n.verdict {
             Verdict::Violated(w) => {
                 let _ = writeln!(
                     out,
                     "[{}] {} ({}{}) violated: {}",
                     i + 1,
-                    r.obligation,
+                    n.obligation,
                     r.design,
                     place,
                     w.summary
@@ -125,7 +163,7 @@ pub fn table(report: &Report) -> String {
                     out,
                     "[{}] {} ({}{}) unknown: {}",
                     i + 1,
-                    r.obligation,
+                    n.obligation,
                     r.design,
                     place,
                     reason

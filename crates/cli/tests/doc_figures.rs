@@ -339,7 +339,12 @@ fn flight_table_matches_the_simulate_snapshots() {
     let mut checked = 0;
     for cells in &body {
         for (column, cell) in cells.iter().enumerate().skip(1) {
-            for (n, unit) in figures(cell) {
+            // "follower 1", "ring 3": names, not measurements.
+            let measured = figures_in_context(cell)
+                .into_iter()
+                .filter(|(before, _, _)| before != "follower" && before != "ring")
+                .map(|(_, n, unit)| (n, unit));
+            for (n, unit) in measured {
                 let (text, shown) = match (column, unit.as_str()) {
                     (3, "s") => (&corrected, format!("(paper: {n} s)")),
                     (1 | 2, "s" | "m") => (
@@ -405,6 +410,8 @@ fn the_scenario_start_paragraph_of_docs_verify_matches_the_notes() {
     let flight = snapshot("simulate__paper_summary");
     for (before, n, unit) in figures_in_context(paragraph) {
         match (before.as_str(), unit.as_str()) {
+            // "phase 2 states no initial offsets": a phase's name.
+            ("phase", _) => {}
             (_, "states") => {
                 let shown = format!("({n} states)");
                 assert!(
@@ -412,7 +419,6 @@ fn the_scenario_start_paragraph_of_docs_verify_matches_the_notes() {
                     "docs/verify.md: {shown}"
                 );
             }
-            ("phase", _) => {}
             // The paper's alarm time, as the flight summary quotes it.
             (_, "s") => assert!(flight.contains(&format!("(paper: {n} s)")), "{n} s"),
             _ => panic!("docs/verify.md: no check for {n} {unit}"),

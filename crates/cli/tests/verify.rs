@@ -194,12 +194,18 @@ fn the_paper_decomposition_row_has_a_verdict_for_each_condition() {
 fn fly_adds_the_classification_to_the_collision_rows() {
     let dir = temp_dir("fly");
     let path = dir.join("paper-only.toml");
-    let text = std::fs::read_to_string(root().join("models/paper.toml"))
-        .unwrap()
-        .replace(
-            "designs = [\"paper\", \"corrected\"]",
-            "designs = [\"paper\"]",
-        );
+    // The paper's design alone: its designs list and expectations (the last table of the file
+    // is `[expect.corrected]`).
+    let text = std::fs::read_to_string(root().join("models/paper.toml")).unwrap();
+    let (text, corrected) = text.split_once("[expect.corrected]").unwrap();
+    assert!(
+        !corrected.contains("\n["),
+        "[expect.corrected] must be the last table"
+    );
+    let text = text.replace(
+        "designs = [\"paper\", \"corrected\"]",
+        "designs = [\"paper\"]",
+    );
     std::fs::write(&path, text).unwrap();
     let out = verify()
         .arg(&path)

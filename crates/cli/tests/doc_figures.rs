@@ -81,14 +81,6 @@ fn tables(doc: &str) -> Vec<(Vec<String>, Vec<Vec<String>>)> {
     out
 }
 
-/// The figures of a text: each number (`13,824`, `29.0`, `2`) with the word after it.
-fn figures(text: &str) -> Vec<(String, String)> {
-    figures_in_context(text)
-        .into_iter()
-        .map(|(_, n, unit)| (n, unit))
-        .collect()
-}
-
 /// The figures of a text with the words before and after each.
 fn figures_in_context(text: &str) -> Vec<(String, String, String)> {
     let words: Vec<&str> = text.split_whitespace().collect();

@@ -296,6 +296,22 @@ impl Automaton {
         out
     }
 
+    /// The same automaton with `initial` (sorted, without duplicates) as its initial states.
+    ///
+    /// # Panics
+    /// Panics when an initial state is out of range (a bug of the caller).
+    pub fn with_initial(&self, initial: &[StateId]) -> Automaton {
+        let mut out = self.clone();
+        out.initial = initial.to_vec();
+        assert!(
+            out.initial.iter().all(|q| q.index() < out.num_states()),
+            "initial state out of range"
+        );
+        out.initial.sort_unstable();
+        out.initial.dedup();
+        out
+    }
+
     /// The same automaton with every state marked (how the paper realizes supervisors).
     pub fn all_marked(&self) -> Automaton {
         let mut out = self.clone();

@@ -30,13 +30,14 @@ mod monitor;
 
 use std::sync::Arc;
 
-use checker::lockstep::{Lockstep, lockstep as run_lockstep};
+use checker::lockstep::Lockstep;
 use checker::{Composition, CompositionBuilder, Model, Role};
 use des::{Automaton, EventId, StateId, Verdict};
 
 use crate::corrected::Plan;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
+use crate::lockstep::lockstep as run_lockstep;
 use crate::models::{Mode, Names, RefinedLayout, mode_name};
 use crate::partition::{Partition, Region};
 use crate::split::{PairAlphabet, Sharing};

@@ -500,9 +500,11 @@ fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
 }
 
 /// `G_k` with every event of `E_k` it lacks self-looped (what the rest of the team and the
-/// monitor may do at any time), started in `start`.
-fn plant_in_context(cx: &Ctx, k: usize, start: Region) -> Automaton {
-    let g = refined_plant(&cx.names, k, &cx.partition, &[start]);
+/// monitor may do at any time), over every state of `G_k` and without an initial state: the
+/// plant of obligation 1 from region `r` is it started in `r`'s idle state and restricted to
+/// what is accessible from there ([`plant_from`]).
+fn plant_in_context(cx: &Ctx, k: usize) -> Automaton {
+    let g = refined_plant(&cx.names, k, &cx.partition, &[]);
     let local = cx.names.local_events(k, &cx.partition);
     let mut alphabet = g.alphabet().clone();
     let extra: Vec<_> = local
@@ -513,23 +515,52 @@ fn plant_in_context(cx: &Ctx, k: usize, start: Region) -> Automaton {
     for e in &extra {
         alphabet.insert(e.clone());
     }
-    let mut b = des::AutomatonBuilder::new(g.name(), alphabet.clone());
+    let ids: Vec<des::EventId> = g
+        .alphabet()
+        .ids()
+        .map(|e| alphabet.get(g.alphabet().name(e)).expect("copied"))
+        .collect();
+    let extra: Vec<des::EventId> = extra
+        .iter()
+        .map(|e| alphabet.get(&e.name).expect("added"))
+        .collect();
+    let mut b = des::AutomatonBuilder::new(g.name(), alphabet);
     b.add_states(g.num_states());
     for q in g.states() {
         b.set_state_name(q, g.state_name(q).map(str::to_string));
         b.set_marked(q, g.is_marked(q));
         for edge in g.edges(q) {
-            let e = alphabet.get(g.alphabet().name(edge.event)).expect("copied");
-            b.add_transition(q, e, edge.target);
+            b.add_transition(q, ids[edge.event.index()], edge.target);
         }
-        for e in &extra {
-            b.add_transition(q, alphabet.get(&e.name).expect("added"), q);
+        for &e in &extra {
+            b.add_transition(q, e, q);
         }
     }
-    for &q in g.initial() {
-        b.add_initial(q);
+    b.build()
+}
+
+/// The plant of obligation 1 from region `r`: [`plant_in_context`] started in `r`'s idle state
+/// `start`, restricted to what is accessible from there (state numbers keep their order, so
+/// every search over it meets states and events as over a plant built from `r` alone).
+fn plant_from(full: &Automaton, start: des::StateId) -> Automaton {
+    let g = full.with_initial(&[start]);
+    let keep = des::reach::accessible_mask(&g);
+    if keep.iter().all(|&x| x) {
+        g
+    } else {
+        g.restrict(&keep).0
     }
-    des::reach::accessible(&b.build())
+}
+
+/// The worker pool of the searches that run in parallel, with the requested threads.
+fn pool(cx: &Ctx) -> Result<rayon::ThreadPool, FormationError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(cx.options.threads)
+        .build()
+        .map_err(|e| FormationError::ThreadPool {
+            threads: cx.options.threads,
+            source: std::sync::Arc::new(e),
+        })
 }
 
 fn controllability_witness(w: &des::control::ControllabilityWitness) -> Witness {
@@ -548,6 +579,7 @@ fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
         return Ok(());
     }
     let t = Instant::now();
+    let workers = pool(cx)?;
     let n = cx.names.followers();
     let mut states = 0u64;
     let mut transitions = 0u64;
@@ -569,12 +601,34 @@ fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             reach_keep(&cx.names, k, &cx.partition, false),
             reach_keep(&cx.names, k, &cx.partition, true),
         ];
-        for r in cx.partition.regions() {
-            let g = plant_in_context(cx, k, r);
-            states += g.num_states() as u64;
-            transitions += g.num_transitions() as u64;
-            let spec = &specs[usize::from(r.is_first_circle())];
-            if let Verdict::Violated(w) = des::control::is_controllable(&g, spec)? {
+        // The regions are checked in parallel and their results read in order: the counts and
+        // the first violation are those of checking them one after the other.
+        let full = plant_in_context(cx, k);
+        let layout = crate::models::RefinedLayout { n, k };
+        let regions: Vec<(Region, des::StateId)> = cx
+            .partition
+            .regions()
+            .map(|r| {
+                let idle = layout.state(&cx.partition, r, crate::models::Mode::Idle);
+                (r, des::StateId::new(idle))
+            })
+            .collect();
+        let checks = workers.install(|| {
+            use rayon::prelude::*;
+            regions
+                .par_iter()
+                .map(|&(r, start)| {
+                    let g = plant_from(&full, start);
+                    let spec = &specs[usize::from(r.is_first_circle())];
+                    let v = des::control::is_controllable(&g, spec);
+                    (g.num_states() as u64, g.num_transitions() as u64, v)
+                })
+                .collect::<Vec<_>>()
+        });
+        for ((r, _), (s, tr, v)) in regions.iter().zip(checks) {
+            states += s;
+            transitions += tr;
+            if let Verdict::Violated(w) = v? {
                 let mut w = controllability_witness(&w);
                 w.summary = format!(
                     "K_F{} w.r.t. L(G_{}) from {}: {}",
@@ -969,22 +1023,20 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
         let kc = split::KcPrime::new(g, &plan, job.k, job.l)?;
         let roots = safe_pairs(g, job.k, job.l);
         let sharing = split::Sharing::moves(kc.alphabet());
-        let out = split::direct_test(&kc, &sharing, &roots, true, max_states);
-        let paper = split::paper_sharing(&kc, &roots, per_root);
-        let needed = split::necessity(&kc, &roots, per_root);
+        // Each search is parallel inside; the three run side by side.
+        let (out, (paper, needed)) = rayon::join(
+            || split::direct_test(&kc, &sharing, &roots, true, max_states),
+            || {
+                rayon::join(
+                    || split::paper_sharing(&kc, &roots, per_root),
+                    || split::necessity(&kc, &roots, per_root),
+                )
+            },
+        );
         Some((out, paper, needed, roots.len(), t.elapsed().as_secs_f64()))
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cx.options.threads)
-        .build()
-        .map_err(|e| FormationError::ThreadPool {
-            threads: cx.options.threads,
-            source: std::sync::Arc::new(e),
-        })?;
-    let found: Vec<Option<Found>> = pool.install(|| {
-        use rayon::prelude::*;
-        jobs.par_iter().map(run).collect()
-    });
+    // One job at a time, so that each row's time is its own.
+    let found: Vec<Option<Found>> = pool(cx)?.install(|| jobs.iter().map(run).collect());
     for (fi, f) in formations.iter().enumerate() {
         let mut verdict = Verdict::Holds;
         let (mut states, mut transitions, mut secs) = (0u64, 0u64, 0.0f64);

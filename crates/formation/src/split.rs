@@ -554,6 +554,16 @@ impl SetStore {
         }
     }
 
+    /// The code of a nonempty `set` (sorted, without duplicates) when it is small or already
+    /// interned.
+    fn code(&self, set: &[u32]) -> Option<u64> {
+        match *set {
+            [a] => Some(u64::from(a)),
+            [a, b] => Some(u64::from(a) | (u64::from(b) + 1) << 32),
+            _ => self.ids.get(set).copied(),
+        }
+    }
+
     /// The members of the set coded `code`, into `out` (cleared first).
     fn members(&self, code: u64, out: &mut Vec<u32>) {
         out.clear();
@@ -607,9 +617,270 @@ fn closure(kc: &KcPrime, sharing: &Sharing, side: usize, set: &mut Vec<u32>, buf
 /// 32..), the two projections' set codes, the second local supervisor's state.
 type Node = [u64; 4];
 
+/// A set code of a successor not interned yet (a set of three or more states met by a worker
+/// of [`direct_test`]): the index of the set in the worker's pending list. Bit 62 is free in
+/// both other forms of code (a state of `K_C'` has 27 bits).
+const PENDING: u64 = 1 << 62;
+
+/// Triples expanded per parallel round of [`direct_test`] (the round's successors are then
+/// merged in order), and per task of a round.
+const ROUND: usize = 1 << 15;
+const TASK: usize = 512;
+
+/// The triples met so far, in breadth-first order, found by `K_C'`'s state: a dense table of
+/// chain heads indexed by the state (or a hash map of them when the table would be large for
+/// the budget), chained through `next`.
+struct Visited {
+    heads: Heads,
+    next: Vec<u32>,
+    regions: usize,
+}
+
+enum Heads {
+    Dense(Vec<u32>),
+    Sparse(FxHashMap<u32, u32>),
+}
+
+const NIL: u32 = u32::MAX;
+
+impl Visited {
+    fn new(regions: usize, max_states: Option<u64>) -> Self {
+        let slots = regions * regions * 50;
+        // A bounded search touches a few of the slots: a hash map is cheaper to start.
+        let heads = if max_states.is_none_or(|m| m.saturating_mul(8) >= slots as u64) {
+            Heads::Dense(vec![NIL; slots])
+        } else {
+            Heads::Sparse(FxHashMap::default())
+        };
+        Self {
+            heads,
+            next: Vec::new(),
+            regions,
+        }
+    }
+
+    /// The slot of `K_C'`'s packed state `q`.
+    fn slot(&self, q: u32) -> usize {
+        let j = Joint::unpack(q);
+        (((j.r[0] * self.regions + j.r[1]) * 5 + j.mv[0]) * 5 + j.mv[1]) * 2 + usize::from(j.seen)
+    }
+
+    /// Appends `node` to `nodes` unless it is there already; whether it was new.
+    fn insert(&mut self, nodes: &mut Vec<Node>, node: Node) -> bool {
+        let slot = self.slot(node[0] as u32);
+        let head = match &mut self.heads {
+            Heads::Dense(v) => &mut v[slot],
+            Heads::Sparse(m) => m.entry(slot as u32).or_insert(NIL),
+        };
+        let mut i = *head;
+        while i != NIL {
+            if nodes[i as usize] == node {
+                return false;
+            }
+            i = self.next[i as usize];
+        }
+        self.next.push(*head);
+        *head = nodes.len() as u32;
+        nodes.push(node);
+        true
+    }
+}
+
+/// What a worker of [`direct_test`] found for a run of consecutive triples.
+#[derive(Default)]
+struct Expanded {
+    /// The successors `(triple, event)` in event order, triple after triple; set codes with
+    /// [`PENDING`] index `pending`.
+    succ: Vec<(Node, u32)>,
+    /// Sets of three or more states to intern.
+    pending: Vec<Vec<u32>>,
+    /// Per triple: the end of its successors in `succ`, its transitions, and the
+    /// disagreement found at it (its successors before the disagreement are kept).
+    ends: Vec<(usize, u64, Option<String>)>,
+}
+
+/// The scratch buffers of a worker.
+struct Scratch {
+    buf: Vec<usize>,
+    events: Vec<usize>,
+    mark: Vec<bool>,
+    members: [Vec<u32>; 2],
+    next_set: Vec<u32>,
+    /// Per triple and side: the successor sets (before closure) already coded, as ranges of
+    /// `memo_keys`, with their codes.
+    memo: [Vec<(usize, usize, u64)>; 2],
+    memo_keys: Vec<u32>,
+}
+
+impl Scratch {
+    fn new(events: usize) -> Self {
+        Self {
+            buf: Vec::new(),
+            events: Vec::new(),
+            mark: vec![false; events],
+            members: [Vec::new(), Vec::new()],
+            next_set: Vec::new(),
+            memo: [Vec::new(), Vec::new()],
+            memo_keys: Vec::new(),
+        }
+    }
+}
+
+/// The code of the closed set `set`: its [`SetStore`] code when it is small or already
+/// interned, else a [`PENDING`] code of `out`.
+fn code_of(store: &SetStore, set: &[u32], out: &mut Expanded) -> u64 {
+    store.code(set).unwrap_or_else(|| {
+        out.pending.push(set.to_vec());
+        PENDING | (out.pending.len() - 1) as u64
+    })
+}
+
+/// Expands one triple (the body of the sequential search of [`direct_test`]): its successors
+/// in event order into `out`, and the first disagreement at it.
+fn expand(
+    kc: &KcPrime,
+    sharing: &Sharing,
+    check_locals: bool,
+    store: &[SetStore; 2],
+    node: Node,
+    x: &mut Scratch,
+    out: &mut Expanded,
+) {
+    let a = &kc.alphabet;
+    let [qh, s0, s1, h1] = node;
+    let (q, h0, h1) = (qh as u32, (qh >> 32) as u32, h1 as u32);
+    let mut transitions = 0u64;
+    x.memo[0].clear();
+    x.memo[1].clear();
+    x.memo_keys.clear();
+    store[0].members(s0, &mut x.members[0]);
+    store[1].members(s1, &mut x.members[1]);
+    // Events enabled somewhere in either projection's state.
+    x.events.clear();
+    for (side, set) in x.members.iter().enumerate() {
+        for &p in set {
+            x.buf.clear();
+            kc.candidates(p, &mut x.buf);
+            for &e in &x.buf {
+                if sharing.observes(side, e) && !x.mark[e] {
+                    x.mark[e] = true;
+                    x.events.push(e);
+                }
+            }
+        }
+    }
+    x.events.sort_unstable();
+    for &e in &x.events {
+        x.mark[e] = false;
+    }
+    let mut violation = None;
+    for i in 0..x.events.len() {
+        let e = x.events[i];
+        if a.kind(e) == PairEvent::Clear {
+            // A self-loop of every state of K_C' and of the local supervisors (see `step`
+            // and `local`), hence of every projection state: the triple itself.
+            transitions += 1;
+            continue;
+        }
+        let global = kc.step(q, e);
+        let mut t = [Some(s0), Some(s1)];
+        let mut h = [h0, h1];
+        for side in 0..2 {
+            if !sharing.observes(side, e) {
+                continue;
+            }
+            x.next_set.clear();
+            x.next_set
+                .extend(x.members[side].iter().filter_map(|&p| kc.step(p, e)));
+            x.next_set.sort_unstable();
+            x.next_set.dedup();
+            t[side] = if x.next_set.is_empty() {
+                None
+            } else if x.next_set == x.members[side] {
+                t[side] // a self-loop on every state of the (closed) set
+            } else if let Some(&(_, _, code)) = x.memo[side]
+                .iter()
+                .find(|&&(at, len, _)| x.memo_keys[at..at + len] == x.next_set[..])
+            {
+                Some(code) // alarms: several events lead to the same set
+            } else {
+                let at = x.memo_keys.len();
+                x.memo_keys.extend_from_slice(&x.next_set);
+                closure(kc, sharing, side, &mut x.next_set, &mut x.buf);
+                let code = code_of(&store[side], &x.next_set, out);
+                x.memo[side].push((at, x.memo_keys.len() - at, code));
+                Some(code)
+            };
+            if check_locals {
+                let local = kc.local(side, h[side], e);
+                if local.is_some() != t[side].is_some() {
+                    violation = Some(format!(
+                        "the local supervisor of UAV{} {} {} but P_{}(K_C') {} it",
+                        [kc.k, kc.l][side] + 1,
+                        if local.is_some() { "allows" } else { "refuses" },
+                        a.name(e),
+                        [kc.k, kc.l][side] + 1,
+                        if t[side].is_some() {
+                            "allows"
+                        } else {
+                            "refuses"
+                        },
+                    ));
+                    break;
+                }
+                if let Some(l) = local {
+                    h[side] = l;
+                }
+            }
+        }
+        if violation.is_some() {
+            break;
+        }
+        let joint = t[0].is_some() && t[1].is_some();
+        if joint != global.is_some() {
+            violation = Some(if joint {
+                format!(
+                    "P_{}(K_C') || P_{}(K_C') allows {}, K_C' does not",
+                    kc.k + 1,
+                    kc.l + 1,
+                    a.name(e)
+                )
+            } else {
+                format!(
+                    "K_C' allows {}, P_{}(K_C') || P_{}(K_C') does not",
+                    a.name(e),
+                    kc.k + 1,
+                    kc.l + 1
+                )
+            });
+            break;
+        }
+        let (Some(g), Some(t0), Some(t1)) = (global, t[0], t[1]) else {
+            continue;
+        };
+        transitions += 1;
+        let next = [
+            u64::from(g) | u64::from(h[0]) << 32,
+            t0,
+            t1,
+            u64::from(h[1]),
+        ];
+        if next != node {
+            out.succ.push((next, e as u32));
+        }
+    }
+    out.ends.push((out.succ.len(), transitions, violation));
+}
+
 /// Decides `K_C' ≅ P_k(K_C') || P_l(K_C')` under `sharing` from every root in `roots` (see the
 /// module docs); with `check_locals` also that [`LocalState::step`] is the projection (only for
 /// [`Sharing::moves`]). `max_states` bounds the triples (verdict unknown beyond).
+///
+/// The search is breadth-first and its result (counts, the first disagreement and its
+/// shortest witness, where a budget stops it) is that of the sequential search that expands
+/// the triples one by one in the order they were met: rounds of [`ROUND`] consecutive triples
+/// are expanded in parallel on the current rayon pool, then their successors are merged into
+/// the visited set in that order, one triple after the other.
 pub fn direct_test(
     kc: &KcPrime,
     sharing: &Sharing,
@@ -617,9 +888,10 @@ pub fn direct_test(
     check_locals: bool,
     max_states: Option<u64>,
 ) -> SplitOutcome {
+    use rayon::prelude::*;
     let a = &kc.alphabet;
     let mut store = [SetStore::new(), SetStore::new()];
-    let mut index: FxHashMap<Node, ()> = FxHashMap::default();
+    let mut visited = Visited::new(a.regions, max_states);
     let mut nodes: Vec<Node> = Vec::new();
     let mut parent: Vec<(u32, u32)> = Vec::new();
     let mut buf = Vec::new();
@@ -645,8 +917,7 @@ pub fn direct_test(
             s[1],
             u64::from(h[1]),
         ];
-        if index.insert(node, ()).is_none() {
-            nodes.push(node);
+        if visited.insert(&mut nodes, node) {
             parent.push((none, none));
         }
     }
@@ -667,144 +938,59 @@ pub fn direct_test(
         }
     };
     let mut transitions = 0u64;
-    let mut events = Vec::new();
-    let mut mark = vec![false; a.len()];
-    let mut members: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
-    let mut next_set = Vec::new();
-    // Per triple: the successor sets (before closure) already coded, with their codes.
-    let mut memo: [Vec<(Vec<u32>, u64)>; 2] = [Vec::new(), Vec::new()];
     let mut at = 0;
     while at < nodes.len() {
-        if max_states.is_some_and(|m| nodes.len() as u64 > m) {
-            return SplitOutcome {
-                verdict: Verdict::Unknown(format!(
-                    "more than {} triples",
-                    max_states.unwrap_or_default()
-                )),
-                states: nodes.len() as u64,
-                transitions,
-            };
-        }
-        let [qh, s0, s1, h1] = nodes[at];
-        let (q, h0, h1) = (qh as u32, (qh >> 32) as u32, h1 as u32);
-        memo[0].clear();
-        memo[1].clear();
-        store[0].members(s0, &mut members[0]);
-        store[1].members(s1, &mut members[1]);
-        // Events enabled somewhere in either projection's state.
-        events.clear();
-        for (side, set) in members.iter().enumerate() {
-            for &p in set {
-                buf.clear();
-                kc.candidates(p, &mut buf);
-                for &e in &buf {
-                    if sharing.observes(side, e) && !mark[e] {
-                        mark[e] = true;
-                        events.push(e);
+        let end = nodes.len().min(at + ROUND);
+        let rounds: Vec<Expanded> = nodes[at..end]
+            .par_chunks(TASK)
+            .map_init(
+                || Scratch::new(a.len()),
+                |x, chunk| {
+                    let mut out = Expanded::default();
+                    for &node in chunk {
+                        expand(kc, sharing, check_locals, &store, node, x, &mut out);
+                    }
+                    out
+                },
+            )
+            .collect();
+        for out in rounds {
+            let mut from = 0;
+            for (end, delta, violation) in out.ends {
+                if max_states.is_some_and(|m| nodes.len() as u64 > m) {
+                    return SplitOutcome {
+                        verdict: Verdict::Unknown(format!(
+                            "more than {} triples",
+                            max_states.unwrap_or_default()
+                        )),
+                        states: nodes.len() as u64,
+                        transitions,
+                    };
+                }
+                for &(mut node, e) in &out.succ[from..end] {
+                    for side in 0..2 {
+                        let code = node[1 + side];
+                        if code & PENDING != 0 && code & LARGE == 0 {
+                            node[1 + side] =
+                                store[side].encode(&out.pending[(code & !PENDING) as usize]);
+                        }
+                    }
+                    if visited.insert(&mut nodes, node) {
+                        parent.push((at as u32, e));
                     }
                 }
-            }
-        }
-        events.sort_unstable();
-        for &e in &events {
-            mark[e] = false;
-        }
-        for &e in &events {
-            if a.kind(e) == PairEvent::Clear {
-                // A self-loop of every state of K_C' and of the local supervisors (see `step`
-                // and `local`), hence of every projection state: the triple itself.
-                transitions += 1;
-                continue;
-            }
-            let global = kc.step(q, e);
-            let mut t = [Some(s0), Some(s1)];
-            let mut h = [h0, h1];
-            for side in 0..2 {
-                if !sharing.observes(side, e) {
-                    continue;
+                from = end;
+                transitions += delta;
+                if let Some(detail) = violation {
+                    return SplitOutcome {
+                        verdict: Verdict::Violated(witness(&nodes, &parent, at, detail)),
+                        states: nodes.len() as u64,
+                        transitions,
+                    };
                 }
-                next_set.clear();
-                next_set.extend(members[side].iter().filter_map(|&p| kc.step(p, e)));
-                next_set.sort_unstable();
-                next_set.dedup();
-                t[side] = if next_set.is_empty() {
-                    None
-                } else if next_set == members[side] {
-                    t[side] // a self-loop on every state of the (closed) set
-                } else if let Some(&(_, code)) = memo[side].iter().find(|(m, _)| *m == next_set) {
-                    Some(code) // alarms: several events lead to the same set
-                } else {
-                    let key = next_set.clone();
-                    closure(kc, sharing, side, &mut next_set, &mut buf);
-                    let code = store[side].encode(&next_set);
-                    memo[side].push((key, code));
-                    Some(code)
-                };
-                if check_locals {
-                    let local = kc.local(side, h[side], e);
-                    if local.is_some() != t[side].is_some() {
-                        let detail = format!(
-                            "the local supervisor of UAV{} {} {} but P_{}(K_C') {} it",
-                            [kc.k, kc.l][side] + 1,
-                            if local.is_some() { "allows" } else { "refuses" },
-                            a.name(e),
-                            [kc.k, kc.l][side] + 1,
-                            if t[side].is_some() {
-                                "allows"
-                            } else {
-                                "refuses"
-                            },
-                        );
-                        return SplitOutcome {
-                            verdict: Verdict::Violated(witness(&nodes, &parent, at, detail)),
-                            states: nodes.len() as u64,
-                            transitions,
-                        };
-                    }
-                    if let Some(x) = local {
-                        h[side] = x;
-                    }
-                }
-            }
-            let joint = t[0].is_some() && t[1].is_some();
-            if joint != global.is_some() {
-                let detail = if joint {
-                    format!(
-                        "P_{}(K_C') || P_{}(K_C') allows {}, K_C' does not",
-                        kc.k + 1,
-                        kc.l + 1,
-                        a.name(e)
-                    )
-                } else {
-                    format!(
-                        "K_C' allows {}, P_{}(K_C') || P_{}(K_C') does not",
-                        a.name(e),
-                        kc.k + 1,
-                        kc.l + 1
-                    )
-                };
-                return SplitOutcome {
-                    verdict: Verdict::Violated(witness(&nodes, &parent, at, detail)),
-                    states: nodes.len() as u64,
-                    transitions,
-                };
-            }
-            let (Some(g), Some(t0), Some(t1)) = (global, t[0], t[1]) else {
-                continue;
-            };
-            transitions += 1;
-            let node = [
-                u64::from(g) | u64::from(h[0]) << 32,
-                t0,
-                t1,
-                u64::from(h[1]),
-            ];
-            if node != nodes[at] && index.insert(node, ()).is_none() {
-                nodes.push(node);
-                parent.push((at as u32, e as u32));
+                at += 1;
             }
         }
-        at += 1;
     }
     SplitOutcome {
         verdict: Verdict::Holds,
@@ -828,11 +1014,14 @@ pub struct Needed {
 
 /// For every extra observation of [`Sharing::moves`], the direct test without it, tried root by
 /// root (each with at most `per_root` triples) until one disagrees.
+///
+/// The eight searches run in parallel on the current rayon pool.
 pub fn necessity(kc: &KcPrime, roots: &[(Region, Region)], per_root: u64) -> Vec<Needed> {
+    use rayon::prelude::*;
     let a = &kc.alphabet;
     let full = Sharing::moves(a);
     full.extra(a)
-        .into_iter()
+        .into_par_iter()
         .map(|(side, e)| {
             let reduced = full.without(side, e);
             Needed {

@@ -13,7 +13,8 @@
 //! - [`split`]: `K_C'` as an automaton, its decomposition into local supervisors (obligation 3);
 //! - [`lockstep`]: obligation 5's lockstep search, its pairs expanded in parallel;
 //! - [`closedloop`]: the refined closed loop with the geometry monitor, a `checker::Model`;
-//! - [`obligations`]: the proof obligations of DESIGN.md section 5 as a report.
+//! - [`obligations`]: the proof obligations of DESIGN.md section 5 as a report;
+//! - [`promela`]: the refined closed loop in Promela, for SPIN's independent state count.
 //!
 //! This crate does no IO: scenarios are parsed from strings.
 
@@ -27,6 +28,7 @@ pub mod lockstep;
 pub mod models;
 pub mod obligations;
 pub mod partition;
+pub mod promela;
 pub mod scenario;
 pub mod split;
 

@@ -1,0 +1,114 @@
+//! SPIN counts the states of the refined closed loop ([`formation::promela`]) of a small
+//! partition, for both designs with two followers, and must store exactly the engine's
+//! reachable states plus one (the process's start, before it picks an initial tuple). The
+//! closed loop without one of its urgency rules (stop requests preempt detections; pending
+//! alarms and `Clr` block them) is another model, and SPIN's count then differs. Skips with a
+//! printed reason only where `spin` or a C compiler is missing.
+
+use std::path::Path;
+use std::process::Command;
+
+use formation::closedloop::{ClosedLoop, all_safe_tuples};
+use formation::obligations::{check_closed_loop, pair_supervisors};
+use formation::promela::{Urgency, export};
+use formation::scenario::Design;
+use formation::{Geometry, Partition, Point};
+
+fn tools() -> bool {
+    for tool in ["spin", "cc"] {
+        if Command::new(tool).arg("-V").output().is_err()
+            && Command::new(tool).arg("--version").output().is_err()
+        {
+            eprintln!("spin tests skipped: `{tool}` is not installed (apt-get install spin gcc)");
+            return false;
+        }
+    }
+    true
+}
+
+/// Runs SPIN's breadth-first search on `model`; returns the states stored.
+fn spin_states(dir: &Path, model: &str) -> u64 {
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(dir.join("model.pml"), model).unwrap();
+    let run = |cmd: &mut Command| {
+        let o = cmd.current_dir(dir).output().expect("runs");
+        assert!(
+            o.status.success(),
+            "{cmd:?}: {}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    run(Command::new("spin").args(["-a", "-o2", "model.pml"]));
+    run(Command::new("cc").args(["-O1", "-DBFS", "-DNOREDUCE", "-o", "pan", "pan.c"]));
+    let out = run(Command::new("./pan").args(["-m1000000"]));
+    let line = out
+        .lines()
+        .find(|l| l.contains("states, stored"))
+        .unwrap_or_else(|| panic!("no state count in SPIN's output:\n{out}"));
+    line.split_whitespace()
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("cannot read {line}"))
+}
+
+/// The small geometry of `tests/closed_loop.rs` (its pinned counts are 2,509 and 1,712).
+fn small() -> Geometry {
+    let p = Partition::new(20.0, 4, 9).unwrap();
+    Geometry::new(
+        p,
+        vec![Point::new(0.0, 0.0), Point::new(36.0, 0.0)],
+        1.0,
+        17.0,
+    )
+}
+
+/// (engine's reachable states, SPIN's stored states) of `design` on `g`.
+fn counts(dir: &Path, g: &Geometry, design: Design, urgency: Urgency) -> (u64, u64) {
+    let sups = pair_supervisors(design, g);
+    let cl = ClosedLoop::new(g.clone(), sups.clone(), &all_safe_tuples(g)).unwrap();
+    let ours = check_closed_loop(&cl, 1, None, None).unwrap().stats.states;
+    let pml = export(&cl, &sups, urgency).unwrap();
+    (ours, spin_states(dir, &pml))
+}
+
+#[test]
+fn spin_stores_the_closed_loops_states() {
+    if !tools() {
+        return;
+    }
+    let base = std::env::temp_dir().join(format!("aviary-spin-cl-{}", std::process::id()));
+    let g = small();
+    let paper = counts(&base.join("paper"), &g, Design::Paper, Urgency::Both);
+    let corrected = counts(
+        &base.join("corrected"),
+        &g,
+        Design::Corrected,
+        Urgency::Both,
+    );
+    eprintln!("(engine, SPIN) states: paper {paper:?}, corrected {corrected:?}");
+    assert_eq!(paper, (2509, 2509 + 1));
+    assert_eq!(corrected, (1712, 1712 + 1));
+    // Without either urgency rule SPIN explores another model. The paper's K_C stops
+    // followers, and detections the stops preempt now happen; both designs raise alarms, and
+    // detections that a pending alarm or Clr blocks now happen.
+    for (dir, design, urgency) in [
+        ("no-stops", Design::Paper, Urgency::NoStopPriority),
+        ("no-alarms-paper", Design::Paper, Urgency::NoAlarmUrgency),
+        (
+            "no-alarms-corrected",
+            Design::Corrected,
+            Urgency::NoAlarmUrgency,
+        ),
+    ] {
+        let (ours, spin) = counts(&base.join(dir), &g, design, urgency);
+        eprintln!("{dir}: engine {ours}, SPIN {spin}");
+        assert_ne!(
+            spin,
+            ours + 1,
+            "{urgency:?} made no difference for {design:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}

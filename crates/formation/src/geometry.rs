@@ -27,6 +27,8 @@
 use std::f64::consts::{PI, TAU};
 use std::ops::{Add, Sub};
 
+use rayon::prelude::*;
+
 use crate::partition::{CellBounds, Partition, Point, Region};
 
 /// Tolerance for angular range membership and intersection tests (radians / metres). Distances
@@ -279,14 +281,37 @@ fn piece_distance(p: Piece, q: Piece) -> f64 {
 
 /// The exact minimum distance between two annular sectors (0 when they overlap).
 pub fn min_distance(a: &Sector, b: &Sector) -> f64 {
-    if a.corners().iter().any(|&p| b.contains(p)) || b.corners().iter().any(|&p| a.contains(p)) {
+    min_distance_of(&Outline::of(a), &Outline::of(b))
+}
+
+/// A sector with its corners and boundary pieces computed once (the tables of
+/// [`Geometry::new`] measure each sector against every region of the other follower).
+struct Outline<'a> {
+    sector: &'a Sector,
+    corners: [Point; 4],
+    pieces: Vec<Piece>,
+}
+
+impl<'a> Outline<'a> {
+    fn of(sector: &'a Sector) -> Self {
+        Self {
+            sector,
+            corners: sector.corners(),
+            pieces: sector.pieces(),
+        }
+    }
+}
+
+/// [`min_distance`] of two outlined sectors.
+fn min_distance_of(a: &Outline, b: &Outline) -> f64 {
+    if a.corners.iter().any(|&p| b.sector.contains(p))
+        || b.corners.iter().any(|&p| a.sector.contains(p))
+    {
         return 0.0;
     }
-    let pa = a.pieces();
-    let pb = b.pieces();
     let mut best = f64::INFINITY;
-    for &p in &pa {
-        for &q in &pb {
+    for &p in &a.pieces {
+        for &q in &b.pieces {
             best = best.min(piece_distance(p, q));
         }
     }
@@ -322,12 +347,18 @@ impl Geometry {
                     .regions()
                     .map(|r| Sector::of(&partition, offsets[l], r))
                     .collect();
-                let mut table = Vec::with_capacity(n * n);
-                for a in &sk {
-                    for b in &sl {
-                        table.push(min_distance(a, b));
-                    }
-                }
+                let ok: Vec<Outline> = sk.iter().map(Outline::of).collect();
+                let ol: Vec<Outline> = sl.iter().map(Outline::of).collect();
+                // Rows in parallel (on the current rayon pool), each the same computation.
+                let mut table = vec![0.0; n * n];
+                table
+                    .par_chunks_mut(n.max(1))
+                    .zip(&ok)
+                    .for_each(|(row, a)| {
+                        for (x, b) in row.iter_mut().zip(&ol) {
+                            *x = min_distance_of(a, b);
+                        }
+                    });
                 dmin.push(table);
             }
         }

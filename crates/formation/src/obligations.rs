@@ -335,9 +335,22 @@ struct Ctx<'a, 'b> {
     /// The rows of obligations 1 and 7, which do not depend on the collision-avoidance
     /// design: computed for the first design, copied for the others ([`Ctx::reuse_shared`]).
     shared: Vec<Row>,
+    /// The geometry of each formation, in the scenario's order (computed once).
+    geometries: Vec<Geometry>,
 }
 
 impl Ctx<'_, '_> {
+    /// The geometry of formation `f` of the scenario.
+    fn geometry(&self, f: &Formation) -> Geometry {
+        let i = self
+            .scenario
+            .formations
+            .iter()
+            .position(|x| x.name == f.name)
+            .expect("a formation of the scenario");
+        self.geometries[i].clone()
+    }
+
     fn wanted(&self, name: &str) -> bool {
         self.options.only.is_empty() || self.options.only.iter().any(|o| o == name)
     }
@@ -404,6 +417,11 @@ fn pairs(n: usize) -> Vec<(usize, usize)> {
 pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationError> {
     let partition = scenario.partition()?;
     let n = scenario.followers();
+    let geometries = scenario
+        .formations
+        .iter()
+        .map(|f| scenario.geometry(f))
+        .collect::<Result<_, _>>()?;
     let mut cx = Ctx {
         scenario,
         options,
@@ -411,6 +429,7 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
         names: Names::new(n),
         rows: Vec::new(),
         shared: Vec::new(),
+        geometries,
     };
     for &design in &scenario.designs {
         run_design(&mut cx, design)?;
@@ -889,7 +908,7 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                         ));
                         continue;
                     }
-                    let g = cx.scenario.geometry(&f)?;
+                    let g = cx.geometry(&f);
                     let initial = all_safe_tuples(&g);
                     let central =
                         ClosedLoop::new(g.clone(), pair_supervisors(Design::Paper, &g), &initial)?;
@@ -996,10 +1015,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
     }
     let n = cx.names.followers();
     let formations = cx.scenario.formations.clone();
-    let geometries: Vec<Geometry> = formations
-        .iter()
-        .map(|f| cx.scenario.geometry(f))
-        .collect::<Result<_, _>>()?;
+    let geometries: Vec<Geometry> = formations.iter().map(|f| cx.geometry(f)).collect();
     let jobs: Vec<Job> = (0..formations.len())
         .flat_map(|f| {
             pairs(n)
@@ -1209,7 +1225,11 @@ pub fn closed_loop(
     design: Design,
     f: &Formation,
 ) -> Result<ClosedLoop, FormationError> {
-    let g = scenario.geometry(f)?;
+    closed_loop_on(scenario.geometry(f)?, design)
+}
+
+/// The refined closed loop of `design` on geometry `g`, from every safe tuple.
+fn closed_loop_on(g: Geometry, design: Design) -> Result<ClosedLoop, FormationError> {
     let sups = pair_supervisors(design, &g);
     let initial = all_safe_tuples(&g);
     ClosedLoop::new(g, sups, &initial)
@@ -1366,7 +1386,7 @@ pub fn closed_loop_counterexamples(
 /// The same closed loop from the scenario's own initial regions only (the flight the paper
 /// simulates), summarised in one sentence for the rows' note.
 fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String, FormationError> {
-    let g = cx.scenario.geometry(f)?;
+    let g = cx.geometry(f);
     let Some(start) = cx.scenario.initial_regions(f)? else {
         return Ok(format!(
             "formation '{}' states no initial regions: it starts where the previous formation \
@@ -1400,7 +1420,7 @@ fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String
 
 fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), FormationError> {
     let t = Instant::now();
-    let cl = closed_loop(cx.scenario, design, f)?;
+    let cl = closed_loop_on(cx.geometry(f), design)?;
     let what = format!("{} / {}", design.word(), f.name);
     let user = cx.options.progress;
     let cb = move |p: &checker::Progress| {

@@ -328,6 +328,8 @@ pub struct KcPrime<'a> {
     permitted: Vec<u8>,
     /// `destination[4 * r + direction]`: the region a crossing ends in (`u16::MAX`: none).
     destination: Vec<u16>,
+    /// The pair's events enabled in every state (alarms and `Clr`).
+    always: Vec<usize>,
 }
 
 impl<'a> KcPrime<'a> {
@@ -361,13 +363,18 @@ impl<'a> KcPrime<'a> {
                 }
             }
         }
+        let alphabet = PairAlphabet::new(&Names::new(geometry.followers()), k, l, p);
+        let always = (alphabet.pair_base()..alphabet.len())
+            .filter(|&e| alphabet.kind(e) != PairEvent::StopOrRelease)
+            .collect();
         Some(Self {
             geometry,
             k,
             l,
-            alphabet: PairAlphabet::new(&Names::new(geometry.followers()), k, l, p),
+            alphabet,
             permitted,
             destination,
+            always,
         })
     }
 
@@ -408,6 +415,7 @@ impl<'a> KcPrime<'a> {
     }
 
     /// The transition of `K_C'` from packed state `q` on event `e`.
+    #[inline]
     fn step(&self, q: u32, e: usize) -> Option<u32> {
         let mut j = Joint::unpack(q);
         match self.alphabet.kind(e) {
@@ -460,7 +468,7 @@ impl<'a> KcPrime<'a> {
                 out.push(a.detect_id(s, x));
             }
         }
-        out.extend((a.pair_base()..a.len()).filter(|&e| a.kind(e) != PairEvent::StopOrRelease));
+        out.extend_from_slice(&self.always);
     }
 
     fn local_root(&self, side: usize, rk: Region, rl: Region) -> u32 {
@@ -674,7 +682,9 @@ impl Visited {
         };
         let mut i = *head;
         while i != NIL {
-            if nodes[i as usize] == node {
+            let x = &nodes[i as usize];
+            // Field by field: the first differs most often, and no call to `memcmp`.
+            if x[0] == node[0] && x[1] == node[1] && x[2] == node[2] && x[3] == node[3] {
                 return false;
             }
             i = self.next[i as usize];
@@ -726,6 +736,13 @@ impl Scratch {
     }
 }
 
+/// Whether two short sets are equal (element by element: they have one or two states most
+/// of the time, shorter than a call to `memcmp`).
+#[inline]
+fn same(a: &[u32], b: &[u32]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y)
+}
+
 /// The code of the closed set `set`: its [`SetStore`] code when it is small or already
 /// interned, else a [`PENDING`] code of `out`.
 fn code_of(store: &SetStore, set: &[u32], out: &mut Expanded) -> u64 {
@@ -755,17 +772,22 @@ fn expand(
     x.memo_keys.clear();
     store[0].members(s0, &mut x.members[0]);
     store[1].members(s1, &mut x.members[1]);
-    // Events enabled somewhere in either projection's state.
+    // Events enabled somewhere in either projection's state (the candidates of a state in
+    // both sets computed once).
     x.events.clear();
-    for (side, set) in x.members.iter().enumerate() {
-        for &p in set {
-            x.buf.clear();
-            kc.candidates(p, &mut x.buf);
-            for &e in &x.buf {
-                if sharing.observes(side, e) && !x.mark[e] {
-                    x.mark[e] = true;
-                    x.events.push(e);
-                }
+    let [m0, m1] = &x.members;
+    for (i, &p) in m0.iter().chain(m1.iter()).enumerate() {
+        let first = i < m0.len();
+        if !first && m0.contains(&p) {
+            continue;
+        }
+        let sides = [first, !first || m1.contains(&p)];
+        x.buf.clear();
+        kc.candidates(p, &mut x.buf);
+        for &e in &x.buf {
+            if !x.mark[e] && (0..2).any(|side| sides[side] && sharing.observes(side, e)) {
+                x.mark[e] = true;
+                x.events.push(e);
             }
         }
     }
@@ -790,17 +812,21 @@ fn expand(
                 continue;
             }
             x.next_set.clear();
-            x.next_set
-                .extend(x.members[side].iter().filter_map(|&p| kc.step(p, e)));
+            // `q` is in both sets: its step is the global one.
+            x.next_set.extend(
+                x.members[side]
+                    .iter()
+                    .filter_map(|&p| if p == q { global } else { kc.step(p, e) }),
+            );
             x.next_set.sort_unstable();
             x.next_set.dedup();
             t[side] = if x.next_set.is_empty() {
                 None
-            } else if x.next_set == x.members[side] {
+            } else if same(&x.next_set, &x.members[side]) {
                 t[side] // a self-loop on every state of the (closed) set
             } else if let Some(&(_, _, code)) = x.memo[side]
                 .iter()
-                .find(|&&(at, len, _)| x.memo_keys[at..at + len] == x.next_set[..])
+                .find(|&&(at, len, _)| same(&x.memo_keys[at..at + len], &x.next_set))
             {
                 Some(code) // alarms: several events lead to the same set
             } else {

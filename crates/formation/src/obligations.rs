@@ -335,9 +335,22 @@ struct Ctx<'a, 'b> {
     /// The rows of obligations 1 and 7, which do not depend on the collision-avoidance
     /// design: computed for the first design, copied for the others ([`Ctx::reuse_shared`]).
     shared: Vec<Row>,
+    /// The geometry of each formation, in the scenario's order (computed once).
+    geometries: Vec<Geometry>,
 }
 
 impl Ctx<'_, '_> {
+    /// The geometry of formation `f` of the scenario.
+    fn geometry(&self, f: &Formation) -> Geometry {
+        let i = self
+            .scenario
+            .formations
+            .iter()
+            .position(|x| x.name == f.name)
+            .expect("a formation of the scenario");
+        self.geometries[i].clone()
+    }
+
     fn wanted(&self, name: &str) -> bool {
         self.options.only.is_empty() || self.options.only.iter().any(|o| o == name)
     }
@@ -404,6 +417,11 @@ fn pairs(n: usize) -> Vec<(usize, usize)> {
 pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationError> {
     let partition = scenario.partition()?;
     let n = scenario.followers();
+    let geometries = scenario
+        .formations
+        .iter()
+        .map(|f| scenario.geometry(f))
+        .collect::<Result<_, _>>()?;
     let mut cx = Ctx {
         scenario,
         options,
@@ -411,6 +429,7 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
         names: Names::new(n),
         rows: Vec::new(),
         shared: Vec::new(),
+        geometries,
     };
     for &design in &scenario.designs {
         run_design(&mut cx, design)?;
@@ -500,9 +519,11 @@ fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
 }
 
 /// `G_k` with every event of `E_k` it lacks self-looped (what the rest of the team and the
-/// monitor may do at any time), started in `start`.
-fn plant_in_context(cx: &Ctx, k: usize, start: Region) -> Automaton {
-    let g = refined_plant(&cx.names, k, &cx.partition, &[start]);
+/// monitor may do at any time), over every state of `G_k` and without an initial state: the
+/// plant of obligation 1 from region `r` is it started in `r`'s idle state and restricted to
+/// what is accessible from there ([`plant_from`]).
+fn plant_in_context(cx: &Ctx, k: usize) -> Automaton {
+    let g = refined_plant(&cx.names, k, &cx.partition, &[]);
     let local = cx.names.local_events(k, &cx.partition);
     let mut alphabet = g.alphabet().clone();
     let extra: Vec<_> = local
@@ -513,23 +534,52 @@ fn plant_in_context(cx: &Ctx, k: usize, start: Region) -> Automaton {
     for e in &extra {
         alphabet.insert(e.clone());
     }
-    let mut b = des::AutomatonBuilder::new(g.name(), alphabet.clone());
+    let ids: Vec<des::EventId> = g
+        .alphabet()
+        .ids()
+        .map(|e| alphabet.get(g.alphabet().name(e)).expect("copied"))
+        .collect();
+    let extra: Vec<des::EventId> = extra
+        .iter()
+        .map(|e| alphabet.get(&e.name).expect("added"))
+        .collect();
+    let mut b = des::AutomatonBuilder::new(g.name(), alphabet);
     b.add_states(g.num_states());
     for q in g.states() {
         b.set_state_name(q, g.state_name(q).map(str::to_string));
         b.set_marked(q, g.is_marked(q));
         for edge in g.edges(q) {
-            let e = alphabet.get(g.alphabet().name(edge.event)).expect("copied");
-            b.add_transition(q, e, edge.target);
+            b.add_transition(q, ids[edge.event.index()], edge.target);
         }
-        for e in &extra {
-            b.add_transition(q, alphabet.get(&e.name).expect("added"), q);
+        for &e in &extra {
+            b.add_transition(q, e, q);
         }
     }
-    for &q in g.initial() {
-        b.add_initial(q);
+    b.build()
+}
+
+/// The plant of obligation 1 from region `r`: [`plant_in_context`] started in `r`'s idle state
+/// `start`, restricted to what is accessible from there (state numbers keep their order, so
+/// every search over it meets states and events as over a plant built from `r` alone).
+fn plant_from(full: &Automaton, start: des::StateId) -> Automaton {
+    let g = full.with_initial(&[start]);
+    let keep = des::reach::accessible_mask(&g);
+    if keep.iter().all(|&x| x) {
+        g
+    } else {
+        g.restrict(&keep).0
     }
-    des::reach::accessible(&b.build())
+}
+
+/// The worker pool of the searches that run in parallel, with the requested threads.
+fn pool(cx: &Ctx) -> Result<rayon::ThreadPool, FormationError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(cx.options.threads)
+        .build()
+        .map_err(|e| FormationError::ThreadPool {
+            threads: cx.options.threads,
+            source: std::sync::Arc::new(e),
+        })
 }
 
 fn controllability_witness(w: &des::control::ControllabilityWitness) -> Witness {
@@ -548,6 +598,7 @@ fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
         return Ok(());
     }
     let t = Instant::now();
+    let workers = pool(cx)?;
     let n = cx.names.followers();
     let mut states = 0u64;
     let mut transitions = 0u64;
@@ -569,12 +620,34 @@ fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             reach_keep(&cx.names, k, &cx.partition, false),
             reach_keep(&cx.names, k, &cx.partition, true),
         ];
-        for r in cx.partition.regions() {
-            let g = plant_in_context(cx, k, r);
-            states += g.num_states() as u64;
-            transitions += g.num_transitions() as u64;
-            let spec = &specs[usize::from(r.is_first_circle())];
-            if let Verdict::Violated(w) = des::control::is_controllable(&g, spec)? {
+        // The regions are checked in parallel and their results read in order: the counts and
+        // the first violation are those of checking them one after the other.
+        let full = plant_in_context(cx, k);
+        let layout = crate::models::RefinedLayout { n, k };
+        let regions: Vec<(Region, des::StateId)> = cx
+            .partition
+            .regions()
+            .map(|r| {
+                let idle = layout.state(&cx.partition, r, crate::models::Mode::Idle);
+                (r, des::StateId::new(idle))
+            })
+            .collect();
+        let checks = workers.install(|| {
+            use rayon::prelude::*;
+            regions
+                .par_iter()
+                .map(|&(r, start)| {
+                    let g = plant_from(&full, start);
+                    let spec = &specs[usize::from(r.is_first_circle())];
+                    let v = des::control::is_controllable(&g, spec);
+                    (g.num_states() as u64, g.num_transitions() as u64, v)
+                })
+                .collect::<Vec<_>>()
+        });
+        for ((r, _), (s, tr, v)) in regions.iter().zip(checks) {
+            states += s;
+            transitions += tr;
+            if let Verdict::Violated(w) = v? {
                 let mut w = controllability_witness(&w);
                 w.summary = format!(
                     "K_F{} w.r.t. L(G_{}) from {}: {}",
@@ -835,7 +908,7 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                         ));
                         continue;
                     }
-                    let g = cx.scenario.geometry(&f)?;
+                    let g = cx.geometry(&f);
                     let initial = all_safe_tuples(&g);
                     let central =
                         ClosedLoop::new(g.clone(), pair_supervisors(Design::Paper, &g), &initial)?;
@@ -942,10 +1015,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
     }
     let n = cx.names.followers();
     let formations = cx.scenario.formations.clone();
-    let geometries: Vec<Geometry> = formations
-        .iter()
-        .map(|f| cx.scenario.geometry(f))
-        .collect::<Result<_, _>>()?;
+    let geometries: Vec<Geometry> = formations.iter().map(|f| cx.geometry(f)).collect();
     let jobs: Vec<Job> = (0..formations.len())
         .flat_map(|f| {
             pairs(n)
@@ -969,22 +1039,20 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
         let kc = split::KcPrime::new(g, &plan, job.k, job.l)?;
         let roots = safe_pairs(g, job.k, job.l);
         let sharing = split::Sharing::moves(kc.alphabet());
-        let out = split::direct_test(&kc, &sharing, &roots, true, max_states);
-        let paper = split::paper_sharing(&kc, &roots, per_root);
-        let needed = split::necessity(&kc, &roots, per_root);
+        // Each search is parallel inside; the three run side by side.
+        let (out, (paper, needed)) = rayon::join(
+            || split::direct_test(&kc, &sharing, &roots, true, max_states),
+            || {
+                rayon::join(
+                    || split::paper_sharing(&kc, &roots, per_root),
+                    || split::necessity(&kc, &roots, per_root),
+                )
+            },
+        );
         Some((out, paper, needed, roots.len(), t.elapsed().as_secs_f64()))
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cx.options.threads)
-        .build()
-        .map_err(|e| FormationError::ThreadPool {
-            threads: cx.options.threads,
-            source: std::sync::Arc::new(e),
-        })?;
-    let found: Vec<Option<Found>> = pool.install(|| {
-        use rayon::prelude::*;
-        jobs.par_iter().map(run).collect()
-    });
+    // One job at a time, so that each row's time is its own.
+    let found: Vec<Option<Found>> = pool(cx)?.install(|| jobs.iter().map(run).collect());
     for (fi, f) in formations.iter().enumerate() {
         let mut verdict = Verdict::Holds;
         let (mut states, mut transitions, mut secs) = (0u64, 0u64, 0.0f64);
@@ -1157,7 +1225,11 @@ pub fn closed_loop(
     design: Design,
     f: &Formation,
 ) -> Result<ClosedLoop, FormationError> {
-    let g = scenario.geometry(f)?;
+    closed_loop_on(scenario.geometry(f)?, design)
+}
+
+/// The refined closed loop of `design` on geometry `g`, from every safe tuple.
+fn closed_loop_on(g: Geometry, design: Design) -> Result<ClosedLoop, FormationError> {
     let sups = pair_supervisors(design, &g);
     let initial = all_safe_tuples(&g);
     ClosedLoop::new(g, sups, &initial)
@@ -1314,7 +1386,7 @@ pub fn closed_loop_counterexamples(
 /// The same closed loop from the scenario's own initial regions only (the flight the paper
 /// simulates), summarised in one sentence for the rows' note.
 fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String, FormationError> {
-    let g = cx.scenario.geometry(f)?;
+    let g = cx.geometry(f);
     let Some(start) = cx.scenario.initial_regions(f)? else {
         return Ok(format!(
             "formation '{}' states no initial regions: it starts where the previous formation \
@@ -1348,7 +1420,7 @@ fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String
 
 fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), FormationError> {
     let t = Instant::now();
-    let cl = closed_loop(cx.scenario, design, f)?;
+    let cl = closed_loop_on(cx.geometry(f), design)?;
     let what = format!("{} / {}", design.word(), f.name);
     let user = cx.options.progress;
     let cb = move |p: &checker::Progress| {

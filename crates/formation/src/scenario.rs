@@ -197,13 +197,46 @@ impl Scenario {
     }
 
     /// The geometry of formation `f`.
+    ///
+    /// Its distance tables take a few tenths of a second at the paper's resolution, and
+    /// validation, warnings and the obligations all ask for them: the last few geometries
+    /// built are kept, keyed by every number they are computed from, and cloned.
     pub fn geometry(&self, f: &Formation) -> Result<Geometry, FormationError> {
-        Ok(Geometry::new(
-            self.partition()?,
+        type Key = (Vec<u64>, usize, usize);
+        static RECENT: std::sync::Mutex<Vec<(Key, Geometry)>> = std::sync::Mutex::new(Vec::new());
+        const KEEP: usize = 8;
+        let mut numbers = vec![
+            self.partition.r_max.to_bits(),
+            self.safety.d_safe.to_bits(),
+            self.safety.d_alarm.to_bits(),
+        ];
+        numbers.extend(
+            f.offsets
+                .iter()
+                .flat_map(|o| [o[0].to_bits(), o[1].to_bits()]),
+        );
+        let key = (numbers, self.partition.n_r, self.partition.n_theta);
+        let partition = self.partition()?;
+        let recent = || {
+            RECENT
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+        };
+        if let Some((_, g)) = recent().iter().find(|(k, _)| *k == key) {
+            return Ok(g.clone());
+        }
+        let g = Geometry::new(
+            partition,
             f.offsets.iter().map(|o| Point::new(o[0], o[1])).collect(),
             self.safety.d_safe,
             self.safety.d_alarm,
-        ))
+        );
+        let mut r = recent();
+        if r.len() == KEEP {
+            r.remove(0);
+        }
+        r.push((key, g.clone()));
+        Ok(g)
     }
 
     /// The initial regions of formation `f` (validated to exist), `None` when the formation

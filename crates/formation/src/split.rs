@@ -447,6 +447,7 @@ impl<'a> KcPrime<'a> {
 
     /// The events enabled at `q`, appended to `out` (the `Clr` self-loops included; stop
     /// requests and releases, never enabled, left out).
+    #[inline]
     fn candidates(&self, q: u32, out: &mut Vec<usize>) {
         let j = Joint::unpack(q);
         let a = &self.alphabet;
@@ -469,6 +470,42 @@ impl<'a> KcPrime<'a> {
             }
         }
         out.extend_from_slice(&self.always);
+    }
+
+    /// The events enabled at `q` that `side` does not observe, appended to `out` (what
+    /// [`Self::candidates`] gives, without the observed events).
+    #[inline]
+    fn unobserved(&self, q: u32, sharing: &Sharing, side: usize, out: &mut Vec<usize>) {
+        let j = Joint::unpack(q);
+        let a = &self.alphabet;
+        let n = a.regions;
+        let bits = if j.mv == [0, 0] {
+            self.permitted[2 * (j.r[0] * n + j.r[1]) + usize::from(j.seen)]
+        } else {
+            0
+        };
+        let mut push = |e: usize| {
+            if !sharing.observes(side, e) {
+                out.push(e);
+            }
+        };
+        for s in 0..2 {
+            if bits != 0 {
+                for d in Direction::ALL {
+                    if bits & (1 << (4 * s + d.index())) != 0 {
+                        push(a.move_id(s, d));
+                    }
+                }
+            }
+            if j.mv[s] == 0 {
+                push(a.hover_id(s));
+            } else if let Some(x) = self.destination(j.r[s], Direction::ALL[j.mv[s] - 1]) {
+                push(a.detect_id(s, x));
+            }
+        }
+        for &e in &self.always {
+            push(e);
+        }
     }
 
     fn local_root(&self, side: usize, rk: Region, rl: Region) -> u32 {
@@ -599,11 +636,8 @@ fn closure(kc: &KcPrime, sharing: &Sharing, side: usize, set: &mut Vec<u32>, buf
         let q = set[i];
         i += 1;
         buf.clear();
-        kc.candidates(q, buf);
+        kc.unobserved(q, sharing, side, buf);
         for &e in buf.iter() {
-            if sharing.observes(side, e) {
-                continue;
-            }
             let Some(t) = kc.step(q, e) else { continue };
             let new = match &mut big {
                 Some(h) => h.insert(t),
@@ -796,13 +830,28 @@ fn expand(
         x.mark[e] = false;
     }
     let mut violation = None;
+    // The first alarm's observers and whether it was a transition: every alarm does the same to
+    // K_C', the projections and the local supervisors (they read only that it is an alarm), so
+    // a later alarm seen by the same followers leads to the same triple, met already.
+    let mut alarm: Option<([bool; 2], bool)> = None;
     for i in 0..x.events.len() {
         let e = x.events[i];
-        if a.kind(e) == PairEvent::Clear {
+        let kind = a.kind(e);
+        if kind == PairEvent::Clear {
             // A self-loop of every state of K_C' and of the local supervisors (see `step`
             // and `local`), hence of every projection state: the triple itself.
             transitions += 1;
             continue;
+        }
+        if kind == PairEvent::Alarm {
+            let observers = [sharing.observes(0, e), sharing.observes(1, e)];
+            if let Some((first, counted)) = alarm
+                && first == observers
+            {
+                transitions += u64::from(counted);
+                continue;
+            }
+            alarm = Some((observers, false));
         }
         let global = kc.step(q, e);
         let mut t = [Some(s0), Some(s1)];
@@ -885,6 +934,11 @@ fn expand(
             continue;
         };
         transitions += 1;
+        if let Some((_, counted)) = alarm.as_mut()
+            && kind == PairEvent::Alarm
+        {
+            *counted = true;
+        }
         let next = [
             u64::from(g) | u64::from(h[0]) << 32,
             t0,

@@ -29,7 +29,7 @@ fn summary(name: &str, space: u64, reports: &mut [Report]) {
 }
 
 /// Runs `model` on 1 and 2 threads; every run must find exactly `pinned` (states, transitions).
-fn bench_model<M: Model>(
+fn bench_model<M: Model<State = u64>>(
     c: &mut Criterion,
     name: &str,
     model: &M,

@@ -32,7 +32,7 @@ fn print(report: &Report, wall: f64) {
     );
 }
 
-fn run<M: Model>(model: &M, threads: usize, nonblocking: bool) -> Report {
+fn run<M: Model<State = u64>>(model: &M, threads: usize, nonblocking: bool) -> Report {
     let t0 = Instant::now();
     let mut c = Checker::new(model).threads(threads);
     if nonblocking {

@@ -21,7 +21,7 @@ use std::sync::{Mutex, RwLock};
 use rayon::prelude::*;
 
 use crate::explore::{CHUNK, Exploration, MIN_CHUNK, SEQUENTIAL, read_new};
-use crate::model::Model;
+use crate::model::{Model, Packed};
 use crate::visited::AtomicBitmap;
 
 /// States per task when scanning the exploration.
@@ -29,14 +29,14 @@ const SCAN: usize = 4096;
 
 /// The bytes the backward search of `x` may take at most: its bitmap, the copy read against,
 /// and, at worst, every state in the frontiers.
-pub(crate) fn estimate_bytes(x: &Exploration) -> u64 {
+pub(crate) fn estimate_bytes<S: Packed>(x: &Exploration<S>) -> u64 {
     let bitmap = x.bitmap.as_ref().map_or(0, AtomicBitmap::bytes);
     2 * bitmap + 16 * x.states.len() as u64
 }
 
 /// Whether the backward search applies to `x` (a complete, dense exploration of a model whose
 /// transitions can be inverted).
-pub(crate) fn applies<M: Model>(model: &M, x: &Exploration) -> bool {
+pub(crate) fn applies<M: Model>(model: &M, x: &Exploration<M::State>) -> bool {
     x.incomplete.is_none()
         && x.bitmap.is_some()
         && x.states
@@ -58,8 +58,13 @@ fn expand<M: Model>(
     let mut buf = Vec::new();
     for &s in chunk {
         buf.clear();
-        model.predecessors(s, &mut buf);
+        model.predecessors(M::State::from_index(s), &mut buf);
         for &p in &buf {
+            // A state with a nonzero upper word lies outside the index space.
+            if (1..M::State::WORDS).any(|i| p.word(i) != 0) {
+                continue;
+            }
+            let p = p.index();
             // Most predecessors are in `co` already: one load decides them.
             if p >> 6 < words && !co.get(p) && reach.get(p) && co.test_and_set(p) && !scan {
                 new.push(p);
@@ -70,7 +75,7 @@ fn expand<M: Model>(
 
 /// The reachable states that can reach a reachable marked state, as a bitmap over the index
 /// space, and the peak bytes taken. `x` must satisfy [`applies`].
-pub(crate) fn coreachable<M: Model>(model: &M, x: &Exploration) -> (AtomicBitmap, u64) {
+pub(crate) fn coreachable<M: Model>(model: &M, x: &Exploration<M::State>) -> (AtomicBitmap, u64) {
     let reach = x.bitmap.as_ref().expect("a dense exploration");
     let words = reach.words().len();
     let co = AtomicBitmap::new(words as u64 * 64);
@@ -83,7 +88,8 @@ pub(crate) fn coreachable<M: Model>(model: &M, x: &Exploration) -> (AtomicBitmap
         .flat_map_iter(|c| {
             c.iter()
                 .copied()
-                .filter(|&s| model.is_marked(s) && co.test_and_set(s))
+                .filter(|&s| model.is_marked(s) && co.test_and_set(s.index()))
+                .map(Packed::index)
         })
         .collect();
     frontier.par_sort_unstable();
@@ -300,7 +306,7 @@ fn parallel<M: Model>(
 /// The position (in exploration order) of the first reachable state outside `co`, the result
 /// of [`coreachable`] on `x`. `co` only holds reachable states, so it equals the reachable set
 /// exactly when no state blocks: a comparison of the words decides that case.
-pub(crate) fn first_blocking(x: &Exploration, co: &AtomicBitmap) -> Option<usize> {
+pub(crate) fn first_blocking<S: Packed>(x: &Exploration<S>, co: &AtomicBitmap) -> Option<usize> {
     let reach = x.bitmap.as_ref().expect("a dense exploration");
     let same = reach
         .words()
@@ -317,7 +323,11 @@ pub(crate) fn first_blocking(x: &Exploration, co: &AtomicBitmap) -> Option<usize
     x.states
         .par_chunks(SCAN)
         .enumerate()
-        .find_map_first(|(ci, c)| c.iter().position(|&s| !co.get(s)).map(|k| ci * SCAN + k))
+        .find_map_first(|(ci, c)| {
+            c.iter()
+                .position(|&s| !co.get(s.index()))
+                .map(|k| ci * SCAN + k)
+        })
 }
 
 #[cfg(test)]
@@ -333,6 +343,7 @@ mod tests {
     }
 
     impl Model for Tree {
+        type State = u64;
         fn init_states(&self, out: &mut Vec<u64>) {
             out.extend(self.nodes / 2..self.nodes);
         }
@@ -361,6 +372,7 @@ mod tests {
     struct Faulty(Tree);
 
     impl Model for Faulty {
+        type State = u64;
         fn init_states(&self, out: &mut Vec<u64>) {
             self.0.init_states(out);
         }

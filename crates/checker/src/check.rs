@@ -23,11 +23,12 @@ use crate::error::CheckError;
 use crate::explore::{Config, Exploration, Invariant, Progress, Stats, explore};
 use crate::graph::Graph;
 use crate::implicit;
-use crate::model::Model;
+use crate::model::{Model, Packed};
 
-/// A replayable counterexample: the events of a path and the states it visits.
+/// A replayable counterexample over packed states `S`: the events of a path and the states it
+/// visits.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
-pub struct Counterexample {
+pub struct Counterexample<S = u64> {
     /// The events (transition labels), by name.
     pub events: Vec<String>,
     /// The states visited, by name, from an initial state (one more than `events`).
@@ -40,14 +41,14 @@ pub struct Counterexample {
     pub detail: Option<String>,
     /// The packed states of the path, for replay.
     #[serde(skip)]
-    pub raw_states: Vec<u64>,
+    pub raw_states: Vec<S>,
     /// The labels of the path, for replay.
     #[serde(skip)]
     pub raw_labels: Vec<u32>,
 }
 
-impl Counterexample {
-    fn new<M: Model>(model: &M, raw_states: Vec<u64>, raw_labels: Vec<u32>) -> Self {
+impl<S: Packed> Counterexample<S> {
+    fn new<M: Model<State = S>>(model: &M, raw_states: Vec<S>, raw_labels: Vec<u32>) -> Self {
         Self {
             events: raw_labels.iter().map(|&l| model.label_name(l)).collect(),
             states: raw_states.iter().map(|&s| model.state_name(s)).collect(),
@@ -69,7 +70,7 @@ impl Counterexample {
     }
 }
 
-impl std::fmt::Display for Counterexample {
+impl<S> std::fmt::Display for Counterexample<S> {
     /// `s0 --e1--> s1 --e2--> s2`, with the cycle start marked `[loop]`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         for (i, s) in self.states.iter().enumerate() {
@@ -89,28 +90,28 @@ impl std::fmt::Display for Counterexample {
 }
 
 /// The verdict of one property.
-pub type PropertyVerdict = Verdict<Counterexample>;
+pub type PropertyVerdict<S = u64> = Verdict<Counterexample<S>>;
 
-/// The outcome of a run.
+/// The outcome of a run over packed states `S`.
 #[derive(Clone, Debug)]
-pub struct Report {
+pub struct Report<S = u64> {
     /// Statistics of the exploration.
     pub stats: Stats,
     /// Why the exploration stopped early, when it did.
     pub incomplete: Option<String>,
     /// Deadlock freedom.
-    pub deadlock: PropertyVerdict,
+    pub deadlock: PropertyVerdict<S>,
     /// Every invariant, by name, in the order given.
-    pub invariants: Vec<(String, PropertyVerdict)>,
+    pub invariants: Vec<(String, PropertyVerdict<S>)>,
     /// Nonblocking, when requested.
-    pub nonblocking: Option<PropertyVerdict>,
+    pub nonblocking: Option<PropertyVerdict<S>>,
     /// Convergence, when requested.
-    pub convergence: Option<PropertyVerdict>,
+    pub convergence: Option<PropertyVerdict<S>>,
 }
 
-impl Report {
+impl<S> Report<S> {
     /// The verdict of the invariant called `name`.
-    pub fn invariant(&self, name: &str) -> Option<&PropertyVerdict> {
+    pub fn invariant(&self, name: &str) -> Option<&PropertyVerdict<S>> {
         self.invariants
             .iter()
             .find(|(n, _)| n == name)
@@ -123,7 +124,7 @@ impl Report {
 pub struct Checker<'a, M: Model> {
     model: &'a M,
     config: Config,
-    invariants: Vec<Invariant<'a>>,
+    invariants: Vec<Invariant<'a, M::State>>,
     nonblocking: bool,
     convergence: Option<Vec<u32>>,
     progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
@@ -161,7 +162,7 @@ impl<'a, M: Model> Checker<'a, M> {
     }
 
     /// Adds an invariant.
-    pub fn invariant(mut self, invariant: Invariant<'a>) -> Self {
+    pub fn invariant(mut self, invariant: Invariant<'a, M::State>) -> Self {
         self.invariants.push(invariant);
         self
     }
@@ -185,7 +186,7 @@ impl<'a, M: Model> Checker<'a, M> {
     }
 
     /// Explores the model and decides every property.
-    pub fn run(self) -> Result<Report, CheckError> {
+    pub fn run(self) -> Result<Report<M::State>, CheckError> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(self.config.threads)
             .build()
@@ -194,7 +195,7 @@ impl<'a, M: Model> Checker<'a, M> {
         Ok(pool.install(|| self.run_in_pool(threads)))
     }
 
-    fn run_in_pool(self, threads: usize) -> Report {
+    fn run_in_pool(self, threads: usize) -> Report<M::State> {
         let model = self.model;
         let x = explore(
             model,
@@ -345,13 +346,21 @@ impl<'a, M: Model> Checker<'a, M> {
     }
 }
 
-fn decide_nonblocking<M: Model>(model: &M, x: &Exploration, g: &Graph) -> PropertyVerdict {
+fn decide_nonblocking<M: Model>(
+    model: &M,
+    x: &Exploration<M::State>,
+    g: &Graph,
+) -> PropertyVerdict<M::State> {
     blocking_verdict(model, x, g.coreachable().first_zero())
 }
 
 /// The nonblocking verdict given the position of the first state (in exploration order) that
 /// cannot reach a marked state: a shortest trace to it.
-fn blocking_verdict<M: Model>(model: &M, x: &Exploration, first: Option<usize>) -> PropertyVerdict {
+fn blocking_verdict<M: Model>(
+    model: &M,
+    x: &Exploration<M::State>,
+    first: Option<usize>,
+) -> PropertyVerdict<M::State> {
     match first {
         None => Verdict::Holds,
         Some(p) => {
@@ -367,10 +376,10 @@ fn blocking_verdict<M: Model>(model: &M, x: &Exploration, first: Option<usize>) 
 /// [`decide_convergence`] finds on the stored graph.
 fn implicit_convergence<M: Model>(
     model: &M,
-    x: &Exploration,
-    index: &implicit::Index,
+    x: &Exploration<M::State>,
+    index: &implicit::Index<M::State>,
     exempt: &[u32],
-) -> PropertyVerdict {
+) -> PropertyVerdict<M::State> {
     let core = implicit::cyclic_core(model, index, exempt);
     let Some((start, rank)) = core.first(index) else {
         return Verdict::Holds;
@@ -384,12 +393,12 @@ fn implicit_convergence<M: Model>(
 /// a cycle at `cycle_at`.
 fn lasso<M: Model>(
     model: &M,
-    mut states: Vec<u64>,
+    mut states: Vec<M::State>,
     mut labels: Vec<u32>,
-    walk: &[u64],
+    walk: &[M::State],
     cycle_at: usize,
     exempt: &[u32],
-) -> PropertyVerdict {
+) -> PropertyVerdict<M::State> {
     let loop_start = states.len() - 1 + cycle_at;
     let mut buf = Vec::new();
     for w in walk.windows(2) {
@@ -413,17 +422,17 @@ fn lasso<M: Model>(
 
 fn decide_convergence<M: Model>(
     model: &M,
-    x: &Exploration,
+    x: &Exploration<M::State>,
     g: &Graph,
     exempt: &[u32],
-) -> PropertyVerdict {
+) -> PropertyVerdict<M::State> {
     let core = g.cyclic_core();
     let Some(start) = core.first_one() else {
         return Verdict::Holds;
     };
     let (states, labels) = x.path_to(model, start);
     let (walk, cycle_at) = g.walk_to_cycle(&core, start);
-    let walk: Vec<u64> = walk.iter().map(|&q| x.states[q]).collect();
+    let walk: Vec<M::State> = walk.iter().map(|&q| x.states[q]).collect();
     lasso(model, states, labels, &walk, cycle_at, exempt)
 }
 

@@ -1339,6 +1339,8 @@ impl Composition {
 }
 
 impl Model for Composition {
+    type State = u64;
+
     fn init_states(&self, out: &mut Vec<u64>) {
         out.extend_from_slice(&self.initial);
     }

@@ -18,7 +18,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::model::Model;
+use crate::model::{Model, Packed};
 use crate::visited::{AtomicBitmap, ShardedSet, Visited};
 
 /// How the visited set is chosen.
@@ -122,19 +122,20 @@ pub struct Stats {
     pub complete: bool,
 }
 
-/// One named invariant: the states satisfying `bad` must be unreachable.
-pub struct Invariant<'a> {
+/// One named invariant over packed states `S`: the states satisfying `bad` must be
+/// unreachable.
+pub struct Invariant<'a, S = u64> {
     /// The property's name.
     pub name: String,
     /// The predicate of the bad states.
-    pub bad: Box<dyn Fn(u64) -> bool + Send + Sync + 'a>,
+    pub bad: Box<dyn Fn(S) -> bool + Send + Sync + 'a>,
     /// An optional explanation of why a bad state is bad (shown with the counterexample).
-    pub explain: Option<Box<dyn Fn(u64) -> String + Send + Sync + 'a>>,
+    pub explain: Option<Box<dyn Fn(S) -> String + Send + Sync + 'a>>,
 }
 
-impl<'a> Invariant<'a> {
+impl<'a, S> Invariant<'a, S> {
     /// An invariant "no reachable state satisfies `bad`".
-    pub fn new(name: impl Into<String>, bad: impl Fn(u64) -> bool + Send + Sync + 'a) -> Self {
+    pub fn new(name: impl Into<String>, bad: impl Fn(S) -> bool + Send + Sync + 'a) -> Self {
         Self {
             name: name.into(),
             bad: Box::new(bad),
@@ -145,9 +146,9 @@ impl<'a> Invariant<'a> {
 
 /// The result of the forward search: every reachable state in level order, plus what was found
 /// while expanding them.
-pub(crate) struct Exploration {
+pub(crate) struct Exploration<S: Packed> {
     /// Reachable states, level by level, each level in increasing order.
-    pub(crate) states: Vec<u64>,
+    pub(crate) states: Vec<S>,
     /// `states[level_starts[d]..level_starts[d + 1]]` is level `d`.
     pub(crate) level_starts: Vec<usize>,
     /// The first expanded state without successors.
@@ -162,7 +163,7 @@ pub(crate) struct Exploration {
     pub(crate) bitmap: Option<AtomicBitmap>,
 }
 
-impl Exploration {
+impl<S: Packed> Exploration<S> {
     /// The level of the state at position `pos`.
     pub(crate) fn level_of(&self, pos: usize) -> usize {
         self.level_starts.partition_point(|&s| s <= pos) - 1
@@ -172,7 +173,7 @@ impl Exploration {
     /// The predecessor chosen at each step is the first state of the previous level (in state
     /// order) that has the current state as a successor, and the label the first one leading
     /// there.
-    pub(crate) fn path_to<M: Model>(&self, model: &M, pos: usize) -> (Vec<u64>, Vec<u32>) {
+    pub(crate) fn path_to<M: Model<State = S>>(&self, model: &M, pos: usize) -> (Vec<S>, Vec<u32>) {
         let mut states = vec![self.states[pos]];
         let mut labels = Vec::new();
         let mut level = self.level_of(pos);
@@ -207,13 +208,13 @@ pub(crate) const MIN_CHUNK: usize = 32;
 pub(crate) const SEQUENTIAL: usize = 1024;
 
 /// Per-worker accumulator of one level.
-struct Acc {
-    new: Vec<u64>,
+struct Acc<S> {
+    new: Vec<S>,
     transitions: u64,
     deadlock: Option<usize>,
     hits: Vec<Option<usize>>,
     outside: Option<u64>,
-    buf: Vec<(u32, u64)>,
+    buf: Vec<(u32, S)>,
 }
 
 fn min_opt(a: Option<usize>, b: Option<usize>) -> Option<usize> {
@@ -229,12 +230,18 @@ fn min_opt(a: Option<usize>, b: Option<usize>) -> Option<usize> {
 /// pushed. (One pass: a first pass of plain loads to overlap the cache misses cost more, in
 /// mispredicted branches, than it saved, on the transfer line and on the grid alike.)
 #[inline]
-fn insert_dense(seen: &AtomicBitmap, scan: bool, space_end: u64, acc: &mut Acc) -> u64 {
+fn insert_dense<S: Packed>(
+    seen: &AtomicBitmap,
+    scan: bool,
+    space_end: u64,
+    acc: &mut Acc<S>,
+) -> u64 {
     let mut fresh = 0;
     for &(_, t) in &acc.buf {
-        if t >= space_end {
-            acc.outside = Some(t);
-        } else if seen.test_and_set(t) {
+        let i = t.index();
+        if i >= space_end {
+            acc.outside = Some(i);
+        } else if seen.test_and_set(i) {
             if !scan {
                 acc.new.push(t);
             }
@@ -247,9 +254,9 @@ fn insert_dense(seen: &AtomicBitmap, scan: bool, space_end: u64, acc: &mut Acc) 
 /// Appends to `out`, in increasing order, the states set in `seen` but not in `known` (a
 /// plain copy of `seen` as of the last read), and brings `known` up to date. No worker may
 /// write `seen` meanwhile.
-pub(crate) fn read_new(seen: &AtomicBitmap, known: &mut [u64], out: &mut Vec<u64>) {
+pub(crate) fn read_new<S: Packed>(seen: &AtomicBitmap, known: &mut [u64], out: &mut Vec<S>) {
     const WORDS: usize = 4096;
-    let read = |ci: usize, words: &[AtomicU64], old: &mut [u64], out: &mut Vec<u64>| {
+    let read = |ci: usize, words: &[AtomicU64], old: &mut [u64], out: &mut Vec<S>| {
         for (k, (w, o)) in words.iter().zip(old).enumerate() {
             let now = w.load(Ordering::Relaxed);
             let mut bits = now & !*o;
@@ -259,7 +266,7 @@ pub(crate) fn read_new(seen: &AtomicBitmap, known: &mut [u64], out: &mut Vec<u64
             *o = now;
             let base = ((ci * WORDS + k) as u64) << 6;
             while bits != 0 {
-                out.push(base + bits.trailing_zeros() as u64);
+                out.push(S::from_index(base + bits.trailing_zeros() as u64));
                 bits &= bits - 1;
             }
         }
@@ -276,7 +283,7 @@ pub(crate) fn read_new(seen: &AtomicBitmap, known: &mut [u64], out: &mut Vec<u64
         }
         return;
     }
-    let parts: Vec<Vec<u64>> = seen
+    let parts: Vec<Vec<S>> = seen
         .words()
         .par_chunks(WORDS)
         .zip(known.par_chunks_mut(WORDS))
@@ -296,10 +303,10 @@ pub(crate) fn read_new(seen: &AtomicBitmap, known: &mut [u64], out: &mut Vec<u64
 pub(crate) fn explore<M: Model>(
     model: &M,
     config: &Config,
-    invariants: &[Invariant<'_>],
+    invariants: &[Invariant<'_, M::State>],
     progress: Option<&(dyn Fn(&Progress) + Sync)>,
     threads: usize,
-) -> Exploration {
+) -> Exploration<M::State> {
     let t0 = Instant::now();
     let mut init = Vec::new();
     model.init_states(&mut init);
@@ -326,22 +333,29 @@ pub(crate) fn explore<M: Model>(
         Visited::Sparse(ShardedSet::new())
     };
     let fixed_bytes = if dense { visited.bytes() } else { 0 };
-    // Bytes per state besides the bitmap: the state table, plus the hash set in sparse mode.
-    let per_state: u64 = if dense { 8 } else { 8 + 18 };
+    // Bytes per state besides the bitmap: the state table, plus the hash set in sparse mode
+    // (at worst half full: two slots per state).
+    let key = std::mem::size_of::<M::State>() as u64;
+    let per_state: u64 = if dense {
+        key
+    } else {
+        key + 2 * ShardedSet::<M::State>::SLOT_BYTES
+    };
 
     let mut incomplete = None;
-    let mut states: Vec<u64> = Vec::with_capacity(init.len());
+    let mut states: Vec<M::State> = Vec::with_capacity(init.len());
     for &s in &init {
-        if space.is_some_and(|n| s >= n) {
+        if space.is_some_and(|n| s.index() >= n) {
             incomplete = Some(format!(
-                "the model's initial state {s} lies outside its index space"
+                "the model's initial state {s:?} lies outside its index space"
             ));
             break;
         }
         if match &mut visited {
             Visited::Dense { seen, known } => {
-                known[(s >> 6) as usize] |= 1 << (s & 63);
-                seen.test_and_set(s)
+                let i = s.index();
+                known[(i >> 6) as usize] |= 1 << (i & 63);
+                seen.test_and_set(i)
             }
             Visited::Sparse(set) => set.insert(s),
         } {
@@ -361,7 +375,7 @@ pub(crate) fn explore<M: Model>(
     let space_end = space.unwrap_or(u64::MAX);
     let discovered = AtomicU64::new(states.len() as u64);
     let stop = AtomicBool::new(false);
-    let mut peak = fixed_bytes + states.capacity() as u64 * 8;
+    let mut peak = fixed_bytes + states.capacity() as u64 * key;
 
     while incomplete.is_none() {
         let d = level_starts.len() - 2;
@@ -395,7 +409,7 @@ pub(crate) fn explore<M: Model>(
             buf: Vec::new(),
         };
         // Expands the states `chunk`, the first of which is at position `base`.
-        let expand = |mut acc: Acc, base: usize, chunk: &[u64]| {
+        let expand = |mut acc: Acc<M::State>, base: usize, chunk: &[M::State]| {
             if stop.load(Ordering::Relaxed) {
                 return acc;
             }
@@ -434,7 +448,7 @@ pub(crate) fn explore<M: Model>(
             acc
         };
         let level = &states[lo..hi];
-        let accs: Vec<Acc> = if threads == 1 || level.len() < SEQUENTIAL {
+        let accs: Vec<Acc<M::State>> = if threads == 1 || level.len() < SEQUENTIAL {
             // A small level costs less than waking the other workers.
             vec![expand(fresh_acc(), lo, level)]
         } else {
@@ -485,13 +499,14 @@ pub(crate) fn explore<M: Model>(
                 states[start..].par_sort_unstable();
                 if let Visited::Dense { known, .. } = v {
                     for &t in &states[start..] {
-                        known[(t >> 6) as usize] |= 1 << (t & 63);
+                        let i = t.index();
+                        known[(i >> 6) as usize] |= 1 << (i & 63);
                     }
                 }
             }
         }
         level_starts.push(states.len());
-        peak = peak.max(visited.bytes() + states.capacity() as u64 * 8);
+        peak = peak.max(visited.bytes() + states.capacity() as u64 * key);
     }
     if incomplete.is_some() {
         // Invariants of the discovered but unexpanded level are still decided exactly.
@@ -509,7 +524,7 @@ pub(crate) fn explore<M: Model>(
     let seconds = t0.elapsed().as_secs_f64();
     let n = states.len() as u64;
     let visited_bytes = visited.bytes();
-    peak = peak.max(visited_bytes + states.capacity() as u64 * 8);
+    peak = peak.max(visited_bytes + states.capacity() as u64 * key);
     let stats = Stats {
         states: n,
         transitions,

@@ -167,6 +167,8 @@ impl Grid {
 }
 
 impl Model for Grid {
+    type State = u64;
+
     fn init_states(&self, out: &mut Vec<u64>) {
         let mut s = 0;
         for i in 0..self.agents {

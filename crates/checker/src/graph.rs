@@ -13,11 +13,11 @@ use bitvec::prelude::*;
 use rayon::prelude::*;
 
 use crate::explore::Exploration;
-use crate::model::Model;
-use crate::visited::Mix;
+use crate::model::{Model, Packed};
+use crate::visited::{Key, Mix};
 
 /// Maps a state to its position in the exploration.
-enum Index {
+enum Index<S: Packed> {
     /// Rank in the visited bitmap (prefix popcounts per word), then rank to position.
     Dense {
         words: Vec<u64>,
@@ -25,11 +25,11 @@ enum Index {
         position: Vec<u32>,
     },
     /// A hash map from state to position.
-    Sparse(HashMap<u64, u32, Mix>),
+    Sparse(HashMap<Key<S>, u32, Mix>),
 }
 
-impl Index {
-    fn build(x: &Exploration) -> Self {
+impl<S: Packed> Index<S> {
+    fn build(x: &Exploration<S>) -> Self {
         match &x.bitmap {
             Some(b) => {
                 let words: Vec<u64> = b
@@ -50,7 +50,7 @@ impl Index {
                 };
                 let mut position = vec![0u32; x.states.len()];
                 for (p, &s) in x.states.iter().enumerate() {
-                    position[idx.rank(s)] = p as u32;
+                    position[idx.rank(s.index())] = p as u32;
                 }
                 if let Index::Dense { position: slot, .. } = &mut idx {
                     *slot = position;
@@ -61,7 +61,7 @@ impl Index {
                 x.states
                     .iter()
                     .enumerate()
-                    .map(|(p, &s)| (s, p as u32))
+                    .map(|(p, &s)| (Key(s), p as u32))
                     .collect(),
             ),
         }
@@ -82,18 +82,19 @@ impl Index {
     /// The position of a reachable state; `None` for a state that was never found (a
     /// successor of an unexpanded state).
     #[inline]
-    fn position(&self, s: u64) -> Option<u32> {
+    fn position(&self, s: S) -> Option<u32> {
         match self {
             Index::Dense {
                 words, position, ..
             } => {
+                let s = s.index();
                 let w = words.get((s >> 6) as usize)?;
                 if w & (1u64 << (s & 63)) == 0 {
                     return None;
                 }
                 Some(position[self.rank(s)])
             }
-            Index::Sparse(m) => m.get(&s).copied(),
+            Index::Sparse(m) => m.get(&Key(s)).copied(),
         }
     }
 }
@@ -112,18 +113,18 @@ pub(crate) struct Graph {
 
 impl Graph {
     /// The memory the graph of `x` would take, in bytes.
-    pub(crate) fn estimate_bytes(x: &Exploration) -> u64 {
+    pub(crate) fn estimate_bytes<S: Packed>(x: &Exploration<S>) -> u64 {
         let n = x.states.len() as u64;
         let index = match &x.bitmap {
             Some(b) => b.bytes() * 3 / 2 + 4 * n,
-            None => 16 * n,
+            None => (8 + std::mem::size_of::<S>() as u64) * n,
         };
         8 * x.stats.transitions + 8 * n + index
     }
 
     /// Builds the graph of the explored states of `x` (all must be expanded). Self-loops with a
     /// label in `exempt` are not flagged.
-    pub(crate) fn build<M: Model>(model: &M, x: &Exploration, exempt: &[u32]) -> Graph {
+    pub(crate) fn build<M: Model>(model: &M, x: &Exploration<M::State>, exempt: &[u32]) -> Graph {
         let index = Index::build(x);
         let n = x.states.len();
         struct Part {

@@ -22,18 +22,18 @@ use bitvec::prelude::*;
 use rayon::prelude::*;
 
 use crate::explore::{CHUNK, Exploration};
-use crate::model::Model;
+use crate::model::{Model, Packed};
 use crate::visited::AtomicBitmap;
 
 /// The reachable states in increasing order, and the exploration position of each.
-pub(crate) struct Index {
-    sorted: Vec<u64>,
+pub(crate) struct Index<S> {
+    sorted: Vec<S>,
     position: Vec<u32>,
 }
 
-impl Index {
-    pub(crate) fn build(x: &Exploration) -> Self {
-        let mut pairs: Vec<(u64, u32)> = x
+impl<S: Packed> Index<S> {
+    pub(crate) fn build(x: &Exploration<S>) -> Self {
+        let mut pairs: Vec<(S, u32)> = x
             .states
             .iter()
             .enumerate()
@@ -46,12 +46,12 @@ impl Index {
 
     /// The bytes it takes.
     pub(crate) fn bytes(&self) -> u64 {
-        12 * self.sorted.len() as u64
+        (std::mem::size_of::<S>() as u64 + 4) * self.sorted.len() as u64
     }
 
     /// The rank of a reachable state; `None` for a state that was never reached.
     #[inline]
-    fn rank(&self, s: u64) -> Option<usize> {
+    fn rank(&self, s: S) -> Option<usize> {
         self.sorted.binary_search(&s).ok()
     }
 
@@ -61,14 +61,14 @@ impl Index {
 }
 
 /// The bytes [`coreachable`] and [`cyclic_core`] take at most for `x`, index included.
-pub(crate) fn estimate_bytes(x: &Exploration) -> u64 {
+pub(crate) fn estimate_bytes<S: Packed>(x: &Exploration<S>) -> u64 {
     // Index, two degree counters, the bits and, at worst, a frontier of every state.
-    (12 + 8 + 8 + 1) * x.states.len() as u64
+    (std::mem::size_of::<S>() as u64 + 4 + 8 + 8 + 1) * x.states.len() as u64
 }
 
 /// Whether the implicit searches apply: a complete exploration of a model that inverts its
 /// transitions.
-pub(crate) fn applies<M: Model>(model: &M, x: &Exploration) -> bool {
+pub(crate) fn applies<M: Model>(model: &M, x: &Exploration<M::State>) -> bool {
     x.incomplete.is_none()
         && x.states
             .first()
@@ -77,7 +77,7 @@ pub(crate) fn applies<M: Model>(model: &M, x: &Exploration) -> bool {
 
 /// The exploration position of the first reachable state that cannot reach a marked state,
 /// by a backward search over the predecessors.
-pub(crate) fn first_blocking<M: Model>(model: &M, index: &Index) -> Option<usize> {
+pub(crate) fn first_blocking<M: Model>(model: &M, index: &Index<M::State>) -> Option<usize> {
     let n = index.len();
     let co = AtomicBitmap::new(n as u64);
     let mut frontier: Vec<usize> = (0..n)
@@ -127,10 +127,10 @@ pub(crate) struct Core {
 /// whether `s` has a self-loop with a label outside `exempt`.
 fn successors_of<M: Model>(
     model: &M,
-    index: &Index,
+    index: &Index<M::State>,
     exempt: &[u32],
-    s: u64,
-    buf: &mut Vec<(u32, u64)>,
+    s: M::State,
+    buf: &mut Vec<(u32, M::State)>,
     out: &mut Vec<usize>,
 ) -> bool {
     buf.clear();
@@ -149,7 +149,7 @@ fn successors_of<M: Model>(
 
 /// The cyclic core of the unmarked reachable states of `x` (self-loops count only when their
 /// label is not in `exempt`).
-pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index, exempt: &[u32]) -> Core {
+pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, exempt: &[u32]) -> Core {
     let n = index.len();
     let mut alive: BitVec = (0..n).map(|r| !model.is_marked(index.sorted[r])).collect();
     // The degrees inside the unmarked states, in parallel (self-loops with a label outside
@@ -241,7 +241,7 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index, exempt: &[u32]) ->
 
 impl Core {
     /// The exploration position of the first state of the core, and its rank.
-    pub(crate) fn first(&self, index: &Index) -> Option<(usize, usize)> {
+    pub(crate) fn first<S: Packed>(&self, index: &Index<S>) -> Option<(usize, usize)> {
         self.alive
             .iter_ones()
             .map(|r| (index.position[r] as usize, r))
@@ -255,10 +255,10 @@ impl Core {
     pub(crate) fn walk_to_cycle<M: Model>(
         &self,
         model: &M,
-        index: &Index,
+        index: &Index<M::State>,
         exempt: &[u32],
         start: usize,
-    ) -> (Vec<u64>, usize) {
+    ) -> (Vec<M::State>, usize) {
         let mut walk = vec![start];
         let mut at = rustc_hash::FxHashMap::default();
         at.insert(start, 0usize);

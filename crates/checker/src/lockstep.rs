@@ -37,8 +37,9 @@ pub struct Lockstep {
     pub transitions: u64,
 }
 
-/// What [`lockstep`] needs of a model. Every [`Model`] has it, with its `u64` states; a model
-/// whose states are wider (a pair of words, for example) implements it directly.
+/// What [`lockstep`] needs of a model. Every [`Model`] has it, with its packed states; a model
+/// whose states are not packed (a pair of states of two models, for example) implements it
+/// directly.
 pub trait Stepped {
     /// A state.
     type State: Copy + Eq + Ord + std::hash::Hash;
@@ -53,14 +54,14 @@ pub trait Stepped {
 }
 
 impl<M: Model> Stepped for M {
-    type State = u64;
-    fn initial(&self, out: &mut Vec<u64>) {
+    type State = M::State;
+    fn initial(&self, out: &mut Vec<M::State>) {
         self.init_states(out);
     }
-    fn step(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+    fn step(&self, s: M::State, out: &mut Vec<(u32, M::State)>) {
         self.successors(s, out);
     }
-    fn marked(&self, s: u64) -> bool {
+    fn marked(&self, s: M::State) -> bool {
         self.is_marked(s)
     }
     fn label(&self, label: u32) -> String {

@@ -1,11 +1,63 @@
 //! The generic model interface of the engine (DESIGN.md section 6), in the spirit of
-//! stateright's `Model`: a model is a set of initial states and a successor function over states
-//! packed into one `u64`.
+//! stateright's `Model`: a model is a set of initial states and a successor function over
+//! packed states ([`Packed`]: one `u64`, or a fixed number of words for models whose packed
+//! tuple does not fit 64 bits).
 //!
 //! A [`crate::Composition`] of automata and Rust components is one implementation; a model that
 //! is not a composition at all (the grid of agents in [`crate::families`]) is another.
 
-/// A finite transition system over packed `u64` states with `u32` transition labels.
+use std::fmt::Debug;
+use std::hash::Hash;
+
+/// A packed state: `u64`, or [`Wide`] with a fixed number of 64-bit words. The engine is
+/// generic over it and monomorphized per type, so the `u64` path is the code it always was.
+///
+/// A state is a sequence of [`Packed::WORDS`] words; a composition packs each component's
+/// digit into one word (mixed radix within the word, no digit straddles two words). The dense
+/// visited bitmap is indexed by [`Packed::index`] (word 0) and is used only when the model
+/// has an index space ([`Model::index_space`]), which implies every other word is zero.
+pub trait Packed: Copy + Eq + Ord + Hash + Send + Sync + Debug + Default + 'static {
+    /// The number of 64-bit words.
+    const WORDS: usize;
+    /// Word `i` (`i < WORDS`).
+    fn word(self, i: usize) -> u64;
+    /// Adds `delta` to word `i`, modulo 2^64 (a digit's change: target minus source times the
+    /// digit's weight).
+    fn add(&mut self, i: usize, delta: u64);
+    /// The state whose word 0 is `i` and whose other words are zero.
+    fn from_index(i: u64) -> Self;
+    /// Word 0: the position in a dense bitmap when the model has an index space.
+    fn index(self) -> u64;
+    /// A well-spread 64-bit hash of all words (for the hash sets; the sets store the state
+    /// itself, never only this).
+    fn hash64(self) -> u64;
+}
+
+impl Packed for u64 {
+    const WORDS: usize = 1;
+    #[inline(always)]
+    fn word(self, _i: usize) -> u64 {
+        self
+    }
+    #[inline(always)]
+    fn add(&mut self, _i: usize, delta: u64) {
+        *self = self.wrapping_add(delta);
+    }
+    #[inline(always)]
+    fn from_index(i: u64) -> Self {
+        i
+    }
+    #[inline(always)]
+    fn index(self) -> u64 {
+        self
+    }
+    #[inline(always)]
+    fn hash64(self) -> u64 {
+        self
+    }
+}
+
+/// A finite transition system over packed states with `u32` transition labels.
 ///
 /// # Determinism contract
 /// [`Model::init_states`] and [`Model::successors`] must be pure functions of their arguments:
@@ -13,14 +65,18 @@
 /// for results that do not depend on the thread count, and to rebuild counterexamples by
 /// re-running successors instead of storing a parent link per state.
 pub trait Model: Sync {
+    /// The packed state type.
+    type State: Packed;
+
     /// Appends the initial states to `out` (duplicates are allowed and removed).
-    fn init_states(&self, out: &mut Vec<u64>);
+    fn init_states(&self, out: &mut Vec<Self::State>);
 
     /// Appends the transitions `(label, successor)` leaving `state` to `out`.
-    fn successors(&self, state: u64, out: &mut Vec<(u32, u64)>);
+    fn successors(&self, state: Self::State, out: &mut Vec<(u32, Self::State)>);
 
-    /// `Some(n)` when every state is below `n`: the engine may then use a bitmap of `n` bits as
-    /// its visited set. `None` when states are sparse 64-bit keys.
+    /// `Some(n)` when every state is below `n` (as [`Packed::index`], every other word zero):
+    /// the engine may then use a bitmap of `n` bits as its visited set. `None` when states are
+    /// sparse keys.
     fn index_space(&self) -> Option<u64> {
         None
     }
@@ -31,12 +87,12 @@ pub trait Model: Sync {
     /// its transitions (the default). The answer must not depend on `state`. When supported,
     /// nonblocking is decided by a backward search over these predecessors instead of over a
     /// stored transition graph (DESIGN.md section 6).
-    fn predecessors(&self, _state: u64, _out: &mut Vec<u64>) -> bool {
+    fn predecessors(&self, _state: Self::State, _out: &mut Vec<Self::State>) -> bool {
         false
     }
 
     /// Whether `state` is marked (for nonblocking and convergence); every state by default.
-    fn is_marked(&self, _state: u64) -> bool {
+    fn is_marked(&self, _state: Self::State) -> bool {
         true
     }
 
@@ -46,7 +102,7 @@ pub trait Model: Sync {
     }
 
     /// A printable name of a state.
-    fn state_name(&self, state: u64) -> String {
-        state.to_string()
+    fn state_name(&self, state: Self::State) -> String {
+        format!("{state:?}")
     }
 }

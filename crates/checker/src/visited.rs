@@ -7,6 +7,8 @@ use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use crate::model::Packed;
+
 /// A concurrent bitmap of `len` bits.
 pub(crate) struct AtomicBitmap {
     words: Vec<AtomicU64>,
@@ -80,12 +82,25 @@ pub(crate) type Mix = BuildHasherDefault<MixHasher>;
 
 const SHARDS: usize = 64;
 
-/// An exact concurrent set of `u64` keys: 64 mutex-guarded shards chosen by hash.
-pub(crate) struct ShardedSet {
-    shards: Vec<Mutex<HashSet<u64, Mix>>>,
+/// A hash set key: the packed state, hashed through [`Packed::hash64`] (one `write_u64`, as
+/// the `u64` keys always were, instead of the byte-wise hashing of arrays).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Key<S>(pub(crate) S);
+
+impl<S: Packed> std::hash::Hash for Key<S> {
+    #[inline]
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        state.write_u64(self.0.hash64());
+    }
 }
 
-impl ShardedSet {
+/// An exact concurrent set of packed states (the whole key is stored: never a fingerprint):
+/// 64 mutex-guarded shards chosen by hash.
+pub(crate) struct ShardedSet<S: Packed> {
+    shards: Vec<Mutex<HashSet<Key<S>, Mix>>>,
+}
+
+impl<S: Packed> ShardedSet<S> {
     pub(crate) fn new() -> Self {
         Self {
             shards: (0..SHARDS)
@@ -96,14 +111,17 @@ impl ShardedSet {
 
     /// Inserts `x`; returns whether it was new.
     #[inline]
-    pub(crate) fn insert(&self, x: u64) -> bool {
+    pub(crate) fn insert(&self, x: S) -> bool {
         let mut h = MixHasher::default();
-        h.write_u64(x);
+        h.write_u64(x.hash64());
         let shard = (h.finish() >> 58) as usize % SHARDS;
         // A poisoned shard only means another worker panicked; the set itself is intact.
         let mut set = self.shards[shard].lock().unwrap_or_else(|p| p.into_inner());
-        set.insert(x)
+        set.insert(Key(x))
     }
+
+    /// The bytes per slot of the tables: the key and one control byte.
+    pub(crate) const SLOT_BYTES: u64 = 8 * S::WORDS as u64 + 1;
 
     /// The memory taken by the tables, in bytes (capacity times key size, plus control bytes).
     pub(crate) fn bytes(&self) -> u64 {
@@ -111,23 +129,23 @@ impl ShardedSet {
             .iter()
             .map(|s| {
                 let set = s.lock().unwrap_or_else(|p| p.into_inner());
-                set.capacity() as u64 * 9
+                set.capacity() as u64 * Self::SLOT_BYTES
             })
             .sum()
     }
 }
 
 /// The visited set of one run.
-pub(crate) enum Visited {
+pub(crate) enum Visited<S: Packed> {
     /// One bit per potential state; `known` is `seen` as of the last numbered level (a plain
     /// copy, updated between levels), so that a level is read back in index order as the bits
     /// of `seen` beyond `known`, without sorting and without a second atomic bitmap.
     Dense { seen: AtomicBitmap, known: Vec<u64> },
     /// Exact hash set of keys.
-    Sparse(ShardedSet),
+    Sparse(ShardedSet<S>),
 }
 
-impl Visited {
+impl<S: Packed> Visited<S> {
     /// The memory taken, in bytes.
     pub(crate) fn bytes(&self) -> u64 {
         match self {
@@ -152,7 +170,7 @@ mod tests {
 
     #[test]
     fn sharded_set_is_exact() {
-        let s = ShardedSet::new();
+        let s = ShardedSet::<u64>::new();
         for x in 0..10_000u64 {
             assert!(s.insert(x * 7919));
         }

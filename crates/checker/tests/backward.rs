@@ -18,6 +18,8 @@ use proptest::strategy::ValueTree;
 struct GraphOnly<'a>(&'a Composition);
 
 impl Model for GraphOnly<'_> {
+    type State = u64;
+
     fn init_states(&self, out: &mut Vec<u64>) {
         self.0.init_states(out);
     }
@@ -38,7 +40,7 @@ impl Model for GraphOnly<'_> {
     }
 }
 
-fn run<M: Model>(model: &M, threads: usize) -> Report {
+fn run<M: Model<State = u64>>(model: &M, threads: usize) -> Report {
     Checker::new(model)
         .config(Config {
             threads,
@@ -50,7 +52,7 @@ fn run<M: Model>(model: &M, threads: usize) -> Report {
 }
 
 /// Nonblocking and convergence, on the implicit graph or (`stored`) on the stored one.
-fn run_both<M: Model>(model: &M, visited: VisitedMode, stored: bool) -> Report {
+fn run_both<M: Model<State = u64>>(model: &M, visited: VisitedMode, stored: bool) -> Report {
     Checker::new(model)
         .config(Config {
             threads: 1,

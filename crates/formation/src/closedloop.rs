@@ -373,6 +373,8 @@ fn initial_of(a: &Automaton) -> Result<u32, FormationError> {
 }
 
 impl Model for ClosedLoop {
+    type State = u64;
+
     fn init_states(&self, out: &mut Vec<u64>) {
         self.composition.init_states(out);
     }

@@ -7,6 +7,10 @@
 //! A product state is the mixed-radix index `sum_i q_i * mul_i` of the tuple `(q_1, ..., q_n)`.
 //! The digits are ordered so that the component with the most events (the one that changes most
 //! often) is the lowest digit: successors then land near their parent in the visited bitmap.
+//! When the product exceeds 2^64, the state is a [`crate::Wide`] of several words: the digits,
+//! in the same order, fill word 0 as a mixed-radix number until the next one would overflow it,
+//! then word 1, and so on (no digit straddles two words); every operation below reads and
+//! changes one digit within its word, so the `u64` code is the one-word case of the same code.
 //!
 //! When every radix is a power of two (the transfer line), the digits are bit fields: the
 //! enabled events, the events a state can be entered by and the marking are looked up per
@@ -21,7 +25,7 @@ use des::{Alphabet, Automaton, Event, EventId, StateId};
 use crate::check::Checker;
 use crate::error::CheckError;
 use crate::explore::Invariant;
-use crate::model::Model;
+use crate::model::{MAX_WORDS, Model, Packed};
 
 /// The most components a composition may have.
 pub const MAX_COMPONENTS: usize = 64;
@@ -146,6 +150,9 @@ struct Part {
     name: String,
     alphabet: Alphabet,
     size: u64,
+    /// The word of the packed state that holds the digit, its weight and (when every radix is
+    /// a power of two) its position in the word.
+    word: usize,
     mul: u64,
     shift: u32,
 }
@@ -160,6 +167,8 @@ struct FastPart {
     /// Offset of the local event's column in the flat single-target tables.
     base: usize,
     events: u32,
+    /// The word of the digit.
+    word: u32,
     mul: u64,
     /// The digit's position and mask when every radix is a power of two (the digit is
     /// `(s >> shift) & mask`).
@@ -171,9 +180,9 @@ struct FastPart {
 /// power of two: the mask of a packed state is the AND of one entry per group instead of one
 /// per component (the transfer line's 19 digits are two groups).
 struct Chunks {
-    /// Per group: the position and mask of its digits in the packed state, and the offset of
-    /// its entries in `table`.
-    groups: Vec<(u32, u64, usize)>,
+    /// Per group: the word, position and mask of its digits in the packed state, and the
+    /// offset of its entries in `table` (a group lies in one word).
+    groups: Vec<(u32, u32, u64, usize)>,
     table: Vec<u64>,
     /// The bits a mask may have (the union events, for event masks).
     valid: u64,
@@ -193,11 +202,12 @@ impl Chunks {
         let mut k = 0;
         while k < order.len() {
             let shift = parts[order[k]].shift;
+            let word = parts[order[k]].word;
             let mut bits = 0;
             let mut end = k;
             while end < order.len() {
                 let b = parts[order[end]].size.trailing_zeros();
-                if end > k && bits + b > CHUNK_BITS {
+                if end > k && (bits + b > CHUNK_BITS || parts[order[end]].word != word) {
                     break;
                 }
                 bits += b;
@@ -211,7 +221,7 @@ impl Chunks {
                     m & entry(c, ((s >> p.shift) & (p.size - 1)) as u32)
                 }));
             }
-            groups.push((shift, (1u64 << bits) - 1, base));
+            groups.push((word as u32, shift, (1u64 << bits) - 1, base));
             k = end;
         }
         Self {
@@ -223,11 +233,11 @@ impl Chunks {
 
     /// The AND of the masks of all groups at the packed state `s` (within `valid`).
     #[inline(always)]
-    fn mask(&self, s: u64) -> u64 {
+    fn mask<S: Packed>(&self, s: S) -> u64 {
         self.groups
             .iter()
-            .fold(self.valid, |m, &(shift, mask, base)| {
-                m & self.table[base + ((s >> shift) & mask) as usize]
+            .fold(self.valid, |m, &(word, shift, mask, base)| {
+                m & self.table[base + ((s.word(word as usize) >> shift) & mask) as usize]
             })
     }
 }
@@ -245,8 +255,8 @@ struct Inverse {
     /// Per row: its only source, [`NONE`] when it has none, [`MANY`] when it has several (one
     /// load per participant in the common case).
     first: Vec<u32>,
-    /// Per row with one source: the change of the packed state from the row's state to its
-    /// source, modulo 2^64 (0 for the other rows); empty unless every radix is a power of two
+    /// Per row with one source: the change of the packed state's word of the row's component
+    /// from the row's state to its source, modulo 2^64 (0 for the other rows); empty unless every radix is a power of two
     /// and the masks have one word.
     deltas: Vec<u64>,
     /// Per union event: whether every row of every participant has at most one source.
@@ -264,8 +274,9 @@ struct InvPart {
     comp: u32,
     events: u32,
     base: usize,
-    mul: u64,
     /// As in [`FastPart`].
+    word: u32,
+    mul: u64,
     shift: u32,
     mask: u64,
 }
@@ -393,6 +404,7 @@ impl Inverse {
                     comp: c,
                     events: a.alphabet().len() as u32,
                     base: row_base[c as usize] + le as usize,
+                    word: parts[c as usize].word as u32,
                     mul: parts[c as usize].mul,
                     shift: parts[c as usize].shift,
                     mask: parts[c as usize].size.wrapping_sub(1),
@@ -461,7 +473,7 @@ impl Priority {
 
     /// Removes the preempted transitions of `out[start..]` when an urgent one is among them.
     #[inline]
-    fn apply(&self, out: &mut Vec<(u32, u64)>, start: usize) {
+    fn apply<S: Copy>(&self, out: &mut Vec<(u32, S)>, start: usize) {
         if out[start..]
             .iter()
             .any(|&(l, _)| self.is_urgent[l as usize])
@@ -489,9 +501,21 @@ pub struct CompositionBuilder {
     predicates: Vec<(String, TuplePredicate)>,
     initial: Option<Vec<Vec<u32>>>,
     priority: Option<(Vec<String>, Vec<String>)>,
+    /// The largest index space of one word (`None`: 2^64).
+    word_space: Option<u64>,
 }
 
 impl CompositionBuilder {
+    /// Packs at most `limit` tuples of digits into one word of the packed state (a word is
+    /// closed when the next digit would take its mixed-radix space beyond `limit`; a digit
+    /// larger than `limit` gets a word of its own). The default is 2^64. A smaller limit
+    /// spreads a small composition over several words of a [`crate::Wide`] state: the tests
+    /// compare that packing against the one-word packing.
+    pub fn word_space(mut self, limit: u64) -> Self {
+        self.word_space = Some(limit);
+        self
+    }
+
     /// An empty builder.
     pub fn new() -> Self {
         Self::default()
@@ -538,8 +562,43 @@ impl CompositionBuilder {
         self
     }
 
-    /// Checks the sizes and builds the composition.
+    /// Checks the sizes and builds the composition over `u64` states
+    /// ([`CheckError::IndexSpaceTooLarge`] when the product of the component sizes exceeds
+    /// 2^64; see [`CompositionBuilder::words`] and [`CompositionBuilder::build_packed`] for
+    /// wider states).
     pub fn build(self) -> Result<Composition, CheckError> {
+        self.build_packed::<u64>()
+    }
+
+    /// The number of 64-bit words a packed state of this composition needs (digits in digit
+    /// order, each word filled as a mixed-radix number, no digit straddling two words), or
+    /// [`CheckError::StateTooWide`] beyond [`MAX_WORDS`].
+    pub fn words(&self) -> Result<usize, CheckError> {
+        let sizes: Vec<(usize, u64)> = self
+            .parts
+            .iter()
+            .map(|(kind, _)| match kind {
+                Kind::Automaton(b) => (b.0.alphabet().len(), b.0.num_states() as u64),
+                Kind::Rust(c) => (c.events().len(), c.num_states() as u64),
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..sizes.len()).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(sizes[i].0));
+        let (words, _) = pack(order.iter().map(|&i| sizes[i].1.max(1)), self.word_space);
+        if words > MAX_WORDS {
+            return Err(too_wide(
+                words,
+                MAX_WORDS,
+                sizes.iter().map(|&(_, z)| z.max(1)),
+            ));
+        }
+        Ok(words.max(1))
+    }
+
+    /// Checks the sizes and builds the composition over states of type `S`: `u64`, or a
+    /// [`crate::Wide`] when the product of the component sizes exceeds 2^64
+    /// ([`CheckError::StateTooWide`] when the packing needs more words than `S` has).
+    pub fn build_packed<S: Packed>(self) -> Result<Composition<S>, CheckError> {
         let n = self.parts.len();
         if n > MAX_COMPONENTS {
             return Err(CheckError::TooManyComponents {
@@ -577,6 +636,7 @@ impl CompositionBuilder {
                 name,
                 alphabet,
                 size,
+                word: 0,
                 mul: 0,
                 shift: 0,
             });
@@ -584,21 +644,29 @@ impl CompositionBuilder {
         // Digit order: most events first (lowest digit), ties in input order.
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by_key(|&i| std::cmp::Reverse(parts[i].alphabet.len()));
-        let mut space: u64 = 1;
-        for &i in &order {
-            parts[i].mul = space;
-            parts[i].shift = space.trailing_zeros();
-            space =
-                space
-                    .checked_mul(parts[i].size)
-                    .ok_or_else(|| CheckError::IndexSpaceTooLarge {
-                        sizes: parts
-                            .iter()
-                            .map(|p| p.size.to_string())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                    })?;
+        let (used, places) = pack(order.iter().map(|&i| parts[i].size), self.word_space);
+        if used > S::WORDS {
+            let sizes = parts.iter().map(|p| p.size);
+            return Err(if S::WORDS == 1 {
+                CheckError::IndexSpaceTooLarge {
+                    sizes: sizes.map(|z| z.to_string()).collect::<Vec<_>>().join(", "),
+                }
+            } else {
+                too_wide(used, S::WORDS, sizes)
+            });
         }
+        for (&i, &(word, mul)) in order.iter().zip(&places) {
+            parts[i].word = word;
+            parts[i].mul = mul;
+            parts[i].shift = mul.trailing_zeros();
+        }
+        // The index space of word 0, when it is the only word (else there is none).
+        let space: u64 = parts
+            .iter()
+            .filter(|p| p.word == 0)
+            .map(|p| p.size)
+            .product();
+        let one_word = used <= 1;
         let pow2 = parts.iter().all(|p| p.size.is_power_of_two());
         let (alphabet, maps) = Alphabet::union(parts.iter().map(|p| &p.alphabet));
         let priority = match &self.priority {
@@ -636,6 +704,7 @@ impl CompositionBuilder {
                         comp: c,
                         base: single_base[c as usize] + le as usize,
                         events: parts[c as usize].alphabet.len() as u32,
+                        word: parts[c as usize].word as u32,
                         mul: parts[c as usize].mul,
                         shift: parts[c as usize].shift,
                         mask: parts[c as usize].size.wrapping_sub(1),
@@ -701,7 +770,7 @@ impl CompositionBuilder {
         // The power-of-two fast path: one mask word, every radix a power of two, and (for
         // successors) every event on the deterministic fast path.
         let mut digits: Vec<usize> = (0..n).collect();
-        digits.sort_by_key(|&c| parts[c].mul);
+        digits.sort_by_key(|&c| (parts[c].word, parts[c].mul));
         let all_fast = fast
             .iter()
             .zip(&participants)
@@ -805,6 +874,7 @@ impl CompositionBuilder {
             participants,
             pow2,
             space,
+            one_word,
             initial: Vec::new(),
             predicates: self.predicates,
             control_candidates,
@@ -837,6 +907,43 @@ impl CompositionBuilder {
             comp.initial.push(comp.encode(t)?);
         }
         Ok(comp)
+    }
+}
+
+/// The places of digits of the given sizes, in digit order, packed into 64-bit words: the
+/// number of words used and, per digit, its word and weight in the word.
+fn pack(sizes: impl Iterator<Item = u64>, limit: Option<u64>) -> (usize, Vec<(usize, u64)>) {
+    let mut places = Vec::new();
+    let (mut word, mut space) = (0usize, 1u64);
+    let mut any = false;
+    for size in sizes {
+        let fits = space
+            .checked_mul(size)
+            .filter(|&x| limit.is_none_or(|l| x <= l || space == 1));
+        any = true;
+        match fits {
+            Some(x) => {
+                places.push((word, space));
+                space = x;
+            }
+            None => {
+                word += 1;
+                places.push((word, 1));
+                space = size;
+            }
+        }
+    }
+    (if any { word + 1 } else { 1 }, places)
+}
+
+/// The error of a packing of `words` words into a state of `max` words.
+fn too_wide(words: usize, max: usize, sizes: impl Iterator<Item = u64> + Clone) -> CheckError {
+    let bits: f64 = sizes.clone().map(|z| (z as f64).log2()).sum();
+    CheckError::StateTooWide {
+        words,
+        bits: bits.ceil() as u32,
+        max_bits: 64 * max as u32,
+        sizes: sizes.map(|z| z.to_string()).collect::<Vec<_>>().join(", "),
     }
 }
 
@@ -881,23 +988,41 @@ thread_local! {
             ranges: Vec::new(),
             cursor: Vec::new(),
             tuple: Vec::new(),
-            steps: Vec::new(),
         })
     };
 }
 
 /// The buffers of one confirmed predecessor step: the participants' candidate states and their
-/// ranges, the combination cursor, the candidate tuple and its forward steps.
+/// ranges, the combination cursor and the candidate tuple (its forward steps: [`with_steps`]).
 struct CheckedScratch {
     candidates: Vec<u32>,
     ranges: Vec<(usize, usize)>,
     cursor: Vec<usize>,
     tuple: Vec<u32>,
-    steps: Vec<(u32, u64)>,
 }
 
-/// A composition of components, explored on the fly; it implements [`Model`].
-pub struct Composition {
+thread_local! {
+    /// The forward steps of [`Composition::checked_pred_step`], typed by the state type at
+    /// run time (one buffer per thread, reused while the state type stays the same).
+    static STEPS: RefCell<Option<Box<dyn std::any::Any>>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` with this thread's step buffer for states `S` (emptied).
+fn with_steps<S: Packed, R>(f: impl FnOnce(&mut Vec<(u32, S)>) -> R) -> R {
+    let slot = STEPS.with(|c| c.borrow_mut().take());
+    let mut buf: Box<Vec<(u32, S)>> = match slot.map(|b| b.downcast::<Vec<(u32, S)>>()) {
+        Some(Ok(b)) => b,
+        _ => Box::default(),
+    };
+    buf.clear();
+    let r = f(&mut buf);
+    STEPS.with(|c| *c.borrow_mut() = Some(buf));
+    r
+}
+
+/// A composition of components, explored on the fly over packed states `S` (`u64`, or a
+/// [`crate::Wide`] for a product beyond 2^64); it implements [`Model`].
+pub struct Composition<S: Packed = u64> {
     parts: Vec<Part>,
     /// The priority rule, when there is one.
     priority: Option<Priority>,
@@ -917,7 +1042,7 @@ pub struct Composition {
     /// The grouped markings, when every radix is a power of two and every component is an
     /// automaton.
     marked_chunks: Option<Chunks>,
-    /// The components in digit order (ascending `mul`).
+    /// The components in digit order (ascending word, then `mul`).
     digits: Vec<usize>,
     /// 64-bit words per event mask (0: masks not used, too many events).
     words: usize,
@@ -945,7 +1070,9 @@ pub struct Composition {
     deltas: Vec<u64>,
     pow2: bool,
     space: u64,
-    initial: Vec<u64>,
+    /// Whether every digit lies in word 0 (then `space` is the index space).
+    one_word: bool,
+    initial: Vec<S>,
     predicates: Vec<(String, TuplePredicate)>,
     /// The uncontrollable events with a plant and a supervisor among their participants, as
     /// a mask over the union events.
@@ -964,7 +1091,9 @@ impl Composition {
             })
             .build()
     }
+}
 
+impl<S: Packed> Composition<S> {
     /// The number of components.
     pub fn len(&self) -> usize {
         self.parts.len()
@@ -993,18 +1122,24 @@ impl Composition {
         }
     }
 
-    /// The size of the mixed-radix index space (the product of the component sizes).
+    /// The size of the mixed-radix index space of word 0 (the product of the sizes of the
+    /// components whose digits lie there: all of them when [`Composition::words`] is 1).
     pub fn space(&self) -> u64 {
         self.space
     }
 
+    /// The number of 64-bit words of the packed state that hold digits (at most `S::WORDS`).
+    pub fn words(&self) -> usize {
+        1 + self.parts.iter().map(|p| p.word).max().unwrap_or(0)
+    }
+
     /// The initial packed states.
-    pub fn initial_states(&self) -> &[u64] {
+    pub fn initial_states(&self) -> &[S] {
         &self.initial
     }
 
     /// Packs a tuple of component states.
-    pub fn encode(&self, tuple: &[u32]) -> Result<u64, CheckError> {
+    pub fn encode(&self, tuple: &[u32]) -> Result<S, CheckError> {
         if tuple.len() != self.parts.len() {
             return Err(CheckError::Invalid(format!(
                 "a tuple of {} states for {} components",
@@ -1012,7 +1147,7 @@ impl Composition {
                 self.parts.len()
             )));
         }
-        let mut s = 0u64;
+        let mut s = S::default();
         for (p, &q) in self.parts.iter().zip(tuple) {
             if q as u64 >= p.size {
                 return Err(CheckError::Invalid(format!(
@@ -1020,45 +1155,57 @@ impl Composition {
                     p.name, p.size
                 )));
             }
-            s += q as u64 * p.mul;
+            s.add(p.word, q as u64 * p.mul);
         }
         Ok(s)
     }
 
     /// Unpacks a state into `out` (one entry per component).
     #[inline]
-    pub fn decode_into(&self, s: u64, out: &mut [u32]) {
+    pub fn decode_into(&self, s: S, out: &mut [u32]) {
         if self.pow2 {
             for (o, p) in out.iter_mut().zip(&self.parts) {
-                *o = ((s >> p.shift) & (p.size - 1)) as u32;
+                *o = ((s.word(p.word) >> p.shift) & (p.size - 1)) as u32;
             }
-        } else {
+        } else if S::WORDS == 1 {
             // Lowest digit first: one division per digit.
-            let mut rest = s;
+            let mut rest = s.word(0);
             for &c in &self.digits {
                 let size = self.parts[c].size;
                 out[c] = (rest % size) as u32;
                 rest /= size;
             }
+        } else {
+            // The same, word by word (the digits are in word order).
+            let (mut rest, mut word) = (0, usize::MAX);
+            for &c in &self.digits {
+                let p = &self.parts[c];
+                if p.word != word {
+                    word = p.word;
+                    rest = s.word(word);
+                }
+                out[c] = (rest % p.size) as u32;
+                rest /= p.size;
+            }
         }
     }
 
     /// Unpacks a state into a tuple.
-    pub fn decode(&self, s: u64) -> Vec<u32> {
+    pub fn decode(&self, s: S) -> Vec<u32> {
         let mut t = vec![0; self.parts.len()];
         self.decode_into(s, &mut t);
         t
     }
 
     /// A checker of this composition with its named predicates as invariants.
-    pub fn checker(&self) -> Checker<'_, Composition> {
+    pub fn checker(&self) -> Checker<'_, Composition<S>> {
         self.invariants()
             .into_iter()
             .fold(Checker::new(self), |c, inv| c.invariant(inv))
     }
 
     /// The named predicates as invariants of the packed state.
-    pub fn invariants(&self) -> Vec<Invariant<'_>> {
+    pub fn invariants(&self) -> Vec<Invariant<'_, S>> {
         self.predicates
             .iter()
             .map(|(name, f)| {
@@ -1101,7 +1248,7 @@ impl Composition {
     /// The first closed-loop controllability violation at `s`, by name: an uncontrollable
     /// event that every plant component taking part in it enables and some supervisor
     /// component disables, and that supervisor.
-    pub fn disabled_uncontrollable(&self, s: u64) -> Option<(&str, &str)> {
+    pub fn disabled_uncontrollable(&self, s: S) -> Option<(&str, &str)> {
         self.uncontrollable_disabled(s)
             .map(|(e, c)| (self.alphabet.name(e), self.parts[c].name.as_str()))
     }
@@ -1109,7 +1256,7 @@ impl Composition {
     /// The first closed-loop controllability violation at `s`: an uncontrollable event that
     /// every plant component taking part in it enables and some supervisor component disables.
     /// Returns the event and the supervisor.
-    fn uncontrollable_disabled(&self, s: u64) -> Option<(EventId, usize)> {
+    fn uncontrollable_disabled(&self, s: S) -> Option<(EventId, usize)> {
         let mut t = [0u32; MAX_COMPONENTS];
         let t = &mut t[..self.parts.len()];
         self.decode_into(s, t);
@@ -1160,7 +1307,7 @@ impl Composition {
 
     /// Closed-loop controllability as an invariant named `controllability`: no reachable state
     /// where the plant enables an uncontrollable event that a supervisor disables.
-    pub fn controllability(&self) -> Invariant<'_> {
+    pub fn controllability(&self) -> Invariant<'_, S> {
         Invariant {
             name: "controllability".into(),
             bad: Box::new(move |s| self.uncontrollable_disabled(s).is_some()),
@@ -1178,7 +1325,7 @@ impl Composition {
 
     /// Successors of event `g` at the tuple `t` (packed `s`).
     #[inline(always)]
-    fn event_step(&self, g: usize, t: &[u32], s: u64, out: &mut Vec<(u32, u64)>) {
+    fn event_step(&self, g: usize, t: &[u32], s: S, out: &mut Vec<(u32, S)>) {
         let (lo, hi) = self.fast_range[g];
         if lo == hi {
             if !self.participants[g].is_empty() {
@@ -1196,7 +1343,10 @@ impl Composition {
             if q == NONE {
                 return;
             }
-            next = next - t[c] as u64 * p.mul + q as u64 * p.mul;
+            next.add(
+                p.word as usize,
+                (q as u64 * p.mul).wrapping_sub(t[c] as u64 * p.mul),
+            );
         }
         out.push((g as u32, next));
     }
@@ -1205,7 +1355,7 @@ impl Composition {
     /// [`Chunks`] and every event is on the deterministic fast path: each participant's digit
     /// is read from `s` and its transition's change added to `s`.
     #[inline(always)]
-    fn pow2_successors(&self, chunks: &Chunks, s: u64, out: &mut Vec<(u32, u64)>) {
+    fn pow2_successors(&self, chunks: &Chunks, s: S, out: &mut Vec<(u32, S)>) {
         let mut bits = chunks.mask(s);
         while bits != 0 {
             let g = bits.trailing_zeros() as usize;
@@ -1214,8 +1364,8 @@ impl Composition {
             // Every participant enables `g` (the mask says so) and has exactly one successor.
             let mut next = s;
             for p in &self.fast[lo as usize..hi as usize] {
-                let q = ((s >> p.shift) & p.mask) as usize;
-                next = next.wrapping_add(self.deltas[p.base + q * p.events as usize]);
+                let q = ((s.word(p.word as usize) >> p.shift) & p.mask) as usize;
+                next.add(p.word as usize, self.deltas[p.base + q * p.events as usize]);
             }
             if lo != hi {
                 out.push((g as u32, next));
@@ -1232,12 +1382,12 @@ impl Composition {
         inv: &Inverse,
         g: usize,
         t: &[u32],
-        s: u64,
-        out: &mut Vec<u64>,
+        s: S,
+        out: &mut Vec<S>,
     ) {
         let digit = |x: &InvPart| {
             if POW2 {
-                ((s >> x.shift) & x.mask) as u32
+                ((s.word(x.word as usize) >> x.shift) & x.mask) as u32
             } else {
                 t[x.comp as usize]
             }
@@ -1255,7 +1405,10 @@ impl Composition {
             match inv.first[x.base + q as usize * x.events as usize] {
                 NONE => return,
                 MANY => single = false,
-                r => p = p - q as u64 * x.mul + r as u64 * x.mul,
+                r => p.add(
+                    x.word as usize,
+                    (r as u64 * x.mul).wrapping_sub(q as u64 * x.mul),
+                ),
             }
         }
         if single {
@@ -1271,14 +1424,14 @@ impl Composition {
                 let q = digit(x);
                 let row = x.base + q as usize * x.events as usize;
                 ranges.push((inv.offsets[row], inv.offsets[row + 1]));
-                base -= q as u64 * x.mul;
+                base.add(x.word as usize, (q as u64 * x.mul).wrapping_neg());
             }
             cursor.clear();
             cursor.extend(ranges.iter().map(|r| r.0));
             loop {
                 let mut p = base;
                 for (&k, x) in cursor.iter().zip(parts) {
-                    p += inv.sources[k as usize] as u64 * x.mul;
+                    p.add(x.word as usize, inv.sources[k as usize] as u64 * x.mul);
                 }
                 out.push(p);
                 if !advance(cursor, ranges) {
@@ -1290,7 +1443,7 @@ impl Composition {
 
     /// Successors of one event through the scratch buffers (events with a Rust participant or
     /// several successors in some participant).
-    fn general_step(&self, g: usize, t: &[u32], s: u64, out: &mut Vec<(u32, u64)>) {
+    fn general_step(&self, g: usize, t: &[u32], s: S, out: &mut Vec<(u32, S)>) {
         SCRATCH.with(|cell| {
             let mut cell = cell.borrow_mut();
             let (targets, ranges, cursor) = &mut *cell;
@@ -1320,14 +1473,16 @@ impl Composition {
                     return;
                 }
                 ranges.push((start, targets.len()));
-                base -= t[c] as u64 * self.parts[c].mul;
+                let p = &self.parts[c];
+                base.add(p.word, (t[c] as u64 * p.mul).wrapping_neg());
             }
             cursor.clear();
             cursor.extend(ranges.iter().map(|r| r.0));
             loop {
                 let mut next = base;
                 for (k, &(c, _)) in parts.iter().enumerate() {
-                    next += targets[cursor[k]] as u64 * self.parts[c as usize].mul;
+                    let p = &self.parts[c as usize];
+                    next.add(p.word, targets[cursor[k]] as u64 * p.mul);
                 }
                 out.push((g as u32, next));
                 if !advance(cursor, ranges) {
@@ -1338,14 +1493,14 @@ impl Composition {
     }
 }
 
-impl Model for Composition {
-    type State = u64;
+impl<S: Packed> Model for Composition<S> {
+    type State = S;
 
-    fn init_states(&self, out: &mut Vec<u64>) {
+    fn init_states(&self, out: &mut Vec<S>) {
         out.extend_from_slice(&self.initial);
     }
 
-    fn successors(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+    fn successors(&self, s: S, out: &mut Vec<(u32, S)>) {
         match &self.priority {
             None => self.synchronized_successors(s, out),
             Some(p) => {
@@ -1360,7 +1515,7 @@ impl Model for Composition {
     /// predecessors (from the inverse tables, and [`Component::predecessors`] for Rust
     /// components) under every event, each confirmed by a forward step when the composition
     /// has Rust components or a priority rule.
-    fn predecessors(&self, s: u64, out: &mut Vec<u64>) -> bool {
+    fn predecessors(&self, s: S, out: &mut Vec<S>) -> bool {
         let Some(inv) = &self.inverse else {
             return false;
         };
@@ -1373,10 +1528,10 @@ impl Model for Composition {
     }
 
     fn index_space(&self) -> Option<u64> {
-        Some(self.space)
+        self.one_word.then_some(self.space)
     }
 
-    fn is_marked(&self, s: u64) -> bool {
+    fn is_marked(&self, s: S) -> bool {
         self.marked_at(s)
     }
 
@@ -1384,7 +1539,7 @@ impl Model for Composition {
         self.alphabet.name(EventId::from_u32(label)).to_string()
     }
 
-    fn state_name(&self, s: u64) -> String {
+    fn state_name(&self, s: S) -> String {
         let t = self.decode(s);
         self.parts
             .iter()
@@ -1398,9 +1553,9 @@ impl Model for Composition {
     }
 }
 
-impl Composition {
+impl<S: Packed> Composition<S> {
     /// The transitions of the synchronous product at `s`, before any priority rule.
-    fn synchronized_successors(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+    fn synchronized_successors(&self, s: S, out: &mut Vec<(u32, S)>) {
         if let Some(chunks) = &self.chunks {
             self.pow2_successors(chunks, s, out);
             return;
@@ -1462,7 +1617,7 @@ impl Composition {
     /// The predecessors of `s` from the inverse tables alone (every component an automaton,
     /// no priority rule): every combination of the participants' predecessors under every
     /// event.
-    fn inverse_predecessors(&self, inv: &Inverse, s: u64, out: &mut Vec<u64>) {
+    fn inverse_predecessors(&self, inv: &Inverse, s: S, out: &mut Vec<S>) {
         if let Some(chunks) = &self.inv_chunks {
             let mut bits = chunks.mask(s);
             while bits != 0 {
@@ -1473,8 +1628,8 @@ impl Composition {
                     let (lo, hi) = inv.range[g];
                     let mut p = s;
                     for x in &inv.parts[lo as usize..hi as usize] {
-                        let q = ((s >> x.shift) & x.mask) as usize;
-                        p = p.wrapping_add(inv.deltas[x.base + q * x.events as usize]);
+                        let q = ((s.word(x.word as usize) >> x.shift) & x.mask) as usize;
+                        p.add(x.word as usize, inv.deltas[x.base + q * x.events as usize]);
                     }
                     if lo != hi {
                         out.push(p);
@@ -1537,7 +1692,7 @@ impl Composition {
     /// of the participants' candidate predecessors under every event the automata can have
     /// arrived by, kept when a forward step from it reaches `s` and no urgent event preempts
     /// that step.
-    fn checked_predecessors(&self, inv: &Inverse, s: u64, out: &mut Vec<u64>) {
+    fn checked_predecessors(&self, inv: &Inverse, s: S, out: &mut Vec<S>) {
         let mut t = [0u32; MAX_COMPONENTS];
         let t = &mut t[..self.parts.len()];
         self.decode_into(s, t);
@@ -1574,102 +1729,106 @@ impl Composition {
     }
 
     /// The confirmed predecessors of `s` (the tuple `t`) under event `g`.
-    fn checked_pred_step(&self, inv: &Inverse, g: usize, t: &[u32], s: u64, out: &mut Vec<u64>) {
+    fn checked_pred_step(&self, inv: &Inverse, g: usize, t: &[u32], s: S, out: &mut Vec<S>) {
         let parts = &self.participants[g];
         if parts.is_empty() {
             return;
         }
         CHECKED_SCRATCH.with(|cell| {
-            let mut cell = cell.borrow_mut();
-            let CheckedScratch {
-                candidates,
-                ranges,
-                cursor,
-                tuple,
-                steps,
-            } = &mut *cell;
-            candidates.clear();
-            ranges.clear();
-            let (lo, _) = inv.range[g];
-            let mut automaton = lo as usize;
-            for &(c, le) in parts {
-                let c = c as usize;
-                let start = candidates.len();
-                match &self.parts[c].kind {
-                    Kind::Automaton(_) => {
-                        let x = &inv.parts[automaton];
-                        automaton += 1;
-                        let row = x.base + t[c] as usize * x.events as usize;
-                        let (a, b) = (inv.offsets[row] as usize, inv.offsets[row + 1] as usize);
-                        candidates.extend_from_slice(&inv.sources[a..b]);
-                    }
-                    Kind::Rust(r) => {
-                        r.predecessors(t[c], t, le as usize, candidates);
-                        candidates[start..].sort_unstable();
-                        let mut k = start;
-                        for i in start..candidates.len() {
-                            if (i == start || candidates[i] != candidates[k - 1])
-                                && u64::from(candidates[i]) < self.parts[c].size
-                            {
-                                candidates[k] = candidates[i];
-                                k += 1;
-                            }
-                        }
-                        candidates.truncate(k);
-                    }
-                }
-                if candidates.len() == start {
-                    return;
-                }
-                ranges.push((start, candidates.len()));
-            }
-            cursor.clear();
-            cursor.extend(ranges.iter().map(|r| r.0));
-            let preempted = self.priority.as_ref().filter(|p| p.is_preempted[g]);
-            loop {
-                tuple.clear();
-                tuple.extend_from_slice(t);
-                let mut p = s;
-                for (k, &(c, _)) in parts.iter().enumerate() {
+            with_steps::<S, ()>(|steps| {
+                let mut cell = cell.borrow_mut();
+                let CheckedScratch {
+                    candidates,
+                    ranges,
+                    cursor,
+                    tuple,
+                } = &mut *cell;
+                candidates.clear();
+                ranges.clear();
+                let (lo, _) = inv.range[g];
+                let mut automaton = lo as usize;
+                for &(c, le) in parts {
                     let c = c as usize;
-                    let q = candidates[cursor[k]];
-                    tuple[c] = q;
-                    p = p
-                        .wrapping_sub(u64::from(t[c]) * self.parts[c].mul)
-                        .wrapping_add(u64::from(q) * self.parts[c].mul);
+                    let start = candidates.len();
+                    match &self.parts[c].kind {
+                        Kind::Automaton(_) => {
+                            let x = &inv.parts[automaton];
+                            automaton += 1;
+                            let row = x.base + t[c] as usize * x.events as usize;
+                            let (a, b) = (inv.offsets[row] as usize, inv.offsets[row + 1] as usize);
+                            candidates.extend_from_slice(&inv.sources[a..b]);
+                        }
+                        Kind::Rust(r) => {
+                            r.predecessors(t[c], t, le as usize, candidates);
+                            candidates[start..].sort_unstable();
+                            let mut k = start;
+                            for i in start..candidates.len() {
+                                if (i == start || candidates[i] != candidates[k - 1])
+                                    && u64::from(candidates[i]) < self.parts[c].size
+                                {
+                                    candidates[k] = candidates[i];
+                                    k += 1;
+                                }
+                            }
+                            candidates.truncate(k);
+                        }
+                    }
+                    if candidates.len() == start {
+                        return;
+                    }
+                    ranges.push((start, candidates.len()));
                 }
-                steps.clear();
-                self.event_step(g, tuple, p, steps);
-                let reaches = steps.iter().any(|&(_, x)| x == s);
-                let kept = reaches
-                    && preempted.is_none_or(|pr| {
-                        pr.urgent.iter().all(|&u| {
-                            steps.clear();
-                            self.event_step(u as usize, tuple, p, steps);
-                            steps.is_empty()
-                        })
-                    });
-                if kept {
-                    out.push(p);
+                cursor.clear();
+                cursor.extend(ranges.iter().map(|r| r.0));
+                let preempted = self.priority.as_ref().filter(|p| p.is_preempted[g]);
+                loop {
+                    tuple.clear();
+                    tuple.extend_from_slice(t);
+                    let mut p = s;
+                    for (k, &(c, _)) in parts.iter().enumerate() {
+                        let c = c as usize;
+                        let q = candidates[cursor[k]];
+                        tuple[c] = q;
+                        let x = &self.parts[c];
+                        p.add(
+                            x.word,
+                            (u64::from(q) * x.mul).wrapping_sub(u64::from(t[c]) * x.mul),
+                        );
+                    }
+                    steps.clear();
+                    self.event_step(g, tuple, p, steps);
+                    let reaches = steps.iter().any(|&(_, x)| x == s);
+                    let kept = reaches
+                        && preempted.is_none_or(|pr| {
+                            pr.urgent.iter().all(|&u| {
+                                steps.clear();
+                                self.event_step(u as usize, tuple, p, steps);
+                                steps.is_empty()
+                            })
+                        });
+                    if kept {
+                        out.push(p);
+                    }
+                    if !advance(cursor, ranges) {
+                        return;
+                    }
                 }
-                if !advance(cursor, ranges) {
-                    return;
-                }
-            }
+            })
         });
     }
 
     /// Whether every component is marked at `s`.
-    fn marked_at(&self, s: u64) -> bool {
+    fn marked_at(&self, s: S) -> bool {
         if let Some(chunks) = &self.marked_chunks {
             return chunks.mask(s) != 0;
         }
         // Digit by digit, stopping at the first unmarked component.
         self.parts.iter().zip(&self.marked_base).all(|(p, &base)| {
+            let w = s.word(p.word);
             let q = if self.pow2 {
-                ((s >> p.shift) & (p.size - 1)) as u32
+                ((w >> p.shift) & (p.size - 1)) as u32
             } else {
-                ((s / p.mul) % p.size) as u32
+                ((w / p.mul) % p.size) as u32
             };
             match &p.kind {
                 _ if base != usize::MAX => self.marked[base + q as usize],

@@ -20,6 +20,24 @@ pub enum CheckError {
         /// The component sizes, comma separated.
         sizes: String,
     },
+    /// The packed tuple does not fit the chosen state type, or (with `max_bits` 256) the
+    /// widest supported one, [`crate::Wide`]`<`[`crate::MAX_WORDS`]`>`: each component's digit
+    /// lies in one 64-bit word, the components filling the words in digit order.
+    #[error(
+        "the packed state needs {words} words of 64 bits ({bits} bits of component state, sizes \
+         {sizes}), more than the {max_bits} bits of the state type"
+    )]
+    StateTooWide {
+        /// The 64-bit words the packing needs.
+        words: usize,
+        /// The bits of information in the tuple: the sum of `log2` of the component sizes,
+        /// rounded up.
+        bits: u32,
+        /// The bits of the state type.
+        max_bits: u32,
+        /// The component sizes, comma separated.
+        sizes: String,
+    },
     /// A component has no state.
     #[error("component '{0}' has no state")]
     EmptyComponent(String),

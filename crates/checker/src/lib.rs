@@ -45,4 +45,4 @@ pub use error::CheckError;
 pub use explore::{
     BITMAP_BYTES_PER_INITIAL_STATE, Config, Invariant, Progress, SMALL_BITMAP, Stats, VisitedMode,
 };
-pub use model::{Model, Packed};
+pub use model::{MAX_WORDS, Model, Packed, Wide};

@@ -106,3 +106,67 @@ pub trait Model: Sync {
         format!("{state:?}")
     }
 }
+
+/// The most 64-bit words a packed state may have ([`Wide<4>`]: 256 bits).
+pub const MAX_WORDS: usize = 4;
+
+/// A packed state of `N` 64-bit words, for models whose packed tuple does not fit one word
+/// (the formation closed loop for four followers and more). Ordered as the number whose
+/// most significant word is the last one, so that a state whose upper words are zero compares
+/// like its word 0 as a `u64`. Hash sets store all `N` words (`8 N` bytes per key).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct Wide<const N: usize>(pub [u64; N]);
+
+impl<const N: usize> Default for Wide<N> {
+    fn default() -> Self {
+        Self([0; N])
+    }
+}
+
+impl<const N: usize> PartialOrd for Wide<N> {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl<const N: usize> Ord for Wide<N> {
+    #[inline]
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.iter().rev().cmp(other.0.iter().rev())
+    }
+}
+
+impl<const N: usize> Hash for Wide<N> {
+    #[inline]
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        state.write_u64(self.hash64());
+    }
+}
+
+impl<const N: usize> Packed for Wide<N> {
+    const WORDS: usize = N;
+    #[inline(always)]
+    fn word(self, i: usize) -> u64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn add(&mut self, i: usize, delta: u64) {
+        self.0[i] = self.0[i].wrapping_add(delta);
+    }
+    #[inline(always)]
+    fn from_index(i: u64) -> Self {
+        let mut w = [0; N];
+        w[0] = i;
+        Self(w)
+    }
+    #[inline(always)]
+    fn index(self) -> u64 {
+        self.0[0]
+    }
+    #[inline]
+    fn hash64(self) -> u64 {
+        self.0[1..].iter().fold(self.0[0], |h, &w| {
+            (h.rotate_left(23) ^ w).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        })
+    }
+}

@@ -31,7 +31,7 @@ mod monitor;
 use std::sync::Arc;
 
 use checker::lockstep::{Lockstep, lockstep as run_lockstep};
-use checker::{Composition, CompositionBuilder, Model, Role};
+use checker::{CheckError, Composition, CompositionBuilder, Model, Packed, Role, Wide};
 use des::{Automaton, EventId, StateId, Verdict};
 
 use crate::corrected::Plan;
@@ -64,12 +64,14 @@ enum PairKind {
     Corrected,
 }
 
-/// The refined closed loop of one design on one geometry.
-pub struct ClosedLoop {
+/// The refined closed loop of one design on one geometry, over packed states `S` (`u64`, or
+/// a [`checker::Wide`] when the tuple does not fit 64 bits: four followers and more;
+/// [`AnyClosedLoop`] picks the narrowest).
+pub struct ClosedLoop<S: Packed = u64> {
     geometry: Arc<Geometry>,
     names: Names,
     layouts: Vec<RefinedLayout>,
-    composition: Composition,
+    composition: Composition<S>,
     /// Per pair `(k, l)`: the component index of its monitor and what its supervisor is.
     pairs: Vec<((usize, usize), usize, PairKind)>,
     /// What the closed loop was built from (for [`lockstep_locals`]).
@@ -78,7 +80,7 @@ pub struct ClosedLoop {
     hover: Vec<u32>,
 }
 
-impl std::fmt::Debug for ClosedLoop {
+impl<S: Packed> std::fmt::Debug for ClosedLoop<S> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ClosedLoop")
             .field("followers", &self.geometry.followers())
@@ -98,7 +100,8 @@ fn pairs_of(n: usize) -> Vec<(usize, usize)> {
 impl ClosedLoop {
     /// The closed loop of `G_k || K_Fk` for every follower, the given pair supervisors (one per
     /// pair `k < l`, in lexicographic order) and the monitors, started from every tuple of
-    /// regions in `initial` (each follower idle, `K_Fk` in `in` or `out` by ring).
+    /// regions in `initial` (each follower idle, `K_Fk` in `in` or `out` by ring), over `u64`
+    /// states (an error when the tuple needs more than 64 bits: see [`AnyClosedLoop`]).
     pub fn new(
         geometry: Geometry,
         pair_supervisors: Vec<PairSupervisor>,
@@ -107,10 +110,89 @@ impl ClosedLoop {
         Self::build(Arc::new(geometry), pair_supervisors, initial, true)
     }
 
-    /// The closed loop; unless `decides`, the corrected pair supervisors leave the commands to
-    /// the local supervisors of [`local::Decentralized`] (they still refuse stops and track
-    /// alarms).
+    /// The closed loop over `u64` states; unless `decides`, the corrected pair supervisors
+    /// leave the commands to the local supervisors of [`local::Decentralized`] (they still
+    /// refuse stops and track alarms).
     fn build(
+        geometry: Arc<Geometry>,
+        supervisors: Vec<PairSupervisor>,
+        initial: &[Vec<Region>],
+        decides: bool,
+    ) -> Result<Self, FormationError> {
+        Assembly::new(geometry, supervisors, initial, decides)?.finish()
+    }
+}
+
+/// The closed loop over the narrowest packed state that holds its tuple: `u64` wherever it
+/// fits (so every count, verdict and witness is the one of [`ClosedLoop::new`]), else 2, 3 or
+/// 4 words ([`CheckError::StateTooWide`] beyond).
+#[derive(Debug)]
+pub enum AnyClosedLoop {
+    /// One word.
+    Narrow(ClosedLoop<u64>),
+    /// Two words.
+    Wide2(ClosedLoop<Wide<2>>),
+    /// Three words.
+    Wide3(ClosedLoop<Wide<3>>),
+    /// Four words.
+    Wide4(ClosedLoop<Wide<4>>),
+}
+
+/// Runs `$body` with `$cl` bound to the [`ClosedLoop`] inside an [`AnyClosedLoop`], whatever
+/// its state type (the body is monomorphized for each).
+#[macro_export]
+macro_rules! with_closed_loop {
+    ($any:expr, $cl:ident => $body:expr) => {
+        match $any {
+            $crate::closedloop::AnyClosedLoop::Narrow($cl) => $body,
+            $crate::closedloop::AnyClosedLoop::Wide2($cl) => $body,
+            $crate::closedloop::AnyClosedLoop::Wide3($cl) => $body,
+            $crate::closedloop::AnyClosedLoop::Wide4($cl) => $body,
+        }
+    };
+}
+
+impl AnyClosedLoop {
+    /// The closed loop of [`ClosedLoop::new`], over the narrowest state type that holds it.
+    pub fn new(
+        geometry: Geometry,
+        pair_supervisors: Vec<PairSupervisor>,
+        initial: &[Vec<Region>],
+    ) -> Result<Self, FormationError> {
+        let a = Assembly::new(Arc::new(geometry), pair_supervisors, initial, true)?;
+        Ok(match a.builder.words()? {
+            1 => Self::Narrow(a.finish()?),
+            2 => Self::Wide2(a.finish()?),
+            3 => Self::Wide3(a.finish()?),
+            _ => Self::Wide4(a.finish()?),
+        })
+    }
+
+    /// The 64-bit words of its packed state.
+    pub fn words(&self) -> usize {
+        with_closed_loop!(self, cl => cl.composition.words())
+    }
+
+    /// The number of initial states.
+    pub fn initial_count(&self) -> usize {
+        with_closed_loop!(self, cl => cl.initial_states().len())
+    }
+}
+
+/// Everything of a closed loop but its packing: the composition's builder and what the
+/// closed loop keeps beside it.
+struct Assembly {
+    geometry: Arc<Geometry>,
+    names: Names,
+    layouts: Vec<RefinedLayout>,
+    builder: CompositionBuilder,
+    pairs: Vec<((usize, usize), usize, PairKind)>,
+    supervisors: Vec<PairSupervisor>,
+    initial: Vec<Vec<Region>>,
+}
+
+impl Assembly {
+    fn new(
         geometry: Arc<Geometry>,
         supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
@@ -222,20 +304,46 @@ impl ClosedLoop {
             .iter()
             .map(|regions| initial_tuple(&geometry, &layouts, &supervisors, &pairs, regions))
             .collect::<Result<Vec<_>, _>>()?;
-        let composition = b.initial_tuples(tuples).build()?;
-        let hover = (0..n)
-            .map(|k| composition.event_ids(&[&names.hover(k)]).map(|v| v[0]))
-            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             geometry,
             names,
             layouts,
-            composition,
+            builder: b.initial_tuples(tuples),
             pairs,
             supervisors,
             initial: cl_initial,
+        })
+    }
+
+    /// The closed loop over states `S`.
+    fn finish<S: Packed>(self) -> Result<ClosedLoop<S>, FormationError> {
+        let composition = self.builder.build_packed::<S>()?;
+        let n = self.geometry.followers();
+        let hover = (0..n)
+            .map(|k| composition.event_ids(&[&self.names.hover(k)]).map(|v| v[0]))
+            .collect::<Result<Vec<_>, CheckError>>()?;
+        Ok(ClosedLoop {
+            geometry: self.geometry,
+            names: self.names,
+            layouts: self.layouts,
+            composition,
+            pairs: self.pairs,
+            supervisors: self.supervisors,
+            initial: self.initial,
             hover,
         })
+    }
+}
+
+impl<S: Packed> ClosedLoop<S> {
+    /// The closed loop of [`ClosedLoop::new`] over states of type `S` ([`AnyClosedLoop`]
+    /// picks the narrowest; a wider one packs the same tuples and explores the same states).
+    pub fn new_packed(
+        geometry: Geometry,
+        pair_supervisors: Vec<PairSupervisor>,
+        initial: &[Vec<Region>],
+    ) -> Result<Self, FormationError> {
+        Assembly::new(Arc::new(geometry), pair_supervisors, initial, true)?.finish()
     }
 
     /// The event names.
@@ -254,7 +362,7 @@ impl ClosedLoop {
     }
 
     /// The composition the closed loop is.
-    pub fn composition(&self) -> &Composition {
+    pub fn composition(&self) -> &Composition<S> {
         &self.composition
     }
 
@@ -264,12 +372,12 @@ impl ClosedLoop {
     }
 
     /// The packed initial states.
-    pub fn initial_states(&self) -> &[u64] {
+    pub fn initial_states(&self) -> &[S] {
         self.composition.initial_states()
     }
 
     /// The region and mode of every follower in packed state `s`.
-    pub fn positions(&self, s: u64) -> Vec<(Region, Mode)> {
+    pub fn positions(&self, s: S) -> Vec<(Region, Mode)> {
         let t = self.composition.decode(s);
         let p = self.geometry.partition();
         (0..self.geometry.followers())
@@ -278,7 +386,7 @@ impl ClosedLoop {
     }
 
     /// The first pair of followers in a collision pair in state `s`, if any.
-    pub fn collision(&self, s: u64) -> Option<(usize, usize)> {
+    pub fn collision(&self, s: S) -> Option<(usize, usize)> {
         let mut t = [0u32; checker::MAX_COMPONENTS];
         let t = &mut t[..self.composition.len()];
         self.composition.decode_into(s, t);
@@ -292,7 +400,7 @@ impl ClosedLoop {
 
     /// Whether some supervisor disables an uncontrollable event that the plants and the monitor
     /// offer in state `s`; the event and the supervisor when so.
-    pub fn disabled_uncontrollable(&self, s: u64) -> Option<(String, String)> {
+    pub fn disabled_uncontrollable(&self, s: S) -> Option<(String, String)> {
         self.composition
             .disabled_uncontrollable(s)
             .map(|(e, who)| (e.to_string(), who.to_string()))
@@ -372,18 +480,18 @@ fn initial_of(a: &Automaton) -> Result<u32, FormationError> {
     })
 }
 
-impl Model for ClosedLoop {
-    type State = u64;
+impl<S: Packed> Model for ClosedLoop<S> {
+    type State = S;
 
-    fn init_states(&self, out: &mut Vec<u64>) {
+    fn init_states(&self, out: &mut Vec<S>) {
         self.composition.init_states(out);
     }
 
-    fn successors(&self, state: u64, out: &mut Vec<(u32, u64)>) {
+    fn successors(&self, state: S, out: &mut Vec<(u32, S)>) {
         self.composition.successors(state, out);
     }
 
-    fn predecessors(&self, state: u64, out: &mut Vec<u64>) -> bool {
+    fn predecessors(&self, state: S, out: &mut Vec<S>) -> bool {
         self.composition.predecessors(state, out)
     }
 
@@ -391,7 +499,7 @@ impl Model for ClosedLoop {
         self.composition.index_space()
     }
 
-    fn is_marked(&self, state: u64) -> bool {
+    fn is_marked(&self, state: S) -> bool {
         self.composition.is_marked(state)
     }
 
@@ -402,7 +510,7 @@ impl Model for ClosedLoop {
             .to_string()
     }
 
-    fn state_name(&self, state: u64) -> String {
+    fn state_name(&self, state: S) -> String {
         let t = self.composition.decode(state);
         let p = self.geometry.partition();
         let n = self.geometry.followers();
@@ -453,7 +561,7 @@ impl Model for ClosedLoop {
     }
 }
 
-impl ClosedLoop {
+impl<S: Packed> ClosedLoop<S> {
     /// The name of the pending event `e` (an index into [`monitor::PENDING`]) of the monitor
     /// at component `m`.
     fn names_of_pending(&self, m: usize, e: usize) -> String {
@@ -498,7 +606,7 @@ pub fn all_safe_tuples(g: &Geometry) -> Vec<Vec<Region>> {
 }
 
 /// Maps the labels of `b` to the labels of `a` with the same event names.
-fn translation(a: &ClosedLoop, b: &ClosedLoop) -> Vec<Option<u32>> {
+fn translation<S: Packed, T: Packed>(a: &ClosedLoop<S>, b: &ClosedLoop<T>) -> Vec<Option<u32>> {
     b.alphabet()
         .ids()
         .map(|e| a.alphabet().get(b.alphabet().name(e)).map(|x| x.as_u32()))
@@ -509,9 +617,9 @@ fn translation(a: &ClosedLoop, b: &ClosedLoop) -> Vec<Option<u32>> {
 /// behaviour ([`checker::lockstep`]: every pair of states must enable the same events and
 /// agree on marking; for deterministic systems this is strong bisimulation, the paper's
 /// Definition 4, with marking). Returns the verdict and the number of pairs explored.
-pub fn lockstep(
-    a: &ClosedLoop,
-    b: &ClosedLoop,
+pub fn lockstep<S: Packed, T: Packed>(
+    a: &ClosedLoop<S>,
+    b: &ClosedLoop<T>,
     max_pairs: Option<u64>,
 ) -> (Verdict<Difference>, u64) {
     let map = translation(a, b);

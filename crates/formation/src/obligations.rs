@@ -15,12 +15,12 @@
 
 use std::time::Instant;
 
-use checker::{Checker, Config, Counterexample, Invariant, Model};
+use checker::{Checker, Config, Counterexample, Invariant, Model, Packed};
 use des::decompose::{Agents, Options as DcOptions, Projection};
 use des::{Automaton, Verdict};
 use serde::Serialize;
 
-use crate::closedloop::{ClosedLoop, PairSupervisor, all_safe_tuples};
+use crate::closedloop::{AnyClosedLoop, ClosedLoop, PairSupervisor, all_safe_tuples};
 use crate::corrected::Plan;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
@@ -28,6 +28,7 @@ use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep
 use crate::partition::{Partition, Region};
 use crate::scenario::{Design, Expected, Formation, Scenario};
 use crate::split;
+use crate::with_closed_loop;
 
 /// The obligation names, in table order.
 pub const NAMES: &[&str] = &[
@@ -837,8 +838,17 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                     }
                     let g = cx.scenario.geometry(&f)?;
                     let initial = all_safe_tuples(&g);
-                    let central =
-                        ClosedLoop::new(g.clone(), pair_supervisors(Design::Paper, &g), &initial)?;
+                    let central = match AnyClosedLoop::new(
+                        g.clone(),
+                        pair_supervisors(Design::Paper, &g),
+                        &initial,
+                    ) {
+                        Ok(c) => c,
+                        Err(e) => {
+                            refined.push(format!("{}: {} not flown ({e})", f.name, form.word()));
+                            continue;
+                        }
+                    };
                     let sups = locals
                         .iter()
                         .map(|l| {
@@ -847,15 +857,17 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
                         .collect();
                     // The refined comparison is evidence beyond the paper's (abstract) claim:
                     // when it cannot be built, say so in the note and keep the abstract verdict.
-                    let decentral = match ClosedLoop::new(g, sups, &initial) {
+                    let decentral = match AnyClosedLoop::new(g, sups, &initial) {
                         Ok(d) => d,
                         Err(e) => {
                             refined.push(format!("{}: {} not flown ({e})", f.name, form.word()));
                             continue;
                         }
                     };
-                    let (v, pairs) =
-                        crate::closedloop::lockstep(&central, &decentral, cx.options.max_states);
+                    let max = cx.options.max_states;
+                    let (v, pairs) = with_closed_loop!(&central, a => {
+                        with_closed_loop!(&decentral, b => crate::closedloop::lockstep(a, b, max))
+                    });
                     states += pairs;
                     refined.push(match &v {
                         Verdict::Unknown(r) => format!("{}: {} unknown ({r})", f.name, form.word()),
@@ -1068,13 +1080,17 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
             let t = Instant::now();
             let g = geometries[fi].clone();
             let initial = all_safe_tuples(&g);
-            let central =
-                ClosedLoop::new(g.clone(), pair_supervisors(Design::Corrected, &g), &initial)?;
-            let (v, explored, moves, note) = match crate::closedloop::lockstep_locals(
-                &central,
-                &split::Sharing::moves,
-                cx.options.max_states,
-            ) {
+            // The lockstep runs on 64-bit states: a closed loop that needs more is not flown.
+            let flown =
+                ClosedLoop::new(g.clone(), pair_supervisors(Design::Corrected, &g), &initial)
+                    .and_then(|central| {
+                        crate::closedloop::lockstep_locals(
+                            &central,
+                            &split::Sharing::moves,
+                            cx.options.max_states,
+                        )
+                    });
+            let (v, explored, moves, note) = match flown {
                 Ok((v, pairs, moves)) => {
                     let v = match v {
                         Verdict::Holds => Verdict::Holds,
@@ -1151,7 +1167,20 @@ pub fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
 }
 
 /// The refined closed loop of `design` on formation `f`, from every tuple of regions that is
-/// not a collision.
+/// not a collision, over the narrowest packed state that holds it (obligation 6 runs on it).
+pub fn any_closed_loop(
+    scenario: &Scenario,
+    design: Design,
+    f: &Formation,
+) -> Result<AnyClosedLoop, FormationError> {
+    let g = scenario.geometry(f)?;
+    let sups = pair_supervisors(design, &g);
+    let initial = all_safe_tuples(&g);
+    AnyClosedLoop::new(g, sups, &initial)
+}
+
+/// The refined closed loop of `design` on formation `f`, from every tuple of regions that is
+/// not a collision, over `u64` states (an error when it needs more than 64 bits).
 pub fn closed_loop(
     scenario: &Scenario,
     design: Design,
@@ -1164,8 +1193,12 @@ pub fn closed_loop(
 }
 
 /// Converts a checker counterexample of the closed loop into a witness.
-pub fn closed_loop_witness(cl: &ClosedLoop, c: &Counterexample, summary: String) -> Witness {
-    let regions = |s: u64| {
+pub fn closed_loop_witness<S: Packed>(
+    cl: &ClosedLoop<S>,
+    c: &Counterexample<S>,
+    summary: String,
+) -> Witness {
+    let regions = |s: S| {
         cl.positions(s)
             .iter()
             .map(|(r, _)| r.to_string())
@@ -1196,12 +1229,12 @@ pub fn closed_loop_witness(cl: &ClosedLoop, c: &Counterexample, summary: String)
 }
 
 /// Runs the checker on a closed loop with the invariants of obligation 6.
-pub fn check_closed_loop(
-    cl: &ClosedLoop,
+pub fn check_closed_loop<S: Packed>(
+    cl: &ClosedLoop<S>,
     threads: usize,
     max_states: Option<u64>,
     progress: Option<&(dyn Fn(&checker::Progress) + Sync)>,
-) -> Result<checker::Report, FormationError> {
+) -> Result<checker::Report<S>, FormationError> {
     let collision = Invariant {
         name: "collision-free".into(),
         bad: Box::new(|s| cl.collision(s).is_some()),
@@ -1261,7 +1294,10 @@ pub const CLOSED_LOOP: [(&str, &str); 5] = [
 ];
 
 /// The verdict of closed-loop obligation `name` (see [`CLOSED_LOOP`]) in a checker report.
-fn property<'r>(report: &'r checker::Report, name: &str) -> Option<&'r checker::PropertyVerdict> {
+fn property<'r, S>(
+    report: &'r checker::Report<S>,
+    name: &str,
+) -> Option<&'r checker::PropertyVerdict<S>> {
     match name {
         "deadlock-free" => Some(&report.deadlock),
         "nonblocking" => report.nonblocking.as_ref(),
@@ -1292,8 +1328,17 @@ pub fn closed_loop_counterexamples(
             known.join(", ")
         )));
     };
-    let cl = closed_loop(scenario, design, f)?;
-    let report = check_closed_loop(&cl, threads, max_states, None)?;
+    let any = any_closed_loop(scenario, design, f)?;
+    with_closed_loop!(&any, cl => counterexamples_of(cl, threads, max_states))
+}
+
+/// [`closed_loop_counterexamples`] on one closed loop.
+fn counterexamples_of<S: Packed>(
+    cl: &ClosedLoop<S>,
+    threads: usize,
+    max_states: Option<u64>,
+) -> Result<Vec<(&'static str, Verdict<Witness>)>, FormationError> {
+    let report = check_closed_loop(cl, threads, max_states, None)?;
     Ok(CLOSED_LOOP
         .iter()
         .map(|&(name, what)| {
@@ -1303,7 +1348,7 @@ pub fn closed_loop_counterexamples(
                 Some(Verdict::Unknown(r)) => Verdict::Unknown(r.clone()),
                 Some(Verdict::Violated(c)) => {
                     let summary = c.detail.clone().unwrap_or_else(|| what.to_string());
-                    Verdict::Violated(closed_loop_witness(&cl, c, summary))
+                    Verdict::Violated(closed_loop_witness(cl, c, summary))
                 }
             };
             (name, verdict)
@@ -1333,9 +1378,18 @@ fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String
             "the scenario's own initial regions {shown} are already a collision pair"
         ));
     }
-    let cl = ClosedLoop::new(g.clone(), pair_supervisors(design, &g), &[start])?;
-    let r = check_closed_loop(&cl, 1, cx.options.max_states, None)?;
-    let word = |v: Option<&checker::PropertyVerdict>| v.map_or("unknown", |v| v.word());
+    let any = AnyClosedLoop::new(g.clone(), pair_supervisors(design, &g), &[start])?;
+    with_closed_loop!(&any, cl => start_summary(cl, &shown, cx.options.max_states))
+}
+
+/// The sentence of [`from_scenario_start`] for one closed loop.
+fn start_summary<S: Packed>(
+    cl: &ClosedLoop<S>,
+    shown: &str,
+    max_states: Option<u64>,
+) -> Result<String, FormationError> {
+    let r = check_closed_loop(cl, 1, max_states, None)?;
+    let word = |v: Option<&checker::PropertyVerdict<S>>| v.map_or("unknown", |v| v.word());
     Ok(format!(
         "from the scenario's own initial regions {shown} alone: collision-free {}, nonblocking \
          {}, convergence {} ({} states)",
@@ -1348,7 +1402,18 @@ fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String
 
 fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), FormationError> {
     let t = Instant::now();
-    let cl = closed_loop(cx.scenario, design, f)?;
+    let any = any_closed_loop(cx.scenario, design, f)?;
+    with_closed_loop!(&any, cl => closed_loop_rows_of(cx, design, f, cl, t))
+}
+
+/// [`closed_loop_rows`] on one closed loop, built since `t`.
+fn closed_loop_rows_of<S: Packed>(
+    cx: &mut Ctx,
+    design: Design,
+    f: &Formation,
+    cl: &ClosedLoop<S>,
+    t: Instant,
+) -> Result<(), FormationError> {
     let what = format!("{} / {}", design.word(), f.name);
     let user = cx.options.progress;
     let cb = move |p: &checker::Progress| {
@@ -1356,17 +1421,17 @@ fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), F
             u(&what, p.states);
         }
     };
-    let report = check_closed_loop(&cl, cx.options.threads, cx.options.max_states, Some(&cb))?;
+    let report = check_closed_loop(cl, cx.options.threads, cx.options.max_states, Some(&cb))?;
     let secs = t.elapsed().as_secs_f64();
     let states = report.stats.states;
     let transitions = report.stats.transitions;
     let initial = cl.initial_states().len();
-    let conv = |v: &checker::PropertyVerdict, what: &str| -> Verdict<Witness> {
+    let conv = |v: &checker::PropertyVerdict<S>, what: &str| -> Verdict<Witness> {
         match v {
             Verdict::Holds => Verdict::Holds,
             Verdict::Unknown(r) => Verdict::Unknown(r.clone()),
             Verdict::Violated(c) => Verdict::Violated(closed_loop_witness(
-                &cl,
+                cl,
                 c,
                 c.detail.clone().unwrap_or_else(|| what.to_string()),
             )),

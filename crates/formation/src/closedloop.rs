@@ -377,6 +377,19 @@ impl<S: Packed> ClosedLoop<S> {
         self.composition.initial_states()
     }
 
+    /// The packed state this closed loop starts in from one tuple of regions (each follower
+    /// idle), as [`ClosedLoop::new`] starts from each of its initial tuples.
+    pub fn initial_state_of(&self, regions: &[Region]) -> Result<S, FormationError> {
+        let t = initial_tuple(
+            &self.geometry,
+            &self.layouts,
+            &self.supervisors,
+            &self.pairs,
+            regions,
+        )?;
+        Ok(self.composition.encode(&t)?)
+    }
+
     /// The region and mode of every follower in packed state `s`.
     pub fn positions(&self, s: S) -> Vec<(Region, Mode)> {
         let t = self.composition.decode(s);

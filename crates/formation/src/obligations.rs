@@ -1311,6 +1311,18 @@ pub fn check_closed_loop<S: Packed>(
     max_states: Option<u64>,
     progress: Option<&(dyn Fn(&checker::Progress) + Sync)>,
 ) -> Result<checker::Report<S>, FormationError> {
+    check_model(cl, cl, threads, max_states, progress)
+}
+
+/// [`check_closed_loop`] on `model`, which explores `cl`'s states (`cl` itself, or `cl` from
+/// other initial states).
+fn check_model<S: Packed, M: Model<State = S>>(
+    model: &M,
+    cl: &ClosedLoop<S>,
+    threads: usize,
+    max_states: Option<u64>,
+    progress: Option<&(dyn Fn(&checker::Progress) + Sync)>,
+) -> Result<checker::Report<S>, FormationError> {
     let collision = Invariant {
         name: "collision-free".into(),
         bad: Box::new(|s| cl.collision(s).is_some()),
@@ -1341,7 +1353,7 @@ pub fn check_closed_loop<S: Packed>(
         max_states,
         ..Config::default()
     };
-    let mut c = Checker::new(cl)
+    let mut c = Checker::new(model)
         .config(config)
         .invariant(collision)
         .invariant(control)
@@ -1432,10 +1444,15 @@ fn counterexamples_of<S: Packed>(
         .collect())
 }
 
-/// The same closed loop from the scenario's own initial regions only (the flight the paper
-/// simulates), summarised in one sentence for the rows' note.
-fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String, FormationError> {
-    let g = cx.geometry(f);
+/// The rows' closed loop `cl` from the scenario's own initial regions only (the flight the paper
+/// simulates), summarised in one sentence for the rows' note. The same model, restarted from
+/// that one state: nothing is built again, and the search runs on the user's threads.
+fn from_scenario_start<S: Packed>(
+    cx: &Ctx,
+    f: &Formation,
+    cl: &ClosedLoop<S>,
+) -> Result<String, FormationError> {
+    let g = cl.geometry();
     let Some(start) = cx.scenario.initial_regions(f)? else {
         return Ok(format!(
             "formation '{}' states no initial regions: it starts where the previous formation \
@@ -1454,17 +1471,17 @@ fn from_scenario_start(cx: &Ctx, design: Design, f: &Formation) -> Result<String
             "the scenario's own initial regions {shown} are already a collision pair"
         ));
     }
-    let any = AnyClosedLoop::new(g.clone(), pair_supervisors(design, &g), &[start])?;
-    with_closed_loop!(&any, cl => start_summary(cl, &shown, cx.options.max_states))
-}
-
-/// The sentence of [`from_scenario_start`] for one closed loop.
-fn start_summary<S: Packed>(
-    cl: &ClosedLoop<S>,
-    shown: &str,
-    max_states: Option<u64>,
-) -> Result<String, FormationError> {
-    let r = check_closed_loop(cl, 1, max_states, None)?;
+    let restarted = Restarted {
+        cl,
+        initial: cl.initial_state_of(&start)?,
+    };
+    let r = check_model(
+        &restarted,
+        cl,
+        cx.options.threads,
+        cx.options.max_states,
+        None,
+    )?;
     let word = |v: Option<&checker::PropertyVerdict<S>>| v.map_or("unknown", |v| v.word());
     Ok(format!(
         "from the scenario's own initial regions {shown} alone: collision-free {}, nonblocking \
@@ -1474,6 +1491,44 @@ fn start_summary<S: Packed>(
         word(r.convergence.as_ref()),
         r.stats.states
     ))
+}
+
+/// A closed loop started from one of its initial states only.
+struct Restarted<'a, S: Packed> {
+    cl: &'a ClosedLoop<S>,
+    initial: S,
+}
+
+impl<S: Packed> Model for Restarted<'_, S> {
+    type State = S;
+
+    fn init_states(&self, out: &mut Vec<S>) {
+        out.push(self.initial);
+    }
+
+    fn successors(&self, state: S, out: &mut Vec<(u32, S)>) {
+        self.cl.successors(state, out);
+    }
+
+    fn index_space(&self) -> Option<u64> {
+        self.cl.index_space()
+    }
+
+    fn predecessors(&self, state: S, out: &mut Vec<S>) -> bool {
+        self.cl.predecessors(state, out)
+    }
+
+    fn is_marked(&self, state: S) -> bool {
+        self.cl.is_marked(state)
+    }
+
+    fn label_name(&self, label: u32) -> String {
+        self.cl.label_name(label)
+    }
+
+    fn state_name(&self, state: S) -> String {
+        self.cl.state_name(state)
+    }
 }
 
 fn closed_loop_rows(cx: &mut Ctx, design: Design, f: &Formation) -> Result<(), FormationError> {
@@ -1521,7 +1576,7 @@ fn closed_loop_rows_of<S: Packed>(
             Design::Corrected => "K_C'",
         }
     );
-    let note = format!("{note}; {}", from_scenario_start(cx, design, f)?);
+    let note = format!("{note}; {}", from_scenario_start(cx, f, cl)?);
     let missing = Verdict::Unknown("not requested".into());
     let rows: Vec<(&str, Verdict<Witness>)> = CLOSED_LOOP
         .iter()

@@ -6,7 +6,6 @@
 //! printed reason only where `spin` or a C compiler is missing.
 
 use std::path::Path;
-use std::process::Command;
 
 use formation::closedloop::{ClosedLoop, all_safe_tuples};
 use formation::obligations::{check_closed_loop, pair_supervisors};
@@ -15,42 +14,18 @@ use formation::scenario::Design;
 use formation::{Geometry, Partition, Point};
 
 fn tools() -> bool {
-    for tool in ["spin", "cc"] {
-        if Command::new(tool).arg("-V").output().is_err()
-            && Command::new(tool).arg("--version").output().is_err()
-        {
-            eprintln!("spin tests skipped: `{tool}` is not installed (apt-get install spin gcc)");
-            return false;
+    match oracle::spin::tools() {
+        Ok(()) => true,
+        Err(why) => {
+            eprintln!("spin tests skipped: {why}");
+            false
         }
     }
-    true
 }
 
 /// Runs SPIN's breadth-first search on `model`; returns the states stored.
 fn spin_states(dir: &Path, model: &str) -> u64 {
-    std::fs::create_dir_all(dir).unwrap();
-    std::fs::write(dir.join("model.pml"), model).unwrap();
-    let run = |cmd: &mut Command| {
-        let o = cmd.current_dir(dir).output().expect("runs");
-        assert!(
-            o.status.success(),
-            "{cmd:?}: {}{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        );
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    };
-    run(Command::new("spin").args(["-a", "-o2", "model.pml"]));
-    run(Command::new("cc").args(["-O1", "-DBFS", "-DNOREDUCE", "-o", "pan", "pan.c"]));
-    let out = run(Command::new("./pan").args(["-m1000000"]));
-    let line = out
-        .lines()
-        .find(|l| l.contains("states, stored"))
-        .unwrap_or_else(|| panic!("no state count in SPIN's output:\n{out}"));
-    line.split_whitespace()
-        .next()
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("cannot read {line}"))
+    oracle::spin::states_stored(dir, model).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The small geometry of `tests/closed_loop.rs` (its pinned counts are 2,509 and 1,712).

@@ -15,6 +15,8 @@
 //!   and returns one [`Outcome`] per job.
 //! - [`Report`] collects disagreements and fails the test with the case files' paths and
 //!   contents.
+//! - [`spin`] runs SPIN's breadth-first search on a Promela model and reads the states it
+//!   stored (the second oracle, for the checker's and the closed loop's Promela exports).
 //!
 //! ## Example
 //! ```no_run
@@ -29,6 +31,7 @@
 //! ```
 
 pub mod models;
+pub mod spin;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};

@@ -37,10 +37,10 @@ use des::{Automaton, EventId, StateId, Verdict};
 use crate::corrected::Plan;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
-use crate::lockstep::lockstep as run_lockstep;
 use crate::models::{Mode, Names, RefinedLayout, mode_name};
 use crate::partition::{Partition, Region};
 use crate::split::{PairAlphabet, Sharing};
+use checker::lockstep::lockstep as run_lockstep;
 
 pub use checker::lockstep::Difference;
 

@@ -11,7 +11,6 @@
 //! - [`models`]: event names and the automata `A_k`, `G_k`, `K_Fk`, `K_C`;
 //! - [`corrected`]: the corrected collision avoidance `K_C'` and its plans;
 //! - [`split`]: `K_C'` as an automaton, its decomposition into local supervisors (obligation 3);
-//! - [`lockstep`]: obligation 5's lockstep search, its pairs expanded in parallel;
 //! - [`closedloop`]: the refined closed loop with the geometry monitor, a `checker::Model`;
 //! - [`obligations`]: the proof obligations of DESIGN.md section 5 as a report;
 //! - [`promela`]: the refined closed loop in Promela, for SPIN's independent state count.
@@ -24,7 +23,6 @@ pub mod closedloop;
 pub mod corrected;
 pub mod error;
 pub mod geometry;
-pub mod lockstep;
 pub mod models;
 pub mod obligations;
 pub mod partition;

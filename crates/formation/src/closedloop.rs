@@ -26,7 +26,7 @@
 
 mod corrected;
 mod local;
-mod monitor;
+pub(crate) mod monitor;
 
 use std::sync::Arc;
 

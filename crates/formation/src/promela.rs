@@ -32,24 +32,15 @@ use std::fmt::Write as _;
 
 use des::{Automaton, StateId};
 
+use crate::closedloop::monitor::{
+    ACTIVE_KL, ACTIVE_LK, CLR_KL, CLR_LK, PEND_KL_F, PEND_KL_N, PEND_LK_F, PEND_LK_N, QUIET,
+};
 use crate::closedloop::{ClosedLoop, PairSupervisor};
 use crate::corrected::Plan;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::RefinedLayout;
 use crate::partition::Direction;
-
-/// The monitor's statuses ([`crate::closedloop`]'s monitor numbers them the same way; the
-/// SPIN count would differ if the two disagreed on a transition).
-const QUIET: u32 = 0;
-const ACTIVE_KL: u32 = 1;
-const ACTIVE_LK: u32 = 2;
-const PEND_KL_F: u32 = 3;
-const PEND_KL_N: u32 = 4;
-const PEND_LK_F: u32 = 5;
-const PEND_LK_N: u32 = 6;
-const CLR_KL: u32 = 7;
-const CLR_LK: u32 = 8;
 
 /// Which urgency rules are written: both, as in the closed loop, or one left out (a planted
 /// bug, to show that the SPIN count notices it).

@@ -16,15 +16,16 @@ use crate::geometry::Geometry;
 use crate::models::{Names, RefinedLayout};
 use crate::partition::Region;
 
-const QUIET: u32 = 0;
-const ACTIVE_KL: u32 = 1;
-const ACTIVE_LK: u32 = 2;
-const PEND_KL_F: u32 = 3;
-const PEND_KL_N: u32 = 4;
-const PEND_LK_F: u32 = 5;
-const PEND_LK_N: u32 = 6;
-const CLR_KL: u32 = 7;
-const CLR_LK: u32 = 8;
+/// The monitor's statuses (its component state), shared with [`crate::promela`].
+pub(crate) const QUIET: u32 = 0;
+pub(crate) const ACTIVE_KL: u32 = 1;
+pub(crate) const ACTIVE_LK: u32 = 2;
+pub(crate) const PEND_KL_F: u32 = 3;
+pub(crate) const PEND_KL_N: u32 = 4;
+pub(crate) const PEND_LK_F: u32 = 5;
+pub(crate) const PEND_LK_N: u32 = 6;
+pub(crate) const CLR_KL: u32 = 7;
+pub(crate) const CLR_LK: u32 = 8;
 const STATES: u32 = 9;
 
 /// The monitor's own events after the detections, in this order: `Ca_klF`, `Ca_klN`,

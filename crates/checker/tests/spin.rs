@@ -11,16 +11,6 @@ use des::arbitrary::{Params, automaton};
 use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
-fn tools() -> bool {
-    match oracle::spin::tools() {
-        Ok(()) => true,
-        Err(why) => {
-            eprintln!("spin tests skipped: {why}");
-            false
-        }
-    }
-}
-
 /// Runs SPIN's breadth-first search on `model`; returns the states stored.
 fn spin_states(dir: &Path, model: &str) -> u64 {
     oracle::spin::states_stored(dir, model).unwrap_or_else(|e| panic!("{e}"))
@@ -36,7 +26,7 @@ fn compare(dir: &Path, automata: &[des::Automaton]) {
 
 #[test]
 fn spin_stores_the_same_states_as_the_checker() {
-    if !tools() {
+    if !oracle::spin::for_tests() {
         return;
     }
     let base = std::env::temp_dir().join(format!("aviary-spin-{}", std::process::id()));

@@ -13,16 +13,6 @@ use formation::promela::{Urgency, export};
 use formation::scenario::Design;
 use formation::{Geometry, Partition, Point};
 
-fn tools() -> bool {
-    match oracle::spin::tools() {
-        Ok(()) => true,
-        Err(why) => {
-            eprintln!("spin tests skipped: {why}");
-            false
-        }
-    }
-}
-
 /// Runs SPIN's breadth-first search on `model`; returns the states stored.
 fn spin_states(dir: &Path, model: &str) -> u64 {
     oracle::spin::states_stored(dir, model).unwrap_or_else(|e| panic!("{e}"))
@@ -50,7 +40,7 @@ fn counts(dir: &Path, g: &Geometry, design: Design, urgency: Urgency) -> (u64, u
 
 #[test]
 fn spin_stores_the_closed_loops_states() {
-    if !tools() {
+    if !oracle::spin::for_tests() {
         return;
     }
     let base = std::env::temp_dir().join(format!("aviary-spin-cl-{}", std::process::id()));

@@ -47,6 +47,18 @@ pub fn tools() -> Result<(), String> {
     Ok(())
 }
 
+/// What a SPIN test calls first: `true` when SPIN and a C compiler are installed, otherwise
+/// `false` after printing why the test skips.
+pub fn for_tests() -> bool {
+    match tools() {
+        Ok(()) => true,
+        Err(why) => {
+            eprintln!("spin tests skipped: {why}");
+            false
+        }
+    }
+}
+
 /// Writes `model` to `dir/model.pml`, runs SPIN's breadth-first search on it in `dir`, and
 /// returns the number of states SPIN stored.
 pub fn states_stored(dir: &Path, model: &str) -> Result<u64, SpinError> {

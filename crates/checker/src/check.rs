@@ -197,7 +197,7 @@ impl<'a, M: Model> Checker<'a, M> {
 
     fn run_in_pool(self, threads: usize) -> Report<M::State> {
         let model = self.model;
-        let x = explore(
+        let mut x = explore(
             model,
             &self.config,
             &self.invariants,
@@ -259,28 +259,49 @@ impl<'a, M: Model> Checker<'a, M> {
             }
             backward_done = true;
         }
-        // Otherwise, for a model that inverts its transitions, both without a stored graph.
+        // Otherwise both over the reverse adjacency of the reachable states, without the
+        // forward graph; the states move into the index meanwhile (`implicit`).
         let wanted_implicit = (self.nonblocking && !backward_done) || self.convergence.is_some();
         if wanted_implicit
             && !self.config.stored_graph
-            && implicit::applies(model, &x)
-            && implicit::estimate_bytes(&x)
-                <= self.config.memory_budget.saturating_sub(stats.peak_bytes)
+            && implicit::applies(&x)
+            && implicit::estimate_bytes(&x) <= self.config.memory_budget
         {
             let t0 = std::time::Instant::now();
-            let index = implicit::Index::build(&x);
-            let mut extra = index.bytes();
-            if self.nonblocking && !backward_done {
-                let first = implicit::first_blocking(model, &index);
+            let exempt = self.convergence.clone().unwrap_or_default();
+            let index = implicit::Index::build(std::mem::take(&mut x.states));
+            let rev = implicit::Reverse::build(model, &index, &exempt);
+            // Building the index and rebuilding the states hold both at once.
+            let key = std::mem::size_of::<M::State>() as u64;
+            let swap = (2 * key + 4) * x.stats.states;
+            let mut peak = index.bytes() + rev.bytes();
+            let first = (self.nonblocking && !backward_done).then(|| {
+                peak += x.stats.states / 8;
+                implicit::first_blocking(model, &index, &rev)
+            });
+            let lasso_parts = self.convergence.is_some().then(|| {
+                peak += x.stats.states / 4;
+                let core = implicit::cyclic_core(model, &index, &rev);
+                core.first(&index)
+                    .map(|(start, rank)| (start, core.walk_to_cycle(model, &index, rank)))
+            });
+            drop(rev);
+            x.states = index.into_states();
+            if let Some(first) = first {
                 nonblocking = Some(blocking_verdict(model, &x, first));
-                extra += x.states.len() as u64 / 8;
                 backward_done = true;
             }
-            if let Some(exempt) = &self.convergence {
-                convergence = Some(implicit_convergence(model, &x, &index, exempt));
-                extra += 8 * x.states.len() as u64 + x.states.len() as u64 / 4;
+            if let Some(parts) = lasso_parts {
+                convergence = Some(match parts {
+                    None => Verdict::Holds,
+                    Some((start, (walk, cycle_at))) => {
+                        let (states, labels) = x.path_to(model, start);
+                        lasso(model, states, labels, &walk, cycle_at, &exempt)
+                    }
+                });
             }
-            stats.peak_bytes += extra;
+            // The exploration's visited set is gone by now: the peak is the larger of the two.
+            stats.peak_bytes = stats.peak_bytes.max(peak).max(swap);
             stats.seconds += t0.elapsed().as_secs_f64();
             if stats.states > 0 {
                 stats.bytes_per_state = stats.peak_bytes as f64 / stats.states as f64;
@@ -370,23 +391,6 @@ fn blocking_verdict<M: Model>(
             Verdict::Violated(c)
         }
     }
-}
-
-/// Convergence on the implicit graph ([`implicit::cyclic_core`]): the same lasso as
-/// [`decide_convergence`] finds on the stored graph.
-fn implicit_convergence<M: Model>(
-    model: &M,
-    x: &Exploration<M::State>,
-    index: &implicit::Index<M::State>,
-    exempt: &[u32],
-) -> PropertyVerdict<M::State> {
-    let core = implicit::cyclic_core(model, index, exempt);
-    let Some((start, rank)) = core.first(index) else {
-        return Verdict::Holds;
-    };
-    let (states, labels) = x.path_to(model, start);
-    let (walk, cycle_at) = core.walk_to_cycle(model, index, exempt, rank);
-    lasso(model, states, labels, &walk, cycle_at, exempt)
 }
 
 /// The lasso of a shortest path to the core (`states`, `labels`) and a walk in it that closes

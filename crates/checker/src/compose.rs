@@ -69,6 +69,22 @@ pub trait Component: Send + Sync {
     /// `own` at this component's index). Must be deterministic.
     fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>);
 
+    /// Whether every [`Component::step`] has at most one target. The composition then takes
+    /// the events it joins with deterministic automata alone on an allocation-free path that
+    /// calls [`Component::step_single`] (the closed loop's monitors and supervisors).
+    fn single(&self) -> bool {
+        false
+    }
+
+    /// The one target of [`Component::step`], `None` when it has none; called only when
+    /// [`Component::single`] holds. The default runs [`Component::step`]; a component that
+    /// overrides it should define `step` by it, so the two cannot disagree.
+    fn step_single(&self, own: u32, global: &[u32], event: usize) -> Option<u32> {
+        let mut out = Vec::with_capacity(1);
+        self.step(own, global, event, &mut out);
+        out.first().copied()
+    }
+
     /// Appends to `out` the states of its own from which [`Component::step`] may reach `own`
     /// under `event`, when all components are in `global` *after* the event (for the backward
     /// searches: nonblocking and convergence without a stored graph). A superset is allowed:
@@ -690,6 +706,22 @@ impl CompositionBuilder {
                 singles.extend_from_slice(&t);
             }
         }
+        // The events whose participants are deterministic automata and single-target Rust
+        // components, at least one of them Rust: the allocation-free path of
+        // [`Composition::single_step`].
+        let single_path: Vec<bool> = participants
+            .iter()
+            .map(|ps| {
+                let rust = |c: u32| match &parts[c as usize].kind {
+                    Kind::Rust(r) => Some(r.single()),
+                    Kind::Automaton(_) => None,
+                };
+                ps.iter().any(|&(c, _)| rust(c).is_some())
+                    && ps
+                        .iter()
+                        .all(|&(c, _)| rust(c).unwrap_or(single_base[c as usize] != usize::MAX))
+            })
+            .collect();
         let fast: Vec<Vec<FastPart>> = participants
             .iter()
             .map(|ps| {
@@ -870,6 +902,8 @@ impl CompositionBuilder {
                 })
                 .collect(),
             singles,
+            single_base,
+            single_path,
             alphabet,
             participants,
             pow2,
@@ -1068,6 +1102,10 @@ pub struct Composition<S: Packed = u64> {
     /// transitions.
     singles: Vec<u32>,
     deltas: Vec<u64>,
+    /// Per component, the offset of its table in `singles` (`usize::MAX`: none).
+    single_base: Vec<usize>,
+    /// Per event, whether [`Composition::single_step`] takes it.
+    single_path: Vec<bool>,
     pow2: bool,
     space: u64,
     /// Whether every digit lies in word 0 (then `space` is the index space).
@@ -1328,7 +1366,9 @@ impl<S: Packed> Composition<S> {
     fn event_step(&self, g: usize, t: &[u32], s: S, out: &mut Vec<(u32, S)>) {
         let (lo, hi) = self.fast_range[g];
         if lo == hi {
-            if !self.participants[g].is_empty() {
+            if self.single_path[g] {
+                self.single_step(g, t, s, out);
+            } else if !self.participants[g].is_empty() {
                 // Rust participants or several successors: the general path.
                 self.general_step(g, t, s, out);
             }
@@ -1439,6 +1479,30 @@ impl<S: Packed> Composition<S> {
                 }
             }
         });
+    }
+
+    /// The successor under event `g` when every participant has at most one target (see
+    /// `single_path`): one table load per automaton, one [`Component::step_single`] per Rust
+    /// component, no scratch. The same transition [`Composition::general_step`] would give.
+    #[inline]
+    fn single_step(&self, g: usize, t: &[u32], s: S, out: &mut Vec<(u32, S)>) {
+        let mut next = s;
+        for &(c, le) in &self.participants[g] {
+            let c = c as usize;
+            let p = &self.parts[c];
+            let q = match &p.kind {
+                Kind::Automaton(_) => {
+                    let events = p.alphabet.len();
+                    self.singles[self.single_base[c] + le as usize + t[c] as usize * events]
+                }
+                Kind::Rust(r) => r.step_single(t[c], t, le as usize).unwrap_or(NONE),
+            };
+            if q == NONE {
+                return;
+            }
+            next.add(p.word, (q as u64 * p.mul).wrapping_sub(t[c] as u64 * p.mul));
+        }
+        out.push((g as u32, next));
     }
 
     /// Successors of one event through the scratch buffers (events with a Rust participant or

@@ -1,20 +1,27 @@
-//! Nonblocking and convergence without a stored transition graph (DESIGN.md section 6), for a
-//! model that inverts its transitions ([`Model::predecessors`]): the graph stays implicit in
-//! the model's successor and predecessor functions, and only an index of the reachable states
-//! and a few bits and counters per state are kept.
+//! Nonblocking and convergence after a sparse exploration, without the forward transition graph
+//! (DESIGN.md section 6): the reachable states are indexed by rank, the model's successors are
+//! run twice more to tabulate its *reverse* adjacency (one 32-bit source rank per transition),
+//! and both properties are decided over it.
 //!
-//! - [`coreachable`]: a backward breadth-first search from the marked states over the
-//!   predecessors, for explorations whose visited set was a hash set (a dense exploration uses
-//!   the parallel bitmap search of `crate::backward`).
+//! - [`first_blocking`]: a backward breadth-first search from the marked states over the
+//!   reverse adjacency (the closed loop's predecessors, tabulated: the model's own
+//!   `Model::predecessors` is not needed, and where it confirms every candidate by a forward
+//!   step, as for the closed loop, tabulating is several times cheaper).
 //! - [`cyclic_core`]: the unmarked states that lie on, or between, cycles of unmarked states,
-//!   by peeling (the Kahn elimination of `crate::graph`'s `cyclic_core`, with the same
-//!   result): first the states no cycle leads to (in-degree zero, over successors), then the
-//!   states that lead to no cycle (out-degree zero, over predecessors). What remains is empty
-//!   exactly when the unmarked part is acyclic, self-loops of exempt labels aside.
+//!   by peeling (the Kahn elimination of `crate::graph`'s `cyclic_core`, with the same result):
+//!   first the states that lead to no cycle (out-degree zero, over the reverse adjacency), then
+//!   the states no cycle leads to (in-degree zero, over the model's successors of the states
+//!   peeled). What remains is empty exactly when the unmarked part is acyclic, self-loops of
+//!   exempt labels aside.
 //!
-//! Memory per reachable state: the sorted index (8 bytes) and its map back to exploration
-//! positions (4 bytes), plus 1 bit for [`coreachable`], or two 32-bit degree counters and 2
-//! bits for [`cyclic_core`]. `docs/checker.md` gives the totals.
+//! The results are sets (and minima over exploration positions), so they do not depend on the
+//! order in which the parallel passes fill the adjacency: the same for every thread count.
+//!
+//! Memory per reachable state, at the peak (`docs/checker.md` gives the totals): the sorted
+//! index (`8 N` bytes for `N`-word states) and its map back to exploration positions (4), the
+//! adjacency's offsets (4) and one 32-bit counter (4), 4 bytes per transition other than a
+//! self-loop, and a few bits. The states in exploration order are moved into the index while
+//! it lives and rebuilt from it afterwards, so they are not held twice.
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -25,34 +32,58 @@ use crate::explore::{CHUNK, Exploration};
 use crate::model::{Model, Packed};
 use crate::visited::AtomicBitmap;
 
+/// States per block of the index's sample: a rank is found by a search of the sample (small
+/// enough to stay in cache) and then of one block.
+const BLOCK: usize = 64;
+
 /// The reachable states in increasing order, and the exploration position of each.
 pub(crate) struct Index<S> {
     sorted: Vec<S>,
     position: Vec<u32>,
+    /// Every [`BLOCK`]-th state of `sorted`.
+    sample: Vec<S>,
 }
 
 impl<S: Packed> Index<S> {
-    pub(crate) fn build(x: &Exploration<S>) -> Self {
-        let mut pairs: Vec<(S, u32)> = x
-            .states
-            .iter()
-            .enumerate()
-            .map(|(p, &s)| (s, p as u32))
-            .collect();
-        pairs.par_sort_unstable();
-        let (sorted, position) = pairs.into_iter().unzip();
-        Self { sorted, position }
+    /// The index of the states `states` in exploration order (taken: see [`Index::into_states`]).
+    pub(crate) fn build(states: Vec<S>) -> Self {
+        let mut position: Vec<u32> = (0..states.len() as u32).collect();
+        position.par_sort_unstable_by_key(|&p| states[p as usize]);
+        let sorted: Vec<S> = position.par_iter().map(|&p| states[p as usize]).collect();
+        drop(states);
+        let sample = sorted.iter().step_by(BLOCK).copied().collect();
+        Self {
+            sorted,
+            position,
+            sample,
+        }
+    }
+
+    /// The states in exploration order again.
+    pub(crate) fn into_states(self) -> Vec<S> {
+        let mut states = vec![S::default(); self.sorted.len()];
+        for (&s, &p) in self.sorted.iter().zip(&self.position) {
+            states[p as usize] = s;
+        }
+        states
     }
 
     /// The bytes it takes.
     pub(crate) fn bytes(&self) -> u64 {
-        (std::mem::size_of::<S>() as u64 + 4) * self.sorted.len() as u64
+        let key = std::mem::size_of::<S>() as u64;
+        (key + 4) * self.sorted.len() as u64 + key * self.sample.len() as u64
     }
 
     /// The rank of a reachable state; `None` for a state that was never reached.
     #[inline]
     fn rank(&self, s: S) -> Option<usize> {
-        self.sorted.binary_search(&s).ok()
+        let b = self.sample.partition_point(|&x| x <= s);
+        if b == 0 {
+            return None;
+        }
+        let lo = (b - 1) * BLOCK;
+        let hi = (lo + BLOCK).min(self.sorted.len());
+        self.sorted[lo..hi].binary_search(&s).ok().map(|i| lo + i)
     }
 
     fn len(&self) -> usize {
@@ -60,24 +91,147 @@ impl<S: Packed> Index<S> {
     }
 }
 
-/// The bytes [`coreachable`] and [`cyclic_core`] take at most for `x`, index included.
+/// The bytes the searches of this module take at most for `x`: the index with the states
+/// (while it is built and while they are rebuilt), or the index, the adjacency, its counters
+/// and bits, whichever is more.
 pub(crate) fn estimate_bytes<S: Packed>(x: &Exploration<S>) -> u64 {
-    // Index, two degree counters, the bits and, at worst, a frontier of every state.
-    (std::mem::size_of::<S>() as u64 + 4 + 8 + 8 + 1) * x.states.len() as u64
+    let key = std::mem::size_of::<S>() as u64;
+    let n = x.states.len() as u64;
+    let swap = (2 * key + 4) * n;
+    let searches = (key + 4 + 4 + 4 + 1) * n + 4 * x.stats.transitions;
+    swap.max(searches)
 }
 
-/// Whether the implicit searches apply: a complete exploration of a model that inverts its
-/// transitions.
-pub(crate) fn applies<M: Model>(model: &M, x: &Exploration<M::State>) -> bool {
+/// Whether the searches apply: a complete exploration whose ranks and transitions are counted
+/// in 32 bits.
+pub(crate) fn applies<S: Packed>(x: &Exploration<S>) -> bool {
     x.incomplete.is_none()
-        && x.states
-            .first()
-            .is_some_and(|&s| model.predecessors(s, &mut Vec::new()))
+        && x.states.len() < u32::MAX as usize
+        && x.stats.transitions < u32::MAX as u64
+}
+
+/// The reverse adjacency of the reachable states over ranks: every transition `r -> q` with
+/// `q != r` appears once (with multiplicity) in the sources of `q`; self-loops are summarized
+/// by one bit per state.
+pub(crate) struct Reverse {
+    offsets: Vec<u32>,
+    sources: Vec<AtomicU32>,
+    /// One counter per state, zero between uses (the peels' degrees).
+    counters: Vec<AtomicU32>,
+    /// The states with a self-loop whose label is not exempt (convergence).
+    bad_loop: BitVec,
+}
+
+/// Runs `f(rank, successors)` for every rank in `ranks`, in parallel chunks; `f`'s results are
+/// collected, chunk by chunk in rank order.
+fn for_successors<M, R, F>(model: &M, index: &Index<M::State>, ranks: &[usize], f: F) -> Vec<R>
+where
+    M: Model,
+    R: Send,
+    F: Fn(usize, &[(u32, M::State)], &mut Vec<R>) + Sync,
+{
+    ranks
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            let mut buf = Vec::new();
+            let mut out = Vec::new();
+            for &r in chunk {
+                buf.clear();
+                model.successors(index.sorted[r], &mut buf);
+                f(r, &buf, &mut out);
+            }
+            out
+        })
+        .collect()
+}
+
+impl Reverse {
+    /// Tabulates the reverse adjacency by two parallel passes over the model's successors (the
+    /// first counts every state's predecessors, the second fills them in); `exempt` labels of
+    /// self-loops do not count as loops.
+    pub(crate) fn build<M: Model>(model: &M, index: &Index<M::State>, exempt: &[u32]) -> Self {
+        let n = index.len();
+        let all: Vec<usize> = (0..n).collect();
+        let counters: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+        let rank = |t| {
+            index
+                .rank(t)
+                .expect("a complete exploration reached every successor")
+        };
+        let loops: Vec<usize> = for_successors(model, index, &all, |r, succ, out| {
+            let s = index.sorted[r];
+            let mut looped = false;
+            for &(l, t) in succ {
+                if t == s {
+                    looped |= !exempt.contains(&l);
+                } else {
+                    counters[rank(t)].fetch_add(1, Ordering::Relaxed);
+                }
+            }
+            if looped {
+                out.push(r);
+            }
+        });
+        let mut bad_loop = bitvec![0; n];
+        for r in loops {
+            bad_loop.set(r, true);
+        }
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut total = 0u32;
+        offsets.push(0);
+        for c in &counters {
+            total += c.load(Ordering::Relaxed);
+            offsets.push(total);
+        }
+        let sources: Vec<AtomicU32> = (0..total).map(|_| AtomicU32::new(0)).collect();
+        // Each transition takes the last free slot of its target (the counter counts down).
+        for_successors(model, index, &all, |r, succ, _: &mut Vec<()>| {
+            let s = index.sorted[r];
+            for &(_, t) in succ {
+                if t != s {
+                    let q = rank(t);
+                    let k = counters[q].fetch_sub(1, Ordering::Relaxed) - 1;
+                    sources[(offsets[q] + k) as usize].store(r as u32, Ordering::Relaxed);
+                }
+            }
+        });
+        Self {
+            offsets,
+            sources,
+            counters,
+            bad_loop,
+        }
+    }
+
+    /// The bytes it takes.
+    pub(crate) fn bytes(&self) -> u64 {
+        4 * (self.offsets.len() + self.sources.len() + self.counters.len()) as u64
+            + self.bad_loop.len() as u64 / 8
+    }
+
+    /// The sources of the transitions into rank `q` (one per transition).
+    #[inline]
+    fn sources(&self, q: usize) -> impl Iterator<Item = usize> + '_ {
+        self.sources[self.offsets[q] as usize..self.offsets[q + 1] as usize]
+            .iter()
+            .map(|x| x.load(Ordering::Relaxed) as usize)
+    }
+
+    /// Sets every counter to zero.
+    fn clear_counters(&self) {
+        self.counters
+            .par_iter()
+            .for_each(|c| c.store(0, Ordering::Relaxed));
+    }
 }
 
 /// The exploration position of the first reachable state that cannot reach a marked state,
-/// by a backward search over the predecessors.
-pub(crate) fn first_blocking<M: Model>(model: &M, index: &Index<M::State>) -> Option<usize> {
+/// by a backward search over the reverse adjacency.
+pub(crate) fn first_blocking<M: Model>(
+    model: &M,
+    index: &Index<M::State>,
+    rev: &Reverse,
+) -> Option<usize> {
     let n = index.len();
     let co = AtomicBitmap::new(n as u64);
     let mut frontier: Vec<usize> = (0..n)
@@ -90,17 +244,11 @@ pub(crate) fn first_blocking<M: Model>(model: &M, index: &Index<M::State>) -> Op
         frontier = frontier
             .par_chunks(CHUNK)
             .flat_map_iter(|chunk| {
-                let mut buf = Vec::new();
                 let mut next = Vec::new();
-                for &r in chunk {
-                    buf.clear();
-                    model.predecessors(index.sorted[r], &mut buf);
-                    for &p in &buf {
-                        if let Some(q) = index.rank(p)
-                            && !co.get(q as u64)
-                            && co.test_and_set(q as u64)
-                        {
-                            next.push(q);
+                for &q in chunk {
+                    for p in rev.sources(q) {
+                        if !co.get(p as u64) && co.test_and_set(p as u64) {
+                            next.push(p);
                         }
                     }
                 }
@@ -117,126 +265,112 @@ pub(crate) fn first_blocking<M: Model>(model: &M, index: &Index<M::State>) -> Op
 }
 
 /// The cyclic core of the unmarked states, and which of them have a self-loop whose label is
-/// not in `exempt`, both over ranks of `index`.
+/// not exempt, both over ranks of the index.
 pub(crate) struct Core {
     pub(crate) alive: BitVec,
     pub(crate) bad_loop: BitVec,
 }
 
-/// The successors of `s` other than itself that are reachable, with multiplicity, as ranks; and
-/// whether `s` has a self-loop with a label outside `exempt`.
-fn successors_of<M: Model>(
-    model: &M,
-    index: &Index<M::State>,
-    exempt: &[u32],
-    s: M::State,
-    buf: &mut Vec<(u32, M::State)>,
-    out: &mut Vec<usize>,
-) -> bool {
-    buf.clear();
-    out.clear();
-    model.successors(s, buf);
-    let mut looped = false;
-    for &(l, t) in buf.iter() {
-        if t == s {
-            looped |= !exempt.contains(&l);
-        } else if let Some(q) = index.rank(t) {
-            out.push(q);
-        }
-    }
-    looped
-}
-
-/// The cyclic core of the unmarked reachable states of `x` (self-loops count only when their
-/// label is not in `exempt`).
-pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, exempt: &[u32]) -> Core {
+/// The cyclic core of the unmarked reachable states (self-loops count only when their label
+/// was not exempt when `rev` was built). A state with such a self-loop lies on a cycle and is
+/// never peeled.
+pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Reverse) -> Core {
     let n = index.len();
-    let mut alive: BitVec = (0..n).map(|r| !model.is_marked(index.sorted[r])).collect();
-    // The degrees inside the unmarked states, in parallel (self-loops with a label outside
-    // `exempt` count once each way).
+    let unmarked: Vec<bool> = (0..n)
+        .into_par_iter()
+        .map(|r| !model.is_marked(index.sorted[r]))
+        .collect();
+    let mut alive: BitVec = unmarked.iter().copied().collect();
+    drop(unmarked);
+    let bad_loop = &rev.bad_loop;
+    let counters = &rev.counters;
     let live: Vec<usize> = alive.iter_ones().collect();
-    let indeg: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
-    let counted: Vec<(usize, u32, bool)> = live
-        .par_chunks(CHUNK)
-        .flat_map_iter(|chunk| {
-            let (mut buf, mut succ) = (Vec::new(), Vec::new());
-            let mut out = Vec::with_capacity(chunk.len());
+    // Out-degrees inside the unmarked states, then peel the states that lead to no cycle.
+    {
+        let alive = &alive;
+        live.par_chunks(CHUNK).for_each(|chunk| {
             for &q in chunk {
-                let looped =
-                    successors_of(model, index, exempt, index.sorted[q], &mut buf, &mut succ);
-                let mut outdeg = u32::from(looped);
-                if looped {
-                    indeg[q].fetch_add(1, Ordering::Relaxed);
-                }
-                for &t in &succ {
-                    if alive[t] {
-                        outdeg += 1;
-                        indeg[t].fetch_add(1, Ordering::Relaxed);
+                for p in rev.sources(q) {
+                    if alive[p] {
+                        counters[p].fetch_add(1, Ordering::Relaxed);
                     }
                 }
-                out.push((q, outdeg, looped));
             }
-            out
-        })
+        });
+    }
+    let count = |q: usize| counters[q].load(Ordering::Relaxed);
+    let mut stack: Vec<usize> = live
+        .iter()
+        .copied()
+        .filter(|&q| count(q) == 0 && !bad_loop[q])
         .collect();
-    let mut indeg: Vec<u32> = indeg.into_iter().map(AtomicU32::into_inner).collect();
-    let mut outdeg = vec![0u32; n];
-    let mut bad_loop = bitvec![0; n];
-    for (q, d, looped) in counted {
-        outdeg[q] = d;
-        bad_loop.set(q, looped);
-    }
-    let (mut buf, mut succ) = (Vec::new(), Vec::new());
-    // Peel the states without predecessors in the core (no cycle leads to them).
-    let mut stack: Vec<usize> = live.iter().copied().filter(|&q| indeg[q] == 0).collect();
     while let Some(q) = stack.pop() {
         alive.set(q, false);
-        successors_of(model, index, exempt, index.sorted[q], &mut buf, &mut succ);
-        for &t in &succ {
-            if alive[t] {
-                indeg[t] -= 1;
-                outdeg[q] -= 1;
-                if indeg[t] == 0 {
-                    stack.push(t);
-                }
-            }
-        }
-    }
-    // Then the states without successors in the core (they lead to no cycle), over the
-    // predecessors: each distinct live predecessor loses its edges to the peeled state.
-    let mut stack: Vec<usize> = alive.iter_ones().filter(|&q| outdeg[q] == 0).collect();
-    let mut preds = Vec::new();
-    let mut ranks = Vec::new();
-    while let Some(q) = stack.pop() {
-        if !alive[q] {
-            continue;
-        }
-        alive.set(q, false);
-        let s = index.sorted[q];
-        preds.clear();
-        model.predecessors(s, &mut preds);
-        ranks.clear();
-        ranks.extend(
-            preds
-                .iter()
-                .filter(|&&p| p != s)
-                .filter_map(|&p| index.rank(p)),
-        );
-        ranks.sort_unstable();
-        ranks.dedup();
-        for &p in &ranks {
-            if !alive[p] {
-                continue;
-            }
-            successors_of(model, index, exempt, index.sorted[p], &mut buf, &mut succ);
-            let edges = succ.iter().filter(|&&t| t == q).count() as u32;
-            outdeg[p] -= edges;
-            if outdeg[p] == 0 {
+        for p in rev.sources(q) {
+            if alive[p] && counters[p].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[p] {
                 stack.push(p);
             }
         }
     }
-    Core { alive, bad_loop }
+    rev.clear_counters();
+    // In-degrees inside what is left, then peel the states no cycle leads to (over the model's
+    // successors of each state peeled).
+    let live: Vec<usize> = alive.iter_ones().collect();
+    {
+        let alive = &alive;
+        live.par_chunks(CHUNK).for_each(|chunk| {
+            for &q in chunk {
+                let d = rev.sources(q).filter(|&p| alive[p]).count() as u32;
+                counters[q].store(d, Ordering::Relaxed);
+            }
+        });
+    }
+    let mut stack: Vec<usize> = live
+        .iter()
+        .copied()
+        .filter(|&q| count(q) == 0 && !bad_loop[q])
+        .collect();
+    let mut buf = Vec::new();
+    while let Some(q) = stack.pop() {
+        alive.set(q, false);
+        let s = index.sorted[q];
+        buf.clear();
+        model.successors(s, &mut buf);
+        for &(_, t) in &buf {
+            if t == s {
+                continue;
+            }
+            let r = index
+                .rank(t)
+                .expect("a complete exploration reached every successor");
+            if alive[r] && counters[r].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[r] {
+                stack.push(r);
+            }
+        }
+    }
+    rev.clear_counters();
+    Core {
+        alive,
+        bad_loop: bad_loop.clone(),
+    }
+}
+
+/// The successors of `s` other than itself, as ranks, with multiplicity.
+fn successor_ranks<M: Model>(
+    model: &M,
+    index: &Index<M::State>,
+    s: M::State,
+    buf: &mut Vec<(u32, M::State)>,
+    out: &mut Vec<usize>,
+) {
+    buf.clear();
+    out.clear();
+    model.successors(s, buf);
+    out.extend(
+        buf.iter()
+            .filter(|&&(_, t)| t != s)
+            .filter_map(|&(_, t)| index.rank(t)),
+    );
 }
 
 impl Core {
@@ -256,7 +390,6 @@ impl Core {
         &self,
         model: &M,
         index: &Index<M::State>,
-        exempt: &[u32],
         start: usize,
     ) -> (Vec<M::State>, usize) {
         let mut walk = vec![start];
@@ -270,7 +403,7 @@ impl Core {
                 walk.push(q);
                 return (walk.iter().map(|&r| index.sorted[r]).collect(), i);
             }
-            successors_of(model, index, exempt, index.sorted[q], &mut buf, &mut succ);
+            successor_ranks(model, index, index.sorted[q], &mut buf, &mut succ);
             let next = succ
                 .iter()
                 .copied()

@@ -106,26 +106,31 @@ impl Component for CorrectedSupervisor {
     }
 
     fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>) {
+        out.extend(self.step_single(own, global, event));
+    }
+
+    fn single(&self) -> bool {
+        true
+    }
+
+    fn step_single(&self, own: u32, global: &[u32], event: usize) -> Option<u32> {
         match self.kinds[event] {
-            Kind::Command(..) if !self.decides => out.push(own),
+            Kind::Command(..) if !self.decides => Some(own),
             Kind::Command(side, dir) => {
                 let p = self.geometry.partition();
                 let (rk, mk) = self.layout.decode(p, global[self.k] as usize);
                 let (rl, ml) = self.layout.decode(p, global[self.l] as usize);
                 let other = if side == 0 { ml } else { mk };
                 if matches!(other, Mode::Moving(_)) {
-                    return; // one mover at a time
+                    return None; // one mover at a time
                 }
                 let seen = own == 1;
-                if self
-                    .plan
+                self.plan
                     .permits(&self.geometry, self.k, self.l, rk, rl, seen, side, dir)
-                {
-                    out.push(own);
-                }
+                    .then_some(own)
             }
-            Kind::Refused => {}
-            Kind::Alarm => out.push(1),
+            Kind::Refused => None,
+            Kind::Alarm => Some(1),
         }
     }
 

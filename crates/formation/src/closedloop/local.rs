@@ -268,6 +268,14 @@ impl Component for LocalSupervisor {
     }
 
     fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>) {
+        out.extend(self.step_single(own, global, event));
+    }
+
+    fn single(&self) -> bool {
+        true
+    }
+
+    fn step_single(&self, own: u32, global: &[u32], event: usize) -> Option<u32> {
         let p = self.geometry.partition();
         let f = if self.side == 0 { self.k } else { self.l };
         let (r, m) = self.layout.decode(p, global[f] as usize);
@@ -294,8 +302,8 @@ impl Component for LocalSupervisor {
                 )
         };
         let destination = |r: usize, d: Direction| p.neighbour(p.region(r), d).map(|n| p.index(n));
-        if let Some(s) = state.step(self.side, self.kinds[event], permits, destination) {
-            out.push(2 * s.other as u32 + u32::from(s.seen));
-        }
+        state
+            .step(self.side, self.kinds[event], permits, destination)
+            .map(|s| 2 * s.other as u32 + u32::from(s.seen))
     }
 }

@@ -223,14 +223,21 @@ impl Component for Monitor {
     }
 
     fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>) {
+        out.extend(self.step_single(own, global, event));
+    }
+
+    fn single(&self) -> bool {
+        true
+    }
+
+    fn step_single(&self, own: u32, global: &[u32], event: usize) -> Option<u32> {
         match self.kinds[event] {
             Kind::Detection { follower, region } => {
                 if self.monitors.iter().any(|&c| pending(global[c]).is_some()) {
-                    return; // urgent: an alarm or Clr goes first
+                    return None; // urgent: an alarm or Clr goes first
                 }
                 if follower != self.k && follower != self.l {
-                    out.push(own);
-                    return;
+                    return Some(own);
                 }
                 let new = |f: usize| {
                     if f == follower {
@@ -239,9 +246,9 @@ impl Component for Monitor {
                         self.region(global, f)
                     }
                 };
-                out.push(self.after_detection(own, follower, new(self.k), new(self.l)));
+                Some(self.after_detection(own, follower, new(self.k), new(self.l)))
             }
-            Kind::Pending(e) => out.extend(Self::after_pending(own, e)),
+            Kind::Pending(e) => Self::after_pending(own, e),
         }
     }
 

@@ -69,6 +69,14 @@ pub trait Component: Send + Sync {
     /// `own` at this component's index). Must be deterministic.
     fn step(&self, own: u32, global: &[u32], event: usize, out: &mut Vec<u32>);
 
+    /// Whether [`Component::step`] may have a target under `event` from `own`, whatever the
+    /// other components' states; `false` lets the composition skip the event without calling
+    /// `step` (it joins the enabled-event masks, as an automaton's transitions do). Must be
+    /// `true` wherever `step` can have a target. The default: always.
+    fn may_enable(&self, _own: u32, _event: usize) -> bool {
+        true
+    }
+
     /// Whether every [`Component::step`] has at most one target. The composition then takes
     /// the events it joins with deterministic automata alone on an allocation-free path that
     /// calls [`Component::step_single`] (the closed loop's monitors and supervisors).
@@ -175,6 +183,10 @@ struct Part {
 
 /// Event masks are used up to this many 64-bit words (1024 events).
 const MAX_MASK_WORDS: usize = 16;
+
+/// Rust components with at most this many states get enabled-event masks from
+/// [`Component::may_enable`].
+const RUST_MASK_STATES: u32 = 1 << 14;
 
 /// A participant of an event on the deterministic fast path.
 #[derive(Clone, Copy)]
@@ -767,7 +779,23 @@ impl CompositionBuilder {
                     }
                     m
                 }
-                // A Rust component may enable any of its events: the general path decides.
+                // A small Rust component's own bound on its events (its step decides the rest);
+                // none when it may enable everything.
+                Kind::Rust(r) if words > 0 && r.num_states() <= RUST_MASK_STATES => {
+                    let mut m = vec![0u64; r.num_states() as usize * words];
+                    let mut refuses = false;
+                    for q in 0..r.num_states() {
+                        for (le, g) in map.iter().enumerate() {
+                            if r.may_enable(q, le) {
+                                let g = g.index();
+                                m[q as usize * words + g / 64] |= 1u64 << (g % 64);
+                            } else {
+                                refuses = true;
+                            }
+                        }
+                    }
+                    if refuses { m } else { Vec::new() }
+                }
                 _ => Vec::new(),
             };
             masks.push(mask);

@@ -113,6 +113,10 @@ impl Component for CorrectedSupervisor {
         true
     }
 
+    fn may_enable(&self, _own: u32, event: usize) -> bool {
+        !matches!(self.kinds[event], Kind::Refused)
+    }
+
     fn step_single(&self, own: u32, global: &[u32], event: usize) -> Option<u32> {
         match self.kinds[event] {
             Kind::Command(..) if !self.decides => Some(own),

@@ -230,6 +230,14 @@ impl Component for Monitor {
         true
     }
 
+    /// A pending monitor refuses every detection and enables only its pending event.
+    fn may_enable(&self, own: u32, event: usize) -> bool {
+        match self.kinds[event] {
+            Kind::Detection { .. } => pending(own).is_none(),
+            Kind::Pending(e) => pending(own) == Some(e),
+        }
+    }
+
     fn step_single(&self, own: u32, global: &[u32], event: usize) -> Option<u32> {
         match self.kinds[event] {
             Kind::Detection { follower, region } => {

@@ -527,7 +527,8 @@ type TuplePredicate = Box<dyn Fn(&[u32]) -> bool + Send + Sync>;
 pub struct CompositionBuilder {
     parts: Vec<(Kind, Role)>,
     predicates: Vec<(String, TuplePredicate)>,
-    initial: Option<Vec<Vec<u32>>>,
+    /// The initial tuples, flat (each one component state per component), when given.
+    initial: Option<Vec<u32>>,
     priority: Option<(Vec<String>, Vec<String>)>,
     /// The largest index space of one word (`None`: 2^64).
     word_space: Option<u64>,
@@ -586,6 +587,14 @@ impl CompositionBuilder {
     /// Replaces the initial states (by default every combination of the components' initial
     /// states) by this set of tuples.
     pub fn initial_tuples(mut self, tuples: Vec<Vec<u32>>) -> Self {
+        self.initial = Some(tuples.concat());
+        self
+    }
+
+    /// [`CompositionBuilder::initial_tuples`] with the tuples one after the other in one
+    /// vector, each one state per component in component order (millions of tuples without
+    /// one allocation each).
+    pub fn initial_flat(mut self, tuples: Vec<u32>) -> Self {
         self.initial = Some(tuples);
         self
     }
@@ -942,8 +951,16 @@ impl CompositionBuilder {
             control_candidates,
             plant_automata,
         };
-        let tuples = match self.initial {
-            Some(t) => t,
+        let tuples: Vec<u32> = match self.initial {
+            Some(t) => {
+                if n > 0 && t.len() % n != 0 {
+                    return Err(CheckError::Invalid(format!(
+                        "{} initial tuple entries for {n} components",
+                        t.len()
+                    )));
+                }
+                t
+            }
             None => {
                 let mut combos: Vec<Vec<u32>> = vec![Vec::new()];
                 for p in &comp.parts {
@@ -962,12 +979,14 @@ impl CompositionBuilder {
                         })
                         .collect();
                 }
-                if n == 0 { Vec::new() } else { combos }
+                if n == 0 { Vec::new() } else { combos.concat() }
             }
         };
-        for t in &tuples {
-            comp.initial.push(comp.encode(t)?);
-        }
+        use rayon::prelude::*;
+        comp.initial = tuples
+            .par_chunks(n.max(1))
+            .map(|t| comp.encode(t))
+            .collect::<Result<_, _>>()?;
         Ok(comp)
     }
 }

@@ -343,25 +343,29 @@ pub(crate) fn explore<M: Model>(
     };
 
     let mut incomplete = None;
-    let mut states: Vec<M::State> = Vec::with_capacity(init.len());
-    for &s in &init {
-        if space.is_some_and(|n| s.index() >= n) {
-            incomplete = Some(format!(
-                "the model's initial state {s:?} lies outside its index space"
-            ));
-            break;
-        }
-        if match &mut visited {
-            Visited::Dense { seen, known } => {
+    let outside = space.and_then(|n| init.par_iter().find_first(|s| s.index() >= n));
+    if let Some(s) = outside {
+        incomplete = Some(format!(
+            "the model's initial state {s:?} lies outside its index space"
+        ));
+    }
+    // The initial states are distinct (sorted and deduplicated): all of them are new.
+    let states: Vec<M::State> = if incomplete.is_some() {
+        Vec::new()
+    } else {
+        init
+    };
+    match &mut visited {
+        Visited::Dense { seen, known } => {
+            for &s in &states {
                 let i = s.index();
                 known[(i >> 6) as usize] |= 1 << (i & 63);
-                seen.test_and_set(i)
+                seen.test_and_set(i);
             }
-            Visited::Sparse(set) => set.insert(s),
-        } {
-            states.push(s);
         }
+        Visited::Sparse(set) => set.insert_distinct(&states),
     }
+    let mut states = states;
     let mut level_starts = vec![0, states.len()];
     let mut transitions = 0u64;
     let mut deadlock = None;

@@ -109,12 +109,33 @@ impl<S: Packed> ShardedSet<S> {
         }
     }
 
+    /// Inserts the distinct states `xs`, none of which is in the set yet, in parallel, after
+    /// making room for all of them (a model's initial states: millions for the closed loop).
+    pub(crate) fn insert_distinct(&self, xs: &[S]) {
+        use rayon::prelude::*;
+        let per_shard = xs.len() / SHARDS + xs.len() / (4 * SHARDS) + 16;
+        self.shards.par_iter().for_each(|s| {
+            s.lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .reserve(per_shard);
+        });
+        xs.par_chunks(4096).for_each(|c| {
+            for &x in c {
+                self.insert(x);
+            }
+        });
+    }
+
     /// Inserts `x`; returns whether it was new.
     #[inline]
     pub(crate) fn insert(&self, x: S) -> bool {
         let mut h = MixHasher::default();
         h.write_u64(x.hash64());
-        let shard = (h.finish() >> 58) as usize % SHARDS;
+        // The shard from bits 40..46 of the hash: the tables take their bucket from the low
+        // bits and their control byte from the top 7, which must stay spread within a shard
+        // (a shard chosen by the top bits left the control bytes two values, and every probe
+        // compared half a group of keys).
+        let shard = (h.finish() >> 40) as usize % SHARDS;
         // A poisoned shard only means another worker panicked; the set itself is intact.
         let mut set = self.shards[shard].lock().unwrap_or_else(|p| p.into_inner());
         set.insert(Key(x))

@@ -77,7 +77,8 @@ pub struct ClosedLoop<S: Packed = u64> {
     pairs: Vec<((usize, usize), usize, PairKind)>,
     /// What the closed loop was built from (for [`lockstep_locals`]).
     supervisors: Vec<PairSupervisor>,
-    initial: Vec<Vec<Region>>,
+    /// The initial tuples of regions, flat (one region per follower, tuple after tuple).
+    initial: Vec<Region>,
     hover: Vec<u32>,
 }
 
@@ -86,7 +87,7 @@ impl<S: Packed> std::fmt::Debug for ClosedLoop<S> {
         f.debug_struct("ClosedLoop")
             .field("followers", &self.geometry.followers())
             .field("components", &self.composition.len())
-            .field("initial", &self.initial.len())
+            .field("initial", &self.initial_states().len())
             .finish()
     }
 }
@@ -189,7 +190,7 @@ struct Assembly {
     builder: CompositionBuilder,
     pairs: Vec<((usize, usize), usize, PairKind)>,
     supervisors: Vec<PairSupervisor>,
-    initial: Vec<Vec<Region>>,
+    initial: Vec<Region>,
 }
 
 impl Assembly {
@@ -292,27 +293,37 @@ impl Assembly {
             .map(|(k, r)| names.detection(k, r))
             .collect();
         b = b.priority(stops, detections);
-        let mut cl_initial = Vec::with_capacity(initial.len());
+        let mut flat = Vec::with_capacity(initial.len() * n);
+        let width = 2 * n
+            + supervisors
+                .iter()
+                .map(|s| 1 + supervisor_width(s))
+                .sum::<usize>();
+        let mut tuples = Vec::with_capacity(initial.len() * width);
         for regions in initial {
             if regions.len() != n || regions.iter().any(|r| !p.contains(*r)) {
                 return Err(FormationError::Parameter(format!(
                     "an initial tuple needs {n} regions of the partition"
                 )));
             }
-            cl_initial.push(regions.clone());
+            flat.extend_from_slice(regions);
+            initial_tuple(
+                &geometry,
+                &layouts,
+                &supervisors,
+                &pairs,
+                regions,
+                &mut tuples,
+            )?;
         }
-        let tuples = cl_initial
-            .iter()
-            .map(|regions| initial_tuple(&geometry, &layouts, &supervisors, &pairs, regions))
-            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             geometry,
             names,
             layouts,
-            builder: b.initial_tuples(tuples),
+            builder: b.initial_flat(tuples),
             pairs,
             supervisors,
-            initial: cl_initial,
+            initial: flat,
         })
     }
 
@@ -380,12 +391,14 @@ impl<S: Packed> ClosedLoop<S> {
     /// The packed state this closed loop starts in from one tuple of regions (each follower
     /// idle), as [`ClosedLoop::new`] starts from each of its initial tuples.
     pub fn initial_state_of(&self, regions: &[Region]) -> Result<S, FormationError> {
-        let t = initial_tuple(
+        let mut t = Vec::new();
+        initial_tuple(
             &self.geometry,
             &self.layouts,
             &self.supervisors,
             &self.pairs,
             regions,
+            &mut t,
         )?;
         Ok(self.composition.encode(&t)?)
     }
@@ -460,11 +473,10 @@ fn initial_tuple(
     supervisors: &[PairSupervisor],
     pairs: &[((usize, usize), usize, PairKind)],
     regions: &[Region],
-) -> Result<Vec<u32>, FormationError> {
+    t: &mut Vec<u32>,
+) -> Result<(), FormationError> {
     let p = g.partition();
-    let mut t: Vec<u32> = (0..regions.len())
-        .map(|k| layouts[k].state(p, regions[k], Mode::Idle) as u32)
-        .collect();
+    t.extend((0..regions.len()).map(|k| layouts[k].state(p, regions[k], Mode::Idle) as u32));
     // `K_F` state 0 is `out`, 2 is `in` (models::KF_STATES).
     t.extend(
         regions
@@ -482,7 +494,7 @@ fn initial_tuple(
             PairSupervisor::Corrected(_) => t.push(0),
         }
     }
-    Ok(t)
+    Ok(())
 }
 
 fn initial_of(a: &Automaton) -> Result<u32, FormationError> {
@@ -667,7 +679,11 @@ pub fn lockstep_locals(
     let inner = ClosedLoop::build(
         central.geometry.clone(),
         central.supervisors.clone(),
-        &central.initial,
+        &central
+            .initial
+            .chunks(central.geometry.followers())
+            .map(<[Region]>::to_vec)
+            .collect::<Vec<_>>(),
         false,
     )?;
     let decentral = local::Decentralized::new(inner, sharing)?;

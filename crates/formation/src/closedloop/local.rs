@@ -99,7 +99,7 @@ impl Decentralized {
         me.initial = me
             .inner
             .initial
-            .iter()
+            .chunks(me.inner.geometry.followers())
             .zip(me.inner.initial_states())
             .map(|(regions, &x)| {
                 // Each tracks the other's region (times 2: no alarm seen).

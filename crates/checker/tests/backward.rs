@@ -3,7 +3,8 @@
 //! `des::compose::sync` with `des::nonblocking::is_nonblocking`, on random compositions of 2 to 6
 //! automata, deterministic and nondeterministic, with many blocking cases; on 1, 2 and 4
 //! threads; the graph-free searches of a sparse exploration (`implicit`: nonblocking and
-//! convergence over the predecessors) against the stored graph; compositions with a Rust
+//! convergence over the reverse adjacency tabulated from the successors) against the stored
+//! graph; compositions with a Rust
 //! component and a priority rule, whose predecessors are confirmed by forward steps. Also the
 //! law behind it: the predecessors are exactly the inverse of the successors.
 
@@ -14,7 +15,8 @@ use des::{Automaton, Event};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 
-/// The same model without predecessors: the engine must build the transition graph.
+/// The same model without predecessors: nonblocking then runs over the reverse adjacency that
+/// `implicit` tabulates from the successors, in a dense exploration too.
 struct GraphOnly<'a>(&'a Composition);
 
 impl Model for GraphOnly<'_> {
@@ -127,7 +129,7 @@ fn check(automata: Vec<Automaton>) -> bool {
         assert_eq!(
             fingerprint(&run(&GraphOnly(&model), threads)),
             want,
-            "graph, {threads}"
+            "reverse adjacency, {threads}"
         );
         assert_eq!(
             fingerprint(&run(&model, threads)),

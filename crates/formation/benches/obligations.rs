@@ -2,7 +2,10 @@
 //! (`models/paper.toml`): obligation 1 (`kf-controllable`), obligation 3 of the corrected design
 //! (`decomposable`, the direct test of [`formation::split`] with the sharing searches) and
 //! obligation 5 (`bisimilar`) of both designs, each as [`formation::obligations::run`] computes
-//! the row (one formation, one design, that obligation only), on the default thread count.
+//! the row (one formation, one design, that obligation only), on the default thread count; and
+//! obligation 6 on phase 1 (`collision-free`, whose run decides every obligation-6 property:
+//! the exploration, nonblocking and convergence) of both designs on 1 and 2 threads (issue 10's
+//! target: the paper design's 510,592 states).
 
 use std::time::Duration;
 
@@ -27,25 +30,43 @@ fn rows(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(2));
     let cases = [
-        ("kf_controllable", Design::Paper, None, "kf-controllable"),
+        ("kf_controllable", Design::Paper, None, "kf-controllable", 0),
         (
             "decomposable_corrected_phase1",
             Design::Corrected,
             Some("phase1"),
             "decomposable",
+            0,
         ),
-        ("bisimilar_paper", Design::Paper, None, "bisimilar"),
+        ("bisimilar_paper", Design::Paper, None, "bisimilar", 0),
         (
             "bisimilar_corrected_phase1",
             Design::Corrected,
             Some("phase1"),
             "bisimilar",
+            0,
+        ),
+        ("closed_loop_paper_phase1_t1", Design::Paper, Some("phase1"), "collision-free", 1),
+        ("closed_loop_paper_phase1_t2", Design::Paper, Some("phase1"), "collision-free", 2),
+        (
+            "closed_loop_corrected_phase1_t1",
+            Design::Corrected,
+            Some("phase1"),
+            "collision-free",
+            1,
+        ),
+        (
+            "closed_loop_corrected_phase1_t2",
+            Design::Corrected,
+            Some("phase1"),
+            "collision-free",
+            2,
         ),
     ];
-    for (id, design, formation, only) in cases {
+    for (id, design, formation, only, threads) in cases {
         let s = scenario(design, formation);
         let options = Options {
-            threads: 0,
+            threads,
             max_states: None,
             only: vec![only.to_string()],
             progress: None,

@@ -1,8 +1,9 @@
 //! State-space growth of the refined closed loop (issue 5, "Benchmarks on state-space growth";
 //! DESIGN.md sections 6 and 9): reachable states, transitions, seconds, states per second and
-//! bytes per state of obligation 6's run (exploration from every safe initial tuple, then the
-//! transition graph, nonblocking and convergence), over `n_r`, `n_theta` and `N`, on 1 and 2
-//! threads, for the corrected design (and the paper's on the N = 2 grid).
+//! bytes per state of obligation 6's run (exploration from every safe initial tuple, then
+//! nonblocking and convergence over the reverse adjacency of the reachable states), over `n_r`,
+//! `n_theta` and `N` (2 to 5, wide states from 4 on), on 1 and 2 threads, for the corrected
+//! design (and the paper's on the N = 2 grid and a few N = 3 to 5 points).
 //!
 //! ```text
 //! cargo run --release -p formation --example growth -- [OUT_DIR] [--quick] [--reps K]
@@ -20,7 +21,8 @@ use std::fmt::Write as _;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use formation::obligations::{check_closed_loop, closed_loop};
+use formation::obligations::{any_closed_loop, check_closed_loop};
+use formation::with_closed_loop;
 use formation::scenario::{Design, Scenario};
 use formation::{FormationError, Partition};
 use plotters::prelude::*;
@@ -33,12 +35,18 @@ const D_SAFE: f64 = 3.0;
 const MARGIN: f64 = 1.0;
 
 /// The desired offsets before scaling: the paper's phase 1 (N = 2), the triangle of
-/// `models/three.toml` (N = 3), a square (N = 4).
+/// `models/three.toml` (N = 3), a square (N = 4), a pentagon of radius 28 m (N = 5).
 fn base_offsets(n: usize) -> Vec<[f64; 2]> {
     match n {
         2 => vec![[12.0, 10.0], [-12.0, -10.0]],
         3 => vec![[0.0, 20.0], [-20.0, -10.0], [20.0, -10.0]],
-        _ => vec![[20.0, 20.0], [-20.0, 20.0], [-20.0, -20.0], [20.0, -20.0]],
+        4 => vec![[20.0, 20.0], [-20.0, 20.0], [-20.0, -20.0], [20.0, -20.0]],
+        _ => (0..n)
+            .map(|k| {
+                let a = std::f64::consts::FRAC_PI_2 + 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+                [28.0 * a.cos(), 28.0 * a.sin()]
+            })
+            .collect(),
     }
 }
 
@@ -96,6 +104,8 @@ struct Sample {
     d_alarm: f64,
     scale: f64,
     threads: usize,
+    /// 64-bit words per packed state.
+    words: usize,
     states: u64,
     transitions: u64,
     /// Median over the repetitions of the checker's seconds (exploration + graph phase).
@@ -126,21 +136,25 @@ fn measure(
     let mut last = None;
     for _ in 0..reps {
         let t = Instant::now();
-        let cl = closed_loop(&s, design, f)?;
-        let r = check_closed_loop(&cl, threads, None, None)?;
+        let any = any_closed_loop(&s, design, f)?;
+        // What the table needs of the report, whatever the closed loop's state type.
+        let r = with_closed_loop!(&any, cl => {
+            let r = check_closed_loop(cl, threads, None, None)?;
+            let word = |v: Option<&checker::PropertyVerdict<_>>| v.map_or("-", |v| v.word());
+            let verdicts = format!(
+                "{}/{}/{}/{}",
+                word(r.invariant("collision-free")),
+                r.deadlock.word(),
+                word(r.nonblocking.as_ref()),
+                word(r.convergence.as_ref())
+            );
+            (r.stats, verdicts, any.words())
+        });
         total.push(t.elapsed().as_secs_f64());
-        seconds.push(r.stats.seconds);
+        seconds.push(r.0.seconds);
         last = Some(r);
     }
-    let r = last.expect("reps >= 1");
-    let word = |v: Option<&checker::PropertyVerdict>| v.map_or("-", |v| v.word());
-    let verdicts = format!(
-        "{}/{}/{}/{}",
-        word(r.invariant("collision-free")),
-        r.deadlock.word(),
-        word(r.nonblocking.as_ref()),
-        word(r.convergence.as_ref())
-    );
+    let (stats, verdicts, words) = last.expect("reps >= 1");
     Ok(Sample {
         design,
         n,
@@ -149,12 +163,13 @@ fn measure(
         regions: s.partition()?.num_regions(),
         d_alarm: s.safety.d_alarm,
         scale,
-        threads: r.stats.threads,
-        states: r.stats.states,
-        transitions: r.stats.transitions,
+        threads: stats.threads,
+        words,
+        states: stats.states,
+        transitions: stats.transitions,
         seconds: median(seconds),
         total: median(total),
-        bytes_per_state: r.stats.bytes_per_state,
+        bytes_per_state: stats.bytes_per_state,
         verdicts,
     })
 }
@@ -200,7 +215,12 @@ fn grid(quick: bool) -> Vec<(Design, usize, usize, usize)> {
     }
     push(Design::Paper, 3, 6, 9);
     if !quick {
-        push(Design::Corrected, 4, 6, 9);
+        push(Design::Paper, 3, 6, 13);
+        // Four and five followers on coarse partitions (wide states).
+        for (n, r, t) in [(4, 3, 5), (4, 4, 5), (4, 3, 9), (5, 3, 5)] {
+            push(Design::Corrected, n, r, t);
+            push(Design::Paper, n, r, t);
+        }
     }
     out
 }
@@ -212,16 +232,17 @@ fn table(samples: &[Sample], command: &str, reps: usize) -> Result<String, std::
         "# State-space growth of the refined closed loop\n\n\
          Generated by `{command}` (release build). One row per run of obligation 6 \
          (`formation::obligations::check_closed_loop`): BFS from every tuple of regions that is \
-         not a collision pair, then the transition graph, nonblocking and convergence. \
-         Seconds are the checker's own (exploration + graph phase; \"total\" adds building the \
-         closed loop), wall clock on a 2-core machine shared with other work, so they are \
-         noisy; {}. Bytes per state: the checker's peak (visited set, state table, transition \
-         graph) over the states. \"verdicts\": collision-free / deadlock-free / nonblocking / \
-         convergence.\n\n\
+         not a collision pair, then nonblocking and convergence over the reverse adjacency of the \
+         reachable states (no forward graph). Seconds are the checker's own (exploration and \
+         properties; \"total\" adds building the closed loop), wall clock on a 2-core machine \
+         shared with other work, so they are noisy; {}. Bytes per state: the checker's peak \
+         (the larger of the exploration's visited set and state table, and the properties' \
+         index and adjacency) over the states. \"words\": 64-bit words per packed state. \
+         \"verdicts\": collision-free / deadlock-free / nonblocking / convergence.\n\n\
          Parameters: R_m = {R_MAX} m, d_safe = {D_SAFE} m, `d_alarm = d_safe + D_max + {MARGIN} m` \
          where D_max is the partition's largest region diameter (the scenario validation wants \
          d_alarm - d_safe > D_max). Desired offsets: the paper's phase 1 (N = 2), the triangle of \
-         `models/three.toml` (N = 3), a 40 m square (N = 4), multiplied by \
+         `models/three.toml` (N = 3), a 40 m square (N = 4), a pentagon of radius 28 m (N = 5), multiplied by \
          `scale = max(1, (d_alarm + 2 r_1 + {MARGIN} m) / d_min)` with r_1 = R_m / (n_r - 1) the \
          first-circle radius and d_min the smallest distance between two desired positions \
          (the validation wants the first circles at least d_alarm apart). Every point is \
@@ -234,15 +255,15 @@ fn table(samples: &[Sample], command: &str, reps: usize) -> Result<String, std::
     )?;
     writeln!(
         md,
-        "| design | N | n_r | n_theta | regions | d_alarm | scale | threads | states | \
+        "| design | N | n_r | n_theta | regions | d_alarm | scale | threads | words | states | \
          transitions | seconds | total s | states/s | bytes/state | verdicts |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )?;
     for s in samples {
         writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {:.1} | {:.2} | {} | {} | {} | {:.2} | {:.2} | {:.0} | \
-             {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {:.1} | {:.2} | {} | {} | {} | {} | {:.2} | {:.2} | \
+             {:.0} | {:.1} | {} |",
             s.design.word(),
             s.n,
             s.n_r,
@@ -251,6 +272,7 @@ fn table(samples: &[Sample], command: &str, reps: usize) -> Result<String, std::
             s.d_alarm,
             s.scale,
             s.threads,
+            s.words,
             s.states,
             s.transitions,
             s.seconds,
@@ -288,7 +310,7 @@ fn plot(samples: &[Sample], path: &str) -> Result<(), Box<dyn std::error::Error>
         .x_label_formatter(&|v| format!("{v:.0}"))
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()?;
-    for (n, color) in [(2usize, BLUE), (3, RED), (4, GREEN)] {
+    for (n, color) in [(2usize, BLUE), (3, RED), (4, GREEN), (5, MAGENTA)] {
         for design in [Design::Corrected, Design::Paper] {
             let mut pts: Vec<(f64, f64)> = samples
                 .iter()
@@ -347,8 +369,8 @@ fn run() -> Result<(), String> {
     let t0 = Instant::now();
     for (design, n, n_r, n_theta) in grid(quick) {
         for threads in [1, 2] {
-            // A point the crate cannot build (N = 4 overflows the 64-bit state tuple) is
-            // listed under the table, not fatal: the others still make the table.
+            // A point the crate cannot build or check is listed under the table, not fatal:
+            // the others still make the table.
             let s = match measure(design, n, n_r, n_theta, threads, reps) {
                 Ok(s) => s,
                 Err(e) => {

@@ -122,12 +122,12 @@ impl<S> Report<S> {
 /// A configured run over one model; build it, then [`Checker::run`].
 #[must_use = "a checker does nothing until run"]
 pub struct Checker<'a, M: Model> {
-    model: &'a M,
-    config: Config,
-    invariants: Vec<Invariant<'a, M::State>>,
-    nonblocking: bool,
-    convergence: Option<Vec<u32>>,
-    progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
+    pub(crate) model: &'a M,
+    pub(crate) config: Config,
+    pub(crate) invariants: Vec<Invariant<'a, M::State>>,
+    pub(crate) nonblocking: bool,
+    pub(crate) convergence: Option<Vec<u32>>,
+    pub(crate) progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
 }
 
 impl<'a, M: Model> Checker<'a, M> {
@@ -185,8 +185,15 @@ impl<'a, M: Model> Checker<'a, M> {
         self
     }
 
-    /// Explores the model and decides every property.
+    /// Explores the model and decides every property (on the installed cluster, when one is:
+    /// `crate::distributed`, with the `distributed` feature).
     pub fn run(self) -> Result<Report<M::State>, CheckError> {
+        // --- distributed hook (issue 12): the whole diversion is these lines.
+        #[cfg(feature = "distributed")]
+        if let Some(cluster) = crate::distributed::installed() {
+            return crate::distributed::run_on(self, &cluster);
+        }
+        // --- end of the distributed hook.
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(self.config.threads)
             .build()
@@ -204,6 +211,13 @@ impl<'a, M: Model> Checker<'a, M> {
             self.progress,
             threads,
         );
+        self.decide(x)
+    }
+
+    /// Every verdict from the exploration `x` (also of a distributed search). Must run inside
+    /// the thread pool of the run.
+    pub(crate) fn decide(self, x: Exploration<M::State>) -> Report<M::State> {
+        let model = self.model;
         let mut stats = x.stats.clone();
         let unknown = |what: &str| match &x.incomplete {
             Some(r) => Verdict::Unknown(format!("{what}: {r}")),

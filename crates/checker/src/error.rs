@@ -47,4 +47,7 @@ pub enum CheckError {
     /// The worker thread pool could not be created.
     #[error("cannot start the worker threads: {0}")]
     ThreadPool(String),
+    /// A distributed run could not start (a process unreachable, a port taken).
+    #[error("distributed run: {0}")]
+    Distributed(String),
 }

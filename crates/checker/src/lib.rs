@@ -29,6 +29,8 @@
 mod backward;
 mod check;
 mod compose;
+#[cfg(feature = "distributed")]
+pub mod distributed;
 mod error;
 mod explore;
 pub mod families;

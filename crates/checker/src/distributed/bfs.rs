@@ -1,0 +1,507 @@
+//! The breadth-first search of one timely worker (DESIGN.md section 6, issue 12).
+//!
+//! Every worker owns the states whose mixed hash falls on it ([`owner`]) and keeps them, level by
+//! level and each level in increasing order, with its own exact hash set of every state it has
+//! seen. A level is expanded by the owners of its states; each successor goes to its owner in
+//! batches of [`BATCH`] states (a record `(worker, words)` routed by timely's `Exchange`),
+//! and the owner keeps the new ones as its share of the next level.
+//!
+//! The levels are synchronous: each exchange is one timestamp of one dataflow, closed by
+//! advancing the input and stepping the worker until the probe has passed it (timely's
+//! progress tracking says that every record of the round has been received everywhere). After
+//! the states, a second round sends every worker's summary of the level (new states,
+//! transitions, the least deadlocked state, the least bad state of each invariant) to every
+//! worker, which all reduce them the same way: every worker decides the same stop, the same
+//! budget and the same verdict positions, and no coordinator is needed.
+//!
+//! The rules are those of `crate::explore`: a deadlock or an invariant hit is the least state of
+//! the first level that has one (the least exploration position, since levels are numbered
+//! in state order); a budget crossed while expanding level `d` drops the level being found, keeps
+//! levels `0..=d`, and still decides the invariants on level `d`.
+
+use std::cell::RefCell;
+use std::collections::HashSet;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use timely::container::CapacityContainerBuilder;
+use timely::dataflow::channels::pact::Exchange;
+use timely::dataflow::operators::generic::operator::Operator;
+use timely::dataflow::operators::{Input, Probe};
+use timely::dataflow::{InputHandle, ProbeHandle};
+use timely::worker::Worker;
+
+use crate::explore::{Config, Invariant, Progress};
+use crate::model::{Model, Packed};
+use crate::visited::{Key, Mix, ShardedSet};
+
+/// States per exchanged record.
+pub(crate) const BATCH: usize = 4096;
+
+/// The bytes of one record besides its words, as bincode writes it between processes: the
+/// target worker (4) and the length of the words (8).
+pub(crate) const RECORD_OVERHEAD: u64 = 12;
+
+/// One exchanged record: the target worker and packed words.
+type Rec = (u32, Vec<u64>);
+
+/// The records received, by round, not yet taken.
+type Inbox = Rc<RefCell<Vec<(u64, Vec<Rec>)>>>;
+
+/// The owner worker of `s` among `peers` (a mixed hash of all its words).
+#[inline]
+pub(crate) fn owner<S: Packed>(s: S, peers: usize) -> usize {
+    let h = s.hash64();
+    let h = (h ^ (h >> 29)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    let h = h ^ (h >> 32);
+    (h % peers as u64) as usize
+}
+
+/// Appends the words of `s`.
+#[inline]
+pub(crate) fn encode<S: Packed>(s: S, out: &mut Vec<u64>) {
+    for i in 0..S::WORDS {
+        out.push(s.word(i));
+    }
+}
+
+/// The state of `S::WORDS` words.
+#[inline]
+pub(crate) fn decode<S: Packed>(w: &[u64]) -> S {
+    let mut s = S::from_index(w[0]);
+    for (i, &x) in w.iter().enumerate().skip(1) {
+        s.add(i, x);
+    }
+    s
+}
+
+/// One exchange channel used in rounds: records sent during a round are all received, by
+/// their target workers, when [`Rounds::finish`] returns.
+struct Rounds {
+    input: InputHandle<u64, CapacityContainerBuilder<Vec<Rec>>>,
+    probe: ProbeHandle<u64>,
+    inbox: Inbox,
+    time: u64,
+    process: usize,
+    per_process: usize,
+    /// Bytes of records sent to workers of other processes.
+    remote_bytes: u64,
+}
+
+impl Rounds {
+    fn new(worker: &mut Worker, per_process: usize) -> Self {
+        let mut input = InputHandle::new();
+        let inbox: Inbox = Rc::new(RefCell::new(Vec::new()));
+        let sink = Rc::clone(&inbox);
+        let probe = worker.dataflow::<u64, _, _>(|scope| {
+            scope
+                .input_from(&mut input)
+                .unary::<CapacityContainerBuilder<Vec<()>>, _, _, _>(
+                    Exchange::new(|r: &Rec| u64::from(r.0)),
+                    "Inbox",
+                    move |_, _| {
+                        move |input, _output| {
+                            input.for_each_stamp(|cap, data| {
+                                let t = cap.stamp().iter().copied().min().unwrap_or_default();
+                                let mut sink = sink.borrow_mut();
+                                for c in data {
+                                    sink.push((t, std::mem::take(c)));
+                                }
+                            });
+                        }
+                    },
+                )
+                .probe()
+                .0
+        });
+        let process = worker.index() / per_process;
+        Self {
+            input,
+            probe,
+            inbox,
+            time: 0,
+            process,
+            per_process,
+            remote_bytes: 0,
+        }
+    }
+
+    fn send(&mut self, to: usize, words: Vec<u64>) {
+        if to / self.per_process != self.process {
+            self.remote_bytes += RECORD_OVERHEAD + 8 * words.len() as u64;
+        }
+        self.input.send((to as u32, words));
+    }
+
+    /// Ends the round: the words of every record sent to this worker during it.
+    fn finish(&mut self, worker: &mut Worker) -> Vec<Vec<u64>> {
+        let t = self.time;
+        self.time += 1;
+        self.input.advance_to(self.time);
+        let (probe, time) = (&self.probe, self.time);
+        worker.step_or_park_while(Some(Duration::from_millis(1)), || probe.less_than(&time));
+        let mut inbox = self.inbox.borrow_mut();
+        let mut now = Vec::new();
+        let mut later = Vec::new();
+        for (rt, c) in inbox.drain(..) {
+            if rt == t {
+                now.extend(c.into_iter().map(|(_, w)| w));
+            } else {
+                later.push((rt, c));
+            }
+        }
+        *inbox = later;
+        now
+    }
+}
+
+/// What one worker's run needs.
+pub(crate) struct Job<'a, 'b, M: Model> {
+    pub(crate) model: &'a M,
+    pub(crate) config: &'a Config,
+    pub(crate) invariants: &'a [Invariant<'b, M::State>],
+    pub(crate) progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
+    /// Gather every state at the first worker of each process even without a violation
+    /// (nonblocking or convergence are decided there).
+    pub(crate) gather: bool,
+    /// Whether the shared-memory engine would use a bitmap (its index space check and its
+    /// memory budget formula are applied as it does).
+    pub(crate) dense: bool,
+    /// The shared-memory engine's fixed bytes (the bitmaps) for its memory budget check.
+    pub(crate) fixed_bytes: u64,
+    /// The shared-memory engine's bytes per state for its memory budget check.
+    pub(crate) per_state: u64,
+    /// Workers per process.
+    pub(crate) per_process: usize,
+    pub(crate) t0: Instant,
+}
+
+/// The outcome of the search, the same on every worker; plus, at the first worker of every
+/// process when gathered, every reachable state level by level.
+pub(crate) struct Outcome<S> {
+    /// The sizes of the levels kept.
+    pub(crate) levels: Vec<u64>,
+    pub(crate) transitions: u64,
+    /// The level and the least state of the first level with a deadlock.
+    pub(crate) deadlock: Option<(usize, S)>,
+    /// The same for every invariant's bad states.
+    pub(crate) hits: Vec<Option<(usize, S)>>,
+    pub(crate) incomplete: Option<String>,
+    /// Summed over every worker: bytes of the visited sets, of the state tables, sent between
+    /// processes, and the states sent between processes.
+    pub(crate) visited_bytes: u64,
+    pub(crate) table_bytes: u64,
+    pub(crate) remote_bytes: u64,
+    pub(crate) remote_states: u64,
+    /// Seconds of the forward search.
+    pub(crate) seconds: f64,
+    /// Every level, each in increasing order (first worker of each process, when gathered).
+    pub(crate) gathered: Option<Vec<Vec<S>>>,
+}
+
+/// A level's summary as sent to every worker: counters, then each optional state as a flag
+/// word and its words.
+fn summary<S: Packed>(counters: &[u64], states: &[Option<S>]) -> Vec<u64> {
+    let mut v = counters.to_vec();
+    for s in states {
+        match s {
+            Some(s) => {
+                v.push(1);
+                encode(*s, &mut v);
+            }
+            None => {
+                v.push(0);
+                v.extend(std::iter::repeat_n(0, S::WORDS));
+            }
+        }
+    }
+    v
+}
+
+/// Sends `counters` and `states` to every worker; returns the sums of the counters and the
+/// least of each state over every worker.
+fn all_reduce<S: Packed>(
+    net: &mut Rounds,
+    worker: &mut Worker,
+    counters: &[u64],
+    states: &[Option<S>],
+) -> (Vec<u64>, Vec<Option<S>>) {
+    let msg = summary(counters, states);
+    for w in 0..worker.peers() {
+        net.send(w, msg.clone());
+    }
+    let got = net.finish(worker);
+    let mut sums = vec![0u64; counters.len()];
+    let mut mins: Vec<Option<S>> = vec![None; states.len()];
+    for m in &got {
+        for (s, x) in sums.iter_mut().zip(m) {
+            *s = s.wrapping_add(*x);
+        }
+        for (i, slot) in mins.iter_mut().enumerate() {
+            let at = counters.len() + i * (1 + S::WORDS);
+            if m[at] == 1 {
+                let s: S = decode(&m[at + 1..at + 1 + S::WORDS]);
+                *slot = Some(slot.map_or(s, |x| x.min(s)));
+            }
+        }
+    }
+    (sums, mins)
+}
+
+fn first_hits<M: Model>(job: &Job<'_, '_, M>, level: &[M::State]) -> Vec<Option<M::State>> {
+    job.invariants
+        .iter()
+        .map(|inv| level.iter().copied().find(|&s| (inv.bad)(s)))
+        .collect()
+}
+
+/// The search on one worker.
+pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outcome<M::State> {
+    let model = job.model;
+    let me = worker.index();
+    let peers = worker.peers();
+    let mut net = Rounds::new(worker, job.per_process);
+    let n_inv = job.invariants.len();
+
+    let mut init = Vec::new();
+    model.init_states(&mut init);
+    init.sort_unstable();
+    init.dedup();
+    let space = model.index_space();
+    let mut incomplete = None;
+    if let Some(k) = space.and_then(|n| init.iter().position(|s| s.index() >= n)) {
+        incomplete = Some(format!(
+            "the model's initial state {:?} lies outside its index space",
+            init[k]
+        ));
+        init.truncate(k);
+    }
+    let mut visited: HashSet<Key<M::State>, Mix> = HashSet::default();
+    let mine: Vec<M::State> = init
+        .iter()
+        .copied()
+        .filter(|&s| owner(s, peers) == me)
+        .collect();
+    for &s in &mine {
+        visited.insert(Key(s));
+    }
+    let mut levels: Vec<Vec<M::State>> = vec![mine];
+    let mut sizes: Vec<u64> = vec![init.len() as u64];
+    let mut total = init.len() as u64;
+    drop(init);
+    let max_states = job.config.max_states.unwrap_or(u64::MAX);
+    if incomplete.is_none() && total > max_states {
+        incomplete = Some(format!(
+            "state budget exceeded: more than {max_states} states"
+        ));
+    }
+    let space_end = if job.dense {
+        space.unwrap_or(u64::MAX)
+    } else {
+        u64::MAX
+    };
+    let mut transitions = 0u64;
+    let mut deadlock: Option<(usize, M::State)> = None;
+    let mut hits: Vec<Option<(usize, M::State)>> = vec![None; n_inv];
+    let mut remote_states = 0u64;
+    let mut expanded_last = false;
+    let mut buf = Vec::new();
+    let w = M::State::WORDS;
+
+    while incomplete.is_none() {
+        let d = sizes.len() - 1;
+        if sizes[d] == 0 {
+            sizes.pop();
+            levels.pop();
+            break;
+        }
+        if let Some(cb) = job.progress.filter(|_| me == 0) {
+            cb(&Progress {
+                depth: d,
+                states: total,
+                transitions,
+                frontier: sizes[d],
+                seconds: job.t0.elapsed().as_secs_f64(),
+            });
+        }
+        let mut out: Vec<Vec<u64>> = vec![Vec::new(); peers];
+        let mut next: Vec<M::State> = Vec::new();
+        let mut level_transitions = 0u64;
+        let mut level_deadlock = None;
+        let mut outside = None;
+        let frontier = &levels[d];
+        for &s in frontier {
+            buf.clear();
+            model.successors(s, &mut buf);
+            if buf.is_empty() && level_deadlock.is_none() {
+                level_deadlock = Some(s);
+            }
+            level_transitions += buf.len() as u64;
+            for &(_, t) in &buf {
+                if t.index() >= space_end {
+                    outside = Some(outside.map_or(t.index(), |o: u64| o.min(t.index())));
+                    continue;
+                }
+                let o = owner(t, peers);
+                if o == me {
+                    if visited.insert(Key(t)) {
+                        next.push(t);
+                    }
+                } else {
+                    let b = &mut out[o];
+                    encode(t, b);
+                    if b.len() >= BATCH * w {
+                        if o / job.per_process != me / job.per_process {
+                            remote_states += BATCH as u64;
+                        }
+                        net.send(o, std::mem::take(b));
+                    }
+                }
+            }
+        }
+        let level_hits = first_hits(job, frontier);
+        for (o, b) in out.into_iter().enumerate() {
+            if !b.is_empty() {
+                if o / job.per_process != me / job.per_process {
+                    remote_states += (b.len() / w) as u64;
+                }
+                net.send(o, b);
+            }
+        }
+        for words in net.finish(worker) {
+            for c in words.chunks_exact(w) {
+                let t: M::State = decode(c);
+                if visited.insert(Key(t)) {
+                    next.push(t);
+                }
+            }
+        }
+        next.sort_unstable();
+        let mut states = vec![level_deadlock];
+        states.extend(&level_hits);
+        let (sums, mins) = all_reduce(
+            &mut net,
+            worker,
+            &[
+                next.len() as u64,
+                level_transitions,
+                u64::from(outside.is_some()),
+            ],
+            &states,
+        );
+        let outside_min = if sums[2] > 0 {
+            let (_, m) = all_reduce::<u64>(&mut net, worker, &[], &[outside]);
+            m[0]
+        } else {
+            None
+        };
+        let found = sums[0];
+        let now = total + found;
+        if let Some(t) = outside_min {
+            incomplete = Some(format!(
+                "the model produced state {t} outside its index space {}",
+                space.unwrap_or(0)
+            ));
+        } else if now > max_states
+            || job.fixed_bytes + now * job.per_state > job.config.memory_budget
+        {
+            incomplete = Some(if now > max_states {
+                format!("state budget exceeded: more than {max_states} states")
+            } else {
+                format!(
+                    "memory budget of {} bytes exceeded after {now} states",
+                    job.config.memory_budget
+                )
+            });
+        }
+        if incomplete.is_some() {
+            for (h, m) in hits.iter_mut().zip(&mins[1..]) {
+                if h.is_none() {
+                    *h = m.map(|s| (d, s));
+                }
+            }
+            expanded_last = true;
+            break;
+        }
+        total = now;
+        transitions += sums[1];
+        if deadlock.is_none() {
+            deadlock = mins[0].map(|s| (d, s));
+        }
+        for (h, m) in hits.iter_mut().zip(&mins[1..]) {
+            if h.is_none() {
+                *h = m.map(|s| (d, s));
+            }
+        }
+        levels.push(next);
+        sizes.push(found);
+    }
+    if incomplete.is_some() && !expanded_last {
+        // Stopped before expanding the last level: its invariants are still decided exactly.
+        let d = sizes.len() - 1;
+        let local = first_hits(job, &levels[d]);
+        let (_, mins) = all_reduce(&mut net, worker, &[], &local);
+        for (h, m) in hits.iter_mut().zip(mins) {
+            if h.is_none() {
+                *h = m.map(|s| (d, s));
+            }
+        }
+    }
+    let seconds = job.t0.elapsed().as_secs_f64();
+    let visited_bytes = visited.capacity() as u64 * ShardedSet::<M::State>::SLOT_BYTES;
+    drop(visited);
+    let table_bytes: u64 = levels
+        .iter()
+        .map(|l| (l.capacity() * std::mem::size_of::<M::State>()) as u64)
+        .sum();
+    let sent = net.remote_bytes;
+    let (sums, _) = all_reduce::<u64>(
+        &mut net,
+        worker,
+        &[visited_bytes, table_bytes, sent, remote_states],
+        &[],
+    );
+    let gather = job.gather || deadlock.is_some() || hits.iter().any(Option::is_some);
+    let gathered = gather.then(|| {
+        let leaders: Vec<usize> = (0..peers).step_by(job.per_process).collect();
+        for (l, level) in levels.iter().enumerate() {
+            for chunk in level.chunks(BATCH) {
+                let mut v = Vec::with_capacity(1 + chunk.len() * w);
+                v.push(l as u64);
+                for &s in chunk {
+                    encode(s, &mut v);
+                }
+                for &leader in &leaders {
+                    net.send(leader, v.clone());
+                }
+            }
+        }
+        let mut all: Vec<Vec<M::State>> = vec![Vec::new(); sizes.len()];
+        for v in net.finish(worker) {
+            let l = v[0] as usize;
+            all[l].extend(v[1..].chunks_exact(w).map(decode::<M::State>));
+        }
+        for l in &mut all {
+            l.sort_unstable();
+        }
+        all
+    });
+    let gathered = if me % job.per_process == 0 {
+        gathered
+    } else {
+        None
+    };
+    Outcome {
+        levels: sizes,
+        transitions,
+        deadlock,
+        hits,
+        incomplete,
+        visited_bytes: sums[0],
+        table_bytes: sums[1],
+        remote_bytes: sums[2],
+        remote_states: sums[3],
+        seconds,
+        gathered,
+    }
+}

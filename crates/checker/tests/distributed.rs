@@ -1,0 +1,149 @@
+//! The distributed search (`checker::distributed`, issue 12) against the shared-memory engine:
+//! the same counts, verdicts and counterexamples, for 1 process x 2 workers and for 2 and 3
+//! processes on loopback (threads of this test standing for the processes).
+
+use checker::distributed::{Cluster, last_run, run_on};
+use checker::families::{Grid, philosophers, transfer_line};
+use checker::{Checker, Composition, Invariant, Model, Report};
+use des::automaton::from_lists;
+
+fn composition(automata: &[des::Automaton]) -> Composition {
+    Composition::of(&automata.iter().collect::<Vec<_>>()).expect("composes")
+}
+
+/// Everything a report says except the times and the engine's memory figures.
+fn summary<S: std::fmt::Debug>(r: &Report<S>) -> String {
+    format!(
+        "states {} transitions {} depth {} complete {} incomplete {:?}\ndeadlock {:?}\n\
+         invariants {:?}\nnonblocking {:?}\nconvergence {:?}",
+        r.stats.states,
+        r.stats.transitions,
+        r.stats.depth,
+        r.stats.complete,
+        r.incomplete,
+        r.deadlock,
+        r.invariants,
+        r.nonblocking,
+        r.convergence
+    )
+}
+
+/// Free loopback addresses for `n` processes.
+fn loopback(n: usize) -> Vec<String> {
+    let listeners: Vec<_> = (0..n)
+        .map(|_| std::net::TcpListener::bind("127.0.0.1:0").expect("a free port"))
+        .collect();
+    listeners
+        .iter()
+        .map(|l| l.local_addr().expect("bound").to_string())
+        .collect()
+}
+
+/// The reports of `processes` processes of `threads` workers each, for the checker `make`
+/// builds (once per process, as every process builds its own).
+fn cluster_run<M, F>(processes: usize, threads: usize, make: F) -> Vec<String>
+where
+    M: Model + 'static,
+    F: Fn() -> Checker<'static, M> + Sync,
+    M::State: std::fmt::Debug,
+{
+    let addresses = loopback(processes);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..processes)
+            .map(|p| {
+                let cluster = Cluster::new(addresses.clone(), p, threads).expect("a cluster");
+                let make = &make;
+                s.spawn(move || summary(&run_on(make(), &cluster).expect("runs")))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("joins"))
+            .collect()
+    })
+}
+
+/// Checks that every cluster shape gives the shared-memory report of `make()`.
+fn agree<M, F>(make: F) -> String
+where
+    M: Model + 'static,
+    F: Fn() -> Checker<'static, M> + Sync,
+    M::State: std::fmt::Debug,
+{
+    let shared = summary(&make().threads(2).run().expect("runs"));
+    let single = summary(&run_on(make(), &Cluster::single(2)).expect("runs"));
+    assert_eq!(single, shared, "1 process x 2 workers");
+    for (p, t) in [(2, 1), (2, 2), (3, 1)] {
+        for (i, r) in cluster_run(p, t, &make).iter().enumerate() {
+            assert_eq!(r, &shared, "{p} processes x {t} workers, process {i}");
+        }
+    }
+    shared
+}
+
+fn leak<T>(x: T) -> &'static T {
+    Box::leak(Box::new(x))
+}
+
+#[test]
+fn the_transfer_line_is_explored_alike() {
+    let model = leak(composition(&transfer_line(8)));
+    let s = agree(|| model.checker().nonblocking());
+    assert!(s.starts_with("states 32768 transitions 147456 "), "{s}");
+    // Two processes of one worker: about half of the successors cross.
+    let addresses = loopback(2);
+    let stats: Vec<_> = std::thread::scope(|s| {
+        let h: Vec<_> = (0..2)
+            .map(|p| {
+                let c = Cluster::new(addresses.clone(), p, 1).expect("a cluster");
+                s.spawn(move || {
+                    run_on(model.checker(), &c).expect("runs");
+                    last_run().expect("a distributed run")
+                })
+            })
+            .collect();
+        h.into_iter().map(|h| h.join().expect("joins")).collect()
+    });
+    let net = stats[0];
+    assert!(!net.gathered);
+    assert!(net.remote_bytes >= 8 * net.remote_states);
+    let crossing = net.remote_states as f64 / 147_456.0;
+    assert!((0.3..0.7).contains(&crossing), "{crossing}");
+}
+
+#[test]
+fn the_philosophers_deadlock_and_block_alike() {
+    let model = leak(composition(&philosophers(5)));
+    let s = agree(|| model.checker().nonblocking().convergence(Vec::new()));
+    assert!(s.starts_with("states 82 transitions 265 "), "{s}");
+    assert!(s.contains("deadlock Violated"), "{s}");
+}
+
+#[test]
+fn the_grid_is_explored_alike_with_and_without_a_violation() {
+    let grid = leak(Grid::new(3, 3, 6, 2));
+    let s = agree(|| Checker::new(grid));
+    assert!(s.contains(&format!("states {} ", grid.placements())), "{s}");
+    // A bad set first met deep in the search, by more than one state of its level.
+    let g = grid;
+    let s = agree(move || {
+        Checker::new(g).invariant(Invariant::new("odd", move |s: u64| s % 5 == 1 && s > 1000))
+    });
+    assert!(s.contains("Violated"), "{s}");
+}
+
+#[test]
+fn a_state_budget_stops_every_cluster_at_the_same_level() {
+    let mut automata = transfer_line(8);
+    automata.push(from_lists(
+        "T",
+        &[("ok", "f8", "ok"), ("ok", "f8", "dead")],
+        &["ok"],
+        &["ok"],
+        &[],
+    ));
+    let model = leak(composition(&automata));
+    let s = agree(|| model.checker().max_states(Some(10_000)).nonblocking());
+    assert!(s.contains("complete false"), "{s}");
+    assert!(s.contains("state budget exceeded"), "{s}");
+}

@@ -29,6 +29,9 @@ pub struct Args {
     /// Stop with verdict unknown beyond this many reachable states.
     #[arg(long)]
     pub max_states: Option<u64>,
+    /// A distributed run (`docs/distributed.md`).
+    #[command(flatten)]
+    pub cluster: crate::cluster::ClusterArgs,
 }
 
 fn witness_json(c: &Counterexample) -> Value {
@@ -53,7 +56,11 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let automata = files::load_operands(&args.inputs)?;
     let model = Composition::of(&automata.iter().collect::<Vec<_>>())
         .context("cannot compose the inputs")?;
-    let bar = if ctx.json {
+    let session = args
+        .cluster
+        .start(args.threads)
+        .map_err(anyhow::Error::msg)?;
+    let bar = if ctx.json || !session.primary {
         indicatif::ProgressBar::hidden()
     } else {
         let b = indicatif::ProgressBar::new_spinner();
@@ -75,6 +82,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         .run()
         .context("cannot run the checker")?;
     bar.finish_and_clear();
+    let session_primary = session.primary;
     let s = &report.stats;
     let value = json!({
         "components": automata.len(),
@@ -115,5 +123,9 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         s.threads,
         if s.dense { "bitmap" } else { "hash" }
     ));
-    ctx.emit(&text, &value)
+    session.finish().map_err(anyhow::Error::msg)?;
+    if session_primary {
+        ctx.emit(&text, &value)?;
+    }
+    Ok(())
 }

@@ -43,6 +43,9 @@ struct Args {
     /// Write each model's JSON report, times redacted, to DIR/<file stem>.json.
     #[arg(long, value_name = "DIR")]
     write_proofs: Option<PathBuf>,
+    /// A distributed run of the closed-loop explorations (`docs/distributed.md`).
+    #[command(flatten)]
+    cluster: cli::cluster::ClusterArgs,
 }
 
 /// Bad input: exit code 2.
@@ -196,7 +199,11 @@ fn run(args: &Args) -> Result<bool> {
             );
         }
     }
-    let bar = progress_bar(args.json);
+    let session = args
+        .cluster
+        .start(args.threads)
+        .map_err(|e| anyhow!(BadInput(e)))?;
+    let bar = progress_bar(args.json || !session.primary);
     let tick = |what: &str, states: u64| {
         if let Some(b) = &bar {
             b.set_message(format!("{what}: {states} states"));
@@ -227,6 +234,12 @@ fn run(args: &Args) -> Result<bool> {
     }
     if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+    let primary = session.primary;
+    session.finish().map_err(|e| anyhow!(e))?;
+    if !primary {
+        // Process 0 of the cluster prints and writes; the others only took part.
+        return Ok(all_met);
     }
     if let Some(dir) = &args.write_proofs {
         for (stem, report) in &reports {

@@ -28,6 +28,9 @@ pub struct ClusterArgs {
     /// Start N processes of this command on loopback ports and explore across them.
     #[arg(long, value_name = "N", conflicts_with_all = ["processes", "process", "hostfile"])]
     pub local_processes: Option<usize>,
+    /// Seconds to wait for every process to connect before giving up (exit code 2).
+    #[arg(long, value_name = "SECS", default_value_t = 30)]
+    pub connect_timeout: u64,
 }
 
 /// A started distributed session (or none): whether this process prints, and the processes it
@@ -48,7 +51,7 @@ impl ClusterArgs {
             if n == 0 {
                 return Err("--local-processes needs at least 1 process".into());
             }
-            return start_local(n, threads);
+            return start_local(n, threads, self.timeout());
         }
         match (self.processes, self.process, &self.hostfile) {
             (None, None, None) => Ok(Session {
@@ -60,7 +63,8 @@ impl ClusterArgs {
                 if n == 0 {
                     return Err("--processes needs at least 1 process".into());
                 }
-                let cluster = Cluster::from_hostfile(file, n, i, threads)?;
+                let mut cluster = Cluster::from_hostfile(file, n, i, threads)?;
+                cluster.timeout = self.timeout();
                 distributed::install(Some(cluster));
                 Ok(Session {
                     primary: i == 0,
@@ -70,6 +74,12 @@ impl ClusterArgs {
             }
             _ => Err("--processes, --process and --hostfile go together".into()),
         }
+    }
+}
+
+impl ClusterArgs {
+    fn timeout(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(self.connect_timeout.max(1))
     }
 }
 
@@ -88,9 +98,10 @@ fn loopback(n: usize) -> Result<Vec<String>, String> {
 
 /// This process as process 0 of `n` on loopback, the other `n - 1` started as children with
 /// the same arguments (their standard output discarded).
-fn start_local(n: usize, threads: usize) -> Result<Session, String> {
+fn start_local(n: usize, threads: usize, timeout: std::time::Duration) -> Result<Session, String> {
     let addresses = loopback(n)?;
-    let cluster = Cluster::new(addresses.clone(), 0, threads)?;
+    let mut cluster = Cluster::new(addresses.clone(), 0, threads)?;
+    cluster.timeout = timeout;
     if n == 1 {
         distributed::install(Some(cluster));
         return Ok(Session {

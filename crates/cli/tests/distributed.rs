@@ -198,7 +198,7 @@ fn a_process_killed_mid_run_makes_the_other_fail_with_one_line_in_bounded_time()
             .spawn()
             .unwrap()
     };
-    let zero = start(0);
+    let mut zero = start(0);
     let mut one = start(1);
     std::thread::sleep(Duration::from_millis(1500));
     assert!(
@@ -208,8 +208,14 @@ fn a_process_killed_mid_run_makes_the_other_fail_with_one_line_in_bounded_time()
     one.kill().unwrap();
     one.wait().unwrap();
     let t = Instant::now();
+    while zero.try_wait().unwrap().is_none() {
+        if t.elapsed() > Duration::from_secs(20) {
+            zero.kill().unwrap();
+            panic!("process 0 still runs 20 s after losing process 1");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let o = zero.wait_with_output().unwrap();
-    assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
     assert_eq!(o.status.code(), Some(3));
     assert!(o.stdout.is_empty(), "no verdict");
     let err = String::from_utf8_lossy(&o.stderr);

@@ -38,14 +38,14 @@ fn run(bin: &str, args: &[String]) -> Output {
 }
 
 /// The JSON without what depends on the run: times and the engine's own memory figures (a
-/// distributed run keeps hash sets per worker, the shared engine a bitmap or one hash set).
+/// distributed run keeps a slice of the bitmap or a hash set per worker, the shared engine one
+/// bitmap and its copy, or one hash set).
 fn redact(v: &Value) -> Value {
-    const VARYING: [&str; 5] = [
+    const VARYING: [&str; 4] = [
         "seconds",
         "states_per_second",
         "bytes_per_state",
         "peak_bytes",
-        "dense",
     ];
     match v {
         Value::Object(m) => Value::Object(

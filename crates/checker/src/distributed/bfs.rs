@@ -2,7 +2,9 @@
 //!
 //! Every worker owns the states whose mixed hash falls on it ([`owner`]) and keeps them, level by
 //! level and each level in increasing order, with its own exact hash set of every state it has
-//! seen. A level is expanded by the owners of its states; each successor goes to its owner in
+//! seen; or, when the shared-memory engine would use a bitmap, the states of the blocks of
+//! 2^[`block_bits`] consecutive indices dealt to it in turn, with its slice of the bitmap
+//! ([`Local`]: 1 bit per potential state over all workers together). A level is expanded by the owners of its states; each successor goes to its owner in
 //! batches of [`BATCH`] states (a record `(worker, words)` routed by timely's `Exchange`),
 //! and the owner keeps the new ones as its share of the next level.
 //!
@@ -55,6 +57,83 @@ pub(crate) fn owner<S: Packed>(s: S, peers: usize) -> usize {
     let h = (h ^ (h >> 29)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     let h = h ^ (h >> 32);
     (h % peers as u64) as usize
+}
+
+/// The most bits per block of the index space in dense mode: blocks are dealt to the workers
+/// in turn, each worker getting at least 64 blocks when the index space is large enough.
+/// Large blocks keep the successors that change only low digits on their parent's worker
+/// (on the reference grid, 2^16 sends 21% of the transitions to the other of two workers,
+/// 2^12 sends 35%).
+pub(crate) const MAX_BLOCK_BITS: u32 = 16;
+
+/// The bits per block for an index space of `n` states on `peers` workers: at least 64 blocks
+/// per worker, blocks of 2^6 to 2^[`MAX_BLOCK_BITS`] states.
+pub(crate) fn block_bits(n: u64, peers: usize) -> u32 {
+    let per = (n / (64 * peers as u64)).max(1);
+    (63 - per.leading_zeros()).clamp(6, MAX_BLOCK_BITS)
+}
+
+/// The visited set of one worker: its slice of the bitmap over the index space (the blocks
+/// of [`block_bits`] bits it owns, back to back) when the shared-memory engine would use a
+/// bitmap, else an exact hash set of the states it owns.
+pub(crate) enum Local<S: Packed> {
+    /// Bits of the owned blocks of `2^shift` states.
+    Dense {
+        bits: Vec<u64>,
+        peers: u64,
+        shift: u32,
+    },
+    /// The owned states.
+    Sparse(HashSet<Key<S>, Mix>),
+}
+
+impl<S: Packed> Local<S> {
+    pub(crate) fn new(dense: Option<u64>, peers: usize) -> Self {
+        match dense {
+            Some(n) => {
+                let shift = block_bits(n, peers);
+                let blocks = (n >> shift) / peers as u64 + 1;
+                Local::Dense {
+                    bits: vec![0; (blocks << shift) as usize / 64],
+                    peers: peers as u64,
+                    shift,
+                }
+            }
+            None => Local::Sparse(HashSet::default()),
+        }
+    }
+
+    /// The owner worker of `s` among `peers`.
+    #[inline]
+    pub(crate) fn owner(&self, s: S, peers: usize) -> usize {
+        match self {
+            Local::Dense { peers, shift, .. } => ((s.index() >> *shift) % peers) as usize,
+            Local::Sparse(_) => owner(s, peers),
+        }
+    }
+
+    /// Inserts `s`, which this worker owns; whether it was new.
+    #[inline]
+    pub(crate) fn insert(&mut self, s: S) -> bool {
+        match self {
+            Local::Dense { bits, peers, shift } => {
+                let i = s.index();
+                let local = ((i >> *shift) / *peers) << *shift | (i & ((1 << *shift) - 1));
+                let (w, b) = ((local >> 6) as usize, 1u64 << (local & 63));
+                let new = bits[w] & b == 0;
+                bits[w] |= b;
+                new
+            }
+            Local::Sparse(set) => set.insert(Key(s)),
+        }
+    }
+
+    pub(crate) fn bytes(&self) -> u64 {
+        match self {
+            Local::Dense { bits, .. } => 8 * bits.len() as u64,
+            Local::Sparse(set) => set.capacity() as u64 * ShardedSet::<S>::SLOT_BYTES,
+        }
+    }
 }
 
 /// Appends the words of `s`.
@@ -276,14 +355,14 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         ));
         init.truncate(k);
     }
-    let mut visited: HashSet<Key<M::State>, Mix> = HashSet::default();
+    let mut visited: Local<M::State> = Local::new(space.filter(|_| job.dense), peers);
     let mine: Vec<M::State> = init
         .iter()
         .copied()
-        .filter(|&s| owner(s, peers) == me)
+        .filter(|&s| visited.owner(s, peers) == me)
         .collect();
     for &s in &mine {
-        visited.insert(Key(s));
+        visited.insert(s);
     }
     let mut levels: Vec<Vec<M::State>> = vec![mine];
     let mut sizes: Vec<u64> = vec![init.len() as u64];
@@ -342,9 +421,9 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
                     outside = Some(outside.map_or(t.index(), |o: u64| o.min(t.index())));
                     continue;
                 }
-                let o = owner(t, peers);
+                let o = visited.owner(t, peers);
                 if o == me {
-                    if visited.insert(Key(t)) {
+                    if visited.insert(t) {
                         next.push(t);
                     }
                 } else {
@@ -371,7 +450,7 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         for words in net.finish(worker) {
             for c in words.chunks_exact(w) {
                 let t: M::State = decode(c);
-                if visited.insert(Key(t)) {
+                if visited.insert(t) {
                     next.push(t);
                 }
             }
@@ -448,7 +527,7 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         }
     }
     let seconds = job.t0.elapsed().as_secs_f64();
-    let visited_bytes = visited.capacity() as u64 * ShardedSet::<M::State>::SLOT_BYTES;
+    let visited_bytes = visited.bytes();
     drop(visited);
     let table_bytes: u64 = levels
         .iter()

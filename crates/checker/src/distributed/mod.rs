@@ -321,7 +321,7 @@ pub fn run_on<M: Model>(
         peak_bytes: peak,
         bytes_per_state: if n > 0 { peak as f64 / n as f64 } else { 0.0 },
         visited_bytes,
-        dense: false,
+        dense,
         threads: cluster.workers(),
         complete: incomplete.is_none(),
     };
@@ -391,6 +391,29 @@ mod tests {
             assert!(
                 count.iter().all(|&c| c.abs_diff(fair) < fair / 20),
                 "{count:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn bitmap_slices_give_every_index_one_owner_and_one_bit() {
+        for (n, peers) in [(1_000u64, 2usize), (300_000, 3), (5 << 20, 2)] {
+            let mut slices: Vec<bfs::Local<u64>> = (0..peers)
+                .map(|_| bfs::Local::new(Some(n), peers))
+                .collect();
+            let mut per = vec![0u64; peers];
+            for i in 0..n {
+                let o = slices[0].owner(i, peers);
+                per[o] += 1;
+                assert!(slices[o].insert(i), "{i} inserted once");
+                assert!(!slices[o].insert(i));
+            }
+            let fair = n / peers as u64;
+            assert!(per.iter().all(|&c| c.abs_diff(fair) <= fair / 8), "{per:?}");
+            let bytes: u64 = slices.iter().map(bfs::Local::bytes).sum();
+            assert!(
+                bytes <= n / 8 + peers as u64 * (8 << bfs::MAX_BLOCK_BITS),
+                "{bytes}"
             );
         }
     }

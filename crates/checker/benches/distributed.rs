@@ -1,0 +1,129 @@
+//! The distributed search against the shared-memory engine on the reference grid (issue 12):
+//! states per second, the ratio to the shared-memory engine on 2 threads, and the bytes sent
+//! between processes per state, for 1 process x 1 and x 2 workers and 2 processes x 1 worker
+//! (two real processes on loopback: this binary starts itself again as process 1).
+//!
+//! `cargo bench -p checker --features distributed --bench distributed`. Prints one line per
+//! configuration with the median of the runs; `docs/distributed.md` quotes them.
+
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+use checker::Checker;
+use checker::distributed::{Cluster, last_run, run_on};
+use checker::families::Grid;
+
+const RUNS: usize = 5;
+
+/// `(states, transitions)` of the reference grid, pinned in `tests/families.rs`' spirit: every
+/// run must find them.
+fn pinned(r: &checker::Report) -> (u64, u64) {
+    (r.stats.states, r.stats.transitions)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let grid = Grid::reference();
+    // A child: process I of the cluster whose addresses are given.
+    if let Ok(i) = std::env::var("AVIARY_BENCH_PROCESS") {
+        let hosts: Vec<String> = std::env::var("AVIARY_BENCH_HOSTS")
+            .expect("hosts")
+            .split(',')
+            .map(String::from)
+            .collect();
+        let cluster = Cluster::new(hosts, i.parse().expect("an index"), 1).expect("a cluster");
+        for _ in 0..RUNS {
+            run_on(Checker::new(&grid), &cluster).expect("runs");
+        }
+        return;
+    }
+    if std::env::args().any(|a| a == "--list") {
+        return;
+    }
+    let first = Checker::new(&grid).threads(2).run().expect("runs");
+    let (states, transitions) = pinned(&first);
+    let check = |r: &checker::Report| {
+        assert_eq!(
+            pinned(r),
+            (states, transitions),
+            "every run finds the same states"
+        );
+    };
+    let shared: Vec<f64> = (0..RUNS)
+        .map(|_| {
+            let r = Checker::new(&grid).threads(2).run().expect("runs");
+            check(&r);
+            r.stats.states_per_second
+        })
+        .collect();
+    let base = median(shared);
+    println!(
+        "grid: {states} states, {transitions} transitions; shared memory, 2 threads: {:.2} M states/s",
+        base / 1e6
+    );
+    for threads in [1, 2] {
+        let mut rates = Vec::new();
+        for _ in 0..RUNS {
+            let r = run_on(Checker::new(&grid), &Cluster::single(threads)).expect("runs");
+            check(&r);
+            rates.push(r.stats.states_per_second);
+        }
+        let m = median(rates);
+        println!(
+            "1 process x {threads} worker(s): {:.2} M states/s, {:.0}% of shared memory on 2 threads",
+            m / 1e6,
+            100.0 * m / base
+        );
+    }
+    let ports: Vec<String> = (0..2)
+        .map(|_| std::net::TcpListener::bind("127.0.0.1:0").expect("a port"))
+        .collect::<Vec<_>>()
+        .iter()
+        .map(|l| l.local_addr().expect("bound").to_string())
+        .collect();
+    let mut child = Command::new(std::env::current_exe().expect("this binary"))
+        .env("AVIARY_BENCH_PROCESS", "1")
+        .env("AVIARY_BENCH_HOSTS", ports.join(","))
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("starts process 1");
+    let cluster = Cluster::new(ports, 0, 1).expect("a cluster");
+    let mut rates = Vec::new();
+    let mut walls = Vec::new();
+    let mut net = None;
+    for _ in 0..RUNS {
+        let t = Instant::now();
+        let r = run_on(Checker::new(&grid), &cluster).expect("runs");
+        walls.push(t.elapsed().as_secs_f64());
+        check(&r);
+        rates.push(r.stats.states_per_second);
+        net = last_run();
+    }
+    assert!(child.wait().expect("process 1 ends").success());
+    let m = median(rates);
+    let net = net.expect("a distributed run");
+    println!(
+        "2 processes x 1 worker: {:.2} M states/s, {:.0}% of shared memory on 2 threads \
+         (median wall {:.2} s with connection)",
+        m / 1e6,
+        100.0 * m / base,
+        median(walls)
+    );
+    println!(
+        "  sent between processes: {} states ({:.2} per state, {:.2} per transition), {} bytes: \
+         {:.2} bytes per reachable state, {:.2} per state sent; visited sets {:.2} bytes per state, \
+         state tables {:.2}",
+        net.remote_states,
+        net.remote_states as f64 / states as f64,
+        net.remote_states as f64 / transitions as f64,
+        net.remote_bytes,
+        net.remote_bytes as f64 / states as f64,
+        net.remote_bytes as f64 / net.remote_states.max(1) as f64,
+        net.visited_bytes as f64 / states as f64,
+        net.table_bytes as f64 / states as f64,
+    );
+}

@@ -9,9 +9,9 @@
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use checker::Checker;
 use checker::distributed::{Cluster, last_run, run_on};
 use checker::families::Grid;
+use checker::{Checker, Config, VisitedMode};
 
 const RUNS: usize = 5;
 
@@ -19,6 +19,15 @@ const RUNS: usize = 5;
 /// run must find them.
 fn pinned(r: &checker::Report) -> (u64, u64) {
     (r.stats.states, r.stats.transitions)
+}
+
+/// The hash-set visited sets (what sparse models such as the formation closed loop get).
+fn sparse() -> Config {
+    Config {
+        threads: 2,
+        visited: VisitedMode::Sparse,
+        ..Config::default()
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -39,6 +48,7 @@ fn main() {
         for _ in 0..RUNS {
             run_on(Checker::new(&grid), &cluster).expect("runs");
         }
+        run_on(Checker::new(&grid).config(sparse()), &cluster).expect("runs");
         return;
     }
     if std::env::args().any(|a| a == "--list") {
@@ -103,7 +113,12 @@ fn main() {
         rates.push(r.stats.states_per_second);
         net = last_run();
     }
+    let hashed = run_on(Checker::new(&grid).config(sparse()), &cluster).expect("runs");
+    check(&hashed);
+    let hashed_net = last_run().expect("a distributed run");
     assert!(child.wait().expect("process 1 ends").success());
+    let shared_hashed = Checker::new(&grid).config(sparse()).run().expect("runs");
+    check(&shared_hashed);
     let m = median(rates);
     let net = net.expect("a distributed run");
     println!(
@@ -125,5 +140,17 @@ fn main() {
         net.remote_bytes as f64 / net.remote_states.max(1) as f64,
         net.visited_bytes as f64 / states as f64,
         net.table_bytes as f64 / states as f64,
+    );
+    println!(
+        "hash sets (sparse mode), one run: shared memory 2 threads {:.2} M states/s, visited set \
+         {:.2} bytes per state; 2 processes x 1 worker {:.2} M states/s ({:.0}%), visited sets \
+         {:.2} bytes per state, state tables {:.2}, {:.2} bytes sent per reachable state",
+        shared_hashed.stats.states_per_second / 1e6,
+        shared_hashed.stats.visited_bytes as f64 / states as f64,
+        hashed.stats.states_per_second / 1e6,
+        100.0 * hashed.stats.states_per_second / shared_hashed.stats.states_per_second,
+        hashed_net.visited_bytes as f64 / states as f64,
+        hashed_net.table_bytes as f64 / states as f64,
+        hashed_net.remote_bytes as f64 / states as f64,
     );
 }

@@ -218,7 +218,17 @@ impl Rounds {
         self.time += 1;
         self.input.advance_to(self.time);
         let (probe, time) = (&self.probe, self.time);
-        worker.step_or_park_while(Some(Duration::from_millis(1)), || probe.less_than(&time));
+        // Spin a little (a round often closes within microseconds), then park briefly: the
+        // other processes may need this core.
+        let mut steps = 0u32;
+        while probe.less_than(&time) {
+            if steps < 64 {
+                worker.step();
+                steps += 1;
+            } else {
+                worker.step_or_park(Some(Duration::from_micros(200)));
+            }
+        }
         let mut inbox = self.inbox.borrow_mut();
         let mut now = Vec::new();
         let mut later = Vec::new();

@@ -51,7 +51,13 @@ fn main() {
         run_on(Checker::new(&grid).config(sparse()), &cluster).expect("runs");
         return;
     }
-    if std::env::args().any(|a| a == "--list") {
+    // `cargo bench` passes `--bench`; `cargo test --all-targets` runs this binary without it,
+    // and then it only checks the pinned counts on a small grid, once each way.
+    if !std::env::args().any(|a| a == "--bench") {
+        let small = Grid::new(2, 3, 6, 2);
+        let shared = Checker::new(&small).threads(2).run().expect("runs");
+        let dist = run_on(Checker::new(&small), &Cluster::single(2)).expect("runs");
+        assert_eq!(pinned(&shared), pinned(&dist));
         return;
     }
     let first = Checker::new(&grid).threads(2).run().expect("runs");

@@ -121,6 +121,34 @@ fn the_philosophers_deadlock_and_block_alike() {
 }
 
 #[test]
+fn counterexamples_rebuilt_across_workers_are_the_shared_engines() {
+    // No nonblocking, no convergence: the paths are rebuilt across the workers instead of
+    // gathering every state.
+    let model = leak(composition(&philosophers(6)));
+    let s = agree(|| {
+        model
+            .checker()
+            .invariant(Invariant::new("two eat", |s: u64| s % 11 == 3))
+    });
+    assert!(s.contains("deadlock Violated"), "{s}");
+    assert!(s.contains("\"two eat\", Violated"), "{s}");
+    let addresses = loopback(2);
+    let gathered: Vec<bool> = std::thread::scope(|sc| {
+        let h: Vec<_> = (0..2)
+            .map(|p| {
+                let c = Cluster::new(addresses.clone(), p, 1).expect("a cluster");
+                sc.spawn(move || {
+                    run_on(model.checker(), &c).expect("runs");
+                    last_run().expect("a distributed run").gathered
+                })
+            })
+            .collect();
+        h.into_iter().map(|h| h.join().expect("joins")).collect()
+    });
+    assert_eq!(gathered, [false, false]);
+}
+
+#[test]
 fn the_grid_is_explored_alike_with_and_without_a_violation() {
     let grid = leak(Grid::new(3, 3, 6, 2));
     let s = agree(|| Checker::new(grid));

@@ -250,8 +250,8 @@ pub(crate) struct Job<'a, 'b, M: Model> {
     pub(crate) config: &'a Config,
     pub(crate) invariants: &'a [Invariant<'b, M::State>],
     pub(crate) progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
-    /// Gather every state at the first worker of each process even without a violation
-    /// (nonblocking or convergence are decided there).
+    /// Gather every state at the first worker of each process (nonblocking or convergence
+    /// are decided there); else only the violations' paths are rebuilt.
     pub(crate) gather: bool,
     /// Whether the shared-memory engine would use a bitmap (its index space check and its
     /// memory budget formula are applied as it does).
@@ -286,6 +286,9 @@ pub(crate) struct Outcome<S> {
     pub(crate) seconds: f64,
     /// Every level, each in increasing order (first worker of each process, when gathered).
     pub(crate) gathered: Option<Vec<Vec<S>>>,
+    /// Otherwise, the states of the violations' shortest paths, level by level (first worker
+    /// of each process).
+    pub(crate) paths: Option<Vec<Vec<S>>>,
 }
 
 /// A level's summary as sent to every worker: counters, then each optional state as a flag
@@ -550,8 +553,25 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         &[visited_bytes, table_bytes, sent, remote_states],
         &[],
     );
-    let gather = job.gather || deadlock.is_some() || hits.iter().any(Option::is_some);
-    let gathered = gather.then(|| {
+    // Without nonblocking and convergence, only the violations' paths are needed: rebuilt
+    // across the workers, level by level, by the shared engine's rule.
+    let paths = (!job.gather).then(|| {
+        let mut chosen: Vec<Vec<M::State>> = vec![Vec::new(); sizes.len()];
+        for &(l, s) in deadlock.iter().chain(hits.iter().flatten()) {
+            for (k, p) in rebuild(&mut net, worker, job, &levels, l, s)
+                .into_iter()
+                .enumerate()
+            {
+                chosen[k].push(p);
+            }
+        }
+        for c in &mut chosen {
+            c.sort_unstable();
+            c.dedup();
+        }
+        chosen
+    });
+    let gathered = job.gather.then(|| {
         let leaders: Vec<usize> = (0..peers).step_by(job.per_process).collect();
         for (l, level) in levels.iter().enumerate() {
             for chunk in level.chunks(BATCH) {
@@ -580,6 +600,7 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
     } else {
         None
     };
+    let paths = paths.filter(|_| me % job.per_process == 0);
     Outcome {
         levels: sizes,
         transitions,
@@ -592,5 +613,33 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         remote_states: sums[3],
         seconds,
         gathered,
+        paths,
     }
+}
+
+/// The shortest path to state `s` of level `l`, one state per level from an initial state: at
+/// each level, the least state of the previous level that has the current one as a successor
+/// (`crate::explore`'s `path_to`), found by every worker in its own share and reduced.
+fn rebuild<M: Model>(
+    net: &mut Rounds,
+    worker: &mut Worker,
+    job: &Job<'_, '_, M>,
+    levels: &[Vec<M::State>],
+    l: usize,
+    s: M::State,
+) -> Vec<M::State> {
+    let mut path = vec![s];
+    let mut buf = Vec::new();
+    for k in (0..l).rev() {
+        let target = *path.last().expect("nonempty");
+        let mine = levels[k].iter().copied().find(|&p| {
+            buf.clear();
+            job.model.successors(p, &mut buf);
+            buf.iter().any(|&(_, t)| t == target)
+        });
+        let (_, min) = all_reduce(net, worker, &[], &[mine]);
+        path.push(min[0].expect("a state of level d has a predecessor in level d-1"));
+    }
+    path.reverse();
+    path
 }

@@ -296,6 +296,7 @@ pub fn run_on<M: Model>(
         remote_states,
         seconds,
         gathered,
+        paths,
     } = first;
     *LAST.lock().unwrap_or_else(|p| p.into_inner()) = Some(NetStats {
         workers: cluster.workers(),
@@ -306,6 +307,9 @@ pub fn run_on<M: Model>(
         seconds,
         gathered: gathered.is_some(),
     });
+    // The levels the verdict code reads: every state, or the violations' paths only (the
+    // predecessor it then chooses at each level is the same: the least of the level).
+    let gathered = gathered.or(paths.filter(|p| p.iter().any(|l| !l.is_empty())));
     let n: u64 = levels.iter().sum();
     let peak = visited_bytes + table_bytes;
     let stats = Stats {
@@ -325,8 +329,9 @@ pub fn run_on<M: Model>(
         threads: cluster.workers(),
         complete: incomplete.is_none(),
     };
-    // The exploration as the verdict code reads it: every state when gathered, else only the
-    // counts (nothing there reads a state then: no violation, no backward search).
+    // The exploration as the verdict code reads it: every state when gathered, the paths of
+    // the violations, or only the counts (nothing there reads a state then: no violation, no
+    // backward search).
     let (states, level_starts) = match &gathered {
         Some(all) => {
             let mut starts = vec![0usize];

@@ -370,7 +370,7 @@ fn decide_nonblocking<M: Model>(
 
 /// The nonblocking verdict given the position of the first state (in exploration order) that
 /// cannot reach a marked state: a shortest trace to it.
-fn blocking_verdict<M: Model>(
+pub(crate) fn blocking_verdict<M: Model>(
     model: &M,
     x: &Exploration<M::State>,
     first: Option<usize>,

@@ -74,7 +74,8 @@ where
     let single = summary(&run_on(make(), &Cluster::single(2)).expect("runs"));
     assert_eq!(single, shared, "1 process x 2 workers");
     for (p, t) in [(2, 1), (2, 2), (3, 1)] {
-        for (i, r) in cluster_run(p, t, &make).iter().enumerate() {
+        let r = cluster_run(p, t, &make);
+        for (i, r) in r.iter().enumerate() {
             assert_eq!(r, &shared, "{p} processes x {t} workers, process {i}");
         }
     }
@@ -162,7 +163,7 @@ fn the_grid_is_explored_alike_with_and_without_a_violation() {
 }
 
 #[test]
-fn a_state_budget_stops_every_cluster_at_the_same_level() {
+fn a_state_budget_stops_every_cluster_at_the_same_level_and_the_trap_blocks() {
     let mut automata = transfer_line(8);
     automata.push(from_lists(
         "T",
@@ -175,4 +176,10 @@ fn a_state_budget_stops_every_cluster_at_the_same_level() {
     let s = agree(|| model.checker().max_states(Some(10_000)).nonblocking());
     assert!(s.contains("complete false"), "{s}");
     assert!(s.contains("state budget exceeded"), "{s}");
+    // In full: blocking (the trap), decided by the backward search across the workers.
+    let s = agree(|| model.checker().nonblocking());
+    assert!(s.contains("nonblocking Some(Violated"), "{s}");
+    let phil = leak(composition(&philosophers(5)));
+    let s = agree(|| phil.checker().nonblocking());
+    assert!(s.contains("nonblocking Some(Violated"), "{s}");
 }

@@ -128,6 +128,20 @@ impl<S: Packed> Local<S> {
         }
     }
 
+    /// Whether `s`, which this worker owns, is in the set.
+    #[inline]
+    pub(crate) fn contains(&self, s: S) -> bool {
+        match self {
+            Local::Dense { bits, peers, shift } => {
+                let i = s.index();
+                let local = ((i >> *shift) / *peers) << *shift | (i & ((1 << *shift) - 1));
+                bits.get((local >> 6) as usize)
+                    .is_some_and(|w| w & (1u64 << (local & 63)) != 0)
+            }
+            Local::Sparse(set) => set.contains(&Key(s)),
+        }
+    }
+
     pub(crate) fn bytes(&self) -> u64 {
         match self {
             Local::Dense { bits, .. } => 8 * bits.len() as u64,
@@ -218,15 +232,19 @@ impl Rounds {
         self.time += 1;
         self.input.advance_to(self.time);
         let (probe, time) = (&self.probe, self.time);
-        // Spin a little (a round often closes within microseconds), then park briefly: the
-        // other processes may need this core.
-        let mut steps = 0u32;
+        // Step, yielding the core between steps (the workers this one waits for may need it:
+        // parking costs a scheduler wake-up per round, milliseconds on a loaded machine), and
+        // park briefly only after a long wait.
+        let start = Instant::now();
         while probe.less_than(&time) {
-            if steps < 64 {
-                worker.step();
-                steps += 1;
+            worker.step();
+            if !probe.less_than(&time) {
+                break;
+            }
+            if start.elapsed() < Duration::from_millis(50) {
+                std::thread::yield_now();
             } else {
-                worker.step_or_park(Some(Duration::from_micros(200)));
+                worker.step_or_park(Some(Duration::from_micros(500)));
             }
         }
         let mut inbox = self.inbox.borrow_mut();
@@ -253,6 +271,9 @@ pub(crate) struct Job<'a, 'b, M: Model> {
     /// Gather every state at the first worker of each process (nonblocking or convergence
     /// are decided there); else only the violations' paths are rebuilt.
     pub(crate) gather: bool,
+    /// Decide nonblocking here, by a backward search over the model's predecessors across
+    /// the workers (when the search is complete).
+    pub(crate) backward: bool,
     /// Whether the shared-memory engine would use a bitmap (its index space check and its
     /// memory budget formula are applied as it does).
     pub(crate) dense: bool,
@@ -289,6 +310,8 @@ pub(crate) struct Outcome<S> {
     /// Otherwise, the states of the violations' shortest paths, level by level (first worker
     /// of each process).
     pub(crate) paths: Option<Vec<Vec<S>>>,
+    /// The first blocking state and its level, when nonblocking was decided here.
+    pub(crate) blocking: Option<Option<(usize, S)>>,
 }
 
 /// A level's summary as sent to every worker: counters, then each optional state as a flag
@@ -541,7 +564,6 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
     }
     let seconds = job.t0.elapsed().as_secs_f64();
     let visited_bytes = visited.bytes();
-    drop(visited);
     let table_bytes: u64 = levels
         .iter()
         .map(|l| (l.capacity() * std::mem::size_of::<M::State>()) as u64)
@@ -553,11 +575,14 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         &[visited_bytes, table_bytes, sent, remote_states],
         &[],
     );
+    let blocking = (job.backward && incomplete.is_none())
+        .then(|| first_blocking(&mut net, worker, job, &levels, &visited));
     // Without nonblocking and convergence, only the violations' paths are needed: rebuilt
     // across the workers, level by level, by the shared engine's rule.
     let paths = (!job.gather).then(|| {
         let mut chosen: Vec<Vec<M::State>> = vec![Vec::new(); sizes.len()];
-        for &(l, s) in deadlock.iter().chain(hits.iter().flatten()) {
+        let violations = deadlock.iter().chain(hits.iter().flatten());
+        for &(l, s) in violations.chain(blocking.iter().flatten()) {
             for (k, p) in rebuild(&mut net, worker, job, &levels, l, s)
                 .into_iter()
                 .enumerate()
@@ -614,7 +639,90 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         seconds,
         gathered,
         paths,
+        blocking,
     }
+}
+
+/// Nonblocking across the workers: a level-synchronous backward search from the reachable
+/// marked states over [`Model::predecessors`], each predecessor sent to its owner, which keeps
+/// it when it reached it forward and had not kept it yet (the set of states that can reach a
+/// marked state does not depend on the order). Returns the first reachable state, in
+/// exploration order, outside that set (the least state of the first level that has one),
+/// with its level: what `crate::backward` finds.
+fn first_blocking<M: Model>(
+    net: &mut Rounds,
+    worker: &mut Worker,
+    job: &Job<'_, '_, M>,
+    levels: &[Vec<M::State>],
+    reach: &Local<M::State>,
+) -> Option<(usize, M::State)> {
+    let model = job.model;
+    let (me, peers) = (worker.index(), worker.peers());
+    let w = M::State::WORDS;
+    let space = model.index_space().filter(|_| job.dense);
+    let mut co: Local<M::State> = Local::new(space, peers);
+    let mut frontier: Vec<M::State> = levels
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|&s| model.is_marked(s))
+        .collect();
+    for &s in &frontier {
+        co.insert(s);
+    }
+    let mut buf = Vec::new();
+    loop {
+        let mut out: Vec<Vec<u64>> = vec![Vec::new(); peers];
+        let mut next = Vec::new();
+        let keep = |p: M::State, co: &mut Local<M::State>, next: &mut Vec<M::State>| {
+            if reach.contains(p) && co.insert(p) {
+                next.push(p);
+            }
+        };
+        for &s in &frontier {
+            buf.clear();
+            model.predecessors(s, &mut buf);
+            for &p in &buf {
+                if space.is_some_and(|n| p.index() >= n || (1..w).any(|i| p.word(i) != 0)) {
+                    continue;
+                }
+                let o = reach.owner(p, peers);
+                if o == me {
+                    keep(p, &mut co, &mut next);
+                } else {
+                    encode(p, &mut out[o]);
+                    if out[o].len() >= BATCH * w {
+                        net.send(o, std::mem::take(&mut out[o]));
+                    }
+                }
+            }
+        }
+        for (o, b) in out.into_iter().enumerate() {
+            if !b.is_empty() {
+                net.send(o, b);
+            }
+        }
+        for words in net.finish(worker) {
+            for c in words.chunks_exact(w) {
+                keep(decode(c), &mut co, &mut next);
+            }
+        }
+        let (sums, _) = all_reduce::<u64>(net, worker, &[next.len() as u64], &[]);
+        if sums[0] == 0 {
+            break;
+        }
+        frontier = next;
+    }
+    // The first level with a state outside `co`, then its least such state.
+    let mine = levels
+        .iter()
+        .position(|l| l.iter().any(|&s| !co.contains(s)))
+        .map(|l| l as u64);
+    let (_, level) = all_reduce::<u64>(net, worker, &[], &[mine]);
+    let level = level[0]? as usize;
+    let least = levels[level].iter().copied().find(|&s| !co.contains(s));
+    let (_, least) = all_reduce(net, worker, &[], &[least]);
+    least[0].map(|s| (level, s))
 }
 
 /// The shortest path to state `s` of level `l`, one state per level from an initial state: at

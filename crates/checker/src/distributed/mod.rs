@@ -197,6 +197,15 @@ fn shared_choice<M: Model>(model: &M, config: &crate::explore::Config) -> (bool,
     }
 }
 
+/// Whether `model` inverts its transitions (`Model::predecessors`; the answer does not depend
+/// on the state).
+fn inverts<M: Model>(model: &M) -> bool {
+    let mut init = Vec::new();
+    model.init_states(&mut init);
+    init.first()
+        .is_some_and(|&s| model.predecessors(s, &mut Vec::new()))
+}
+
 /// The allocator of one worker, built in its thread (timely's own builder trait is private).
 enum Builder {
     Process(ProcessBuilder),
@@ -245,12 +254,19 @@ pub fn run_on<M: Model>(
         (b.into_iter().map(Builder::Tcp).collect(), Some(Box::new(g)))
     };
     let (dense, fixed_bytes, per_state) = shared_choice(checker.model, &checker.config);
+    // Nonblocking without convergence, for a model that inverts its transitions, is decided
+    // across the workers; otherwise by the verdict code on every state gathered.
+    let backward = checker.nonblocking
+        && checker.convergence.is_none()
+        && !checker.config.stored_graph
+        && inverts(checker.model);
     let job = bfs::Job {
         model: checker.model,
         config: &checker.config,
         invariants: &checker.invariants,
         progress: checker.progress,
-        gather: checker.nonblocking || checker.convergence.is_some(),
+        gather: checker.convergence.is_some() || (checker.nonblocking && !backward),
+        backward,
         dense,
         fixed_bytes,
         per_state,
@@ -297,6 +313,7 @@ pub fn run_on<M: Model>(
         seconds,
         gathered,
         paths,
+        blocking,
     } = first;
     *LAST.lock().unwrap_or_else(|p| p.into_inner()) = Some(NetStats {
         workers: cluster.workers(),
@@ -351,6 +368,7 @@ pub fn run_on<M: Model>(
                 .binary_search(&s)
                 .expect("the violating state is in its level")
     };
+    let blocking = blocking.map(|b| b.map(position));
     let x = Exploration {
         deadlock: deadlock.map(position),
         hits: hits.into_iter().map(|h| h.map(position)).collect(),
@@ -360,11 +378,20 @@ pub fn run_on<M: Model>(
         stats,
         bitmap: None,
     };
+    // Nonblocking found across the workers: its verdict from its path, by the verdict code.
+    let mut checker = checker;
+    let nonblocking = blocking.map(|b| crate::check::blocking_verdict(checker.model, &x, b));
+    if nonblocking.is_some() {
+        checker.nonblocking = false;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(per_process)
         .build()
         .map_err(|e| CheckError::ThreadPool(e.to_string()))?;
     let mut report = pool.install(|| checker.decide(x));
+    if nonblocking.is_some() {
+        report.nonblocking = nonblocking;
+    }
     report.stats.seconds = t0.elapsed().as_secs_f64();
     Ok(report)
 }

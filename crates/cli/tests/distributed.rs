@@ -200,7 +200,7 @@ fn a_process_killed_mid_run_makes_the_other_fail_with_one_line_in_bounded_time()
     };
     let mut zero = start(0);
     let mut one = start(1);
-    std::thread::sleep(Duration::from_millis(1000));
+    std::thread::sleep(Duration::from_millis(500));
     assert!(
         one.try_wait().unwrap().is_none(),
         "still running when killed"

@@ -13,11 +13,14 @@
 //! - The counts, the deadlock and invariant verdicts, the budgets and the positions of the
 //!   violations are reduced on every worker from the per-level summaries, by the rules of the
 //!   shared-memory engine, so they are the same as its own.
-//! - When a counterexample must be rebuilt, or nonblocking or convergence was asked for, every
-//!   worker sends its levels to the first worker of each process, which then decides everything
-//!   with the shared-memory engine's own verdict code (`Checker::decide`) on the same levels the
-//!   shared-memory search finds: the same verdicts, counterexamples and lassos. This step holds
-//!   every state in one process; `docs/distributed.md` says what that costs.
+//! - Nonblocking (without convergence, for a model that inverts its transitions) is a backward
+//!   search across the workers; the counterexamples of deadlocks, invariants and nonblocking
+//!   are rebuilt across the workers, and the verdicts made by the shared-memory engine's own
+//!   code (`Checker::decide`) on the paths' states.
+//! - Convergence (and nonblocking over a model that cannot invert its transitions) is decided by
+//!   the same code on every state: every worker sends its levels to the first worker of each
+//!   process. This step holds every state in one process; `docs/distributed.md` says what that
+//!   costs.
 //!
 //! The [`crate::Report`] is the same on every process; the binaries print it on process 0 only.
 

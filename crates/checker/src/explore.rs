@@ -343,18 +343,15 @@ pub(crate) fn explore<M: Model>(
     };
 
     let mut incomplete = None;
-    let outside = space.and_then(|n| init.par_iter().find_first(|s| s.index() >= n));
-    if let Some(s) = outside {
+    if let Some(k) = space.and_then(|n| init.par_iter().position_first(|s| s.index() >= n)) {
         incomplete = Some(format!(
-            "the model's initial state {s:?} lies outside its index space"
+            "the model's initial state {:?} lies outside its index space",
+            init[k]
         ));
+        init.truncate(k);
     }
     // The initial states are distinct (sorted and deduplicated): all of them are new.
-    let states: Vec<M::State> = if incomplete.is_some() {
-        Vec::new()
-    } else {
-        init
-    };
+    let states: Vec<M::State> = init;
     match &mut visited {
         Visited::Dense { seen, known } => {
             for &s in &states {

@@ -182,7 +182,7 @@ struct Part {
 }
 
 /// Event masks are used up to this many 64-bit words (1024 events).
-const MAX_MASK_WORDS: usize = 16;
+const MAX_MASK_WORDS: usize = 32;
 
 /// Rust components with at most this many states get enabled-event masks from
 /// [`Component::may_enable`].
@@ -810,6 +810,31 @@ impl CompositionBuilder {
             masks.push(mask);
             outside.push(out);
         }
+        let sparse_masks: Vec<(usize, Vec<u16>, Vec<u64>)> = if words > 1 {
+            masks
+                .iter()
+                .zip(&outside)
+                .enumerate()
+                .filter(|(_, (m, _))| !m.is_empty())
+                .map(|(c, (m, o))| {
+                    let rel: Vec<u16> = (0..words)
+                        .filter(|&w| o[w] != !0)
+                        .map(|w| w as u16)
+                        .collect();
+                    let states = m.len() / words;
+                    let mut rows = Vec::with_capacity(states * rel.len());
+                    for q in 0..states {
+                        rows.extend(
+                            rel.iter()
+                                .map(|&w| m[q * words + w as usize] | o[w as usize]),
+                        );
+                    }
+                    (c, rel, rows)
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         // Single-word masks, flat, for the common case of at most 64 events.
         let mut mask1 = Vec::new();
         let mut mask1_base = Vec::with_capacity(n);
@@ -927,6 +952,7 @@ impl CompositionBuilder {
             words,
             masks,
             outside,
+            sparse_masks,
             mask1,
             mask1_base,
             fast: fast.iter().flatten().copied().collect(),
@@ -1132,6 +1158,10 @@ pub struct Composition<S: Packed = u64> {
     masks: Vec<Vec<u64>>,
     /// Per component, the mask of the union events outside its alphabet.
     outside: Vec<Vec<u64>>,
+    /// The masks of successors with more than one word, restricted to the words where each
+    /// component has events (joined with `outside` there): `(component, words, rows)`, row `q`
+    /// being `rows[q * words.len()..]`.
+    sparse_masks: Vec<(usize, Vec<u16>, Vec<u64>)>,
     /// With one mask word: all automata's masks in one array, each already joined with the
     /// events outside the component's alphabet, and each component's offset (`usize::MAX` for
     /// a Rust component).
@@ -1702,14 +1732,11 @@ impl<S: Packed> Composition<S> {
         // theirs here (their step decides).
         let mut enabled = [!0u64; MAX_MASK_WORDS];
         let enabled = &mut enabled[..self.words];
-        for (c, &q) in t.iter().enumerate() {
-            let m = &self.masks[c];
-            if m.is_empty() {
-                continue;
-            }
-            let row = &m[q as usize * self.words..(q as usize + 1) * self.words];
-            for ((e, &r), &o) in enabled.iter_mut().zip(row).zip(&self.outside[c]) {
-                *e &= r | o;
+        for (c, rel, rows) in &self.sparse_masks {
+            let k = rel.len();
+            let q = t[*c] as usize;
+            for (&w, &r) in rel.iter().zip(&rows[q * k..(q + 1) * k]) {
+                enabled[w as usize] &= r;
             }
         }
         for (w, &bits) in enabled.iter().enumerate() {

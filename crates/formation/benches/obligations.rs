@@ -46,8 +46,20 @@ fn rows(c: &mut Criterion) {
             "bisimilar",
             0,
         ),
-        ("closed_loop_paper_phase1_t1", Design::Paper, Some("phase1"), "collision-free", 1),
-        ("closed_loop_paper_phase1_t2", Design::Paper, Some("phase1"), "collision-free", 2),
+        (
+            "closed_loop_paper_phase1_t1",
+            Design::Paper,
+            Some("phase1"),
+            "collision-free",
+            1,
+        ),
+        (
+            "closed_loop_paper_phase1_t2",
+            Design::Paper,
+            Some("phase1"),
+            "collision-free",
+            2,
+        ),
         (
             "closed_loop_corrected_phase1_t1",
             Design::Corrected,

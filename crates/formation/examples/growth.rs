@@ -22,8 +22,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use formation::obligations::{any_closed_loop, check_closed_loop};
-use formation::with_closed_loop;
 use formation::scenario::{Design, Scenario};
+use formation::with_closed_loop;
 use formation::{FormationError, Partition};
 use plotters::prelude::*;
 
@@ -43,7 +43,8 @@ fn base_offsets(n: usize) -> Vec<[f64; 2]> {
         4 => vec![[20.0, 20.0], [-20.0, 20.0], [-20.0, -20.0], [20.0, -20.0]],
         _ => (0..n)
             .map(|k| {
-                let a = std::f64::consts::FRAC_PI_2 + 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+                let a =
+                    std::f64::consts::FRAC_PI_2 + 2.0 * std::f64::consts::PI * k as f64 / n as f64;
                 [28.0 * a.cos(), 28.0 * a.sin()]
             })
             .collect(),

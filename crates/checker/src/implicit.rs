@@ -38,7 +38,7 @@ const BLOCK: usize = 64;
 
 /// The reachable states in increasing order, and the exploration position of each.
 pub(crate) struct Index<S> {
-    sorted: Vec<S>,
+    pub(crate) sorted: Vec<S>,
     position: Vec<u32>,
     /// Every [`BLOCK`]-th state of `sorted`.
     sample: Vec<S>,
@@ -76,7 +76,7 @@ impl<S: Packed> Index<S> {
 
     /// The rank of a reachable state; `None` for a state that was never reached.
     #[inline]
-    fn rank(&self, s: S) -> Option<usize> {
+    pub(crate) fn rank(&self, s: S) -> Option<usize> {
         let b = self.sample.partition_point(|&x| x <= s);
         if b == 0 {
             return None;
@@ -86,7 +86,7 @@ impl<S: Packed> Index<S> {
         self.sorted[lo..hi].binary_search(&s).ok().map(|i| lo + i)
     }
 
-    fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.sorted.len()
     }
 }
@@ -211,7 +211,7 @@ impl Reverse {
 
     /// The sources of the transitions into rank `q` (one per transition).
     #[inline]
-    fn sources(&self, q: usize) -> impl Iterator<Item = usize> + '_ {
+    pub(crate) fn sources(&self, q: usize) -> impl Iterator<Item = usize> + '_ {
         self.sources[self.offsets[q] as usize..self.offsets[q + 1] as usize]
             .iter()
             .map(|x| x.load(Ordering::Relaxed) as usize)

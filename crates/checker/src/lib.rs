@@ -39,6 +39,7 @@ mod implicit;
 pub mod lockstep;
 mod model;
 pub mod promela;
+pub mod synthesis;
 mod visited;
 
 pub use check::{Checker, Counterexample, PropertyVerdict, Report};

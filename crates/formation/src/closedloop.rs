@@ -54,6 +54,13 @@ pub enum PairSupervisor {
     /// The corrected design of [`crate::corrected`], centralized: one supervisor reading both
     /// followers' regions (its local supervisors are flown by [`lockstep_locals`]).
     Corrected(Plan),
+    /// No supervisor of the pair's own: the pair is supervised by a supervisor of the whole
+    /// team, applied outside the composition ([`crate::synthesis`]). A closed loop whose pairs
+    /// are all `Team` is the *plant* of synthesis: the plants `G_k` and the monitors, without
+    /// the modules `K_Fk` and without the priority of stop requests (the supervisor's
+    /// choice decides which stops are enabled, so the priority is applied after it:
+    /// `checker::synthesis`). See [`ClosedLoop::plant`].
+    Team,
 }
 
 /// What a pair's supervisor components are.
@@ -80,6 +87,8 @@ pub struct ClosedLoop<S: Packed = u64> {
     /// The initial tuples of regions, flat (one region per follower, tuple after tuple).
     initial: Vec<Region>,
     hover: Vec<u32>,
+    /// Whether the modules `K_Fk` are components (all but the plant of synthesis).
+    modules: bool,
 }
 
 impl<S: Packed> std::fmt::Debug for ClosedLoop<S> {
@@ -170,6 +179,12 @@ impl AnyClosedLoop {
         })
     }
 
+    /// The plant of synthesis ([`ClosedLoop::plant`]) over the narrowest state type.
+    pub fn plant(geometry: Geometry, initial: &[Vec<Region>]) -> Result<Self, FormationError> {
+        let pairs = pairs_of(geometry.followers()).len();
+        Self::new(geometry, vec![PairSupervisor::Team; pairs], initial)
+    }
+
     /// The 64-bit words of its packed state.
     pub fn words(&self) -> usize {
         with_closed_loop!(self, cl => cl.composition.words())
@@ -191,6 +206,7 @@ struct Assembly {
     pairs: Vec<((usize, usize), usize, PairKind)>,
     supervisors: Vec<PairSupervisor>,
     initial: Vec<Region>,
+    modules: bool,
 }
 
 impl Assembly {
@@ -212,6 +228,16 @@ impl Assembly {
             )));
         }
         let layouts: Vec<RefinedLayout> = (0..n).map(|k| RefinedLayout { n, k }).collect();
+        let team = supervisors
+            .iter()
+            .filter(|s| matches!(s, PairSupervisor::Team))
+            .count();
+        if team != 0 && team != supervisors.len() {
+            return Err(FormationError::Parameter(
+                "a team supervisor supervises every pair or none".into(),
+            ));
+        }
+        let modules = team == 0 || supervisors.is_empty();
         let mut automata: Vec<(Automaton, Role)> = (0..n)
             .map(|k| {
                 (
@@ -220,7 +246,7 @@ impl Assembly {
                 )
             })
             .collect();
-        automata.extend((0..n).map(|k| {
+        automata.extend((0..n).filter(|_| modules).map(|k| {
             (
                 crate::models::reach_keep(&names, k, &p, false),
                 Role::Supervisor,
@@ -230,7 +256,7 @@ impl Assembly {
             supervisors.iter().flat_map(|s| match s {
                 PairSupervisor::Centralized(a) => vec![a],
                 PairSupervisor::Decentralized(ab) => vec![&ab.0, &ab.1],
-                PairSupervisor::Corrected(_) => vec![],
+                PairSupervisor::Corrected(_) | PairSupervisor::Team => vec![],
             }),
         ))?;
         let mut b = automata
@@ -238,7 +264,7 @@ impl Assembly {
             .fold(CompositionBuilder::new(), |b, (a, role)| {
                 b.automaton(a, role)
             });
-        let mut at = 2 * n;
+        let mut at = if modules { 2 * n } else { n };
         let monitors: Vec<usize> = (0..pairs_idx.len())
             .map(|i| {
                 let m = at;
@@ -281,6 +307,7 @@ impl Assembly {
                     );
                     PairKind::Corrected
                 }
+                PairSupervisor::Team => PairKind::Automata(0),
             };
             pairs.push(((k, l), monitors[i], kind));
         }
@@ -292,9 +319,11 @@ impl Assembly {
             .flat_map(|k| p.regions().map(move |r| (k, r)))
             .map(|(k, r)| names.detection(k, r))
             .collect();
-        b = b.priority(stops, detections);
+        if modules {
+            b = b.priority(stops, detections);
+        }
         let mut flat = Vec::with_capacity(initial.len() * n);
-        let width = 2 * n
+        let width = if modules { 2 * n } else { n }
             + supervisors
                 .iter()
                 .map(|s| 1 + supervisor_width(s))
@@ -312,6 +341,7 @@ impl Assembly {
                 &layouts,
                 &supervisors,
                 &pairs,
+                modules,
                 regions,
                 &mut tuples,
             )?;
@@ -324,6 +354,7 @@ impl Assembly {
             pairs,
             supervisors,
             initial: flat,
+            modules,
         })
     }
 
@@ -343,6 +374,7 @@ impl Assembly {
             supervisors: self.supervisors,
             initial: self.initial,
             hover,
+            modules: self.modules,
         })
     }
 }
@@ -397,6 +429,7 @@ impl<S: Packed> ClosedLoop<S> {
             &self.layouts,
             &self.supervisors,
             &self.pairs,
+            self.modules,
             regions,
             &mut t,
         )?;
@@ -439,6 +472,7 @@ fn supervisor_width(s: &PairSupervisor) -> usize {
     match s {
         PairSupervisor::Decentralized(_) => 2,
         PairSupervisor::Centralized(_) | PairSupervisor::Corrected(_) => 1,
+        PairSupervisor::Team => 0,
     }
 }
 
@@ -464,25 +498,28 @@ fn check_controllability_flags<'a>(
     Ok(())
 }
 
-/// The tuple of one initial tuple of regions: each follower idle, `K_Fk` in `in` or `out` by
-/// ring, each monitor with the pair's alarm pending at the lower-numbered follower when the
-/// pair starts as an alarm pair, each supervisor in its initial state.
+/// The tuple of one initial tuple of regions: each follower idle, `K_Fk` (when `modules`) in
+/// `in` or `out` by ring, each monitor with the pair's alarm pending at the lower-numbered
+/// follower when the pair starts as an alarm pair, each supervisor in its initial state.
 fn initial_tuple(
     g: &Geometry,
     layouts: &[RefinedLayout],
     supervisors: &[PairSupervisor],
     pairs: &[((usize, usize), usize, PairKind)],
+    modules: bool,
     regions: &[Region],
     t: &mut Vec<u32>,
 ) -> Result<(), FormationError> {
     let p = g.partition();
     t.extend((0..regions.len()).map(|k| layouts[k].state(p, regions[k], Mode::Idle) as u32));
     // `K_F` state 0 is `out`, 2 is `in` (models::KF_STATES).
-    t.extend(
-        regions
-            .iter()
-            .map(|r| if r.is_first_circle() { 2 } else { 0 }),
-    );
+    if modules {
+        t.extend(
+            regions
+                .iter()
+                .map(|r| if r.is_first_circle() { 2 } else { 0 }),
+        );
+    }
     for (&((k, l), _, _), sup) in pairs.iter().zip(supervisors) {
         t.push(monitor::initial(g, k, regions[k], l, regions[l]));
         match sup {
@@ -492,6 +529,7 @@ fn initial_tuple(
                 t.push(initial_of(&ab.1)?);
             }
             PairSupervisor::Corrected(_) => t.push(0),
+            PairSupervisor::Team => {}
         }
     }
     Ok(())
@@ -546,7 +584,7 @@ impl<S: Packed> Model for ClosedLoop<S> {
                 format!("UAV{} {} {}", k + 1, r, mode_name(m))
             })
             .collect();
-        for k in 0..n {
+        for k in (0..n).filter(|_| self.modules) {
             let a = self
                 .composition
                 .automaton(n + k)

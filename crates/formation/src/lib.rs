@@ -12,6 +12,8 @@
 //! - [`corrected`]: the corrected collision avoidance `K_C'` and its plans;
 //! - [`split`]: `K_C'` as an automaton, its decomposition into local supervisors (obligation 3);
 //! - [`closedloop`]: the refined closed loop with the geometry monitor, a `checker::Model`;
+//! - [`synthesis`]: the synthesized design, a team supervisor synthesized on the closed loop's
+//!   plant by the engine;
 //! - [`obligations`]: the proof obligations of DESIGN.md section 5 as a report;
 //! - [`promela`]: the refined closed loop in Promela, for SPIN's independent state count.
 //!
@@ -29,6 +31,7 @@ pub mod partition;
 pub mod promela;
 pub mod scenario;
 pub mod split;
+pub mod synthesis;
 
 pub use error::FormationError;
 pub use geometry::Geometry;

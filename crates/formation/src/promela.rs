@@ -121,6 +121,13 @@ pub fn export(
                 parts.push(Part::Automaton(automaton(c, parts.len())?));
             }
             PairSupervisor::Corrected(plan) => parts.push(Part::Corrected(k, l, plan)),
+            PairSupervisor::Team => {
+                return Err(FormationError::Parameter(
+                    "a team supervisor (the synthesized design) is a table over the whole \
+                     closed loop's states, not exported to Promela"
+                        .into(),
+                ));
+            }
         }
     }
     if parts.len() != c.len() {

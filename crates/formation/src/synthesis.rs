@@ -1,0 +1,170 @@
+//! The synthesized design (DESIGN.md section 4, "Beyond the paper"): a supervisor of the whole
+//! team synthesized on the refined closed loop's plant by the engine (`checker::synthesis`)
+//! for "no collision pair, every follower reaches ring 1, no circling outside the formation".
+//!
+//! - **The plant** is [`AnyClosedLoop::plant`]: the refined plants `G_k` and the geometry
+//!   monitors with their urgent alarms and `Clr` events, without the modules `K_Fk` and
+//!   without any pair supervisor.
+//! - **Control**: commands, `C0`, stop requests and releases are controllable; detections,
+//!   alarms and `Clr` are not. Stop requests are urgent as in every closed loop of this
+//!   project: where the supervisor enables one, no detection occurs (the priority rule of
+//!   DESIGN.md section 4, applied after the supervisor's choice).
+//! - **Specification**: the bad states are the collision pairs; the marked states are those
+//!   of the formation (every follower in ring 1 and not moving).
+//! - **Progress** is part of the problem through a rank (`checker::synthesis`, the attractor
+//!   of the formation): the supervisor enables exactly the controllable events that strictly
+//!   lower the rank, so every obligation-6 property holds by construction, and the engine
+//!   checks them again on the supervised closed loop. The initial tuples without a rank are
+//!   those from which *no* supervisor over this plant avoids collisions and reaches the
+//!   formation: they are excluded, and reported.
+//!
+//! The supremal controllable nonblocking supervisor (Wonham's `supcon`, the standard fixpoint)
+//! is computed alongside and reported: it is larger, but nonblocking alone allows circling.
+
+use checker::synthesis::{Class, Controls, Supervised, Supervisor, Synthesis, synthesize};
+use checker::{Config, Packed, Wide};
+
+use crate::closedloop::{AnyClosedLoop, ClosedLoop};
+use crate::error::FormationError;
+use crate::geometry::Geometry;
+use crate::partition::Region;
+
+/// The synthesized design on one geometry: the plant and the synthesis over its states.
+pub struct Synthesized<S: Packed> {
+    plant: ClosedLoop<S>,
+    synthesis: Synthesis<S>,
+}
+
+impl<S: Packed> std::fmt::Debug for Synthesized<S> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Synthesized")
+            .field("plant", &self.plant)
+            .field("synthesis", &self.synthesis)
+            .finish()
+    }
+}
+
+/// [`Synthesized`] over the narrowest packed state of its plant.
+#[derive(Debug)]
+pub enum AnySynthesized {
+    /// One word.
+    Narrow(Synthesized<u64>),
+    /// Two words.
+    Wide2(Synthesized<Wide<2>>),
+    /// Three words.
+    Wide3(Synthesized<Wide<3>>),
+    /// Four words.
+    Wide4(Synthesized<Wide<4>>),
+}
+
+/// Runs `$body` with `$s` bound to the [`Synthesized`] inside an [`AnySynthesized`].
+#[macro_export]
+macro_rules! with_synthesized {
+    ($any:expr, $s:ident => $body:expr) => {
+        match $any {
+            $crate::synthesis::AnySynthesized::Narrow($s) => $body,
+            $crate::synthesis::AnySynthesized::Wide2($s) => $body,
+            $crate::synthesis::AnySynthesized::Wide3($s) => $body,
+            $crate::synthesis::AnySynthesized::Wide4($s) => $body,
+        }
+    };
+}
+
+/// The classes of the plant's events: stops urgent, detections preempted, the other events by
+/// their controllable flag.
+pub fn controls<S: Packed>(plant: &ClosedLoop<S>) -> Controls {
+    let names = plant.names();
+    let n = names.followers();
+    let a = plant.alphabet();
+    let stops: Vec<String> = (0..n)
+        .flat_map(|h| (0..n).filter(move |&o| o != h).map(move |o| (h, o)))
+        .map(|(h, o)| names.stop(h, o))
+        .collect();
+    let detections: Vec<String> = (0..n)
+        .flat_map(|k| {
+            plant
+                .geometry()
+                .partition()
+                .regions()
+                .map(move |r| names.detection(k, r))
+        })
+        .collect();
+    let mut c = Controls::new(a.len());
+    for e in a.ids() {
+        let name = a.name(e);
+        let class = if stops.iter().any(|s| s == name) {
+            Class::Urgent
+        } else if detections.iter().any(|d| d == name) {
+            Class::Preempted
+        } else if a.is_controllable(e) {
+            Class::Controllable
+        } else {
+            Class::Uncontrollable
+        };
+        c.set(e.as_u32(), class);
+    }
+    c
+}
+
+/// Synthesizes the team's supervisor on geometry `g`, from the initial tuples `initial`, with
+/// the engine's limits `config` (an exploration cut short leaves
+/// [`checker::synthesis::Synthesis::incomplete`] set).
+pub fn synthesize_on(
+    g: Geometry,
+    initial: &[Vec<Region>],
+    config: &Config,
+) -> Result<AnySynthesized, FormationError> {
+    fn run<S: Packed>(
+        plant: ClosedLoop<S>,
+        config: &Config,
+    ) -> Result<Synthesized<S>, FormationError> {
+        let c = controls(&plant);
+        let synthesis = synthesize(&plant, c, |s| plant.collision(s).is_some(), config)?;
+        Ok(Synthesized { plant, synthesis })
+    }
+    Ok(match AnyClosedLoop::plant(g, initial)? {
+        AnyClosedLoop::Narrow(p) => AnySynthesized::Narrow(run(p, config)?),
+        AnyClosedLoop::Wide2(p) => AnySynthesized::Wide2(run(p, config)?),
+        AnyClosedLoop::Wide3(p) => AnySynthesized::Wide3(run(p, config)?),
+        AnyClosedLoop::Wide4(p) => AnySynthesized::Wide4(run(p, config)?),
+    })
+}
+
+impl<S: Packed> Synthesized<S> {
+    /// The plant (the closed loop without supervisors).
+    pub fn plant(&self) -> &ClosedLoop<S> {
+        &self.plant
+    }
+
+    /// The synthesis: both supervisors, ranks and figures.
+    pub fn synthesis(&self) -> &Synthesis<S> {
+        &self.synthesis
+    }
+
+    /// The closed loop under the synthesized (convergent) supervisor, from the initial tuples
+    /// it does not exclude: what obligation 6 checks.
+    pub fn closed_loop(&self) -> Supervised<'_, ClosedLoop<S>> {
+        Supervised::new(&self.plant, &self.synthesis, Supervisor::Convergent)
+    }
+
+    /// The closed loop under the supremal controllable nonblocking supervisor.
+    pub fn supremal_closed_loop(&self) -> Supervised<'_, ClosedLoop<S>> {
+        Supervised::new(&self.plant, &self.synthesis, Supervisor::Supremal)
+    }
+
+    /// The initial tuples of regions from which `which` does not exist, in increasing order
+    /// of their packed states.
+    pub fn excluded(&self, which: Supervisor) -> Vec<Vec<Region>> {
+        self.synthesis
+            .excluded(which)
+            .into_iter()
+            .map(|s| {
+                self.plant
+                    .positions(s)
+                    .into_iter()
+                    .map(|(r, _)| r)
+                    .collect()
+            })
+            .collect()
+    }
+}

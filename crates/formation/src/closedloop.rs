@@ -436,6 +436,16 @@ impl<S: Packed> ClosedLoop<S> {
         Ok(self.composition.encode(&t)?)
     }
 
+    /// The plant part of packed state `s`: the states of `G_1 .. G_N`, then of every pair's
+    /// monitor in pair order, as the plant of synthesis ([`AnyClosedLoop::plant`]) orders its
+    /// components.
+    pub fn plant_part(&self, s: S, out: &mut Vec<u32>) {
+        let t = self.composition.decode(s);
+        out.clear();
+        out.extend_from_slice(&t[..self.geometry.followers()]);
+        out.extend(self.pairs.iter().map(|&(_, m, _)| t[m]));
+    }
+
     /// The region and mode of every follower in packed state `s`.
     pub fn positions(&self, s: S) -> Vec<(Region, Mode)> {
         let t = self.composition.decode(s);

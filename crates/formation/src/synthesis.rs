@@ -168,3 +168,104 @@ impl<S: Packed> Synthesized<S> {
             .collect()
     }
 }
+
+/// How permissive a closed loop is: its reachable states and transitions, and the commands
+/// (the move commands and `C0` of every follower) it enables per state on average.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Permissiveness {
+    /// Reachable states.
+    pub states: u64,
+    /// Transitions.
+    pub transitions: u64,
+    /// Command transitions per reachable state.
+    pub commands_per_state: f64,
+}
+
+/// A model whose successors count the command transitions they return (each state is expanded
+/// once by a plain exploration, so the count is exact).
+struct Counting<'a, M: checker::Model> {
+    model: &'a M,
+    command: Vec<bool>,
+    count: std::sync::atomic::AtomicU64,
+}
+
+impl<M: checker::Model> checker::Model for Counting<'_, M> {
+    type State = M::State;
+
+    fn init_states(&self, out: &mut Vec<M::State>) {
+        self.model.init_states(out);
+    }
+
+    fn successors(&self, state: M::State, out: &mut Vec<(u32, M::State)>) {
+        let from = out.len();
+        self.model.successors(state, out);
+        let c = out[from..]
+            .iter()
+            .filter(|&&(l, _)| self.command.get(l as usize).copied().unwrap_or(false))
+            .count();
+        self.count
+            .fetch_add(c as u64, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    fn index_space(&self) -> Option<u64> {
+        self.model.index_space()
+    }
+}
+
+/// The [`Permissiveness`] of `model`, a closed loop over the alphabet `alphabet` of followers
+/// named by `names` (explored once more, with `config`'s limits; `None` when that exploration
+/// is cut short).
+pub fn permissiveness<M: checker::Model>(
+    model: &M,
+    alphabet: &des::Alphabet,
+    names: &crate::models::Names,
+    config: &Config,
+) -> Result<Option<Permissiveness>, FormationError> {
+    let commands: Vec<String> = (0..names.followers())
+        .flat_map(|k| {
+            crate::partition::Direction::ALL
+                .iter()
+                .map(move |&d| names.command(k, d))
+                .chain(std::iter::once(names.hover(k)))
+        })
+        .collect();
+    let command = alphabet
+        .ids()
+        .map(|e| commands.iter().any(|c| c == alphabet.name(e)))
+        .collect();
+    let counting = Counting {
+        model,
+        command,
+        count: std::sync::atomic::AtomicU64::new(0),
+    };
+    let r = checker::Checker::new(&counting)
+        .config(config.clone())
+        .run()?;
+    if r.incomplete.is_some() {
+        return Ok(None);
+    }
+    let commands = counting.count.load(std::sync::atomic::Ordering::Relaxed);
+    Ok(Some(Permissiveness {
+        states: r.stats.states,
+        transitions: r.stats.transitions,
+        commands_per_state: commands as f64 / r.stats.states.max(1) as f64,
+    }))
+}
+
+impl<S: Packed> Synthesized<S> {
+    /// The invariant "this state of `other` (a closed loop of another design on the same
+    /// geometry) projects to a plant state outside the synthesized supervisor's domain": a
+    /// reachable such state is a state from which the other design does something no
+    /// converging, collision-free supervisor can, so either it fails obligation 6 there or
+    /// one of the two is wrong.
+    pub fn outside<'a, T: Packed>(&'a self, other: &'a ClosedLoop<T>) -> checker::Invariant<'a, T> {
+        checker::Invariant::new("inside the synthesized domain", move |t| {
+            let mut tuple = Vec::new();
+            other.plant_part(t, &mut tuple);
+            match self.plant.composition().encode(&tuple) {
+                Ok(s) => self.synthesis.rank(s) == checker::synthesis::NO_RANK,
+                Err(_) => true,
+            }
+        })
+    }
+}

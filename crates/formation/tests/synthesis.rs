@@ -141,3 +141,50 @@ const PINNED: (u64, u64, u64, u64, u64, u32) = (30_930, 159_440, 200, 30_730, 30
 const EXCLUDED: usize = 0;
 /// States and transitions of the supervised closed loop.
 const SUPERVISED: (u64, u64) = (2_168, 4_268);
+
+/// Every state the corrected design reaches on the small geometry lies in the synthesized
+/// domain (the corrected design holds obligation 6 there); the two designs' permissiveness,
+/// pinned: the synthesized loop reaches more states, the corrected one enables more commands
+/// per state.
+#[test]
+fn the_corrected_design_stays_inside_the_synthesized_domain() {
+    use formation::closedloop::{ClosedLoop, PairSupervisor};
+    use formation::corrected::Plan;
+    let g = small();
+    let init = all_safe_tuples(&g);
+    let AnySynthesized::Narrow(s) = synthesize_on(g.clone(), &init, &config(2)).unwrap() else {
+        panic!("one word");
+    };
+    let corrected = ClosedLoop::new(
+        g.clone(),
+        vec![PairSupervisor::Corrected(Plan::new(&g, 0, 1))],
+        &init,
+    )
+    .unwrap();
+    let r = Checker::new(&corrected)
+        .config(config(2))
+        .invariant(s.outside(&corrected))
+        .run()
+        .unwrap();
+    assert_eq!(r.stats.states, 1_712);
+    assert!(r.invariants[0].1.holds());
+    let names = *s.plant().names();
+    let ours = formation::synthesis::permissiveness(
+        &s.closed_loop(),
+        s.plant().alphabet(),
+        &names,
+        &config(1),
+    )
+    .unwrap()
+    .unwrap();
+    let theirs =
+        formation::synthesis::permissiveness(&corrected, corrected.alphabet(), &names, &config(1))
+            .unwrap()
+            .unwrap();
+    assert_eq!((ours.states, ours.transitions), SUPERVISED);
+    assert_eq!(theirs.states, 1_712);
+    let commands = |p: formation::synthesis::Permissiveness| {
+        (p.commands_per_state * p.states as f64).round() as u64
+    };
+    assert_eq!((commands(ours), commands(theirs)), (2_084, 2_202));
+}

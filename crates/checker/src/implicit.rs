@@ -42,6 +42,9 @@ pub(crate) struct Index<S> {
     position: Vec<u32>,
     /// Every [`BLOCK`]-th state of `sorted`.
     sample: Vec<S>,
+    /// The rank of every state of the model's index space ([`u32::MAX`] for an unreached
+    /// one), when [`Index::densify`] found it small enough: a lookup is then one load.
+    dense: Option<Vec<u32>>,
 }
 
 impl<S: Packed> Index<S> {
@@ -56,7 +59,25 @@ impl<S: Packed> Index<S> {
             sorted,
             position,
             sample,
+            dense: None,
         }
+    }
+
+    /// Tabulates the rank of every state of the index space `space` (the model's
+    /// `Model::index_space`) when that takes at most `max_bytes`; returns whether it did.
+    pub(crate) fn densify(&mut self, space: Option<u64>, max_bytes: u64) -> bool {
+        let Some(space) = space else {
+            return false;
+        };
+        if space.saturating_mul(4) > max_bytes || self.sorted.len() >= u32::MAX as usize {
+            return false;
+        }
+        let mut dense = vec![u32::MAX; space as usize];
+        for (r, s) in self.sorted.iter().enumerate() {
+            dense[s.index() as usize] = r as u32;
+        }
+        self.dense = Some(dense);
+        true
     }
 
     /// The states in exploration order again.
@@ -71,12 +92,20 @@ impl<S: Packed> Index<S> {
     /// The bytes it takes.
     pub(crate) fn bytes(&self) -> u64 {
         let key = std::mem::size_of::<S>() as u64;
-        (key + 4) * self.sorted.len() as u64 + key * self.sample.len() as u64
+        (key + 4) * self.sorted.len() as u64
+            + key * self.sample.len() as u64
+            + self.dense.as_ref().map_or(0, |d| 4 * d.len() as u64)
     }
 
     /// The rank of a reachable state; `None` for a state that was never reached.
     #[inline]
     pub(crate) fn rank(&self, s: S) -> Option<usize> {
+        if let Some(d) = &self.dense {
+            return d
+                .get(s.index() as usize)
+                .filter(|&&r| r != u32::MAX)
+                .map(|&r| r as usize);
+        }
         let b = self.sample.partition_point(|&x| x <= s);
         if b == 0 {
             return None;

@@ -116,6 +116,14 @@ pub struct SynthesisStats {
     pub levels: u32,
     /// Peak bytes of the synthesis (exploration, index, adjacency, ranks).
     pub peak_bytes: u64,
+    /// Seconds of the plant's exploration.
+    pub explore_seconds: f64,
+    /// Seconds of the index and the reverse adjacency.
+    pub adjacency_seconds: f64,
+    /// Seconds of the supremal fixpoint.
+    pub supremal_seconds: f64,
+    /// Seconds of the ranks.
+    pub rank_seconds: f64,
     /// Seconds in all.
     pub seconds: f64,
 }
@@ -269,6 +277,7 @@ where
     let mut stats = SynthesisStats {
         plant_states: x.stats.states,
         plant_transitions: x.stats.transitions,
+        explore_seconds: t0.elapsed().as_secs_f64(),
         ..SynthesisStats::default()
     };
     let key = std::mem::size_of::<M::State>() as u64;
@@ -303,10 +312,15 @@ where
         };
     }
     let explore_peak = x.stats.peak_bytes;
-    let index = Index::build(std::mem::take(&mut x.states));
+    let mut index = Index::build(std::mem::take(&mut x.states));
     drop(x);
+    // A dense rank table when it takes at most 32 bytes per reachable state and fits.
+    let spare = config.memory_budget.saturating_sub(needed);
+    index.densify(plant.index_space(), spare.min(32 * n));
     let rev = Reverse::build(plant, &index, &[]);
     let n = index.len();
+    stats.adjacency_seconds = t0.elapsed().as_secs_f64() - stats.explore_seconds;
+    let t1 = std::time::Instant::now();
     let bad_set: BitVec = (0..n)
         .into_par_iter()
         .map(|r| bad(index.sorted[r]))
@@ -317,7 +331,10 @@ where
     let (supremal, rounds) = supremal_fixpoint(plant, &controls, &index, &rev, &bad_set);
     stats.supremal_states = supremal.count_ones() as u64;
     stats.supremal_rounds = rounds;
+    stats.supremal_seconds = t1.elapsed().as_secs_f64();
+    let t2 = std::time::Instant::now();
     let rank = attractor(plant, &controls, &index, &rev, &bad_set);
+    stats.rank_seconds = t2.elapsed().as_secs_f64();
     stats.ranked_states = rank.iter().filter(|&&r| r != NO_RANK).count() as u64;
     stats.levels = rank
         .iter()

@@ -267,3 +267,43 @@ fn the_sample_has_empty_partial_and_full_supervisors() {
     }
     assert!(empty > 0 && partial > 0, "{empty} {partial} {full}");
 }
+
+/// The same plant without an index space: ranks are then looked up in the sorted index instead
+/// of the dense table.
+struct Sparse<'a>(&'a Composition);
+
+impl Model for Sparse<'_> {
+    type State = u64;
+
+    fn init_states(&self, out: &mut Vec<u64>) {
+        self.0.init_states(out);
+    }
+    fn successors(&self, state: u64, out: &mut Vec<(u32, u64)>) {
+        self.0.successors(state, out);
+    }
+    fn is_marked(&self, state: u64) -> bool {
+        self.0.is_marked(state)
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn dense_and_sorted_rank_lookups_agree(a in plant(), salt in 0usize..5, modulus in 3usize..9) {
+        let bad = bad_of(&a, salt, modulus);
+        let model = Composition::of(&[&a]).expect("composes");
+        let sparse = Sparse(&model);
+        let c = controls(&a, true);
+        let x = synthesize(&model, c.clone(), |s| bad[state(&model, s)], &config(2)).expect("runs");
+        let y = synthesize(&sparse, c, |s| bad[state(&model, s)], &config(2)).expect("runs");
+        let key = |st: &checker::synthesis::SynthesisStats| {
+            (st.plant_states, st.plant_transitions, st.bad_states, st.supremal_states, st.supremal_rounds, st.ranked_states, st.levels)
+        };
+        prop_assert_eq!(key(&x.stats), key(&y.stats));
+        for q in 0..a.num_states() as u64 {
+            prop_assert_eq!(x.rank(q), y.rank(q));
+            prop_assert_eq!(x.supremal(q), y.supremal(q));
+        }
+    }
+}

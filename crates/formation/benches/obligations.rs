@@ -80,7 +80,7 @@ fn rows(c: &mut Criterion) {
         let options = Options {
             threads,
             max_states: None,
-            only: vec![only.to_string()],
+            only: vec![only.parse().expect("an obligation")],
             progress: None,
             vertex_conditions: None,
         };

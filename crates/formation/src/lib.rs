@@ -12,6 +12,7 @@
 //! - [`corrected`]: the corrected collision avoidance `K_C'` and its plans;
 //! - [`split`]: `K_C'` as an automaton, its decomposition into local supervisors (obligation 3);
 //! - [`closedloop`]: the refined closed loop with the geometry monitor, a `checker::Model`;
+//! - [`obligation`]: the proof obligations of DESIGN.md section 5 as a typed enum, with their table;
 //! - [`obligations`]: the proof obligations of DESIGN.md section 5 as a report;
 //! - [`promela`]: the refined closed loop in Promela, for SPIN's independent state count.
 //!
@@ -24,6 +25,7 @@ pub mod corrected;
 pub mod error;
 pub mod geometry;
 pub mod models;
+pub mod obligation;
 pub mod obligations;
 pub mod partition;
 pub mod promela;

@@ -1,15 +1,7 @@
 //! The proof obligations of DESIGN.md section 5, run on a scenario for each design, as rows of
 //! verdicts with counts and counterexamples in the paper's vocabulary.
 //!
-//! | obligation | what is checked |
-//! |---|---|
-//! | 1 `kf-controllable` | `K_Fk` controllable w.r.t. `L(A_k)` and `L(G_k)` (every initial region) |
-//! | 2 `kc-controllable` | paper: `K_C` w.r.t. `L(A_k \|\| A_l)`; corrected: `K_C'` in the refined closed loop |
-//! | 3 `decomposable` | paper: DC1-DC4 and `A_C ≅ P_1(A_C) \|\| P_2(A_C)`, both projection forms; corrected: `K_C' ≅ P_k(K_C') \|\| P_l(K_C')` from every initial pair ([`crate::split`]) |
-//! | 4 `nonconflicting` | `A_1 \|\| .. \|\| A_Fk .. \|\| A_C` nonblocking (Lemma 4) |
-//! | 5 `bisimilar` | decentralized closed loop bisimilar to the centralized one (Theorem 1); corrected: the refined closed loops in lockstep ([`crate::closedloop::lockstep_locals`]) |
-//! | 6 `collision-free`, `deadlock-free`, `nonblocking`, `convergence`, `closed-loop-controllable` | the refined closed loop with the monitor, from every initial tuple that is not a collision |
-//! | 7 `vertex-conditions` | region controllers' vertex conditions (from the simulator) |
+//! The obligations, their numbers and what each checks: [`crate::obligation`].
 //!
 //! The library does no IO: progress goes to a callback, the report is a value.
 
@@ -25,38 +17,11 @@ use crate::corrected::Plan;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep, refined_plant};
+use crate::obligation::Obligation;
 use crate::partition::{Partition, Region};
 use crate::scenario::{Design, Expected, Formation, Scenario};
 use crate::split;
 use crate::with_closed_loop;
-
-/// The obligation names, in table order.
-pub const NAMES: &[&str] = &[
-    "kf-controllable",
-    "kc-controllable",
-    "decomposable",
-    "nonconflicting",
-    "bisimilar",
-    "collision-free",
-    "deadlock-free",
-    "nonblocking",
-    "convergence",
-    "closed-loop-controllable",
-    "vertex-conditions",
-];
-
-/// The DESIGN.md section 5 number of an obligation name.
-pub fn number(name: &str) -> u8 {
-    match name {
-        "kf-controllable" => 1,
-        "kc-controllable" => 2,
-        "decomposable" => 3,
-        "nonconflicting" => 4,
-        "bisimilar" => 5,
-        "vertex-conditions" => 7,
-        _ => 6,
-    }
-}
 
 /// One step of a counterexample: the event and the followers' regions after it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -117,8 +82,8 @@ impl Witness {
 pub struct Row {
     /// DESIGN.md section 5 number.
     pub number: u8,
-    /// The obligation's name (see [`NAMES`]).
-    pub obligation: String,
+    /// The obligation (serialized by name).
+    pub obligation: Obligation,
     /// The design.
     pub design: String,
     /// The formation, for obligations that depend on the geometry (`null` otherwise).
@@ -303,8 +268,8 @@ pub struct Options<'a> {
     pub threads: usize,
     /// State budget of every exploration (verdict unknown beyond it).
     pub max_states: Option<u64>,
-    /// Only the obligations with these names (all when empty).
-    pub only: Vec<String>,
+    /// Only these obligations (all when empty).
+    pub only: Vec<Obligation>,
     /// Progress of long explorations: (what, states so far).
     pub progress: Option<ProgressFn<'a>>,
     /// The vertex-condition check of obligation 7, when the simulator provides one: it gets the
@@ -352,18 +317,19 @@ impl Ctx<'_, '_> {
         self.geometries[i].clone()
     }
 
-    fn wanted(&self, name: &str) -> bool {
-        self.options.only.is_empty() || self.options.only.iter().any(|o| o == name)
+    fn wanted(&self, obligation: Obligation) -> bool {
+        self.options.only.is_empty() || self.options.only.contains(&obligation)
     }
 
-    /// Copies the row of `name` computed for an earlier design, if there is one, for `design`.
-    fn reuse_shared(&mut self, name: &str, design: Design) -> bool {
-        let Some(row) = self.shared.iter().find(|r| r.obligation == name) else {
+    /// Copies the row of `obligation` computed for an earlier design, if there is one, for
+    /// `design`.
+    fn reuse_shared(&mut self, obligation: Obligation, design: Design) -> bool {
+        let Some(row) = self.shared.iter().find(|r| r.obligation == obligation) else {
             return false;
         };
         let mut row = row.clone();
         row.design = design.word().to_string();
-        row.expected = self.scenario.expected(design, name, "");
+        row.expected = self.scenario.expected(design, obligation, "");
         row.meets_expectation = meets(row.expected, &row.verdict);
         row.note = format!("{} (shared by every design)", row.note);
         self.rows.push(row);
@@ -378,7 +344,7 @@ impl Ctx<'_, '_> {
     #[allow(clippy::too_many_arguments)]
     fn push(
         &mut self,
-        name: &str,
+        obligation: Obligation,
         design: Design,
         formation: Option<&str>,
         verdict: Verdict<Witness>,
@@ -389,11 +355,11 @@ impl Ctx<'_, '_> {
     ) {
         let expected = self
             .scenario
-            .expected(design, name, formation.unwrap_or(""));
+            .expected(design, obligation, formation.unwrap_or(""));
         let meets_expectation = meets(expected, &verdict);
         self.rows.push(Row {
-            number: number(name),
-            obligation: name.to_string(),
+            number: obligation.number(),
+            obligation,
             design: design.word().to_string(),
             formation: formation.map(str::to_string),
             verdict,
@@ -440,7 +406,7 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
     rows.sort_by_key(|r| {
         (
             scenario.designs.iter().position(|d| d.word() == r.design),
-            NAMES.iter().position(|x| *x == r.obligation),
+            r.obligation,
             r.formation
                 .as_ref()
                 .and_then(|f| scenario.formations.iter().position(|x| &x.name == f)),
@@ -466,33 +432,38 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
 }
 
 fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
-    if cx.wanted("kf-controllable") {
+    if cx.wanted(Obligation::KfControllable) {
         kf_controllable(cx, design)?;
     }
     match design {
         Design::Paper => {
-            if cx.wanted("kc-controllable") {
+            if cx.wanted(Obligation::KcControllable) {
                 kc_controllable(cx)?;
             }
-            if cx.wanted("decomposable") || cx.wanted("bisimilar") || cx.wanted("nonconflicting") {
+            if cx.wanted(Obligation::Decomposable)
+                || cx.wanted(Obligation::Bisimilar)
+                || cx.wanted(Obligation::Nonconflicting)
+            {
                 paper_abstract(cx)?;
             }
         }
         Design::Corrected => {
-            if cx.wanted("decomposable") || cx.wanted("bisimilar") {
+            if cx.wanted(Obligation::Decomposable) || cx.wanted(Obligation::Bisimilar) {
                 corrected_split(cx)?;
             }
         }
     }
-    let corrected_shared = ["kc-controllable", "nonconflicting"];
-    if CLOSED_LOOP.iter().any(|(n, _)| cx.wanted(n))
-        || (design == Design::Corrected && corrected_shared.iter().any(|n| cx.wanted(n)))
+    let corrected_shared = [Obligation::KcControllable, Obligation::Nonconflicting];
+    if Obligation::CLOSED_LOOP.iter().any(|&o| cx.wanted(o))
+        || (design == Design::Corrected && corrected_shared.iter().any(|&o| cx.wanted(o)))
     {
         for f in cx.scenario.formations.clone() {
             closed_loop_rows(cx, design, &f)?;
         }
     }
-    if cx.wanted("vertex-conditions") && !cx.reuse_shared("vertex-conditions", design) {
+    if cx.wanted(Obligation::VertexConditions)
+        && !cx.reuse_shared(Obligation::VertexConditions, design)
+    {
         let t = Instant::now();
         let (verdict, count) = match cx.options.vertex_conditions {
             Some(check) => check(cx.scenario),
@@ -504,7 +475,7 @@ fn run_design(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
             ),
         };
         cx.push(
-            "vertex-conditions",
+            Obligation::VertexConditions,
             design,
             None,
             verdict,
@@ -595,7 +566,7 @@ fn controllability_witness(w: &des::control::ControllabilityWitness) -> Witness 
 }
 
 fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
-    if cx.reuse_shared("kf-controllable", design) {
+    if cx.reuse_shared(Obligation::KfControllable, design) {
         return Ok(());
     }
     let t = Instant::now();
@@ -663,7 +634,7 @@ fn kf_controllable(cx: &mut Ctx, design: Design) -> Result<(), FormationError> {
         }
     }
     cx.push(
-        "kf-controllable",
+        Obligation::KfControllable,
         design,
         None,
         verdict,
@@ -701,7 +672,7 @@ fn kc_controllable(cx: &mut Ctx) -> Result<(), FormationError> {
         }
     }
     cx.push(
-        "kc-controllable",
+        Obligation::KcControllable,
         Design::Paper,
         None,
         verdict,
@@ -785,9 +756,9 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
         .flat_map(|(_, r)| r.differences.iter())
         .filter(|d| d.is_some())
         .count();
-    if cx.wanted("decomposable") {
+    if cx.wanted(Obligation::Decomposable) {
         cx.push(
-            "decomposable",
+            Obligation::Decomposable,
             Design::Paper,
             None,
             dc_verdict,
@@ -804,7 +775,7 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
         }
     }
     // Obligation 4.
-    if cx.wanted("nonconflicting") {
+    if cx.wanted(Obligation::Nonconflicting) {
         let t = Instant::now();
         let mut ops: Vec<&Automaton> = plants.iter().collect();
         ops.extend(modules.iter());
@@ -825,7 +796,7 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
             Witness::of_string(format!("blocking state {}", w.blocking_state()), &w.events)
         });
         cx.push(
-            "nonconflicting",
+            Obligation::Nonconflicting,
             Design::Paper,
             None,
             verdict,
@@ -836,7 +807,7 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
         );
     }
     // Obligation 5.
-    if cx.wanted("bisimilar") {
+    if cx.wanted(Obligation::Bisimilar) {
         let t = Instant::now();
         let mut ops: Vec<&Automaton> = plants.iter().collect();
         ops.extend(modules.iter());
@@ -966,7 +937,7 @@ fn paper_abstract(cx: &mut Ctx) -> Result<(), FormationError> {
             }
         }
         cx.push(
-            "bisimilar",
+            Obligation::Bisimilar,
             Design::Paper,
             None,
             verdict,
@@ -1124,9 +1095,9 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
                 needed.len()
             ));
         }
-        if cx.wanted("decomposable") {
+        if cx.wanted(Obligation::Decomposable) {
             cx.push(
-                "decomposable",
+                Obligation::Decomposable,
                 Design::Corrected,
                 Some(&f.name),
                 verdict.clone(),
@@ -1144,7 +1115,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
                 ),
             );
         }
-        if cx.wanted("bisimilar") {
+        if cx.wanted(Obligation::Bisimilar) {
             let t = Instant::now();
             let g = geometries[fi].clone();
             let initial = all_safe_tuples(&g);
@@ -1189,7 +1160,7 @@ fn corrected_split(cx: &mut Ctx) -> Result<(), FormationError> {
                 v
             };
             cx.push(
-                "bisimilar",
+                Obligation::Bisimilar,
                 Design::Corrected,
                 Some(&f.name),
                 v,
@@ -1324,7 +1295,7 @@ fn check_model<S: Packed, M: Model<State = S>>(
     progress: Option<&(dyn Fn(&checker::Progress) + Sync)>,
 ) -> Result<checker::Report<S>, FormationError> {
     let collision = Invariant {
-        name: "collision-free".into(),
+        name: Obligation::CollisionFree.name().into(),
         bad: Box::new(|s| cl.collision(s).is_some()),
         explain: Some(Box::new(|s| {
             let (k, l) = cl.collision(s).expect("bad state");
@@ -1341,7 +1312,7 @@ fn check_model<S: Packed, M: Model<State = S>>(
         })),
     };
     let control = Invariant {
-        name: "closed-loop-controllable".into(),
+        name: Obligation::ClosedLoopControllable.name().into(),
         bad: Box::new(|s| cl.disabled_uncontrollable(s).is_some()),
         explain: Some(Box::new(|s| {
             let (e, who) = cl.disabled_uncontrollable(s).expect("bad state");
@@ -1365,46 +1336,47 @@ fn check_model<S: Packed, M: Model<State = S>>(
     c.run().map_err(FormationError::Check)
 }
 
-/// The closed-loop obligations (6), each with what its counterexample shows when the checker
-/// gives no detail.
-pub const CLOSED_LOOP: [(&str, &str); 5] = [
-    ("collision-free", "collision"),
-    ("deadlock-free", "deadlock: no event is enabled"),
-    (
-        "nonblocking",
-        "blocking: the formation can no longer be reached",
-    ),
-    ("convergence", "a cycle outside the formation"),
-    (
-        "closed-loop-controllable",
-        "a supervisor disables an uncontrollable event",
-    ),
-];
+/// What a counterexample of closed-loop obligation `obligation` shows when the checker gives no
+/// detail.
+fn what_fails(obligation: Obligation) -> &'static str {
+    match obligation {
+        Obligation::CollisionFree => "collision",
+        Obligation::DeadlockFree => "deadlock: no event is enabled",
+        Obligation::Nonblocking => "blocking: the formation can no longer be reached",
+        Obligation::Convergence => "a cycle outside the formation",
+        Obligation::ClosedLoopControllable => "a supervisor disables an uncontrollable event",
+        _ => "not a closed-loop obligation",
+    }
+}
 
-/// The verdict of closed-loop obligation `name` (see [`CLOSED_LOOP`]) in a checker report.
-fn property<'r, S>(
-    report: &'r checker::Report<S>,
-    name: &str,
-) -> Option<&'r checker::PropertyVerdict<S>> {
-    match name {
-        "deadlock-free" => Some(&report.deadlock),
-        "nonblocking" => report.nonblocking.as_ref(),
-        "convergence" => report.convergence.as_ref(),
-        other => report.invariant(other),
+/// The verdict of closed-loop obligation `obligation` (see [`Obligation::CLOSED_LOOP`]) in a checker
+/// report (`None` for the other obligations).
+fn property<S>(
+    report: &checker::Report<S>,
+    obligation: Obligation,
+) -> Option<&checker::PropertyVerdict<S>> {
+    match obligation {
+        Obligation::DeadlockFree => Some(&report.deadlock),
+        Obligation::Nonblocking => report.nonblocking.as_ref(),
+        Obligation::Convergence => report.convergence.as_ref(),
+        Obligation::CollisionFree | Obligation::ClosedLoopControllable => {
+            report.invariant(obligation.name())
+        }
+        _ => None,
     }
 }
 
 /// The verdicts of the closed-loop rows (obligation 6) of one design and formation, found again
 /// by the same exploration as [`run`] (the checker's results do not depend on the thread count,
 /// so each counterexample is the same shortest trace `verify` prints, with its typed
-/// [`Witness::path`]): each obligation of [`CLOSED_LOOP`], in order.
+/// [`Witness::path`]): each obligation of [`Obligation::CLOSED_LOOP`], in order.
 pub fn closed_loop_counterexamples(
     scenario: &Scenario,
     design: Design,
     formation: &str,
     threads: usize,
     max_states: Option<u64>,
-) -> Result<Vec<(&'static str, Verdict<Witness>)>, FormationError> {
+) -> Result<Vec<(Obligation, Verdict<Witness>)>, FormationError> {
     let Some(f) = scenario.formations.iter().find(|f| f.name == formation) else {
         let known: Vec<&str> = scenario
             .formations
@@ -1425,21 +1397,24 @@ fn counterexamples_of<S: Packed>(
     cl: &ClosedLoop<S>,
     threads: usize,
     max_states: Option<u64>,
-) -> Result<Vec<(&'static str, Verdict<Witness>)>, FormationError> {
+) -> Result<Vec<(Obligation, Verdict<Witness>)>, FormationError> {
     let report = check_closed_loop(cl, threads, max_states, None)?;
-    Ok(CLOSED_LOOP
+    Ok(Obligation::CLOSED_LOOP
         .iter()
-        .map(|&(name, what)| {
-            let verdict = match property(&report, name) {
+        .map(|&obligation| {
+            let verdict = match property(&report, obligation) {
                 None => Verdict::Unknown("not checked".into()),
                 Some(Verdict::Holds) => Verdict::Holds,
                 Some(Verdict::Unknown(r)) => Verdict::Unknown(r.clone()),
                 Some(Verdict::Violated(c)) => {
-                    let summary = c.detail.clone().unwrap_or_else(|| what.to_string());
+                    let summary = c
+                        .detail
+                        .clone()
+                        .unwrap_or_else(|| what_fails(obligation).to_string());
                     Verdict::Violated(closed_loop_witness(cl, c, summary))
                 }
             };
-            (name, verdict)
+            (obligation, verdict)
         })
         .collect())
 }
@@ -1486,7 +1461,7 @@ fn from_scenario_start<S: Packed>(
     Ok(format!(
         "from the scenario's own initial regions {shown} alone: collision-free {}, nonblocking \
          {}, convergence {} ({} states)",
-        word(r.invariant("collision-free")),
+        word(r.invariant(Obligation::CollisionFree.name())),
         word(r.nonblocking.as_ref()),
         word(r.convergence.as_ref()),
         r.stats.states
@@ -1578,20 +1553,17 @@ fn closed_loop_rows_of<S: Packed>(
     );
     let note = format!("{note}; {}", from_scenario_start(cx, f, cl)?);
     let missing = Verdict::Unknown("not requested".into());
-    let rows: Vec<(&str, Verdict<Witness>)> = CLOSED_LOOP
+    let rows: Vec<(Obligation, Verdict<Witness>)> = Obligation::CLOSED_LOOP
         .iter()
-        .map(|&(name, what)| {
-            (
-                name,
-                conv(property(&report, name).unwrap_or(&missing), what),
-            )
+        .map(|&obligation| {
+            let verdict = property(&report, obligation).unwrap_or(&missing);
+            (obligation, conv(verdict, what_fails(obligation)))
         })
         .collect();
-    for (name, verdict) in rows {
-        let shown = if cx.wanted(name) { Some(name) } else { None };
-        if let Some(name) = shown {
+    for (obligation, verdict) in rows {
+        if cx.wanted(obligation) {
             cx.push(
-                name,
+                obligation,
                 design,
                 Some(&f.name),
                 verdict.clone(),
@@ -1603,12 +1575,12 @@ fn closed_loop_rows_of<S: Packed>(
         }
         // The corrected design's obligations 2 and 4 are decided on the refined closed loop.
         if design == Design::Corrected {
-            let alias = match name {
-                "closed-loop-controllable" => Some("kc-controllable"),
-                "nonblocking" => Some("nonconflicting"),
+            let alias = match obligation {
+                Obligation::ClosedLoopControllable => Some(Obligation::KcControllable),
+                Obligation::Nonblocking => Some(Obligation::Nonconflicting),
                 _ => None,
             };
-            if let Some(alias) = alias.filter(|a| cx.wanted(a)) {
+            if let Some(alias) = alias.filter(|&a| cx.wanted(a)) {
                 cx.push(
                     alias,
                     design,
@@ -1619,7 +1591,7 @@ fn closed_loop_rows_of<S: Packed>(
                     secs,
                     format!(
                         "decided on the refined closed loop (K_C' has no finite abstract form): {}",
-                        if alias == "kc-controllable" {
+                        if alias == Obligation::KcControllable {
                             "no supervisor disables an uncontrollable event the plants or the monitor offer"
                         } else {
                             "G_k || K_Fk || K_C' || monitor is nonblocking"

@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::FormationError;
 use crate::geometry::Geometry;
+use crate::obligation::Obligation;
 use crate::partition::{Partition, Point, Region};
 
 /// The text of the built-in paper scenario (`models/paper.toml`).
@@ -149,9 +150,10 @@ pub struct Scenario {
     /// The formations (phases) to verify.
     #[serde(rename = "formation")]
     pub formations: Vec<Formation>,
-    /// Per design, per obligation name, the expected verdict.
+    /// Per design, per obligation, the expected verdict (an unknown obligation name is a
+    /// parse error, with its line).
     #[serde(default)]
-    pub expect: BTreeMap<Design, BTreeMap<String, Expectation>>,
+    pub expect: BTreeMap<Design, BTreeMap<Obligation, Expectation>>,
     /// The `[simulation]` table, read by the simulator (crate `sim`, `simulate`); `verify`
     /// only takes the controller gains from it for obligation 7.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -295,8 +297,13 @@ impl Scenario {
     }
 
     /// The expectation for `obligation` of `design` in formation `formation`, if the file says.
-    pub fn expected(&self, design: Design, obligation: &str, formation: &str) -> Option<Expected> {
-        match self.expect.get(&design)?.get(obligation)? {
+    pub fn expected(
+        &self,
+        design: Design,
+        obligation: Obligation,
+        formation: &str,
+    ) -> Option<Expected> {
+        match self.expect.get(&design)?.get(&obligation)? {
             Expectation::All(e) => Some(*e),
             Expectation::PerFormation(m) => m.get(formation).copied(),
         }
@@ -418,14 +425,6 @@ impl Scenario {
                 ));
             }
             for (obligation, e) in table {
-                if !crate::obligations::NAMES.contains(&obligation.as_str()) {
-                    return bad(format!(
-                        "expect.{}: unknown obligation '{}' (known: {})",
-                        design.word(),
-                        obligation,
-                        crate::obligations::NAMES.join(", ")
-                    ));
-                }
                 if let Expectation::PerFormation(m) = e {
                     for f in m.keys() {
                         if !names.contains(f.as_str()) {
@@ -517,5 +516,36 @@ mod tests {
             "{e}"
         );
         assert!(message(with("[safety]", "[safety]\nbogus = 1")).contains("bogus"));
+    }
+
+    #[test]
+    fn an_unknown_obligation_in_expect_is_rejected_with_its_line() {
+        let text = PAPER_TOML.replacen(
+            "[expect.paper]\n",
+            "[expect.paper]\nbogus-row = \"holds\"\n",
+            1,
+        );
+        assert_ne!(
+            text, PAPER_TOML,
+            "the paper scenario has an [expect.paper] table"
+        );
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("bogus-row"))
+            .expect("inserted")
+            + 1;
+        let e = Scenario::parse(&text).unwrap_err();
+        let FormationError::Parse {
+            line: Some(at),
+            message,
+        } = &e
+        else {
+            panic!("not a parse error with a line: {e}");
+        };
+        assert_eq!(*at, line, "{e}");
+        assert!(
+            message.contains("unknown obligation 'bogus-row' (known: kf-controllable,"),
+            "{e}"
+        );
     }
 }

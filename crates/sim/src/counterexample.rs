@@ -27,6 +27,7 @@
 //! Only a collision can be spurious: for the others what fails is the discrete behaviour
 //! itself, which the flight either reproduces or leaves.
 
+use formation::obligation::Obligation;
 use formation::obligations::Witness;
 use formation::{Geometry, Point, Region};
 use serde::Serialize;
@@ -64,10 +65,10 @@ pub struct ScriptStep {
 
 impl Ending {
     /// The ending of a counterexample of closed-loop obligation `obligation`.
-    pub fn of_obligation(obligation: &str) -> Ending {
+    pub fn of_obligation(obligation: Obligation) -> Ending {
         match obligation {
-            "collision-free" => Ending::Collision,
-            "nonblocking" => Ending::Blocking,
+            Obligation::CollisionFree => Ending::Collision,
+            Obligation::Nonblocking => Ending::Blocking,
             _ => Ending::Trace,
         }
     }

@@ -7,7 +7,8 @@
 use des::Verdict;
 use std::sync::OnceLock;
 
-use formation::obligations::{CLOSED_LOOP, Witness, closed_loop_counterexamples};
+use formation::obligation::Obligation;
+use formation::obligations::{Witness, closed_loop_counterexamples};
 use formation::scenario::{Design as DesignName, Scenario};
 use formation::{Point, Region};
 use sim::counterexample::{
@@ -31,8 +32,8 @@ fn desired(formation: &str) -> Vec<Point> {
 }
 
 /// The paper design's closed-loop rows of `formation`, explored once per test run.
-fn rows(formation: &str) -> &'static [(&'static str, Verdict<Witness>)] {
-    type Rows = Vec<(&'static str, Verdict<Witness>)>;
+fn rows(formation: &str) -> &'static [(Obligation, Verdict<Witness>)] {
+    type Rows = Vec<(Obligation, Verdict<Witness>)>;
     static ROWS: [OnceLock<Rows>; 2] = [OnceLock::new(), OnceLock::new()];
     let i = usize::from(formation == "phase2");
     ROWS[i].get_or_init(|| {
@@ -43,7 +44,11 @@ fn rows(formation: &str) -> &'static [(&'static str, Verdict<Witness>)] {
 
 /// The paper design's counterexample of `obligation` in `formation`, flown; with the witness's
 /// event names `verify` prints.
-fn flown(obligation: &str, formation: &str, ending: Ending) -> (CounterexampleFlight, Vec<String>) {
+fn flown(
+    obligation: Obligation,
+    formation: &str,
+    ending: Ending,
+) -> (CounterexampleFlight, Vec<String>) {
     let Some((_, Verdict::Violated(witness))) =
         rows(formation).iter().find(|(n, _)| *n == obligation)
     else {
@@ -56,7 +61,7 @@ fn flown(obligation: &str, formation: &str, ending: Ending) -> (CounterexampleFl
     (cx, events)
 }
 
-fn witness_of(obligation: &str) -> Witness {
+fn witness_of(obligation: Obligation) -> Witness {
     match rows("phase1").iter().find(|(n, _)| *n == obligation) {
         Some((_, Verdict::Violated(w))) => w.clone(),
         _ => panic!("{obligation} holds"),
@@ -97,7 +102,7 @@ fn the_paper_collision_is_real_in_phase1_and_spurious_in_phase2() {
             Classification::Spurious,
         ),
     ] {
-        let (cx, witness) = flown("collision-free", formation, Ending::Collision);
+        let (cx, witness) = flown(Obligation::CollisionFree, formation, Ending::Collision);
         assert_eq!(cx.script.initial, initial, "{formation}");
         assert_eq!(witness.len(), 4, "{witness:?}");
         assert_eq!(&witness[..3], ["Ca_12F", "Stop_2", "Ct+_1"]);
@@ -114,7 +119,7 @@ fn the_paper_collision_is_real_in_phase1_and_spurious_in_phase2() {
 
 #[test]
 fn the_paper_convergence_lasso_circles_in_the_air() {
-    let (cx, witness) = flown("convergence", "phase1", Ending::Trace);
+    let (cx, witness) = flown(Obligation::Convergence, "phase1", Ending::Trace);
     let start = cx.script.loop_start.unwrap();
     reproduced(&cx, &witness);
     assert_eq!(cx.classification, Classification::Real);
@@ -124,7 +129,7 @@ fn the_paper_convergence_lasso_circles_in_the_air() {
 
 #[test]
 fn the_paper_blocking_state_does_not_reach_the_formation() {
-    let (cx, witness) = flown("nonblocking", "phase1", Ending::Blocking);
+    let (cx, witness) = flown(Obligation::Nonblocking, "phase1", Ending::Blocking);
     assert!(witness.is_empty());
     assert_eq!(cx.classification, Classification::Real);
     let last = cx.flight.samples.last().unwrap();
@@ -147,13 +152,10 @@ fn a_formation_that_does_not_exist_is_an_error() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("no formation 'phase9'"), "{e}");
-    let names: Vec<&str> = rows("phase1").iter().map(|(n, _)| *n).collect();
-    assert_eq!(
-        names,
-        CLOSED_LOOP.iter().map(|(n, _)| *n).collect::<Vec<_>>()
-    );
+    let names: Vec<Obligation> = rows("phase1").iter().map(|(n, _)| *n).collect();
+    assert_eq!(names, Obligation::CLOSED_LOOP);
     // A witness without its typed path (not from the closed loop) is refused.
-    let mut w = witness_of("collision-free");
+    let mut w = witness_of(Obligation::CollisionFree);
     w.path.clear();
     assert!(Script::of_witness(&w, Ending::Collision).is_err());
 }

@@ -8,7 +8,8 @@ use std::path::Path;
 
 use des::Verdict;
 use formation::Point;
-use formation::obligations::{CLOSED_LOOP, NAMES, closed_loop_counterexamples};
+use formation::obligation::Obligation;
+use formation::obligations::closed_loop_counterexamples;
 use formation::scenario::{Design as DesignName, Scenario};
 use serde_json::{Value, json};
 use sim::counterexample::{
@@ -19,8 +20,8 @@ use sim::flight::FlightParams;
 
 /// The row a counterexample flight asks for.
 pub struct Request {
-    /// The closed-loop obligation (one of [`CLOSED_LOOP`]).
-    pub obligation: String,
+    /// The closed-loop obligation (one of [`Obligation::CLOSED_LOOP`]).
+    pub obligation: Obligation,
     /// The formation's name.
     pub formation: String,
 }
@@ -32,9 +33,10 @@ pub fn request(text: &str, scenario: &Scenario) -> Result<Request, String> {
         Some((o, f)) => (o, Some(f)),
         None => (text, None),
     };
-    if !CLOSED_LOOP.iter().any(|(n, _)| *n == obligation) {
-        let flyable: Vec<&str> = CLOSED_LOOP.iter().map(|(n, _)| *n).collect();
-        return Err(if NAMES.contains(&obligation) {
+    let known = obligation.parse::<Obligation>();
+    let Some(obligation) = known.clone().ok().filter(|o| o.is_closed_loop()) else {
+        let flyable = Obligation::CLOSED_LOOP.map(Obligation::name);
+        return Err(if known.is_ok() {
             format!(
                 "--counterexample: obligation '{obligation}' has no flight (only the closed-loop \
                  obligations do: {})",
@@ -46,7 +48,7 @@ pub fn request(text: &str, scenario: &Scenario) -> Result<Request, String> {
                 flyable.join(", ")
             )
         });
-    }
+    };
     let formation = match formation {
         Some(f) => f.to_string(),
         None => scenario
@@ -73,7 +75,7 @@ pub fn request(text: &str, scenario: &Scenario) -> Result<Request, String> {
         ));
     }
     Ok(Request {
-        obligation: obligation.to_string(),
+        obligation,
         formation,
     })
 }
@@ -124,7 +126,7 @@ pub fn fly(
         .find(|f| f.name == request.formation)
         .expect("checked by request");
     let desired: Vec<Point> = f.offsets.iter().map(|o| Point::new(o[0], o[1])).collect();
-    let script = Script::of_witness(witness, Ending::of_obligation(&request.obligation))
+    let script = Script::of_witness(witness, Ending::of_obligation(request.obligation))
         .map_err(|e| e.to_string())?;
     let flight =
         sim::counterexample::fly_script(params, &desired, &script, &FormationDesign(design))

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context as _, Result, anyhow};
 use clap::Parser;
+use formation::obligation::Obligation;
 use formation::obligations::{self, Options, Witness};
 use formation::scenario::Scenario;
 use sim::counterexample::{Ending, Script, fly_script};
@@ -105,7 +106,7 @@ fn flown_note(scenario: &Scenario, row: &obligations::Row) -> Option<String> {
     let des::Verdict::Violated(w) = &row.verdict else {
         return None;
     };
-    if row.obligation != "collision-free" {
+    if row.obligation != Obligation::CollisionFree {
         return None;
     }
     let formation = row.formation.as_deref()?;
@@ -140,17 +141,19 @@ fn flown_note(scenario: &Scenario, row: &obligations::Row) -> Option<String> {
     })
 }
 
-fn validate_only(only: &[String]) -> Result<()> {
-    for o in only {
-        if !obligations::NAMES.contains(&o.as_str()) {
-            return Err(BadInput(format!(
-                "--only {o}: unknown obligation (known: {})",
-                obligations::NAMES.join(", ")
-            ))
-            .into());
-        }
-    }
-    Ok(())
+/// The obligations `--only` names.
+fn parse_only(only: &[String]) -> Result<Vec<Obligation>> {
+    only.iter()
+        .map(|o| {
+            o.parse().map_err(|_| {
+                BadInput(format!(
+                    "--only {o}: unknown obligation (known: {})",
+                    Obligation::known()
+                ))
+                .into()
+            })
+        })
+        .collect()
 }
 
 fn vertex_check(s: &Scenario) -> (des::Verdict<Witness>, u64) {
@@ -175,7 +178,7 @@ fn vertex_check(s: &Scenario) -> (des::Verdict<Witness>, u64) {
 }
 
 fn run(args: &Args) -> Result<bool> {
-    validate_only(&args.only)?;
+    let only = parse_only(&args.only)?;
     let models: Vec<(String, Scenario)> = if args.models.is_empty() {
         vec![("paper".to_string(), Scenario::paper())]
     } else {
@@ -216,7 +219,7 @@ fn run(args: &Args) -> Result<bool> {
         let options = Options {
             threads: args.threads,
             max_states: args.max_states,
-            only: args.only.clone(),
+            only: only.clone(),
             progress: Some(&tick),
             vertex_conditions: Some(&vertex_check),
         };

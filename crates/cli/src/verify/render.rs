@@ -68,7 +68,7 @@ pub fn table(report: &Report) -> String {
         let verdict = noted(
             &mut notes,
             Note {
-                obligation: r.obligation.clone(),
+                obligation: r.obligation.to_string(),
                 row: r,
                 verdict: &r.verdict,
             },
@@ -80,7 +80,7 @@ pub fn table(report: &Report) -> String {
         };
         cells.push(vec![
             r.number.to_string(),
-            r.obligation.clone(),
+            r.obligation.to_string(),
             r.design.clone(),
             r.formation.clone().unwrap_or_else(|| "-".into()),
             verdict,

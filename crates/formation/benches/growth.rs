@@ -10,8 +10,10 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use formation::Partition;
 use formation::closedloop::ClosedLoop;
-use formation::obligations::{check_closed_loop, closed_loop};
-use formation::scenario::{Design, Scenario};
+use formation::closedloop::all_safe_tuples;
+use formation::design::{Design, corrected::Corrected};
+use formation::obligations::check_closed_loop;
+use formation::scenario::Scenario;
 
 /// The corrected design's closed loop for `n` followers (the paper's phase-1 offsets or the
 /// triangle of `models/three.toml`, scaled) on the `(50 m, n_r, n_theta)` partition.
@@ -44,7 +46,11 @@ fn loop_of(n: usize, n_r: usize, n_theta: usize) -> ClosedLoop {
         list(vec![[1.0, 1.0]; n])
     );
     let s = Scenario::parse(&text).expect("the derived scenario passes validation");
-    closed_loop(&s, Design::Corrected, &s.formations[0]).expect("closed loop fits")
+    let g = s.geometry(&s.formations[0]).expect("a valid formation");
+    let initial = all_safe_tuples(&g);
+    Corrected
+        .narrow_closed_loop(g, &initial)
+        .expect("closed loop fits")
 }
 
 fn growth(c: &mut Criterion) {

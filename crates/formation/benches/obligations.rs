@@ -10,8 +10,10 @@
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use formation::design::DesignName as Design;
+use formation::obligation::Obligation;
 use formation::obligations::{Options, run};
-use formation::scenario::{Design, Scenario};
+use formation::scenario::Scenario;
 
 /// The paper scenario reduced to `design` and the formation `formation` (`None`: all).
 fn scenario(design: Design, formation: Option<&str>) -> Scenario {
@@ -30,48 +32,60 @@ fn rows(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(2));
     let cases = [
-        ("kf_controllable", Design::Paper, None, "kf-controllable", 0),
+        (
+            "kf_controllable",
+            Design::Paper,
+            None,
+            Obligation::KfControllable,
+            0,
+        ),
         (
             "decomposable_corrected_phase1",
             Design::Corrected,
             Some("phase1"),
-            "decomposable",
+            Obligation::Decomposable,
             0,
         ),
-        ("bisimilar_paper", Design::Paper, None, "bisimilar", 0),
+        (
+            "bisimilar_paper",
+            Design::Paper,
+            None,
+            Obligation::Bisimilar,
+            0,
+        ),
         (
             "bisimilar_corrected_phase1",
             Design::Corrected,
             Some("phase1"),
-            "bisimilar",
+            Obligation::Bisimilar,
             0,
         ),
         (
             "closed_loop_paper_phase1_t1",
             Design::Paper,
             Some("phase1"),
-            "collision-free",
+            Obligation::CollisionFree,
             1,
         ),
         (
             "closed_loop_paper_phase1_t2",
             Design::Paper,
             Some("phase1"),
-            "collision-free",
+            Obligation::CollisionFree,
             2,
         ),
         (
             "closed_loop_corrected_phase1_t1",
             Design::Corrected,
             Some("phase1"),
-            "collision-free",
+            Obligation::CollisionFree,
             1,
         ),
         (
             "closed_loop_corrected_phase1_t2",
             Design::Corrected,
             Some("phase1"),
-            "collision-free",
+            Obligation::CollisionFree,
             2,
         ),
     ];
@@ -80,7 +94,7 @@ fn rows(c: &mut Criterion) {
         let options = Options {
             threads,
             max_states: None,
-            only: vec![only.parse().expect("an obligation")],
+            only: vec![only],
             progress: None,
             vertex_conditions: None,
         };

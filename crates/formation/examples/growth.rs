@@ -21,8 +21,10 @@ use std::fmt::Write as _;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use formation::obligations::{any_closed_loop, check_closed_loop};
-use formation::scenario::{Design, Scenario};
+use formation::closedloop::all_safe_tuples;
+use formation::design::DesignName as Design;
+use formation::obligations::check_closed_loop;
+use formation::scenario::Scenario;
 use formation::with_closed_loop;
 use formation::{FormationError, Partition};
 use plotters::prelude::*;
@@ -137,7 +139,9 @@ fn measure(
     let mut last = None;
     for _ in 0..reps {
         let t = Instant::now();
-        let any = any_closed_loop(&s, design, f)?;
+        let g = s.geometry(f)?;
+        let initial = all_safe_tuples(&g);
+        let any = design.design().closed_loop(g, &initial)?;
         // What the table needs of the report, whatever the closed loop's state type.
         let r = with_closed_loop!(&any, cl => {
             let r = check_closed_loop(cl, threads, None, None)?;

@@ -24,6 +24,15 @@ pub enum FormationError {
     /// An operation of the automata layer failed.
     #[error(transparent)]
     Des(#[from] des::DesError),
+    /// A follower's local supervisor could not be built from its design.
+    #[error("the local supervisor of follower {follower}: {source}")]
+    LocalSupervisor {
+        /// The follower (1-based).
+        follower: usize,
+        /// The automata layer's error.
+        #[source]
+        source: des::DesError,
+    },
     /// The worker threads of a run could not be started.
     #[error("cannot start {threads} worker threads (0: one per core): {source}")]
     ThreadPool {

@@ -8,12 +8,15 @@
 //! - [`geometry`]: the exact minimum distance between regions of two followers, collision and
 //!   alarm pairs, the front / not-in-front classification of alarms;
 //! - [`scenario`]: TOML scenarios with validation, the built-in paper scenario;
+//! - [`obligation`]: the proof obligations of DESIGN.md section 5 as a typed enum, with their table;
 //! - [`models`]: event names and the automata `A_k`, `G_k`, `K_Fk`, `K_C`;
 //! - [`corrected`]: the corrected collision avoidance `K_C'` and its plans;
 //! - [`split`]: `K_C'` as an automaton, its decomposition into local supervisors (obligation 3);
 //! - [`closedloop`]: the refined closed loop with the geometry monitor, a `checker::Model`;
-//! - [`obligation`]: the proof obligations of DESIGN.md section 5 as a typed enum, with their table;
-//! - [`obligations`]: the proof obligations of DESIGN.md section 5 as a report;
+//! - [`design`]: the designs as a trait, one file per design (`paper`, `corrected`);
+//! - [`witness`]: the witnesses of the obligations' verdicts (counterexamples, conditions);
+//! - [`obligations`]: the proof obligations of DESIGN.md section 5 run for every design, as a
+//!   report;
 //! - [`promela`]: the refined closed loop in Promela, for SPIN's independent state count.
 //!
 //! This crate does no IO: scenarios are parsed from strings.
@@ -22,6 +25,7 @@
 
 pub mod closedloop;
 pub mod corrected;
+pub mod design;
 pub mod error;
 pub mod geometry;
 pub mod models;
@@ -31,6 +35,7 @@ pub mod partition;
 pub mod promela;
 pub mod scenario;
 pub mod split;
+pub mod witness;
 
 pub use error::FormationError;
 pub use geometry::Geometry;

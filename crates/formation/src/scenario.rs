@@ -28,6 +28,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::design::DesignName;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::obligation::Obligation;
@@ -112,26 +113,6 @@ pub struct Formation {
     pub start_time: f64,
 }
 
-/// A supervisor design to verify.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Design {
-    /// The paper's supervisors `A_Fk`, `A_C` as DESIGN.md section 4 reconstructs them.
-    Paper,
-    /// The corrected collision avoidance of this project (see [`crate::corrected`]).
-    Corrected,
-}
-
-impl Design {
-    /// The design's name in reports: `paper` or `corrected`.
-    pub fn word(self) -> &'static str {
-        match self {
-            Design::Paper => "paper",
-            Design::Corrected => "corrected",
-        }
-    }
-}
-
 /// A scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -142,7 +123,7 @@ pub struct Scenario {
     #[serde(default)]
     pub description: String,
     /// The designs to verify, in order.
-    pub designs: Vec<Design>,
+    pub designs: Vec<DesignName>,
     /// The partition.
     pub partition: PartitionSpec,
     /// The thresholds.
@@ -153,7 +134,7 @@ pub struct Scenario {
     /// Per design, per obligation, the expected verdict (an unknown obligation name is a
     /// parse error, with its line).
     #[serde(default)]
-    pub expect: BTreeMap<Design, BTreeMap<Obligation, Expectation>>,
+    pub expect: BTreeMap<DesignName, BTreeMap<Obligation, Expectation>>,
     /// The `[simulation]` table, read by the simulator (crate `sim`, `simulate`); `verify`
     /// only takes the controller gains from it for obligation 7.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -299,7 +280,7 @@ impl Scenario {
     /// The expectation for `obligation` of `design` in formation `formation`, if the file says.
     pub fn expected(
         &self,
-        design: Design,
+        design: DesignName,
         obligation: Obligation,
         formation: &str,
     ) -> Option<Expected> {

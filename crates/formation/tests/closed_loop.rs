@@ -9,12 +9,12 @@ use formation::closedloop::{
     ClosedLoop, PairSupervisor, all_safe_tuples, lockstep, lockstep_locals,
 };
 use formation::corrected::Plan;
+use formation::design::DesignName as Design;
 use formation::models::{
     Names, abstract_plant, ignoring_collision_avoidance, paper_collision_avoidance, reach_keep,
     refined_plant,
 };
-use formation::obligations::{check_closed_loop, closed_loop_witness, pair_supervisors};
-use formation::scenario::Design;
+use formation::obligations::{check_closed_loop, closed_loop_witness};
 use formation::split::{self, KcPrime, Sharing};
 use formation::{Geometry, Partition, Point, Region};
 use proptest::prelude::*;
@@ -35,6 +35,14 @@ fn small() -> Geometry {
 fn closed(g: &Geometry, sups: Vec<PairSupervisor>) -> ClosedLoop {
     let initial = all_safe_tuples(g);
     ClosedLoop::new(g.clone(), sups, &initial).unwrap()
+}
+
+/// The supervisor of every pair of a pairwise design.
+fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
+    design
+        .design()
+        .pair_supervisors(g)
+        .expect("a pairwise design")
 }
 
 #[test]

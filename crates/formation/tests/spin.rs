@@ -7,15 +7,23 @@
 
 use std::path::Path;
 
-use formation::closedloop::{ClosedLoop, all_safe_tuples};
-use formation::obligations::{check_closed_loop, pair_supervisors};
+use formation::closedloop::{ClosedLoop, PairSupervisor, all_safe_tuples};
+use formation::design::DesignName as Design;
+use formation::obligations::check_closed_loop;
 use formation::promela::{Urgency, export};
-use formation::scenario::Design;
 use formation::{Geometry, Partition, Point};
 
 /// Runs SPIN's breadth-first search on `model`; returns the states stored.
 fn spin_states(dir: &Path, model: &str) -> u64 {
     oracle::spin::states_stored(dir, model).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The supervisor of every pair of a pairwise design.
+fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
+    design
+        .design()
+        .pair_supervisors(g)
+        .expect("a pairwise design")
 }
 
 /// The small geometry of `tests/closed_loop.rs` (its pinned counts are 2,509 and 1,712).

@@ -8,9 +8,9 @@ use checker::{Config, Counterexample, Model, Packed, Report, Wide};
 use std::sync::OnceLock;
 
 use des::Verdict;
-use formation::closedloop::{AnyClosedLoop, ClosedLoop, all_safe_tuples};
-use formation::obligations::{check_closed_loop, pair_supervisors};
-use formation::scenario::Design;
+use formation::closedloop::{AnyClosedLoop, ClosedLoop, PairSupervisor, all_safe_tuples};
+use formation::design::DesignName as Design;
+use formation::obligations::check_closed_loop;
 use formation::{Geometry, Partition, Point, with_closed_loop};
 
 /// `n` followers on a line, 40 m apart, each with 2 rings of 10 m and 3 sectors (6 regions):
@@ -27,7 +27,15 @@ fn line(n: usize) -> Geometry {
 fn any(n: usize, design: Design) -> AnyClosedLoop {
     let g = line(n);
     let initial = all_safe_tuples(&g);
-    AnyClosedLoop::new(g.clone(), pair_supervisors(design, &g), &initial).unwrap()
+    design.design().closed_loop(g, &initial).unwrap()
+}
+
+/// The supervisor of every pair of a pairwise design.
+fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
+    design
+        .design()
+        .pair_supervisors(g)
+        .expect("a pairwise design")
 }
 
 /// The verdict of an obligation-6 property in a report.

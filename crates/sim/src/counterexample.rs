@@ -28,7 +28,7 @@
 //! itself, which the flight either reproduces or leaves.
 
 use formation::obligation::Obligation;
-use formation::obligations::Witness;
+use formation::witness::Witness;
 use formation::{Geometry, Point, Region};
 use serde::Serialize;
 

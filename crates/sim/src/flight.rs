@@ -154,15 +154,9 @@ pub enum DesignError {
         /// The number it gave.
         given: usize,
     },
-    /// A follower's local supervisor could not be projected from the pair's supervisor.
-    #[error("the local supervisor of follower {follower}: {source}")]
-    Projection {
-        /// The follower (1-based).
-        follower: usize,
-        /// The automata layer's error.
-        #[source]
-        source: des::DesError,
-    },
+    /// The design could not give a follower's local supervisor.
+    #[error(transparent)]
+    Local(formation::FormationError),
     /// An automaton of a local supervisor or of the replay has no initial state.
     #[error(transparent)]
     NoInitialState(#[from] NoInitialState),

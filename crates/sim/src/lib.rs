@@ -8,7 +8,7 @@
 //! - [`vertex`]: the exact check of their vertex conditions in every region (obligation 7);
 //! - [`flow`]: RK4 integration inside a cell and bisection of the crossing out of it;
 //! - [`discrete`]: typed events and their names, automata run as a composition on the fly;
-//! - [`design`]: the paper's and the corrected designs of the formation models, flown;
+//! - [`design`]: the designs of `formation::design` (paper, corrected), flown;
 //! - [`flight`]: the leader, the followers, their local supervisors and the geometry monitor,
 //!   flown through the phases of a mission;
 //! - [`scenario`]: the `[simulation]` table of a scenario file;

@@ -20,7 +20,8 @@
 //! ([`crate::flight::Switch`]).
 
 use formation::Point;
-use formation::scenario::{Design as DesignName, Scenario};
+use formation::design::DesignName;
+use formation::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::Gains;

@@ -7,9 +7,11 @@
 use des::Verdict;
 use std::sync::OnceLock;
 
+use formation::design::DesignName;
 use formation::obligation::Obligation;
-use formation::obligations::{Witness, closed_loop_counterexamples};
-use formation::scenario::{Design as DesignName, Scenario};
+use formation::obligations::closed_loop_counterexamples;
+use formation::scenario::Scenario;
+use formation::witness::Witness;
 use formation::{Point, Region};
 use sim::counterexample::{
     Classification, CounterexampleFlight, Ending, LAPS, Script, ScriptStep, fly_script,

@@ -6,7 +6,8 @@
 //! convergence counterexample of `verify`, flown).
 
 use formation::Region;
-use formation::scenario::{Design as DesignName, Scenario};
+use formation::design::DesignName;
+use formation::scenario::Scenario;
 use sim::design::FormationDesign;
 use sim::flight::Flight;
 use sim::scenario::SimulationSpec;

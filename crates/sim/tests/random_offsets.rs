@@ -2,7 +2,8 @@
 //! the corrected design's flight is consistent with the verified closed loop and collision-free
 //! (DESIGN.md section 7; issue 6).
 
-use formation::scenario::{Design as DesignName, Scenario};
+use formation::design::DesignName;
+use formation::scenario::Scenario;
 use formation::{Point, Region};
 use proptest::prelude::*;
 use sim::design::FormationDesign;

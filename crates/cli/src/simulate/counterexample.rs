@@ -8,9 +8,10 @@ use std::path::Path;
 
 use des::Verdict;
 use formation::Point;
+use formation::design::DesignName;
 use formation::obligation::Obligation;
 use formation::obligations::closed_loop_counterexamples;
-use formation::scenario::{Design as DesignName, Scenario};
+use formation::scenario::Scenario;
 use serde_json::{Value, json};
 use sim::counterexample::{
     BLOCKING_FLIGHT, Classification, CounterexampleFlight, Ending, HOVER_AFTER, LAPS, Script,

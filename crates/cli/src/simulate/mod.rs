@@ -13,7 +13,8 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use formation::scenario::{Design as DesignName, PAPER_TOML, Scenario};
+use formation::design::DesignName;
+use formation::scenario::{PAPER_TOML, Scenario};
 use sim::design::FormationDesign;
 use sim::scenario::SimulationSpec;
 use sim::{FlightError, fly, trace};
@@ -54,11 +55,13 @@ struct Args {
 }
 
 fn parse_design(s: &str) -> Result<DesignName, String> {
-    match s {
-        "paper" => Ok(DesignName::Paper),
-        "corrected" => Ok(DesignName::Corrected),
-        _ => Err(format!("unknown design '{s}' (paper or corrected)")),
-    }
+    DesignName::ALL
+        .into_iter()
+        .find(|d| d.word() == s)
+        .ok_or_else(|| {
+            let known = DesignName::ALL.map(DesignName::word);
+            format!("unknown design '{s}' ({})", known.join(" or "))
+        })
 }
 
 /// What was loaded: the scenario, its simulation table, and a name for messages.

@@ -13,7 +13,7 @@ use sim::trace::TraceVerdict;
 use sim::vertex::VertexReport;
 
 use super::Loaded;
-use formation::scenario::Design as DesignName;
+use formation::design::DesignName;
 
 /// The summary being assembled.
 pub struct Summary {

@@ -10,8 +10,9 @@ use std::process::ExitCode;
 use anyhow::{Context as _, Result, anyhow};
 use clap::Parser;
 use formation::obligation::Obligation;
-use formation::obligations::{self, Options, Witness};
+use formation::obligations::{self, Options};
 use formation::scenario::Scenario;
+use formation::witness::Witness;
 use sim::counterexample::{Ending, Script, fly_script};
 use sim::design::FormationDesign;
 
@@ -111,7 +112,7 @@ fn flown_note(scenario: &Scenario, row: &obligations::Row) -> Option<String> {
     }
     let formation = row.formation.as_deref()?;
     let f = scenario.formations.iter().find(|f| f.name == formation)?;
-    let design = *scenario.designs.iter().find(|d| d.word() == row.design)?;
+    let design = row.design;
     let flown = || -> std::result::Result<String, String> {
         if scenario.followers() != 2 {
             return Err("the simulator flies two followers".into());

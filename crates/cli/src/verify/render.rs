@@ -4,7 +4,8 @@
 use std::fmt::Write as _;
 
 use des::Verdict;
-use formation::obligations::{Report, Row, Witness};
+use formation::obligations::{Report, Row};
+use formation::witness::Witness;
 use serde_json::Value;
 
 /// The JSON report: [`Report`] serialized; `redact` replaces every time by `"[redacted]"`.
@@ -81,7 +82,7 @@ pub fn table(report: &Report) -> String {
         cells.push(vec![
             r.number.to_string(),
             r.obligation.to_string(),
-            r.design.clone(),
+            r.design.to_string(),
             r.formation.clone().unwrap_or_else(|| "-".into()),
             verdict,
             expected,

@@ -1,0 +1,262 @@
+//! The supervisor designs `verify` checks and `simulate` flies, as the trait [`Design`]: what a
+//! design is to the rest of the tool, with one file per design ([`paper`], [`corrected`]).
+//!
+//! A design says
+//! - its name ([`Design::name`]) and its supervisor's symbol in notes ([`Design::supervisor`]);
+//! - how its refined closed loop (DESIGN.md section 4) is built on a geometry, as a whole loop
+//!   ([`Design::closed_loop`], [`Design::narrow_closed_loop`]): nothing here assumes that a
+//!   design is a list of pair supervisors, so a supervisor that reads the whole team's state
+//!   fits as well;
+//! - which rows of DESIGN.md section 5 it decides itself and how ([`Design::own_rows`],
+//!   [`Design::rows`], [`Design::decided_on_closed_loop`]): the rows every design shares
+//!   (obligations 1, 6 and 7) are run by [`crate::obligations`];
+//! - what the simulator flies for it: each follower's local supervisor
+//!   ([`Design::local_supervisors`]);
+//! - when it is pairwise (the paper's and the corrected designs are), its supervisor of every
+//!   pair ([`Design::pair_supervisors`], for the Promela export and the tests).
+//!
+//! Scenario files name designs by [`DesignName`], the one place that lists them.
+
+pub mod corrected;
+pub mod paper;
+
+use des::{Automaton, Verdict};
+use serde::{Deserialize, Serialize};
+
+use crate::closedloop::{AnyClosedLoop, ClosedLoop, PairSupervisor};
+use crate::error::FormationError;
+use crate::geometry::Geometry;
+use crate::models::Names;
+use crate::obligation::Obligation;
+use crate::partition::{Partition, Region};
+use crate::witness::{Conditions, Witness};
+
+/// A supervisor design: its closed loop, its own rows and its local supervisors (see the
+/// module documentation).
+pub trait Design: Sync {
+    /// The design's name in scenario files and reports (`paper`, `corrected`).
+    fn name(&self) -> &'static str;
+
+    /// The collision-avoidance supervisor's symbol in the rows' notes (`K_C`, `K_C'`).
+    fn supervisor(&self) -> &'static str;
+
+    /// The refined closed loop of the design on `geometry`, started from every tuple of
+    /// regions in `initial`, over the narrowest packed state that holds it (obligation 6 runs
+    /// on it).
+    fn closed_loop(
+        &self,
+        geometry: Geometry,
+        initial: &[Vec<Region>],
+    ) -> Result<AnyClosedLoop, FormationError>;
+
+    /// [`Design::closed_loop`] over `u64` states, an error when it needs more than 64 bits
+    /// (what the lockstep of obligation 5 and the simulator's replay run on).
+    fn narrow_closed_loop(
+        &self,
+        geometry: Geometry,
+        initial: &[Vec<Region>],
+    ) -> Result<ClosedLoop, FormationError>;
+
+    /// The design as one supervisor per pair of followers, when it is one (`None` by default:
+    /// a design need not be pairwise). The Promela export and tests build closed loops from
+    /// them.
+    fn pair_supervisors(&self, _geometry: &Geometry) -> Option<Vec<PairSupervisor>> {
+        None
+    }
+
+    /// The obligations [`Design::rows`] decides: it is run when one of them is wanted.
+    fn own_rows(&self) -> &'static [Obligation];
+
+    /// The design's own rows (those of [`Design::own_rows`] that `input` wants).
+    fn rows(&self, input: &Input) -> Result<Vec<Finding>, FormationError>;
+
+    /// The rows the design decides on the closed-loop rows of obligation 6, found by the same
+    /// exploration (none by default).
+    fn decided_on_closed_loop(&self) -> &'static [Alias] {
+        &[]
+    }
+
+    /// Each follower's local supervisor for a flight of two followers that begin in `initial`
+    /// (what the simulator runs, crate `sim`).
+    fn local_supervisors(
+        &self,
+        geometry: &Geometry,
+        initial: &[Region],
+    ) -> Result<Vec<Local>, FormationError>;
+}
+
+/// The designs a scenario can name, in the order reports list them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DesignName {
+    /// The paper's supervisors `A_Fk`, `A_C` as DESIGN.md section 4 reconstructs them
+    /// ([`paper`]).
+    Paper,
+    /// The corrected collision avoidance of this project ([`corrected`]).
+    Corrected,
+}
+
+impl DesignName {
+    /// Every design, in order.
+    pub const ALL: [DesignName; 2] = [DesignName::Paper, DesignName::Corrected];
+
+    /// The design.
+    pub fn design(self) -> &'static dyn Design {
+        match self {
+            DesignName::Paper => &paper::Paper,
+            DesignName::Corrected => &corrected::Corrected,
+        }
+    }
+
+    /// The design's name in reports: `paper` or `corrected` ([`Design::name`]).
+    pub fn word(self) -> &'static str {
+        self.design().name()
+    }
+}
+
+impl std::fmt::Display for DesignName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.word())
+    }
+}
+
+/// What a design's own rows are decided on: the scenario's partition and formations, and the
+/// run's options.
+pub struct Input<'a> {
+    /// The scenario's partition.
+    pub partition: Partition,
+    /// The event names of the scenario's followers.
+    pub names: Names,
+    /// Each formation's name and geometry, in the scenario's order.
+    pub formations: Vec<(String, Geometry)>,
+    /// Worker threads of the parallel searches (0: one per core).
+    pub threads: usize,
+    /// State budget of every exploration (verdict unknown beyond it).
+    pub max_states: Option<u64>,
+    /// Only these obligations (all when empty).
+    pub only: &'a [Obligation],
+}
+
+impl Input<'_> {
+    /// Whether the run wants the row of `obligation`.
+    pub fn wanted(&self, obligation: Obligation) -> bool {
+        self.only.is_empty() || self.only.contains(&obligation)
+    }
+
+    /// The worker pool of the searches that run in parallel, with the requested threads.
+    pub fn pool(&self) -> Result<rayon::ThreadPool, FormationError> {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(self.threads)
+            .build()
+            .map_err(|e| FormationError::ThreadPool {
+                threads: self.threads,
+                source: std::sync::Arc::new(e),
+            })
+    }
+}
+
+/// One row as a design (or a shared obligation) decides it; the report adds the design, the
+/// obligation's number and the scenario's expectation.
+#[derive(Clone, Debug)]
+pub struct Finding {
+    /// The obligation.
+    pub obligation: Obligation,
+    /// The formation, for rows that depend on the geometry.
+    pub formation: Option<String>,
+    /// The verdict with its witness or reason.
+    pub verdict: Verdict<Witness>,
+    /// States explored.
+    pub states: u64,
+    /// Transitions explored.
+    pub transitions: u64,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// What exactly was checked.
+    pub note: String,
+    /// The conditions the verdict rests on, when decided one by one.
+    pub conditions: Option<Conditions>,
+}
+
+impl Finding {
+    /// A row without conditions.
+    pub fn new(
+        obligation: Obligation,
+        formation: Option<&str>,
+        verdict: Verdict<Witness>,
+        (states, transitions): (u64, u64),
+        seconds: f64,
+        note: String,
+    ) -> Self {
+        Self {
+            obligation,
+            formation: formation.map(str::to_string),
+            verdict,
+            states,
+            transitions,
+            seconds,
+            note,
+            conditions: None,
+        }
+    }
+}
+
+/// A row a design decides on one of the closed-loop rows of obligation 6: the verdict, counts
+/// and time of `closed_loop`, reported as `row` with `note`.
+#[derive(Clone, Copy, Debug)]
+pub struct Alias {
+    /// The closed-loop row whose verdict is taken.
+    pub closed_loop: Obligation,
+    /// The row reported.
+    pub row: Obligation,
+    /// The row's note.
+    pub note: &'static str,
+}
+
+/// A follower's local supervisor, as the simulator runs it: automata run in synchrony (its own
+/// plant, its module, and for some designs its local collision supervisor), and, for a design
+/// whose local supervisor is not an automaton, a [`LocalRule`].
+pub struct Local {
+    /// The automata, run in synchrony over their own events.
+    pub automata: Vec<Automaton>,
+    /// The rest of the local supervisor, when it is not an automaton.
+    pub rule: Option<Box<dyn LocalRule>>,
+}
+
+/// The part of a follower's local supervisor that is not an automaton: a state machine over
+/// the events it observes (besides the automata's).
+pub trait LocalRule {
+    /// Whether the rule observes `event`.
+    fn observes(&self, event: &str) -> bool;
+    /// Whether the rule permits `event` now (every event it does not observe is permitted).
+    fn permits(&self, event: &str) -> bool;
+    /// Follows `event`, permitted, which every automaton that knows it enables.
+    fn step(&mut self, event: &str);
+    /// The rule's name in messages (what refuses an event).
+    fn name(&self) -> String;
+}
+
+/// The pairs `k < l` of `n` followers, in lexicographic order.
+pub(crate) fn pairs(n: usize) -> Vec<(usize, usize)> {
+    (0..n)
+        .flat_map(|k| (k + 1..n).map(move |l| (k, l)))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_design_is_named_as_its_file_says() {
+        let names: Vec<&str> = DesignName::ALL.iter().map(|d| d.word()).collect();
+        assert_eq!(names, ["paper", "corrected"]);
+        for d in DesignName::ALL {
+            let text = format!("d = \"{}\"", d.word());
+            #[derive(Deserialize)]
+            struct T {
+                d: DesignName,
+            }
+            assert_eq!(toml::from_str::<T>(&text).unwrap().d, d);
+        }
+    }
+}

@@ -1,0 +1,628 @@
+//! The paper's design (DESIGN.md section 4): the modules `K_Fk` and, for every pair, the
+//! collision avoidance `K_C` (`A_C`) of [`crate::models`], with its own rows of DESIGN.md
+//! section 5: obligation 2 against `L(A_k || A_l)`, and obligations 3, 4 and 5 on the abstract
+//! plants (Lemma 5, Lemma 4, Theorem 1), obligation 5 also on the refined closed loops.
+
+use std::time::Instant;
+
+use des::decompose::{Agents, Options as DcOptions, Projection, Report as DcReport};
+use des::{Automaton, Verdict};
+
+use super::{Design, Finding, Input, Local, pairs};
+use crate::closedloop::{AnyClosedLoop, ClosedLoop, PairSupervisor, all_safe_tuples};
+use crate::error::FormationError;
+use crate::geometry::Geometry;
+use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep, refined_plant};
+use crate::obligation::Obligation;
+use crate::partition::Region;
+use crate::with_closed_loop;
+use crate::witness::{Conditions, Witness, controllability_witness};
+
+/// The paper's design.
+#[derive(Clone, Copy, Debug)]
+pub struct Paper;
+
+impl Paper {
+    /// The design's supervisor of every pair on a geometry: `K_C` of every pair `k < l`, in
+    /// lexicographic order.
+    fn supervisors(g: &Geometry) -> Vec<PairSupervisor> {
+        let names = Names::new(g.followers());
+        pairs(g.followers())
+            .into_iter()
+            .map(|(k, l)| {
+                PairSupervisor::Centralized(paper_collision_avoidance(&names, k, l, g.partition()))
+            })
+            .collect()
+    }
+}
+
+impl Design for Paper {
+    fn name(&self) -> &'static str {
+        "paper"
+    }
+
+    fn supervisor(&self) -> &'static str {
+        "K_C"
+    }
+
+    fn closed_loop(
+        &self,
+        geometry: Geometry,
+        initial: &[Vec<Region>],
+    ) -> Result<AnyClosedLoop, FormationError> {
+        let sups = Self::supervisors(&geometry);
+        AnyClosedLoop::new(geometry, sups, initial)
+    }
+
+    fn narrow_closed_loop(
+        &self,
+        geometry: Geometry,
+        initial: &[Vec<Region>],
+    ) -> Result<ClosedLoop, FormationError> {
+        let sups = Self::supervisors(&geometry);
+        ClosedLoop::new(geometry, sups, initial)
+    }
+
+    fn pair_supervisors(&self, geometry: &Geometry) -> Option<Vec<PairSupervisor>> {
+        Some(Self::supervisors(geometry))
+    }
+
+    fn own_rows(&self) -> &'static [Obligation] {
+        &[
+            Obligation::KcControllable,
+            Obligation::Decomposable,
+            Obligation::Nonconflicting,
+            Obligation::Bisimilar,
+        ]
+    }
+
+    fn rows(&self, input: &Input) -> Result<Vec<Finding>, FormationError> {
+        let mut out = Vec::new();
+        if input.wanted(Obligation::KcControllable) {
+            out.push(kc_controllable(input)?);
+        }
+        if [
+            Obligation::Decomposable,
+            Obligation::Bisimilar,
+            Obligation::Nonconflicting,
+        ]
+        .into_iter()
+        .any(|o| input.wanted(o))
+        {
+            abstract_rows(input, &mut out)?;
+        }
+        Ok(out)
+    }
+
+    /// Follower `k` runs its refined plant `G_k`, its module `K_Fk` and its local collision
+    /// supervisor `A_Ck = P_{E_k}(K_C)` (the observer projection, deterministic), on `E_k`.
+    fn local_supervisors(
+        &self,
+        geometry: &Geometry,
+        initial: &[Region],
+    ) -> Result<Vec<Local>, FormationError> {
+        let p = geometry.partition();
+        let names = Names::new(2);
+        let kc = paper_collision_avoidance(&names, 0, 1, p);
+        let mut out = Vec::new();
+        for (k, &start) in initial.iter().enumerate() {
+            let keep: Vec<String> = names
+                .local_events(k, p)
+                .into_iter()
+                .map(|e| e.name)
+                .collect();
+            let keep: Vec<&str> = keep.iter().map(String::as_str).collect();
+            let local = des::project::project_observer(&kc, &keep)
+                .map_err(|source| FormationError::LocalSupervisor {
+                    follower: k + 1,
+                    source,
+                })?
+                .with_name(format!("A_C{}", k + 1));
+            out.push(Local {
+                automata: vec![
+                    refined_plant(&names, k, p, &[start]),
+                    reach_keep(&names, k, p, start.is_first_circle()),
+                    local,
+                ],
+                rule: None,
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// Obligation 2: `K_C` of every pair against `L(A_k || A_l)` and `E_uc`.
+fn kc_controllable(input: &Input) -> Result<Finding, FormationError> {
+    let t = Instant::now();
+    let n = input.names.followers();
+    let mut states = 0u64;
+    let mut transitions = 0u64;
+    let mut verdict = Verdict::Holds;
+    for (k, l) in pairs(n) {
+        let plant = des::compose::sync(&[
+            &abstract_plant(&input.names, k, &input.partition),
+            &abstract_plant(&input.names, l, &input.partition),
+        ]);
+        let kc = paper_collision_avoidance(&input.names, k, l, &input.partition);
+        states += (plant.num_states() * kc.num_states()) as u64;
+        transitions += (plant.num_transitions() + kc.num_transitions()) as u64;
+        if let Verdict::Violated(w) = des::control::is_controllable(&plant, &kc)? {
+            let mut w = controllability_witness(&w);
+            w.summary = format!("{}: {}", kc.name(), w.summary);
+            verdict = Verdict::Violated(w);
+            break;
+        }
+    }
+    Ok(Finding::new(
+        Obligation::KcControllable,
+        None,
+        verdict,
+        (states, transitions),
+        t.elapsed().as_secs_f64(),
+        "K_C of every pair against L(A_k || A_l) and E_uc".into(),
+    ))
+}
+
+/// The abstract models of obligations 3, 4 and 5: each follower's `A_k` and `K_Fk`, and
+/// every pair's `K_C`.
+struct Abstract {
+    plants: Vec<Automaton>,
+    modules: Vec<Automaton>,
+    kcs: Vec<((usize, usize), Automaton)>,
+}
+
+impl Abstract {
+    fn new(input: &Input) -> Self {
+        let n = input.names.followers();
+        let p = input.partition;
+        Self {
+            plants: (0..n)
+                .map(|k| abstract_plant(&input.names, k, &p))
+                .collect(),
+            modules: (0..n)
+                .map(|k| reach_keep(&input.names, k, &p, false))
+                .collect(),
+            kcs: pairs(n)
+                .into_iter()
+                .map(|(k, l)| ((k, l), paper_collision_avoidance(&input.names, k, l, &p)))
+                .collect(),
+        }
+    }
+
+    /// `A_1 || .. || A_N || A_F1 || .. || A_FN || A_C` (every pair's), as operands.
+    fn operands(&self) -> Vec<&Automaton> {
+        let mut ops: Vec<&Automaton> = self.plants.iter().collect();
+        ops.extend(self.modules.iter());
+        ops.extend(self.kcs.iter().map(|(_, a)| a));
+        ops
+    }
+}
+
+/// The decomposition reports of every pair's `A_C`, with what obligation 3 reads from them.
+struct Decompositions {
+    /// Per pair, its report.
+    reports: Vec<((usize, usize), DcReport)>,
+    /// Obligation 3's verdict: the first pair and projection form that fails decides.
+    verdict: Verdict<Witness>,
+    states: u64,
+    transitions: u64,
+    /// The local supervisors whose observer and quotient projections differ.
+    differ: usize,
+}
+
+/// Obligations 3, 4 and 5 of the paper's design on the abstract plants.
+fn abstract_rows(input: &Input, out: &mut Vec<Finding>) -> Result<(), FormationError> {
+    let models = Abstract::new(input);
+    let t = Instant::now();
+    let dc = decompositions(input, &models)?;
+    if input.wanted(Obligation::Decomposable) {
+        let mut row = Finding::new(
+            Obligation::Decomposable,
+            None,
+            dc.verdict.clone(),
+            (dc.states, dc.transitions),
+            t.elapsed().as_secs_f64(),
+            format!(
+                "DC1-DC4 and the direct test for A_C of every pair, observer and quotient \
+                 projections; the two forms differ for {} local supervisor(s)",
+                dc.differ
+            ),
+        );
+        row.conditions = Some(conditions_of(&dc.reports));
+        out.push(row);
+    }
+    if input.wanted(Obligation::Nonconflicting) {
+        out.push(nonconflicting(input, &models));
+    }
+    if input.wanted(Obligation::Bisimilar) {
+        out.push(bisimilar(input, &models, &dc));
+    }
+    Ok(())
+}
+
+/// Obligation 3: DC1-DC4 and the direct test for `A_C` of every pair, both projection forms.
+fn decompositions(input: &Input, models: &Abstract) -> Result<Decompositions, FormationError> {
+    let mut dc = Decompositions {
+        reports: Vec::new(),
+        verdict: Verdict::Holds,
+        states: 0,
+        transitions: 0,
+        differ: 0,
+    };
+    for ((k, l), kc) in &models.kcs {
+        let sets: Vec<Vec<String>> = [*k, *l]
+            .iter()
+            .map(|&f| {
+                input
+                    .names
+                    .local_events(f, &input.partition)
+                    .into_iter()
+                    .map(|e| e.name)
+                    .filter(|e| kc.alphabet().contains(e))
+                    .collect()
+            })
+            .collect();
+        let agents = Agents::new(kc, &sets)?;
+        let report = des::decompose::check(kc, &agents, &DcOptions::default())?;
+        dc.states += kc.num_states() as u64;
+        dc.transitions += kc.num_transitions() as u64;
+        if dc.verdict.holds() {
+            if let Some(v) = failed_form(kc, &report) {
+                dc.verdict = v;
+            }
+        }
+        dc.reports.push(((*k, *l), report));
+    }
+    dc.differ = dc
+        .reports
+        .iter()
+        .flat_map(|(_, r)| r.differences.iter())
+        .filter(|d| d.is_some())
+        .count();
+    Ok(dc)
+}
+
+/// The verdict of the first projection form (observer, then quotient) under which `kc`'s
+/// report does not show it decomposable: violated when a condition or the direct test is
+/// violated, unknown otherwise; `None` when both forms hold.
+fn failed_form(kc: &Automaton, report: &DcReport) -> Option<Verdict<Witness>> {
+    let form = [Projection::Observer, Projection::Quotient]
+        .into_iter()
+        .find(|&form| !(report.conditions_hold(form) && report.form(form).direct.holds()))?;
+    let text = report.render(form);
+    let violated = report.form(form).direct.is_violated()
+        || !report.conditions_hold(form)
+            && [
+                report.dc1.is_violated(),
+                report.dc2.is_violated(),
+                report.form(form).dc3.is_violated(),
+                report.form(form).dc4.is_violated(),
+            ]
+            .iter()
+            .any(|&b| b);
+    Some(if violated {
+        Verdict::Violated(Witness {
+            summary: format!("{} ({} projection)", kc.name(), form.word()),
+            initial: None,
+            steps: Vec::new(),
+            loop_start: None,
+            last_state: Some(text),
+            path: Vec::new(),
+        })
+    } else {
+        Verdict::Unknown(text)
+    })
+}
+
+/// Obligation 4: the abstract closed loop of every module and supervisor is nonblocking
+/// (Lemma 4).
+fn nonconflicting(input: &Input, models: &Abstract) -> Finding {
+    let t = Instant::now();
+    let ops = models.operands();
+    let limit = input.max_states.map(|m| m as usize);
+    let composed = des::compose::sync_with(
+        &ops,
+        &des::compose::ComposeOptions {
+            name_states: false,
+            max_states: limit,
+        },
+    );
+    let counts = composed
+        .as_ref()
+        .map(|c| (c.num_states() as u64, c.num_transitions() as u64))
+        .unwrap_or((0, 0));
+    let verdict = des::nonblocking::nonconflicting_with(&ops, limit)
+        .map(|w| Witness::of_string(format!("blocking state {}", w.blocking_state()), &w.events));
+    Finding::new(
+        Obligation::Nonconflicting,
+        None,
+        verdict,
+        counts,
+        t.elapsed().as_secs_f64(),
+        "A_1 || .. || A_N || A_F1 || .. || A_FN || A_C nonblocking (A_k marks R_k)".into(),
+    )
+}
+
+/// Obligation 5: the abstract decentralized closed loop bisimilar to the centralized one
+/// (both projection forms), then, as further evidence, the refined closed loops in lockstep.
+fn bisimilar(input: &Input, models: &Abstract, dc: &Decompositions) -> Finding {
+    let t = Instant::now();
+    let (mut verdict, mut states, transitions) = abstract_bisimilar(models, &dc.reports);
+    let mut refined = Vec::new();
+    if verdict.holds() {
+        for (name, g) in &input.formations {
+            for form in [Projection::Observer, Projection::Quotient] {
+                let (line, pairs, violated) = refined_lockstep(input, name, g, form, dc);
+                states += pairs;
+                refined.push(line);
+                if let Some(w) = violated {
+                    verdict = Verdict::Violated(w);
+                }
+            }
+        }
+    }
+    Finding::new(
+        Obligation::Bisimilar,
+        None,
+        verdict,
+        (states, transitions),
+        t.elapsed().as_secs_f64(),
+        format!(
+            "||_k (A_k || A_Fk || P_k(A_C)) bisimilar to A_1 || .. || A_Fk .. || A_C, both \
+             projection forms; refined closed loops with the local supervisors against K_C \
+             from every initial pair: {}",
+            refined.join(", ")
+        ),
+    )
+}
+
+/// `||_k (A_k || A_Fk || P_k(A_C))` against `A_1 || .. || A_Fk .. || A_C`, observer then
+/// quotient projections: the verdict and the states and transitions of the closed loops built.
+fn abstract_bisimilar(
+    models: &Abstract,
+    reports: &[((usize, usize), DcReport)],
+) -> (Verdict<Witness>, u64, u64) {
+    let central = des::compose::sync(&models.operands());
+    let mut states = central.num_states() as u64;
+    let mut transitions = central.num_transitions() as u64;
+    for form in [Projection::Observer, Projection::Quotient] {
+        let decentral = decentralized(models, reports, form);
+        states += decentral.num_states() as u64;
+        transitions += decentral.num_transitions() as u64;
+        if reports.iter().any(|(_, r)| r.form(form).locals.is_empty()) {
+            let v = Verdict::Unknown(format!("the {} projections were not built", form.word()));
+            return (v, states, transitions);
+        }
+        if let Verdict::Violated(w) = des::bisim::bisimilar(&central, &decentral) {
+            let v = Verdict::Violated(Witness::of_string(
+                format!(
+                    "centralized and decentralized ({} projections) closed loops differ: {:?}",
+                    form.word(),
+                    w.ending
+                ),
+                &w.trace().iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+            ));
+            return (v, states, transitions);
+        }
+    }
+    (Verdict::Holds, states, transitions)
+}
+
+/// `||_k (A_k || A_Fk || P_k(A_C))` with the `form` projections: follower `f`'s local
+/// supervisors are its projections of every pair's `A_C`.
+fn decentralized(
+    models: &Abstract,
+    reports: &[((usize, usize), DcReport)],
+    form: Projection,
+) -> Automaton {
+    let team: Vec<Automaton> = (0..models.plants.len())
+        .map(|f| {
+            let mut local: Vec<&Automaton> = vec![&models.plants[f], &models.modules[f]];
+            for ((k, l), r) in reports {
+                let locals = &r.form(form).locals;
+                if locals.is_empty() {
+                    continue;
+                }
+                if f == *k {
+                    local.push(&locals[0]);
+                } else if f == *l {
+                    local.push(&locals[1]);
+                }
+            }
+            des::compose::sync(&local)
+        })
+        .collect();
+    let refs: Vec<&Automaton> = team.iter().collect();
+    des::compose::sync(&refs)
+}
+
+/// The refined closed loop of formation `name` flown with the `form` local supervisors in
+/// lockstep with the one under `K_C`, from every initial pair: the note's phrase, the state
+/// pairs explored, and the witness when they differ. The refined comparison is evidence
+/// beyond the paper's (abstract) claim: when it cannot be built, the phrase says so and the
+/// abstract verdict stands.
+fn refined_lockstep(
+    input: &Input,
+    name: &str,
+    g: &Geometry,
+    form: Projection,
+    dc: &Decompositions,
+) -> (String, u64, Option<Witness>) {
+    // Quotient locals bisimilar to the observer ones fly the same closed loop.
+    if form == Projection::Quotient && dc.differ == 0 {
+        let line = format!("{name}: quotient = observer (the local supervisors are bisimilar)");
+        return (line, 0, None);
+    }
+    let locals: Vec<_> = dc
+        .reports
+        .iter()
+        .map(|(_, r)| &r.form(form).locals)
+        .collect();
+    if locals
+        .iter()
+        .any(|l| l.iter().any(|a| !a.is_deterministic()))
+    {
+        let line = format!(
+            "{name}: {} projections nondeterministic, not flown",
+            form.word()
+        );
+        return (line, 0, None);
+    }
+    let initial = all_safe_tuples(g);
+    let not_flown =
+        |e: FormationError| (format!("{name}: {} not flown ({e})", form.word()), 0, None);
+    let central = match Paper.closed_loop(g.clone(), &initial) {
+        Ok(c) => c,
+        Err(e) => return not_flown(e),
+    };
+    let sups = locals
+        .iter()
+        .map(|l| PairSupervisor::Decentralized(Box::new((l[0].clone(), l[1].clone()))))
+        .collect();
+    let decentral = match AnyClosedLoop::new(g.clone(), sups, &initial) {
+        Ok(d) => d,
+        Err(e) => return not_flown(e),
+    };
+    let max = input.max_states;
+    let (v, pairs) = with_closed_loop!(&central, a => {
+        with_closed_loop!(&decentral, b => crate::closedloop::lockstep(a, b, max))
+    });
+    let line = match &v {
+        Verdict::Unknown(r) => format!("{name}: {} unknown ({r})", form.word()),
+        _ => format!("{name}: {} {}", form.word(), v.word()),
+    };
+    let violated = match v {
+        // Budget hit or nondeterminism: evidence missing, noted in the line.
+        Verdict::Holds | Verdict::Unknown(_) => None,
+        Verdict::Violated(d) => Some(Witness::of_string(
+            format!(
+                "refined closed loops of {name} with K_C and with the {} local supervisors differ: {}",
+                form.word(),
+                d.detail
+            ),
+            &d.events,
+        )),
+    };
+    (line, pairs, violated)
+}
+
+/// The conditions of the pairs' decomposition reports (pair, report): for each, the first pair
+/// (and projection form) that violates it decides, else the first that leaves it unknown.
+fn conditions_of(reports: &[((usize, usize), DcReport)]) -> Conditions {
+    use des::decompose::Projection::{Observer, Quotient};
+    fn first<'r, W: std::fmt::Display + 'r>(
+        verdicts: impl Iterator<Item = (String, &'r Verdict<W>, Vec<String>)>,
+    ) -> Verdict<Witness> {
+        let mut unknown = None;
+        for (label, v, events) in verdicts {
+            match v {
+                Verdict::Violated(w) => {
+                    return Verdict::Violated(Witness::of_string(format!("{label}: {w}"), &events));
+                }
+                Verdict::Unknown(r) => {
+                    unknown.get_or_insert_with(|| format!("{label}: {r}"));
+                }
+                Verdict::Holds => {}
+            }
+        }
+        unknown.map_or(Verdict::Holds, Verdict::Unknown)
+    }
+    let label = |r: &DcReport, form: Option<Projection>| match form {
+        Some(f) => format!("{} ({} projection)", r.automaton, f.word()),
+        None => r.automaton.clone(),
+    };
+    let both = [Observer, Quotient];
+    Conditions {
+        dc1: first(reports.iter().map(|(_, r)| {
+            let ev = r
+                .dc1
+                .witness()
+                .map(|w| w.reached_by.clone())
+                .unwrap_or_default();
+            (label(r, None), &r.dc1, ev)
+        })),
+        dc2: first(reports.iter().map(|(_, r)| {
+            let ev = r
+                .dc2
+                .witness()
+                .map(|w| w.reached_by.clone())
+                .unwrap_or_default();
+            (label(r, None), &r.dc2, ev)
+        })),
+        dc3: first(reports.iter().flat_map(|(_, r)| {
+            both.iter().map(move |&f| {
+                let v = &r.form(f).dc3;
+                let ev = v.witness().map(|w| w.trace.clone()).unwrap_or_default();
+                (label(r, Some(f)), v, ev)
+            })
+        })),
+        dc4: first(reports.iter().flat_map(|(_, r)| {
+            both.iter().map(move |&f| {
+                let v = &r.form(f).dc4;
+                let ev = v
+                    .witness()
+                    .map(|w| w.reached_by.clone())
+                    .unwrap_or_default();
+                (label(r, Some(f)), v, ev)
+            })
+        })),
+        direct_observer: first(reports.iter().map(|(_, r)| {
+            let v = &r.observer.direct;
+            let ev = v.witness().map(|w| w.trace.clone()).unwrap_or_default();
+            (label(r, Some(Observer)), v, ev)
+        })),
+        direct_quotient: first(reports.iter().map(|(_, r)| {
+            let v = &r.quotient.direct;
+            let ev = v.witness().map(|w| w.trace.clone()).unwrap_or_default();
+            (label(r, Some(Quotient)), v, ev)
+        })),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use des::automaton::from_lists;
+    use des::decompose::{Agents, Options as DcOptions, check};
+
+    use super::*;
+
+    fn report(transitions: &[(&str, &str, &str)]) -> DcReport {
+        let a = from_lists("A_C12", transitions, &["q0"], &[], &[]);
+        let agents = Agents::new(&a, &[vec!["a"], vec!["b"]]).unwrap();
+        check(&a, &agents, &DcOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn each_condition_is_decided_on_its_own_with_its_witness() {
+        // The choice counterexample: `a` and `b` enabled, neither order possible. DC1 fails
+        // with the state's string; DC2 holds (no order is defined to differ).
+        let choice = report(&[("q0", "a", "q1"), ("q0", "b", "q2")]);
+        let diamond = report(&[
+            ("q0", "a", "q1"),
+            ("q1", "b", "q3"),
+            ("q0", "b", "q2"),
+            ("q2", "a", "q3"),
+        ]);
+        let c = conditions_of(&[((0, 1), diamond.clone()), ((0, 1), choice)]);
+        let dc1 = c.dc1.witness().expect("DC1 is violated");
+        assert!(dc1.summary.starts_with("A_C12: "), "{}", dc1.summary);
+        assert!(dc1.steps.is_empty(), "reached by the empty string");
+        assert!(c.dc2.holds());
+        assert!(c.direct_observer.is_violated() && c.direct_quotient.is_violated());
+        let names: Vec<&str> = c.named().iter().map(|(n, _, _)| *n).collect();
+        assert_eq!(
+            names,
+            [
+                "dc1",
+                "dc2",
+                "dc3",
+                "dc4",
+                "direct_observer",
+                "direct_quotient"
+            ]
+        );
+        // The full diamond alone satisfies everything.
+        let c = conditions_of(&[((0, 1), diamond)]);
+        assert!(c.named().iter().all(|(_, _, v)| v.holds()));
+    }
+}

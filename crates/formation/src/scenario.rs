@@ -28,8 +28,10 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::design::DesignName;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
+use crate::obligation::Obligation;
 use crate::partition::{Partition, Point, Region};
 
 /// The text of the built-in paper scenario (`models/paper.toml`).
@@ -111,26 +113,6 @@ pub struct Formation {
     pub start_time: f64,
 }
 
-/// A supervisor design to verify.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Design {
-    /// The paper's supervisors `A_Fk`, `A_C` as DESIGN.md section 4 reconstructs them.
-    Paper,
-    /// The corrected collision avoidance of this project (see [`crate::corrected`]).
-    Corrected,
-}
-
-impl Design {
-    /// The design's name in reports: `paper` or `corrected`.
-    pub fn word(self) -> &'static str {
-        match self {
-            Design::Paper => "paper",
-            Design::Corrected => "corrected",
-        }
-    }
-}
-
 /// A scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -141,7 +123,7 @@ pub struct Scenario {
     #[serde(default)]
     pub description: String,
     /// The designs to verify, in order.
-    pub designs: Vec<Design>,
+    pub designs: Vec<DesignName>,
     /// The partition.
     pub partition: PartitionSpec,
     /// The thresholds.
@@ -149,9 +131,10 @@ pub struct Scenario {
     /// The formations (phases) to verify.
     #[serde(rename = "formation")]
     pub formations: Vec<Formation>,
-    /// Per design, per obligation name, the expected verdict.
+    /// Per design, per obligation, the expected verdict (an unknown obligation name is a
+    /// parse error, with its line).
     #[serde(default)]
-    pub expect: BTreeMap<Design, BTreeMap<String, Expectation>>,
+    pub expect: BTreeMap<DesignName, BTreeMap<Obligation, Expectation>>,
     /// The `[simulation]` table, read by the simulator (crate `sim`, `simulate`); `verify`
     /// only takes the controller gains from it for obligation 7.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -295,8 +278,13 @@ impl Scenario {
     }
 
     /// The expectation for `obligation` of `design` in formation `formation`, if the file says.
-    pub fn expected(&self, design: Design, obligation: &str, formation: &str) -> Option<Expected> {
-        match self.expect.get(&design)?.get(obligation)? {
+    pub fn expected(
+        &self,
+        design: DesignName,
+        obligation: Obligation,
+        formation: &str,
+    ) -> Option<Expected> {
+        match self.expect.get(&design)?.get(&obligation)? {
             Expectation::All(e) => Some(*e),
             Expectation::PerFormation(m) => m.get(formation).copied(),
         }
@@ -418,14 +406,6 @@ impl Scenario {
                 ));
             }
             for (obligation, e) in table {
-                if !crate::obligations::NAMES.contains(&obligation.as_str()) {
-                    return bad(format!(
-                        "expect.{}: unknown obligation '{}' (known: {})",
-                        design.word(),
-                        obligation,
-                        crate::obligations::NAMES.join(", ")
-                    ));
-                }
                 if let Expectation::PerFormation(m) = e {
                     for f in m.keys() {
                         if !names.contains(f.as_str()) {
@@ -517,5 +497,36 @@ mod tests {
             "{e}"
         );
         assert!(message(with("[safety]", "[safety]\nbogus = 1")).contains("bogus"));
+    }
+
+    #[test]
+    fn an_unknown_obligation_in_expect_is_rejected_with_its_line() {
+        let text = PAPER_TOML.replacen(
+            "[expect.paper]\n",
+            "[expect.paper]\nbogus-row = \"holds\"\n",
+            1,
+        );
+        assert_ne!(
+            text, PAPER_TOML,
+            "the paper scenario has an [expect.paper] table"
+        );
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("bogus-row"))
+            .expect("inserted")
+            + 1;
+        let e = Scenario::parse(&text).unwrap_err();
+        let FormationError::Parse {
+            line: Some(at),
+            message,
+        } = &e
+        else {
+            panic!("not a parse error with a line: {e}");
+        };
+        assert_eq!(*at, line, "{e}");
+        assert!(
+            message.contains("unknown obligation 'bogus-row' (known: kf-controllable,"),
+            "{e}"
+        );
     }
 }

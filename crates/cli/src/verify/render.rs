@@ -4,7 +4,8 @@
 use std::fmt::Write as _;
 
 use des::Verdict;
-use formation::obligations::{Report, Row, Witness};
+use formation::obligations::{Report, Row};
+use formation::witness::Witness;
 use serde_json::Value;
 
 /// The JSON report: [`Report`] serialized; `redact` replaces every time by `"[redacted]"`.
@@ -68,7 +69,7 @@ pub fn table(report: &Report) -> String {
         let verdict = noted(
             &mut notes,
             Note {
-                obligation: r.obligation.clone(),
+                obligation: r.obligation.to_string(),
                 row: r,
                 verdict: &r.verdict,
             },
@@ -80,8 +81,8 @@ pub fn table(report: &Report) -> String {
         };
         cells.push(vec![
             r.number.to_string(),
-            r.obligation.clone(),
-            r.design.clone(),
+            r.obligation.to_string(),
+            r.design.to_string(),
             r.formation.clone().unwrap_or_else(|| "-".into()),
             verdict,
             expected,

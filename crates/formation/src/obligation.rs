@@ -11,7 +11,8 @@
 //! | 3 | `decomposable` | paper: DC1-DC4 and `A_C ≅ P_1(A_C) \|\| P_2(A_C)`, both projection forms; corrected: `K_C' ≅ P_k(K_C') \|\| P_l(K_C')` from every initial pair ([`crate::split`]) |
 //! | 4 | `nonconflicting` | `A_1 \|\| .. \|\| A_Fk .. \|\| A_C` nonblocking (Lemma 4); corrected: the refined closed loop nonblocking |
 //! | 5 | `bisimilar` | decentralized closed loop bisimilar to the centralized one (Theorem 1); corrected: the refined closed loops in lockstep ([`crate::closedloop::lockstep_locals`]) |
-//! | 6 | `collision-free`, `deadlock-free`, `nonblocking`, `convergence`, `closed-loop-controllable` | the refined closed loop with the monitor, from every initial tuple that is not a collision |
+//! | 6 | `synthesis` | synthesized design only: the team supervisor exists for some initial tuple (the fixpoints of [`crate::synthesis`], the excluded tuples), and every state the corrected design reaches lies in its domain |
+//! | 6 | `collision-free`, `deadlock-free`, `nonblocking`, `convergence`, `closed-loop-controllable` | the refined closed loop with the monitor, from every initial tuple that is not a collision (the synthesized design: that it does not exclude) |
 //! | 7 | `vertex-conditions` | region controllers' vertex conditions (from the simulator) |
 //!
 //! Names are parsed with [`str::parse`] (an unknown name is an [`UnknownObligation`] that lists
@@ -35,6 +36,8 @@ pub enum Obligation {
     Nonconflicting,
     /// 5: the decentralized closed loop is bisimilar to the centralized one (Theorem 1).
     Bisimilar,
+    /// 6 (synthesized design): the team supervisor exists, and contains the corrected design.
+    Synthesis,
     /// 6: no reachable collision pair in the refined closed loop.
     CollisionFree,
     /// 6: no reachable deadlock in the refined closed loop.
@@ -51,12 +54,13 @@ pub enum Obligation {
 
 impl Obligation {
     /// Every obligation, in table order.
-    pub const ALL: [Obligation; 11] = [
+    pub const ALL: [Obligation; 12] = [
         Obligation::KfControllable,
         Obligation::KcControllable,
         Obligation::Decomposable,
         Obligation::Nonconflicting,
         Obligation::Bisimilar,
+        Obligation::Synthesis,
         Obligation::CollisionFree,
         Obligation::DeadlockFree,
         Obligation::Nonblocking,
@@ -82,6 +86,7 @@ impl Obligation {
             Obligation::Decomposable => "decomposable",
             Obligation::Nonconflicting => "nonconflicting",
             Obligation::Bisimilar => "bisimilar",
+            Obligation::Synthesis => "synthesis",
             Obligation::CollisionFree => "collision-free",
             Obligation::DeadlockFree => "deadlock-free",
             Obligation::Nonblocking => "nonblocking",
@@ -99,7 +104,8 @@ impl Obligation {
             Obligation::Decomposable => 3,
             Obligation::Nonconflicting => 4,
             Obligation::Bisimilar => 5,
-            Obligation::CollisionFree
+            Obligation::Synthesis
+            | Obligation::CollisionFree
             | Obligation::DeadlockFree
             | Obligation::Nonblocking
             | Obligation::Convergence
@@ -116,7 +122,7 @@ impl Obligation {
     /// Whether the obligation is decided on the refined closed loop (one of
     /// [`Obligation::CLOSED_LOOP`]).
     pub fn is_closed_loop(self) -> bool {
-        self.number() == 6
+        Self::CLOSED_LOOP.contains(&self)
     }
 
     /// Every name, in table order, joined by `, ` (for messages).
@@ -194,6 +200,7 @@ mod tests {
                 (3, "decomposable"),
                 (4, "nonconflicting"),
                 (5, "bisimilar"),
+                (6, "synthesis"),
                 (6, "collision-free"),
                 (6, "deadlock-free"),
                 (6, "nonblocking"),
@@ -219,7 +226,7 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "unknown obligation 'bogus' (known: kf-controllable, kc-controllable, decomposable, \
-             nonconflicting, bisimilar, collision-free, deadlock-free, nonblocking, convergence, \
+             nonconflicting, bisimilar, synthesis, collision-free, deadlock-free, nonblocking, convergence, \
              closed-loop-controllable, vertex-conditions)"
         );
     }

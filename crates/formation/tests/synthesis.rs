@@ -188,3 +188,30 @@ fn the_corrected_design_stays_inside_the_synthesized_domain() {
     };
     assert_eq!((commands(ours), commands(theirs)), (2_084, 2_202));
 }
+
+/// The paper's design leaves the synthesized domain on the small geometry (it reaches states
+/// from which no supervisor can avoid a collision and force the formation): the containment
+/// check finds it, with a shortest trace.
+#[test]
+fn the_papers_design_leaves_the_synthesized_domain() {
+    use formation::design::DesignName;
+    let g = small();
+    let init = all_safe_tuples(&g);
+    let AnySynthesized::Narrow(s) = synthesize_on(g.clone(), &init, &config(2)).unwrap() else {
+        panic!("one word");
+    };
+    let paper = DesignName::Paper
+        .design()
+        .narrow_closed_loop(g, &init)
+        .unwrap();
+    let r = Checker::new(&paper)
+        .config(config(2))
+        .invariant(s.outside(&paper))
+        .run()
+        .unwrap();
+    let c = r.invariants[0].1.witness().expect("violated");
+    assert_eq!(c.len(), OUTSIDE_TRACE);
+}
+
+/// Events of the shortest trace of the paper's design out of the synthesized domain.
+const OUTSIDE_TRACE: usize = 4;

@@ -1,7 +1,10 @@
 //! The supervisor designs `verify` checks and `simulate` flies, as the trait [`Design`]: what a
-//! design is to the rest of the tool, with one file per design ([`paper`], [`corrected`]).
+//! design is to the rest of the tool, with one file per design ([`paper`], [`corrected`],
+//! [`synthesized`]).
 //!
 //! A design says
+//! - which of the rows every design shares it takes ([`Design::shared_rows`]: the synthesized
+//!   design has no modules `K_Fk` and decides obligation 6 on its own supervised loop);
 //! - its name ([`Design::name`]) and its supervisor's symbol in notes ([`Design::supervisor`]);
 //! - how its refined closed loop (DESIGN.md section 4) is built on a geometry, as a whole loop
 //!   ([`Design::closed_loop`], [`Design::narrow_closed_loop`]): nothing here assumes that a
@@ -19,6 +22,7 @@
 
 pub mod corrected;
 pub mod paper;
+pub mod synthesized;
 
 use des::{Automaton, Verdict};
 use serde::{Deserialize, Serialize};
@@ -67,6 +71,13 @@ pub trait Design: Sync {
     /// The obligations [`Design::rows`] decides: it is run when one of them is wanted.
     fn own_rows(&self) -> &'static [Obligation];
 
+    /// The rows every design shares that [`crate::obligations`] runs for this one: obligation
+    /// 1 on its modules `K_Fk`, the closed-loop rows of obligation 6 on
+    /// [`Design::closed_loop`], obligation 7 (all of them by default, [`SHARED_ROWS`]).
+    fn shared_rows(&self) -> &'static [Obligation] {
+        &SHARED_ROWS
+    }
+
     /// The design's own rows (those of [`Design::own_rows`] that `input` wants).
     fn rows(&self, input: &Input) -> Result<Vec<Finding>, FormationError>;
 
@@ -85,6 +96,17 @@ pub trait Design: Sync {
     ) -> Result<Vec<Local>, FormationError>;
 }
 
+/// The rows every design shares (see [`Design::shared_rows`]).
+pub const SHARED_ROWS: [Obligation; 7] = [
+    Obligation::KfControllable,
+    Obligation::CollisionFree,
+    Obligation::DeadlockFree,
+    Obligation::Nonblocking,
+    Obligation::Convergence,
+    Obligation::ClosedLoopControllable,
+    Obligation::VertexConditions,
+];
+
 /// The designs a scenario can name, in the order reports list them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -94,17 +116,24 @@ pub enum DesignName {
     Paper,
     /// The corrected collision avoidance of this project ([`corrected`]).
     Corrected,
+    /// The team supervisor synthesized by the engine ([`synthesized`]).
+    Synthesized,
 }
 
 impl DesignName {
     /// Every design, in order.
-    pub const ALL: [DesignName; 2] = [DesignName::Paper, DesignName::Corrected];
+    pub const ALL: [DesignName; 3] = [
+        DesignName::Paper,
+        DesignName::Corrected,
+        DesignName::Synthesized,
+    ];
 
     /// The design.
     pub fn design(self) -> &'static dyn Design {
         match self {
             DesignName::Paper => &paper::Paper,
             DesignName::Corrected => &corrected::Corrected,
+            DesignName::Synthesized => &synthesized::Synthesized,
         }
     }
 
@@ -249,7 +278,7 @@ mod tests {
     #[test]
     fn every_design_is_named_as_its_file_says() {
         let names: Vec<&str> = DesignName::ALL.iter().map(|d| d.word()).collect();
-        assert_eq!(names, ["paper", "corrected"]);
+        assert_eq!(names, ["paper", "corrected", "synthesized"]);
         for d in DesignName::ALL {
             let text = format!("d = \"{}\"", d.word());
             #[derive(Deserialize)]

@@ -61,17 +61,19 @@ pub fn check_closed_loop<S: Packed>(
     max_states: Option<u64>,
     progress: Option<&(dyn Fn(&checker::Progress) + Sync)>,
 ) -> Result<checker::Report<S>, FormationError> {
-    check_model(cl, cl, threads, max_states, progress)
+    check_model(cl, cl, None, threads, max_states, progress)
 }
 
-/// [`check_closed_loop`] on `model`, which explores `cl`'s states (`cl` itself, or `cl` from
-/// other initial states).
-fn check_model<S: Packed, M: Model<State = S>>(
-    model: &M,
-    cl: &ClosedLoop<S>,
+/// [`check_closed_loop`] on `model`, which explores `cl`'s states (`cl` itself, `cl` from
+/// other initial states, or `cl` under a supervisor outside it); `control` replaces the
+/// `closed-loop-controllable` invariant of the composition's supervisors.
+pub(crate) fn check_model<'a, S: Packed, M: Model<State = S>>(
+    model: &'a M,
+    cl: &'a ClosedLoop<S>,
+    control: Option<Invariant<'a, S>>,
     threads: usize,
     max_states: Option<u64>,
-    progress: Option<&(dyn Fn(&checker::Progress) + Sync)>,
+    progress: Option<&'a (dyn Fn(&checker::Progress) + Sync)>,
 ) -> Result<checker::Report<S>, FormationError> {
     let collision = Invariant {
         name: Obligation::CollisionFree.name().into(),
@@ -90,14 +92,14 @@ fn check_model<S: Packed, M: Model<State = S>>(
             )
         })),
     };
-    let control = Invariant {
+    let control = control.unwrap_or_else(|| Invariant {
         name: Obligation::ClosedLoopControllable.name().into(),
         bad: Box::new(|s| cl.disabled_uncontrollable(s).is_some()),
         explain: Some(Box::new(|s| {
             let (e, who) = cl.disabled_uncontrollable(s).expect("bad state");
             format!("{who} disables the uncontrollable {e}, which the plant offers")
         })),
-    };
+    });
     let config = Config {
         threads,
         max_states,
@@ -117,7 +119,7 @@ fn check_model<S: Packed, M: Model<State = S>>(
 
 /// What a counterexample of closed-loop obligation `obligation` shows when the checker gives no
 /// detail.
-fn what_fails(obligation: Obligation) -> &'static str {
+pub(crate) fn what_fails(obligation: Obligation) -> &'static str {
     match obligation {
         Obligation::CollisionFree => "collision",
         Obligation::DeadlockFree => "deadlock: no event is enabled",
@@ -130,7 +132,7 @@ fn what_fails(obligation: Obligation) -> &'static str {
 
 /// The verdict of closed-loop obligation `obligation` (see [`Obligation::CLOSED_LOOP`]) in a checker
 /// report (`None` for the other obligations).
-fn property<S>(
+pub(crate) fn property<S>(
     report: &checker::Report<S>,
     obligation: Obligation,
 ) -> Option<&checker::PropertyVerdict<S>> {
@@ -234,6 +236,7 @@ fn from_scenario_start<S: Packed>(
     let r = check_model(
         &restarted,
         cl,
+        None,
         cx.options.threads,
         cx.options.max_states,
         None,

@@ -22,6 +22,7 @@ use crate::scenario::{Expected, Scenario};
 use crate::witness::{Conditions, Witness, serialize_verdict};
 
 pub use closed_loop::{check_closed_loop, closed_loop_counterexamples, closed_loop_witness};
+pub(crate) use closed_loop::{check_model, property, what_fails};
 
 /// One row of the table. `verify --json` and the proof files are this type serialized (and
 /// [`Report`]), so a new field shows in both.
@@ -218,7 +219,8 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
 /// formation, obligation 7.
 fn run_design(cx: &mut Ctx, name: DesignName) -> Result<(), FormationError> {
     let design = name.design();
-    if cx.wanted(Obligation::KfControllable) {
+    let shared = design.shared_rows();
+    if cx.wanted(Obligation::KfControllable) && shared.contains(&Obligation::KfControllable) {
         shared::kf_controllable(cx, name)?;
     }
     if design.own_rows().iter().any(|&o| cx.wanted(o)) {
@@ -227,14 +229,16 @@ fn run_design(cx: &mut Ctx, name: DesignName) -> Result<(), FormationError> {
         }
     }
     let aliases = design.decided_on_closed_loop();
-    if Obligation::CLOSED_LOOP.iter().any(|&o| cx.wanted(o))
-        || aliases.iter().any(|a| cx.wanted(a.row))
+    let closed = Obligation::CLOSED_LOOP.iter().any(|o| shared.contains(o));
+    if closed
+        && (Obligation::CLOSED_LOOP.iter().any(|&o| cx.wanted(o))
+            || aliases.iter().any(|a| cx.wanted(a.row)))
     {
         for f in cx.scenario.formations.clone() {
             closed_loop::rows(cx, name, &f)?;
         }
     }
-    if cx.wanted(Obligation::VertexConditions) {
+    if cx.wanted(Obligation::VertexConditions) && shared.contains(&Obligation::VertexConditions) {
         shared::vertex_conditions(cx, name);
     }
     Ok(())

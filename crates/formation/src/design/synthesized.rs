@@ -1,0 +1,356 @@
+//! The synthesized design (issue 11): the team supervisor of [`crate::synthesis`], computed by
+//! the engine for each formation on the plant `G_1 || .. || G_N || monitors`. It decides its
+//! own rows:
+//! - `synthesis`: the fixpoints' figures, the initial tuples it excludes, and the containment of
+//!   the corrected design. Every state the corrected closed loop reaches from a tuple that is
+//!   not excluded must lie in the synthesized domain: that domain is the winning region, so a
+//!   state outside it means one of the two designs is wrong, or the corrected one fails
+//!   obligation 6 there. The two designs' permissiveness is printed side by side;
+//! - the closed-loop rows of obligation 6 on the supervised plant, from the tuples it does not
+//!   exclude, decided by the engine like any other design's. `closed-loop-controllable` checks
+//!   that the supervisor disables no uncontrollable event, detections preempted by an enabled
+//!   stop aside.
+//!
+//! It has no modules `K_Fk`, so obligation 1 does not apply. It is not decentralized yet, so
+//! obligations 3 and 5 are not run for it. The simulator does not fly it yet: its supervisor is
+//! a table over the whole team's state.
+
+use std::time::Instant;
+
+use checker::synthesis::{Class, Supervisor};
+use checker::{Checker, Config, Invariant, Model, Packed};
+use des::Verdict;
+
+use super::{Design, Finding, Input, Local};
+use crate::closedloop::{AnyClosedLoop, ClosedLoop, all_safe_tuples};
+use crate::error::FormationError;
+use crate::geometry::Geometry;
+use crate::obligation::Obligation;
+use crate::obligations::{check_model, closed_loop_witness, property, what_fails};
+use crate::partition::Region;
+use crate::synthesis::{Permissiveness, Synthesized as Team, permissiveness, synthesize_on};
+use crate::witness::Witness;
+use crate::{with_closed_loop, with_synthesized};
+
+/// The synthesized design.
+#[derive(Clone, Copy, Debug)]
+pub struct Synthesized;
+
+/// Why the synthesized design has no [`ClosedLoop`] of its own.
+fn no_closed_loop() -> FormationError {
+    FormationError::Parameter(
+        "the synthesized design's closed loop is its plant under a table supervisor over the \
+         whole team's state (formation::synthesis), not a composition: it is checked by \
+         verify, not yet replayed or flown"
+            .into(),
+    )
+}
+
+impl Design for Synthesized {
+    fn name(&self) -> &'static str {
+        "synthesized"
+    }
+
+    fn supervisor(&self) -> &'static str {
+        "the synthesized team supervisor"
+    }
+
+    fn closed_loop(
+        &self,
+        _geometry: Geometry,
+        _initial: &[Vec<Region>],
+    ) -> Result<AnyClosedLoop, FormationError> {
+        Err(no_closed_loop())
+    }
+
+    fn narrow_closed_loop(
+        &self,
+        _geometry: Geometry,
+        _initial: &[Vec<Region>],
+    ) -> Result<ClosedLoop, FormationError> {
+        Err(no_closed_loop())
+    }
+
+    fn own_rows(&self) -> &'static [Obligation] {
+        &[
+            Obligation::Synthesis,
+            Obligation::CollisionFree,
+            Obligation::DeadlockFree,
+            Obligation::Nonblocking,
+            Obligation::Convergence,
+            Obligation::ClosedLoopControllable,
+        ]
+    }
+
+    fn shared_rows(&self) -> &'static [Obligation] {
+        &[Obligation::VertexConditions]
+    }
+
+    /// For every formation: synthesis, the containment of the corrected design, and the
+    /// closed-loop rows of the supervised plant.
+    fn rows(&self, input: &Input) -> Result<Vec<Finding>, FormationError> {
+        let mut out = Vec::new();
+        for (name, g) in &input.formations {
+            let t = Instant::now();
+            let initial = all_safe_tuples(g);
+            let config = Config {
+                threads: input.threads,
+                max_states: input.max_states,
+                ..Config::default()
+            };
+            let team = synthesize_on(g.clone(), &initial, &config)?;
+            with_synthesized!(&team, s => formation_rows(input, name, g, s, &config, t, &mut out))?;
+        }
+        Ok(out)
+    }
+
+    fn local_supervisors(
+        &self,
+        _geometry: &Geometry,
+        _initial: &[Region],
+    ) -> Result<Vec<Local>, FormationError> {
+        Err(FormationError::Parameter(
+            "the synthesized design is not decentralized yet (its supervisor reads the whole \
+             team's state): simulate flies the paper's and the corrected designs"
+                .into(),
+        ))
+    }
+}
+
+/// The rows of one formation, synthesized since `t`.
+fn formation_rows<S: Packed>(
+    input: &Input,
+    formation: &str,
+    g: &Geometry,
+    s: &Team<S>,
+    config: &Config,
+    t: Instant,
+    out: &mut Vec<Finding>,
+) -> Result<(), FormationError> {
+    let syn = s.synthesis();
+    let st = &syn.stats;
+    if let Some(reason) = &syn.incomplete {
+        let why = format!("synthesis did not finish: {reason}");
+        for &o in Synthesized.own_rows() {
+            if input.wanted(o) {
+                out.push(Finding::new(
+                    o,
+                    Some(formation),
+                    Verdict::Unknown(why.clone()),
+                    (st.plant_states, st.plant_transitions),
+                    t.elapsed().as_secs_f64(),
+                    "the plant G_k || monitor was not explored in full".into(),
+                ));
+            }
+        }
+        return Ok(());
+    }
+    let excluded = s.excluded(Supervisor::Convergent);
+    let all = syn.initial().len();
+    let kept_note = format!(
+        "the plant G_k || monitor under the synthesized team supervisor (crate::synthesis: the \
+         ranks of the formation's attractor) from the {} initial tuples it does not exclude \
+         ({} excluded of {all} that are not collisions)",
+        all - excluded.len(),
+        excluded.len()
+    );
+    let synthesis_time = t.elapsed().as_secs_f64();
+    let wanted_closed = Obligation::CLOSED_LOOP.iter().any(|&o| input.wanted(o));
+    if wanted_closed {
+        let t1 = Instant::now();
+        let cl = s.closed_loop();
+        let control = controllability(s);
+        let report = check_model(
+            &cl,
+            s.plant(),
+            Some(control),
+            input.threads,
+            input.max_states,
+            None,
+        )?;
+        let secs = synthesis_time + t1.elapsed().as_secs_f64();
+        for obligation in Obligation::CLOSED_LOOP {
+            if !input.wanted(obligation) {
+                continue;
+            }
+            let verdict = match property(&report, obligation) {
+                None => Verdict::Unknown("not requested".into()),
+                Some(Verdict::Holds) => Verdict::Holds,
+                Some(Verdict::Unknown(r)) => Verdict::Unknown(r.clone()),
+                Some(Verdict::Violated(c)) => Verdict::Violated(closed_loop_witness(
+                    s.plant(),
+                    c,
+                    c.detail
+                        .clone()
+                        .unwrap_or_else(|| what_fails(obligation).to_string()),
+                )),
+            };
+            out.push(Finding::new(
+                obligation,
+                Some(formation),
+                verdict,
+                (report.stats.states, report.stats.transitions),
+                secs,
+                kept_note.clone(),
+            ));
+        }
+    }
+    if input.wanted(Obligation::Synthesis) {
+        let t2 = Instant::now();
+        let mut finding = synthesis_row(formation, g, s, &excluded, config)?;
+        finding.seconds = synthesis_time + t2.elapsed().as_secs_f64();
+        out.push(finding);
+    }
+    Ok(())
+}
+
+/// The invariant "the synthesized supervisor disables an uncontrollable event the plant offers
+/// here" (a detection preempted by an enabled stop is not disabled: the priority rule).
+fn controllability<S: Packed>(s: &Team<S>) -> Invariant<'_, S> {
+    let plant = s.plant();
+    let controls = s.synthesis().controls();
+    let disabled = move |x: S| -> Option<String> {
+        let (mut offered, mut kept) = (Vec::new(), Vec::new());
+        plant.successors(x, &mut offered);
+        s.closed_loop().successors(x, &mut kept);
+        let stop = kept
+            .iter()
+            .any(|&(l, _)| controls.class(l) == Class::Urgent);
+        offered
+            .iter()
+            .find(|&&(l, t)| {
+                let class = controls.class(l);
+                let uncontrollable =
+                    class == Class::Uncontrollable || class == Class::Preempted && !stop;
+                uncontrollable && !kept.contains(&(l, t))
+            })
+            .map(|&(l, _)| plant.label_name(l))
+    };
+    let explain = disabled;
+    Invariant {
+        name: Obligation::ClosedLoopControllable.name().into(),
+        bad: Box::new(move |x| disabled(x).is_some()),
+        explain: Some(Box::new(move |x| {
+            format!(
+                "the synthesized supervisor disables the uncontrollable {}, which the plant \
+                 offers",
+                explain(x).expect("bad state")
+            )
+        })),
+    }
+}
+
+/// The `synthesis` row of one formation: the supervisor exists for some initial tuple, and the
+/// corrected design's closed loop from the tuples it does not exclude stays in its domain.
+fn synthesis_row<S: Packed>(
+    formation: &str,
+    g: &Geometry,
+    s: &Team<S>,
+    excluded: &[Vec<Region>],
+    config: &Config,
+) -> Result<Finding, FormationError> {
+    let syn = s.synthesis();
+    let st = &syn.stats;
+    let all = syn.initial().len();
+    let tuple = |t: &[Region]| {
+        t.iter()
+            .map(|r| r.to_string())
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
+    let mut note = format!(
+        "team supervisor synthesized on the plant G_k || monitor ({} states, {} transitions, {} \
+         of them collisions): supremal controllable nonblocking {} states (fixpoint rounds: {}), \
+         convergent (ranks) {} states (levels: {}); {} of {all} initial tuples excluded",
+        st.plant_states,
+        st.plant_transitions,
+        st.bad_states,
+        st.supremal_states,
+        st.supremal_rounds,
+        st.ranked_states,
+        st.levels,
+        excluded.len()
+    );
+    if let Some(e) = excluded.first() {
+        note.push_str(&format!(" (the first: {})", tuple(e)));
+    }
+    let names = *s.plant().names();
+    let ours = permissiveness(&s.closed_loop(), s.plant().alphabet(), &names, config)?;
+    // The corrected design from the tuples the synthesized one keeps.
+    let kept: Vec<Vec<Region>> = all_safe_tuples(g)
+        .into_iter()
+        .filter(|t| !excluded.contains(t))
+        .collect();
+    let verdict = if all == excluded.len() {
+        Verdict::Violated(Witness {
+            summary: "no initial tuple admits a collision-free supervisor that forces the \
+                      formation"
+                .into(),
+            initial: excluded.first().map(|t| tuple(t)),
+            steps: Vec::new(),
+            loop_start: None,
+            last_state: None,
+            path: Vec::new(),
+        })
+    } else {
+        let corrected = super::corrected::Corrected.closed_loop(g.clone(), &kept)?;
+        with_closed_loop!(&corrected, c => containment(s, c, ours, &names, config, &mut note))?
+    };
+    Ok(Finding::new(
+        Obligation::Synthesis,
+        Some(formation),
+        verdict,
+        (st.plant_states, st.plant_transitions),
+        0.0,
+        note,
+    ))
+}
+
+/// Explores the corrected closed loop `c` for a state outside the synthesized domain, and adds
+/// both designs' permissiveness to `note`.
+fn containment<S: Packed, T: Packed>(
+    s: &Team<S>,
+    c: &ClosedLoop<T>,
+    ours: Option<Permissiveness>,
+    names: &crate::models::Names,
+    config: &Config,
+    note: &mut String,
+) -> Result<Verdict<Witness>, FormationError> {
+    let r = Checker::new(c)
+        .config(config.clone())
+        .invariant(s.outside(c))
+        .run()?;
+    let theirs = permissiveness(c, c.alphabet(), names, config)?;
+    let show = |p: Option<Permissiveness>| {
+        p.map_or("not explored in full".to_string(), |p| {
+            format!(
+                "{} states, {} transitions, {:.2} commands per state",
+                p.states, p.transitions, p.commands_per_state
+            )
+        })
+    };
+    note.push_str(&format!(
+        "; permissiveness: synthesized {}, corrected {}",
+        show(ours),
+        show(theirs)
+    ));
+    Ok(match &r.invariants[0].1 {
+        Verdict::Holds => {
+            note.push_str(&format!(
+                "; every state the corrected design reaches ({}) lies in the synthesized domain",
+                r.stats.states
+            ));
+            Verdict::Holds
+        }
+        Verdict::Unknown(why) => {
+            Verdict::Unknown(format!("containment of the corrected design: {why}"))
+        }
+        Verdict::Violated(x) => Verdict::Violated(closed_loop_witness(
+            c,
+            x,
+            "the corrected design reaches a state outside the synthesized domain: one of the \
+             two is wrong, or the corrected design fails obligation 6 from here"
+                .into(),
+        )),
+    })
+}

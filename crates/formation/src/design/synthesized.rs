@@ -26,7 +26,7 @@ use crate::closedloop::{AnyClosedLoop, ClosedLoop, all_safe_tuples};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::obligation::Obligation;
-use crate::obligations::{check_model, closed_loop_witness, property, what_fails};
+use crate::obligations::{check_model, closed_loop_witness, property, witnessed};
 use crate::partition::Region;
 use crate::synthesis::{Permissiveness, Synthesized as Team, permissiveness, synthesize_on};
 use crate::witness::Witness;
@@ -175,15 +175,7 @@ fn formation_rows<S: Packed>(
             }
             let verdict = match property(&report, obligation) {
                 None => Verdict::Unknown("not requested".into()),
-                Some(Verdict::Holds) => Verdict::Holds,
-                Some(Verdict::Unknown(r)) => Verdict::Unknown(r.clone()),
-                Some(Verdict::Violated(c)) => Verdict::Violated(closed_loop_witness(
-                    s.plant(),
-                    c,
-                    c.detail
-                        .clone()
-                        .unwrap_or_else(|| what_fails(obligation).to_string()),
-                )),
+                Some(v) => witnessed(s.plant(), v, obligation),
             };
             out.push(Finding::new(
                 obligation,

@@ -119,7 +119,7 @@ pub(crate) fn check_model<'a, S: Packed, M: Model<State = S>>(
 
 /// What a counterexample of closed-loop obligation `obligation` shows when the checker gives no
 /// detail.
-pub(crate) fn what_fails(obligation: Obligation) -> &'static str {
+fn what_fails(obligation: Obligation) -> &'static str {
     match obligation {
         Obligation::CollisionFree => "collision",
         Obligation::DeadlockFree => "deadlock: no event is enabled",
@@ -144,6 +144,26 @@ pub(crate) fn property<S>(
             report.invariant(obligation.name())
         }
         _ => None,
+    }
+}
+
+/// A checker verdict of closed-loop obligation `obligation` of `cl` as a row's verdict: a
+/// counterexample becomes a witness whose summary is the checker's detail, or what fails.
+pub(crate) fn witnessed<S: Packed>(
+    cl: &ClosedLoop<S>,
+    verdict: &checker::PropertyVerdict<S>,
+    obligation: Obligation,
+) -> Verdict<Witness> {
+    match verdict {
+        Verdict::Holds => Verdict::Holds,
+        Verdict::Unknown(r) => Verdict::Unknown(r.clone()),
+        Verdict::Violated(c) => {
+            let summary = c
+                .detail
+                .clone()
+                .unwrap_or_else(|| what_fails(obligation).to_string());
+            Verdict::Violated(closed_loop_witness(cl, c, summary))
+        }
     }
 }
 
@@ -187,15 +207,7 @@ fn counterexamples_of<S: Packed>(
         .map(|&obligation| {
             let verdict = match property(&report, obligation) {
                 None => Verdict::Unknown("not checked".into()),
-                Some(Verdict::Holds) => Verdict::Holds,
-                Some(Verdict::Unknown(r)) => Verdict::Unknown(r.clone()),
-                Some(Verdict::Violated(c)) => {
-                    let summary = c
-                        .detail
-                        .clone()
-                        .unwrap_or_else(|| what_fails(obligation).to_string());
-                    Verdict::Violated(closed_loop_witness(cl, c, summary))
-                }
+                Some(v) => witnessed(cl, v, obligation),
             };
             (obligation, verdict)
         })
@@ -330,17 +342,6 @@ fn rows_of<S: Packed>(
     let secs = t.elapsed().as_secs_f64();
     let counts = (report.stats.states, report.stats.transitions);
     let initial = cl.initial_states().len();
-    let conv = |v: &checker::PropertyVerdict<S>, what: &str| -> Verdict<Witness> {
-        match v {
-            Verdict::Holds => Verdict::Holds,
-            Verdict::Unknown(r) => Verdict::Unknown(r.clone()),
-            Verdict::Violated(c) => Verdict::Violated(closed_loop_witness(
-                cl,
-                c,
-                c.detail.clone().unwrap_or_else(|| what.to_string()),
-            )),
-        }
-    };
     let note = format!(
         "refined closed loop G_k || K_Fk || {} || monitor from all {initial} initial tuples \
          that are not collisions",
@@ -351,7 +352,7 @@ fn rows_of<S: Packed>(
     let aliases = design.design().decided_on_closed_loop();
     for obligation in Obligation::CLOSED_LOOP {
         let verdict = property(&report, obligation).unwrap_or(&missing);
-        let verdict = conv(verdict, what_fails(obligation));
+        let verdict = witnessed(cl, verdict, obligation);
         for alias in aliases.iter().filter(|a| a.closed_loop == obligation) {
             if cx.wanted(alias.row) {
                 let row = Finding::new(

@@ -22,7 +22,7 @@ use crate::scenario::{Expected, Scenario};
 use crate::witness::{Conditions, Witness, serialize_verdict};
 
 pub use closed_loop::{check_closed_loop, closed_loop_counterexamples, closed_loop_witness};
-pub(crate) use closed_loop::{check_model, property, what_fails};
+pub(crate) use closed_loop::{check_model, property, witnessed};
 
 /// One row of the table. `verify --json` and the proof files are this type serialized (and
 /// [`Report`]), so a new field shows in both.

@@ -1,11 +1,13 @@
 //! Shared code of the binaries: file loading and saving by extension ([`files`]), one-line input
 //! errors with file and line ([`files::InputError`]), JSON verdict reports ([`report`]), and the
-//! subcommands of `des` ([`commands`], one module per subcommand).
+//! subcommands of `des` ([`commands`], one module per subcommand), and the designs from
+//! automaton files of `verify` and `simulate` ([`designs`]).
 //!
 //! Exit codes (DESIGN.md section 8): 0 the command ran, 1 an expectation was not met (`verify`,
 //! `simulate`), 2 bad input or a usage error.
 
 pub mod cluster;
 pub mod commands;
+pub mod designs;
 pub mod files;
 pub mod report;

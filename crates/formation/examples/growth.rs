@@ -141,7 +141,10 @@ fn measure(
         let t = Instant::now();
         let g = s.geometry(f)?;
         let initial = all_safe_tuples(&g);
-        let any = design.design().closed_loop(g, &initial)?;
+        let any = design
+            .builtin()
+            .expect("a built-in design")
+            .closed_loop(g, &initial)?;
         // What the table needs of the report, whatever the closed loop's state type.
         let r = with_closed_loop!(&any, cl => {
             let r = check_closed_loop(cl, threads, None, None)?;
@@ -182,8 +185,8 @@ fn measure(
 /// The points to run: `(design, N, n_r, n_theta)`, each on 1 and 2 threads.
 fn grid(quick: bool) -> Vec<(Design, usize, usize, usize)> {
     let mut out = Vec::new();
-    let mut push = |d, n, r, t| {
-        if !out.contains(&(d, n, r, t)) {
+    let mut push = |d: Design, n, r, t| {
+        if !out.contains(&(d.clone(), n, r, t)) {
             out.push((d, n, r, t));
         }
     };
@@ -376,7 +379,7 @@ fn run() -> Result<(), String> {
         for threads in [1, 2] {
             // A point the crate cannot build or check is listed under the table, not fatal:
             // the others still make the table.
-            let s = match measure(design, n, n_r, n_theta, threads, reps) {
+            let s = match measure(design.clone(), n, n_r, n_theta, threads, reps) {
                 Ok(s) => s,
                 Err(e) => {
                     let why = format!("{} N={n} n_r={n_r} n_theta={n_theta}: {e}", design.word());

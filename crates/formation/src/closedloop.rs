@@ -63,6 +63,34 @@ pub enum PairSupervisor {
     Team,
 }
 
+/// A follower's module `K_Fk` in the closed loop: the automaton over `E_k` and the states it
+/// starts in for a follower outside ring 1 and in ring 1 ([`FollowerModule::paper`]: the
+/// paper's `K_Fk`, in `out` or `in`).
+#[derive(Clone, Debug)]
+pub struct FollowerModule {
+    /// The module.
+    pub automaton: Automaton,
+    /// Its state for a follower that starts outside ring 1, and in ring 1.
+    pub start: [StateId; 2],
+}
+
+impl FollowerModule {
+    /// The paper's `K_Fk` ([`crate::models::reach_keep`]), starting in `out` or `in`.
+    pub fn paper(names: &Names, k: usize, p: &Partition) -> Self {
+        // `K_F` state 0 is `out`, 2 is `in` (models::KF_STATES).
+        Self {
+            automaton: crate::models::reach_keep(names, k, p, false),
+            start: [StateId::new(0), StateId::new(2)],
+        }
+    }
+
+    /// The module started as for a follower in ring 1 (`in_ring1`) or not.
+    pub fn started(&self, in_ring1: bool) -> Automaton {
+        self.automaton
+            .with_initial(&[self.start[usize::from(in_ring1)]])
+    }
+}
+
 /// What a pair's supervisor components are.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum PairKind {
@@ -89,6 +117,8 @@ pub struct ClosedLoop<S: Packed = u64> {
     hover: Vec<u32>,
     /// Whether the modules `K_Fk` are components (all but the plant of synthesis).
     modules: bool,
+    /// Each module's start outside ring 1 and in ring 1 (empty without modules).
+    module_starts: Vec<[u32; 2]>,
 }
 
 impl<S: Packed> std::fmt::Debug for ClosedLoop<S> {
@@ -118,7 +148,18 @@ impl ClosedLoop {
         pair_supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
     ) -> Result<Self, FormationError> {
-        Self::build(Arc::new(geometry), pair_supervisors, initial, true)
+        Self::build(Arc::new(geometry), None, pair_supervisors, initial, true)
+    }
+
+    /// [`ClosedLoop::new`] with the given module of every follower in place of the paper's
+    /// `K_Fk` (`None`: the paper's).
+    pub fn with_modules(
+        geometry: Geometry,
+        modules: Option<Vec<FollowerModule>>,
+        pair_supervisors: Vec<PairSupervisor>,
+        initial: &[Vec<Region>],
+    ) -> Result<Self, FormationError> {
+        Self::build(Arc::new(geometry), modules, pair_supervisors, initial, true)
     }
 
     /// The closed loop over `u64` states; unless `decides`, the corrected pair supervisors
@@ -126,11 +167,12 @@ impl ClosedLoop {
     /// refuse stops and track alarms).
     fn build(
         geometry: Arc<Geometry>,
+        modules: Option<Vec<FollowerModule>>,
         supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
         decides: bool,
     ) -> Result<Self, FormationError> {
-        Assembly::new(geometry, supervisors, initial, decides)?.finish()
+        Assembly::new(geometry, modules, supervisors, initial, decides)?.finish()
     }
 }
 
@@ -170,7 +212,18 @@ impl AnyClosedLoop {
         pair_supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
     ) -> Result<Self, FormationError> {
-        let a = Assembly::new(Arc::new(geometry), pair_supervisors, initial, true)?;
+        Self::with_modules(geometry, None, pair_supervisors, initial)
+    }
+
+    /// [`AnyClosedLoop::new`] with the given module of every follower in place of the paper's
+    /// `K_Fk` (`None`: the paper's).
+    pub fn with_modules(
+        geometry: Geometry,
+        modules: Option<Vec<FollowerModule>>,
+        pair_supervisors: Vec<PairSupervisor>,
+        initial: &[Vec<Region>],
+    ) -> Result<Self, FormationError> {
+        let a = Assembly::new(Arc::new(geometry), modules, pair_supervisors, initial, true)?;
         Ok(match a.builder.words()? {
             1 => Self::Narrow(a.finish()?),
             2 => Self::Wide2(a.finish()?),
@@ -207,11 +260,13 @@ struct Assembly {
     supervisors: Vec<PairSupervisor>,
     initial: Vec<Region>,
     modules: bool,
+    module_starts: Vec<[u32; 2]>,
 }
 
 impl Assembly {
     fn new(
         geometry: Arc<Geometry>,
+        given: Option<Vec<FollowerModule>>,
         supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
         decides: bool,
@@ -246,12 +301,28 @@ impl Assembly {
                 )
             })
             .collect();
-        automata.extend((0..n).filter(|_| modules).map(|k| {
-            (
-                crate::models::reach_keep(&names, k, &p, false),
-                Role::Supervisor,
-            )
-        }));
+        let followers: Vec<FollowerModule> = match given {
+            _ if !modules => Vec::new(),
+            None => (0..n)
+                .map(|k| FollowerModule::paper(&names, k, &p))
+                .collect(),
+            Some(m) if m.len() == n => m,
+            Some(m) => {
+                return Err(FormationError::Parameter(format!(
+                    "{} follower modules given for {n} followers",
+                    m.len()
+                )));
+            }
+        };
+        let module_starts: Vec<[u32; 2]> = followers
+            .iter()
+            .map(|m| m.start.map(StateId::as_u32))
+            .collect();
+        automata.extend(
+            followers
+                .into_iter()
+                .map(|m| (m.automaton, Role::Supervisor)),
+        );
         check_controllability_flags(automata.iter().map(|(a, _)| a).chain(
             supervisors.iter().flat_map(|s| match s {
                 PairSupervisor::Centralized(a) => vec![a],
@@ -341,7 +412,7 @@ impl Assembly {
                 &layouts,
                 &supervisors,
                 &pairs,
-                modules,
+                &module_starts,
                 regions,
                 &mut tuples,
             )?;
@@ -355,6 +426,7 @@ impl Assembly {
             supervisors,
             initial: flat,
             modules,
+            module_starts,
         })
     }
 
@@ -375,6 +447,7 @@ impl Assembly {
             initial: self.initial,
             hover,
             modules: self.modules,
+            module_starts: self.module_starts,
         })
     }
 }
@@ -387,7 +460,7 @@ impl<S: Packed> ClosedLoop<S> {
         pair_supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
     ) -> Result<Self, FormationError> {
-        Assembly::new(Arc::new(geometry), pair_supervisors, initial, true)?.finish()
+        Assembly::new(Arc::new(geometry), None, pair_supervisors, initial, true)?.finish()
     }
 
     /// The event names.
@@ -429,7 +502,7 @@ impl<S: Packed> ClosedLoop<S> {
             &self.layouts,
             &self.supervisors,
             &self.pairs,
-            self.modules,
+            &self.module_starts,
             regions,
             &mut t,
         )?;
@@ -508,28 +581,26 @@ fn check_controllability_flags<'a>(
     Ok(())
 }
 
-/// The tuple of one initial tuple of regions: each follower idle, `K_Fk` (when `modules`) in
-/// `in` or `out` by ring, each monitor with the pair's alarm pending at the lower-numbered
+/// The tuple of one initial tuple of regions: each follower idle, each module (when there are
+/// modules) in its start for the follower's ring (`K_Fk`: `in` or `out`), each monitor with the pair's alarm pending at the lower-numbered
 /// follower when the pair starts as an alarm pair, each supervisor in its initial state.
 fn initial_tuple(
     g: &Geometry,
     layouts: &[RefinedLayout],
     supervisors: &[PairSupervisor],
     pairs: &[((usize, usize), usize, PairKind)],
-    modules: bool,
+    module_starts: &[[u32; 2]],
     regions: &[Region],
     t: &mut Vec<u32>,
 ) -> Result<(), FormationError> {
     let p = g.partition();
     t.extend((0..regions.len()).map(|k| layouts[k].state(p, regions[k], Mode::Idle) as u32));
-    // `K_F` state 0 is `out`, 2 is `in` (models::KF_STATES).
-    if modules {
-        t.extend(
-            regions
-                .iter()
-                .map(|r| if r.is_first_circle() { 2 } else { 0 }),
-        );
-    }
+    t.extend(
+        module_starts
+            .iter()
+            .zip(regions)
+            .map(|(s, r)| s[usize::from(r.is_first_circle())]),
+    );
     for (&((k, l), _, _), sup) in pairs.iter().zip(supervisors) {
         t.push(monitor::initial(g, k, regions[k], l, regions[l]));
         match sup {
@@ -726,6 +797,7 @@ pub fn lockstep_locals(
     }
     let inner = ClosedLoop::build(
         central.geometry.clone(),
+        None,
         central.supervisors.clone(),
         &central
             .initial

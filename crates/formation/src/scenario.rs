@@ -23,12 +23,19 @@
 //! [expect.paper]
 //! collision-free = "violated"
 //! ```
+//!
+//! A design from automaton files (issue 17) is named in `designs` and described by a table
+//! `[design.NAME]` with `pair_supervisor = "FILE"` and optionally `follower_module = "FILE"`,
+//! paths relative to the scenario file ([`DesignFiles`]). The library does no IO: the binaries
+//! read the files and hand the design over with [`Scenario::attach`].
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::design::DesignName;
+use crate::design::paper::Paper;
+use crate::design::{Design, DesignName, corrected, paper, synthesized};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::obligation::Obligation;
@@ -113,6 +120,29 @@ pub struct Formation {
     pub start_time: f64,
 }
 
+/// A `[design.NAME]` table: the files of a design from automaton files (paths relative to the
+/// scenario file; any format the automata layer reads).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignFiles {
+    /// The pair supervisor, over `{k}` and `{l}` (`design::file`).
+    pub pair_supervisor: String,
+    /// The follower module replacing `K_Fk`, over `{k}` and `{o}`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follower_module: Option<String>,
+}
+
+/// The designs from files a binary has read and attached ([`Scenario::attach`]).
+#[derive(Clone, Debug, Default)]
+struct Attached(BTreeMap<String, Arc<Paper>>);
+
+impl PartialEq for Attached {
+    /// Two scenarios are equal by their text: what is attached is read from the files it names.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
 /// A scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -139,6 +169,11 @@ pub struct Scenario {
     /// only takes the controller gains from it for obligation 7.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub simulation: Option<toml::Table>,
+    /// The designs from automaton files, by name (`[design.NAME]` tables).
+    #[serde(default, rename = "design", skip_serializing_if = "BTreeMap::is_empty")]
+    pub files: BTreeMap<String, DesignFiles>,
+    #[serde(skip)]
+    attached: Attached,
 }
 
 fn line_of(text: &str, offset: usize) -> usize {
@@ -161,8 +196,106 @@ impl Scenario {
             line: e.span().map(|r| line_of(text, r.start)),
             message: e.message().trim().to_string(),
         })?;
+        s.validate_designs(text)?;
         s.validate()?;
         Ok(s)
+    }
+
+    /// Every design named in `designs` is built in or has its `[design.NAME]` table, and no
+    /// table takes a built-in design's name (parse errors with the line of the name).
+    fn validate_designs(&self, text: &str) -> Result<(), FormationError> {
+        let line = |word: &str, table: bool| {
+            let quoted = format!("\"{word}\"");
+            let header = format!("[design.{word}]");
+            text.lines()
+                .position(|l| {
+                    let l = l.split('#').next().unwrap_or_default();
+                    if table {
+                        l.trim() == header
+                    } else {
+                        l.contains(&quoted)
+                    }
+                })
+                .map(|i| i + 1)
+        };
+        for name in self.files.keys() {
+            if DesignName::from_word(name).builtin().is_some() {
+                return Err(FormationError::Parse {
+                    line: line(name, true),
+                    message: format!(
+                        "[design.{name}]: '{name}' is a built-in design; a design from files \
+                         needs a name of its own"
+                    ),
+                });
+            }
+        }
+        for d in &self.designs {
+            if let DesignName::File(name) = d {
+                if !self.files.contains_key(&**name) {
+                    return Err(FormationError::Parse {
+                        line: line(name, false),
+                        message: format!(
+                            "unknown design '{name}' (known: paper, corrected, synthesized, \
+                             or a design from files described by a [design.{name}] table)"
+                        ),
+                    });
+                }
+            }
+        }
+        for d in self.expect.keys() {
+            if let DesignName::File(name) = d {
+                if !self.files.contains_key(&**name) && !self.designs.contains(d) {
+                    return Err(FormationError::Parse {
+                        line: text
+                            .lines()
+                            .position(|l| l.trim() == format!("[expect.{name}]"))
+                            .map(|i| i + 1),
+                        message: format!("expect.{name} names an unknown design '{name}'"),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Attaches the design from files `name` (its `[design.NAME]` table), read by a binary.
+    pub fn attach(&mut self, name: &str, design: Paper) -> Result<(), FormationError> {
+        if !self.files.contains_key(name) {
+            return Err(FormationError::Parameter(format!(
+                "the scenario has no [design.{name}] table"
+            )));
+        }
+        self.attached.0.insert(name.to_string(), Arc::new(design));
+        Ok(())
+    }
+
+    /// The designs of `designs` that come from files, with their tables.
+    pub fn file_designs(&self) -> impl Iterator<Item = (&str, &DesignFiles)> {
+        self.designs.iter().filter_map(|d| match d {
+            DesignName::File(name) => self
+                .files
+                .get_key_value(&**name)
+                .map(|(k, v)| (k.as_str(), v)),
+            _ => None,
+        })
+    }
+
+    /// The design `name`: a built-in one, or a design from files that has been attached.
+    pub fn design(&self, name: &DesignName) -> Result<Arc<dyn Design>, FormationError> {
+        Ok(match name {
+            DesignName::Paper => Arc::new(paper::PAPER.clone()),
+            DesignName::Corrected => Arc::new(corrected::Corrected),
+            DesignName::Synthesized => Arc::new(synthesized::Synthesized),
+            DesignName::File(n) => match self.attached.0.get(&**n) {
+                Some(d) => d.clone(),
+                None => {
+                    return Err(FormationError::Parameter(format!(
+                        "the design '{n}' from files has not been read (its [design.{n}] \
+                         table names the files; the binaries read them)"
+                    )));
+                }
+            },
+        })
     }
 
     /// The number of followers.
@@ -280,11 +413,11 @@ impl Scenario {
     /// The expectation for `obligation` of `design` in formation `formation`, if the file says.
     pub fn expected(
         &self,
-        design: DesignName,
+        design: &DesignName,
         obligation: Obligation,
         formation: &str,
     ) -> Option<Expected> {
-        match self.expect.get(&design)?.get(&obligation)? {
+        match self.expect.get(design)?.get(&obligation)? {
             Expectation::All(e) => Some(*e),
             Expectation::PerFormation(m) => m.get(formation).copied(),
         }

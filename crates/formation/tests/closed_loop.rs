@@ -40,7 +40,8 @@ fn closed(g: &Geometry, sups: Vec<PairSupervisor>) -> ClosedLoop {
 /// The supervisor of every pair of a pairwise design.
 fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
     design
-        .design()
+        .builtin()
+        .expect("a built-in design")
         .pair_supervisors(g)
         .expect("a pairwise design")
 }
@@ -91,8 +92,8 @@ fn pinned_state_counts_of_the_small_closed_loops() {
     let g = small();
     let counts: Vec<(u64, u64)> = [Design::Paper, Design::Corrected]
         .iter()
-        .map(|&d| {
-            let cl = closed(&g, pair_supervisors(d, &g));
+        .map(|d| {
+            let cl = closed(&g, pair_supervisors(d.clone(), &g));
             let r = check_closed_loop(&cl, 1, None, None).unwrap();
             (r.stats.states, r.stats.transitions)
         })

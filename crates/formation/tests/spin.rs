@@ -21,7 +21,8 @@ fn spin_states(dir: &Path, model: &str) -> u64 {
 /// The supervisor of every pair of a pairwise design.
 fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
     design
-        .design()
+        .builtin()
+        .expect("a built-in design")
         .pair_supervisors(g)
         .expect("a pairwise design")
 }
@@ -75,7 +76,7 @@ fn spin_stores_the_closed_loops_states() {
             Urgency::NoAlarmUrgency,
         ),
     ] {
-        let (ours, spin) = counts(&base.join(dir), &g, design, urgency);
+        let (ours, spin) = counts(&base.join(dir), &g, design.clone(), urgency);
         eprintln!("{dir}: engine {ours}, SPIN {spin}");
         assert_ne!(
             spin,

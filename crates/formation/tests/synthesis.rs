@@ -201,7 +201,8 @@ fn the_papers_design_leaves_the_synthesized_domain() {
         panic!("one word");
     };
     let paper = DesignName::Paper
-        .design()
+        .builtin()
+        .expect("a built-in design")
         .narrow_closed_loop(g, &init)
         .unwrap();
     let r = Checker::new(&paper)

@@ -27,13 +27,18 @@ fn line(n: usize) -> Geometry {
 fn any(n: usize, design: Design) -> AnyClosedLoop {
     let g = line(n);
     let initial = all_safe_tuples(&g);
-    design.design().closed_loop(g, &initial).unwrap()
+    design
+        .builtin()
+        .expect("a built-in design")
+        .closed_loop(g, &initial)
+        .unwrap()
 }
 
 /// The supervisor of every pair of a pairwise design.
 fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
     design
-        .design()
+        .builtin()
+        .expect("a built-in design")
         .pair_supervisors(g)
         .expect("a pairwise design")
 }
@@ -134,7 +139,7 @@ fn results() -> &'static [(usize, Design, String)] {
         ]
         .into_iter()
         .map(|(n, design)| {
-            let cl = any(n, design);
+            let cl = any(n, design.clone());
             (n, design, with_closed_loop!(&cl, cl => run(cl).1))
         })
         .collect()

@@ -4,17 +4,51 @@
 //! verified closed loop (`Design::narrow_closed_loop`, the model `verify` explores for
 //! obligation 6), started from the phase's initial pair of regions.
 
+use std::sync::Arc;
+
 use checker::Model;
 use formation::closedloop::ClosedLoop;
 use formation::design::{DesignName, LocalRule};
-use formation::{Geometry, Region};
+use formation::scenario::Scenario;
+use formation::{FormationError, Geometry, Region};
 
 use crate::discrete::Running;
 use crate::flight::{Design, DesignError, LocalSupervisor, Replay};
 
-/// A design of the formation models, by name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct FormationDesign(pub DesignName);
+/// A design of the formation models (built in, or from files).
+#[derive(Clone)]
+pub struct FormationDesign(Arc<dyn formation::design::Design>);
+
+impl FormationDesign {
+    /// The design.
+    pub fn new(design: Arc<dyn formation::design::Design>) -> Self {
+        Self(design)
+    }
+
+    /// The design `name` of `scenario` (a design from files must be attached to it).
+    pub fn of(scenario: &Scenario, name: &DesignName) -> Result<Self, FormationError> {
+        scenario.design(name).map(Self)
+    }
+
+    /// The built-in design `name` (`None` for a design from files).
+    pub fn builtin(name: &DesignName) -> Option<Self> {
+        name.builtin()?;
+        Scenario::paper().design(name).ok().map(Self)
+    }
+
+    /// The design's name.
+    pub fn name(&self) -> &str {
+        self.0.name()
+    }
+}
+
+impl std::fmt::Debug for FormationDesign {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("FormationDesign")
+            .field(&self.0.name())
+            .finish()
+    }
+}
 
 impl Design for FormationDesign {
     fn local_supervisors(
@@ -29,7 +63,6 @@ impl Design for FormationDesign {
         }
         let locals = self
             .0
-            .design()
             .local_supervisors(geometry, initial)
             .map_err(DesignError::Local)?;
         let mut out: Vec<Box<dyn LocalSupervisor>> = Vec::new();
@@ -50,7 +83,6 @@ impl Design for FormationDesign {
     ) -> Result<Box<dyn Replay>, DesignError> {
         let model = self
             .0
-            .design()
             .narrow_closed_loop(geometry.clone(), &[initial.to_vec()])
             .map_err(DesignError::ClosedLoop)?;
         let state = *model

@@ -204,15 +204,15 @@ impl SimulationSpec {
                 message,
             })
         };
-        match self.design {
-            Some(d) if scenario.designs.contains(&d) => Ok(d),
+        match &self.design {
+            Some(d) if scenario.designs.contains(d) => Ok(d.clone()),
             Some(d) => bad(format!(
                 "simulation.design = \"{}\" is not one of the scenario's designs",
                 d.word()
             )),
             None if scenario.designs.contains(&DesignName::Corrected) => Ok(DesignName::Corrected),
             None => match scenario.designs.first() {
-                Some(&d) => Ok(d),
+                Some(d) => Ok(d.clone()),
                 None => bad("the scenario lists no design".into()),
             },
         }

@@ -39,7 +39,7 @@ fn rows(formation: &str) -> &'static [(Obligation, Verdict<Witness>)] {
     static ROWS: [OnceLock<Rows>; 2] = [OnceLock::new(), OnceLock::new()];
     let i = usize::from(formation == "phase2");
     ROWS[i].get_or_init(|| {
-        closed_loop_counterexamples(&Scenario::paper(), DesignName::Paper, formation, 0, None)
+        closed_loop_counterexamples(&Scenario::paper(), &DesignName::Paper, formation, 0, None)
             .unwrap()
     })
 }
@@ -57,7 +57,7 @@ fn flown(
         panic!("{obligation} ({formation}) is not violated");
     };
     let script = Script::of_witness(witness, ending).unwrap();
-    let design = FormationDesign(DesignName::Paper);
+    let design = FormationDesign::builtin(&DesignName::Paper).expect("a built-in design");
     let cx = fly_script(&params(), &desired(formation), &script, &design).unwrap();
     let events = witness.steps.iter().map(|s| s.event.clone()).collect();
     (cx, events)
@@ -80,7 +80,10 @@ fn reproduced(cx: &CounterexampleFlight, witness: &[String]) {
     let flown: Vec<&str> = cx.steps.iter().map(|s| s.event.as_str()).collect();
     assert_eq!(&flown[..witness.len()], witness);
     assert!(cx.steps.iter().all(|s| s.time.is_some()));
-    let v = trace::check(&cx.flight, &FormationDesign(DesignName::Paper));
+    let v = trace::check(
+        &cx.flight,
+        &FormationDesign::builtin(&DesignName::Paper).expect("a built-in design"),
+    );
     assert!(v.is_consistent(), "{v}");
     assert!(cx.flight.anomalies.is_empty(), "{:?}", cx.flight.anomalies);
 }
@@ -150,7 +153,7 @@ fn the_paper_blocking_state_does_not_reach_the_formation() {
 
 #[test]
 fn a_formation_that_does_not_exist_is_an_error() {
-    let e = closed_loop_counterexamples(&Scenario::paper(), DesignName::Paper, "phase9", 0, None)
+    let e = closed_loop_counterexamples(&Scenario::paper(), &DesignName::Paper, "phase9", 0, None)
         .err()
         .unwrap();
     assert!(e.to_string().contains("no formation 'phase9'"), "{e}");
@@ -191,7 +194,7 @@ fn radial_script(detected: Region) -> Script {
 
 #[test]
 fn a_detection_the_flight_does_not_make_diverges_there() {
-    let design = FormationDesign(DesignName::Paper);
+    let design = FormationDesign::builtin(&DesignName::Paper).expect("a built-in design");
     let cx = fly_script(
         &params(),
         &desired("phase1"),
@@ -208,7 +211,7 @@ fn a_detection_the_flight_does_not_make_diverges_there() {
 
 #[test]
 fn an_event_that_never_comes_diverges_at_the_end_of_the_bounded_flight() {
-    let design = FormationDesign(DesignName::Paper);
+    let design = FormationDesign::builtin(&DesignName::Paper).expect("a built-in design");
     let mut script = radial_script(Region::new(4, 17));
     // No command: follower 2 hovers, its detection never comes, nothing else happens.
     script.steps = vec![ScriptStep {
@@ -227,7 +230,7 @@ fn an_event_that_never_comes_diverges_at_the_end_of_the_bounded_flight() {
 
 #[test]
 fn a_reproduced_collision_is_real_or_spurious_by_the_real_separation() {
-    let design = FormationDesign(DesignName::Paper);
+    let design = FormationDesign::builtin(&DesignName::Paper).expect("a built-in design");
     let script = radial_script(Region::new(4, 17));
     let base = params();
     let cx = fly_script(&base, &desired("phase1"), &script, &design).unwrap();

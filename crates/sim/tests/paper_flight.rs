@@ -17,7 +17,11 @@ fn flight(design: DesignName) -> Flight {
     let params = SimulationSpec::paper()
         .flight_params(&Scenario::paper())
         .unwrap();
-    fly(&params, &FormationDesign(design)).unwrap()
+    fly(
+        &params,
+        &FormationDesign::builtin(&design).expect("a built-in design"),
+    )
+    .unwrap()
 }
 
 fn names(f: &Flight, phase: usize) -> Vec<String> {
@@ -61,7 +65,10 @@ fn common_checks(f: &Flight, design: DesignName) {
     for (k, o) in switch.offsets.iter().enumerate() {
         assert_eq!(*o, f.phases[1].initial_offsets[k]);
     }
-    let v = trace::check(f, &FormationDesign(design));
+    let v = trace::check(
+        f,
+        &FormationDesign::builtin(&design).expect("a built-in design"),
+    );
     assert!(v.is_consistent(), "{v}");
     assert!(
         f.min_separation.0 > f.params.d_safe,
@@ -153,7 +160,10 @@ fn the_replay_rejects_an_alarm_the_monitor_would_not_raise() {
         l: 1,
         front: false,
     };
-    match trace::check(&f, &FormationDesign(DesignName::Corrected)) {
+    match trace::check(
+        &f,
+        &FormationDesign::builtin(&DesignName::Corrected).expect("a built-in design"),
+    ) {
         sim::TraceVerdict::Inconsistent(d) => {
             assert_eq!((d.phase, d.event.as_str()), (1, "Ca_21N"));
             assert!(d.allowed.contains(&"Ca_21F".to_string()), "{:?}", d.allowed);

@@ -33,7 +33,7 @@ proptest! {
         prop_assume!(!geometry.is_collision(0, ra, 1, rb));
         params.phases = vec![Phase { start: 0.0, desired, initial: Some(vec![a, b]) }];
         params.end_time = 150.0;
-        let design = FormationDesign(DesignName::Corrected);
+        let design = FormationDesign::builtin(&DesignName::Corrected).expect("a built-in design");
         let flight = fly(&params, &design).unwrap();
         let verdict = trace::check(&flight, &design);
         prop_assert!(verdict.is_consistent(), "{verdict}");

@@ -107,7 +107,7 @@ pub fn fly(
         design.word(),
         request.formation
     );
-    let found = closed_loop_counterexamples(scenario, design, &request.formation, 0, None)
+    let found = closed_loop_counterexamples(scenario, &design, &request.formation, 0, None)
         .map_err(|e| e.to_string())?;
     let witness = match found.iter().find(|(n, _)| *n == request.obligation) {
         Some((_, Verdict::Violated(w))) => w,
@@ -129,9 +129,9 @@ pub fn fly(
     let desired: Vec<Point> = f.offsets.iter().map(|o| Point::new(o[0], o[1])).collect();
     let script = Script::of_witness(witness, Ending::of_obligation(request.obligation))
         .map_err(|e| e.to_string())?;
-    let flight =
-        sim::counterexample::fly_script(params, &desired, &script, &FormationDesign(design))
-            .map_err(|e| format!("the counterexample flight failed: {e}"))?;
+    let flown = FormationDesign::of(scenario, &design).map_err(|e| e.to_string())?;
+    let flight = sim::counterexample::fly_script(params, &desired, &script, &flown)
+        .map_err(|e| format!("the counterexample flight failed: {e}"))?;
     Ok(Flown {
         request,
         design,

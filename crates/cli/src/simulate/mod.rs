@@ -35,9 +35,10 @@ struct Args {
     /// Where to write trace.csv, xy.svg, regions.svg and separation.svg.
     #[arg(long, default_value = "simulate-out")]
     out: PathBuf,
-    /// Fly this design instead of the scenario's (`paper` or `corrected`).
-    #[arg(long, value_parser = parse_design)]
-    design: Option<DesignName>,
+    /// Fly this design instead of the scenario's (`paper`, `corrected`, or one of the
+    /// scenario's designs from files).
+    #[arg(long)]
+    design: Option<String>,
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     json: bool,
@@ -52,16 +53,6 @@ struct Args {
     /// cx-separation.svg and cx-flight.svg (animated).
     #[arg(long, value_name = "OBLIGATION[:FORMATION]")]
     counterexample: Option<String>,
-}
-
-fn parse_design(s: &str) -> Result<DesignName, String> {
-    DesignName::ALL
-        .into_iter()
-        .find(|d| d.word() == s)
-        .ok_or_else(|| {
-            let known = DesignName::ALL.map(DesignName::word);
-            format!("unknown design '{s}' ({})", known.join(" or "))
-        })
 }
 
 /// What was loaded: the scenario, its simulation table, and a name for messages.
@@ -93,10 +84,11 @@ fn load(path: Option<&Path>) -> Result<Loaded, InputError> {
     let spec = SimulationSpec::parse(&text)
         .map_err(|e| at(e.line, e.message))?
         .unwrap_or_default();
-    let scenario = Scenario::parse(&text).map_err(|e| match e {
+    let mut scenario = Scenario::parse(&text).map_err(|e| match e {
         formation::FormationError::Parse { line, message } => at(line, message),
         other => at(None, other.to_string()),
     })?;
+    cli::designs::attach_file_designs(&mut scenario, path)?;
     Ok(Loaded {
         scenario,
         spec,
@@ -143,8 +135,8 @@ fn run(args: &Args) -> Result<bool, Failure> {
         .spec
         .flight_params(&loaded.scenario)
         .map_err(|e| bad(e.to_string()))?;
-    let design = match args.design {
-        Some(d) => d,
+    let design = match &args.design {
+        Some(word) => cli::designs::named(&loaded.scenario, word).map_err(bad)?,
         None => loaded
             .spec
             .design_for(&loaded.scenario)
@@ -161,13 +153,13 @@ fn run(args: &Args) -> Result<bool, Failure> {
         let request = counterexample::request(text, &loaded.scenario).map_err(bad)?;
         return fly_counterexample(args, &loaded, &params, design, request, &file);
     }
-    let mut s = summary::Summary::new(&loaded, design, &params, &vertex);
+    let mut s = summary::Summary::new(&loaded, design.clone(), &params, &vertex);
     if !vertex.verdict.holds() {
         // The abstraction's transitions are not real without the vertex conditions: no flight.
         s.print(args.json);
         return Ok(false);
     }
-    let d = FormationDesign(design);
+    let d = FormationDesign::of(&loaded.scenario, &design).map_err(|e| bad(e.to_string()))?;
     let flight = fly(&params, &d).map_err(|e| match e {
         FlightError::Parameter(_) | FlightError::OutsideHorizon { .. } => bad(e.to_string()),
         other => Failure::Other(anyhow::Error::new(other).context("the flight failed")),

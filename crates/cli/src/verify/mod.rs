@@ -45,6 +45,11 @@ struct Args {
     /// Write each model's JSON report, times redacted, to DIR/<file stem>.json.
     #[arg(long, value_name = "DIR")]
     write_proofs: Option<PathBuf>,
+    /// Write the paper design's automata in the placeholder form of a design from files
+    /// (`K_C.gen`, `K_F.gen`, `A_C1.gen`, `A_C2.gen`, over each model's partition) to
+    /// DIR/<file stem>/, and verify nothing (`docs/verify.md`, "Your own design").
+    #[arg(long, value_name = "DIR")]
+    export: Option<PathBuf>,
     /// A distributed run of the closed-loop explorations (`docs/distributed.md`).
     #[command(flatten)]
     cluster: cli::cluster::ClusterArgs,
@@ -86,8 +91,9 @@ pub fn main() -> ExitCode {
 fn load(path: &Path) -> Result<Scenario> {
     let text =
         std::fs::read_to_string(path).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
-    let scenario =
+    let mut scenario =
         Scenario::parse(&text).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    cli::designs::attach_file_designs(&mut scenario, path).map_err(|e| BadInput(e.to_string()))?;
     // The `[simulation]` table decides the gains obligation 7 checks: reject a bad one here.
     flown_gains(&scenario).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
     Ok(scenario)
@@ -112,7 +118,7 @@ fn flown_note(scenario: &Scenario, row: &obligations::Row) -> Option<String> {
     }
     let formation = row.formation.as_deref()?;
     let f = scenario.formations.iter().find(|f| f.name == formation)?;
-    let design = row.design;
+    let design = FormationDesign::of(scenario, &row.design).ok()?;
     let flown = || -> std::result::Result<String, String> {
         if scenario.followers() != 2 {
             return Err("the simulator flies two followers".into());
@@ -128,8 +134,7 @@ fn flown_note(scenario: &Scenario, row: &obligations::Row) -> Option<String> {
             .map(|o| formation::Point::new(o[0], o[1]))
             .collect();
         let script = Script::of_witness(w, Ending::Collision).map_err(|e| e.to_string())?;
-        let cx = fly_script(&params, &desired, &script, &FormationDesign(design))
-            .map_err(|e| e.to_string())?;
+        let cx = fly_script(&params, &desired, &script, &design).map_err(|e| e.to_string())?;
         Ok(format!(
             "{}, min separation {:.2} m",
             cx.classification.word(),
@@ -196,6 +201,24 @@ fn run(args: &Args) -> Result<bool> {
             })
             .collect::<Result<_>>()?
     };
+    if let Some(dir) = &args.export {
+        // Everything is rendered before anything is written.
+        let mut rendered = Vec::new();
+        for (stem, scenario) in &models {
+            rendered.push((
+                dir.join(stem),
+                cli::designs::export(scenario, &dir.join(stem))
+                    .map_err(|e| BadInput(e.to_string()))?,
+            ));
+        }
+        for (sub, files) in &rendered {
+            cli::files::write_all_in(sub, files).map_err(|e| anyhow!(e.to_string()))?;
+            for (path, _) in files {
+                println!("wrote {}", path.display());
+            }
+        }
+        return Ok(true);
+    }
     if let Some(dir) = &args.write_proofs {
         if !dir.is_dir() {
             return Err(

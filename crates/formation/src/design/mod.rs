@@ -18,11 +18,16 @@
 //! - when it is pairwise (the paper's and the corrected designs are), its supervisor of every
 //!   pair ([`Design::pair_supervisors`], for the Promela export and the tests).
 //!
-//! Scenario files name designs by [`DesignName`], the one place that lists them.
+//! Scenario files name designs by [`DesignName`], the one place that lists the built-in ones;
+//! a scenario's `[design.NAME]` tables add designs from automaton files ([`file`], run as
+//! [`paper::Paper::from_files`]), resolved by [`crate::scenario::Scenario::design`].
 
 pub mod corrected;
+pub mod file;
 pub mod paper;
 pub mod synthesized;
+
+use std::sync::Arc;
 
 use des::{Automaton, Verdict};
 use serde::{Deserialize, Serialize};
@@ -38,8 +43,9 @@ use crate::witness::{Conditions, Witness};
 /// A supervisor design: its closed loop, its own rows and its local supervisors (see the
 /// module documentation).
 pub trait Design: Sync {
-    /// The design's name in scenario files and reports (`paper`, `corrected`).
-    fn name(&self) -> &'static str;
+    /// The design's name in scenario files and reports (`paper`, `corrected`, or a file
+    /// design's).
+    fn name(&self) -> &str;
 
     /// The collision-avoidance supervisor's symbol in the rows' notes (`K_C`, `K_C'`).
     fn supervisor(&self) -> &'static str;
@@ -70,6 +76,19 @@ pub trait Design: Sync {
 
     /// The obligations [`Design::rows`] decides: it is run when one of them is wanted.
     fn own_rows(&self) -> &'static [Obligation];
+
+    /// Follower `k`'s module `K_Fk` over `E_k`, started as for a follower in ring 1
+    /// (`in_ring1`) or not: what obligation 1 checks (the paper's by default,
+    /// [`crate::models::reach_keep`]).
+    fn module(&self, names: &Names, k: usize, p: &Partition, in_ring1: bool) -> Automaton {
+        crate::models::reach_keep(names, k, p, in_ring1)
+    }
+
+    /// Whether [`Design::module`] is the design's own rather than the paper's `K_Fk`
+    /// (obligation 1 is then checked for it instead of copied from another design).
+    fn own_module(&self) -> bool {
+        false
+    }
 
     /// The rows every design shares that [`crate::obligations`] runs for this one: obligation
     /// 1 on its modules `K_Fk`, the closed-loop rows of obligation 6 on
@@ -107,9 +126,9 @@ pub const SHARED_ROWS: [Obligation; 7] = [
     Obligation::VertexConditions,
 ];
 
-/// The designs a scenario can name, in the order reports list them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+/// The designs a scenario can name: the built-in ones, in the order reports list them, and
+/// the scenario's designs from files (`[design.NAME]`), by name.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum DesignName {
     /// The paper's supervisors `A_Fk`, `A_C` as DESIGN.md section 4 reconstructs them
     /// ([`paper`]).
@@ -118,34 +137,66 @@ pub enum DesignName {
     Corrected,
     /// The team supervisor synthesized by the engine ([`synthesized`]).
     Synthesized,
+    /// A design from automaton files, by its name in the scenario's `[design.NAME]` table
+    /// ([`file`]).
+    File(Arc<str>),
 }
 
 impl DesignName {
-    /// Every design, in order.
+    /// Every built-in design, in order.
     pub const ALL: [DesignName; 3] = [
         DesignName::Paper,
         DesignName::Corrected,
         DesignName::Synthesized,
     ];
 
-    /// The design.
-    pub fn design(self) -> &'static dyn Design {
+    /// The built-in design (`None` for a design from files, which the scenario resolves:
+    /// [`crate::scenario::Scenario::design`]).
+    pub fn builtin(&self) -> Option<&'static dyn Design> {
         match self {
-            DesignName::Paper => &paper::Paper,
-            DesignName::Corrected => &corrected::Corrected,
-            DesignName::Synthesized => &synthesized::Synthesized,
+            DesignName::Paper => Some(&paper::PAPER),
+            DesignName::Corrected => Some(&corrected::Corrected),
+            DesignName::Synthesized => Some(&synthesized::Synthesized),
+            DesignName::File(_) => None,
         }
     }
 
-    /// The design's name in reports: `paper` or `corrected` ([`Design::name`]).
-    pub fn word(self) -> &'static str {
-        self.design().name()
+    /// The design's name in scenario files and reports: `paper`, `corrected`, `synthesized`
+    /// or the file design's.
+    pub fn word(&self) -> &str {
+        match self {
+            DesignName::Paper => "paper",
+            DesignName::Corrected => "corrected",
+            DesignName::Synthesized => "synthesized",
+            DesignName::File(name) => name,
+        }
+    }
+
+    /// The design named `word`: a built-in one, else a design from files of that name.
+    pub fn from_word(word: &str) -> Self {
+        DesignName::ALL
+            .into_iter()
+            .find(|d| d.word() == word)
+            .unwrap_or_else(|| DesignName::File(word.into()))
     }
 }
 
 impl std::fmt::Display for DesignName {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.word())
+    }
+}
+
+impl Serialize for DesignName {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.word())
+    }
+}
+
+impl<'de> Deserialize<'de> for DesignName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let word = String::deserialize(d)?;
+        Ok(DesignName::from_word(&word))
     }
 }
 
@@ -279,6 +330,13 @@ mod tests {
     fn every_design_is_named_as_its_file_says() {
         let names: Vec<&str> = DesignName::ALL.iter().map(|d| d.word()).collect();
         assert_eq!(names, ["paper", "corrected", "synthesized"]);
+        for d in DesignName::ALL {
+            assert_eq!(d.builtin().map(|b| b.name()), Some(d.word()));
+        }
+        assert_eq!(
+            DesignName::from_word("mine"),
+            DesignName::File("mine".into())
+        );
         for d in DesignName::ALL {
             let text = format!("d = \"{}\"", d.word());
             #[derive(Deserialize)]

@@ -2,43 +2,108 @@
 //! collision avoidance `K_C` (`A_C`) of [`crate::models`], with its own rows of DESIGN.md
 //! section 5: obligation 2 against `L(A_k || A_l)`, and obligations 3, 4 and 5 on the abstract
 //! plants (Lemma 5, Lemma 4, Theorem 1), obligation 5 also on the refined closed loops.
+//!
+//! A design from files ([`super::file::FileDesign`], issue 17) is a design of the same shape:
+//! [`Paper::from_files`] runs every row above with its pair supervisor in place of `K_C` and,
+//! when it has one, its follower module in place of `K_Fk`.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use des::decompose::{Agents, Options as DcOptions, Projection, Report as DcReport};
 use des::{Automaton, Verdict};
 
+use super::file::FileDesign;
 use super::{Design, Finding, Input, Local, pairs};
-use crate::closedloop::{AnyClosedLoop, ClosedLoop, PairSupervisor, all_safe_tuples};
+use crate::closedloop::{
+    AnyClosedLoop, ClosedLoop, FollowerModule, PairSupervisor, all_safe_tuples,
+};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep, refined_plant};
 use crate::obligation::Obligation;
-use crate::partition::Region;
+use crate::partition::{Partition, Region};
 use crate::with_closed_loop;
 use crate::witness::{Conditions, Witness, controllability_witness};
 
+/// The paper's design, or a design of its shape from files.
+#[derive(Clone, Debug)]
+pub struct Paper {
+    /// The files' automata (`None`: the paper's own).
+    files: Option<Arc<FileDesign>>,
+}
+
 /// The paper's design.
-#[derive(Clone, Copy, Debug)]
-pub struct Paper;
+pub static PAPER: Paper = Paper { files: None };
 
 impl Paper {
+    /// The design from files `d`: the paper's rows with its automata.
+    pub fn from_files(d: FileDesign) -> Self {
+        Self {
+            files: Some(Arc::new(d)),
+        }
+    }
+
+    /// The collision avoidance of the pair `k < l` of a team named by `names`: the paper's
+    /// `K_C`, or the file's pair supervisor instantiated for the pair.
+    pub fn kc(&self, names: &Names, k: usize, l: usize, p: &Partition) -> Automaton {
+        match &self.files {
+            None => paper_collision_avoidance(names, k, l, p),
+            Some(f) => f.pair.pair(names, k, l, format!("K_C{}{}", k + 1, l + 1)),
+        }
+    }
+
+    /// The module of follower `k`: the paper's `K_Fk`, or the file's.
+    pub fn module(&self, names: &Names, k: usize, p: &Partition) -> FollowerModule {
+        match self.files.as_ref().and_then(|f| f.module.as_ref()) {
+            None => FollowerModule::paper(names, k, p),
+            Some(t) => FollowerModule {
+                automaton: t.module(names, k, format!("K_F{}", k + 1)),
+                start: [t.start(false), t.start(true)],
+            },
+        }
+    }
+
+    /// The module of follower `k` started as for a follower in ring 1 or not.
+    fn kf(&self, names: &Names, k: usize, p: &Partition, in_ring1: bool) -> Automaton {
+        match self.files.as_ref().and_then(|f| f.module.as_ref()) {
+            None => reach_keep(names, k, p, in_ring1),
+            Some(_) => self.module(names, k, p).started(in_ring1),
+        }
+    }
+
+    /// The modules of a closed loop of `n` followers: `None` for the paper's `K_Fk`.
+    fn modules(&self, names: &Names, p: &Partition) -> Option<Vec<FollowerModule>> {
+        self.files.as_ref()?.module.as_ref()?;
+        Some(
+            (0..names.followers())
+                .map(|k| self.module(names, k, p))
+                .collect(),
+        )
+    }
+
     /// The design's supervisor of every pair on a geometry: `K_C` of every pair `k < l`, in
     /// lexicographic order.
-    fn supervisors(g: &Geometry) -> Vec<PairSupervisor> {
+    fn supervisors(&self, g: &Geometry) -> Vec<PairSupervisor> {
         let names = Names::new(g.followers());
         pairs(g.followers())
             .into_iter()
-            .map(|(k, l)| {
-                PairSupervisor::Centralized(paper_collision_avoidance(&names, k, l, g.partition()))
-            })
+            .map(|(k, l)| PairSupervisor::Centralized(self.kc(&names, k, l, g.partition())))
             .collect()
     }
 }
 
 impl Design for Paper {
-    fn name(&self) -> &'static str {
-        "paper"
+    fn name(&self) -> &str {
+        self.files.as_ref().map_or("paper", |f| f.name.as_str())
+    }
+
+    fn own_module(&self) -> bool {
+        self.files.as_ref().is_some_and(|f| f.module.is_some())
+    }
+
+    fn module(&self, names: &Names, k: usize, p: &Partition, in_ring1: bool) -> Automaton {
+        self.kf(names, k, p, in_ring1)
     }
 
     fn supervisor(&self) -> &'static str {
@@ -50,8 +115,9 @@ impl Design for Paper {
         geometry: Geometry,
         initial: &[Vec<Region>],
     ) -> Result<AnyClosedLoop, FormationError> {
-        let sups = Self::supervisors(&geometry);
-        AnyClosedLoop::new(geometry, sups, initial)
+        let sups = self.supervisors(&geometry);
+        let modules = self.modules(&Names::new(geometry.followers()), geometry.partition());
+        AnyClosedLoop::with_modules(geometry, modules, sups, initial)
     }
 
     fn narrow_closed_loop(
@@ -59,12 +125,13 @@ impl Design for Paper {
         geometry: Geometry,
         initial: &[Vec<Region>],
     ) -> Result<ClosedLoop, FormationError> {
-        let sups = Self::supervisors(&geometry);
-        ClosedLoop::new(geometry, sups, initial)
+        let sups = self.supervisors(&geometry);
+        let modules = self.modules(&Names::new(geometry.followers()), geometry.partition());
+        ClosedLoop::with_modules(geometry, modules, sups, initial)
     }
 
     fn pair_supervisors(&self, geometry: &Geometry) -> Option<Vec<PairSupervisor>> {
-        Some(Self::supervisors(geometry))
+        Some(self.supervisors(geometry))
     }
 
     fn own_rows(&self) -> &'static [Obligation] {
@@ -79,7 +146,7 @@ impl Design for Paper {
     fn rows(&self, input: &Input) -> Result<Vec<Finding>, FormationError> {
         let mut out = Vec::new();
         if input.wanted(Obligation::KcControllable) {
-            out.push(kc_controllable(input)?);
+            out.push(kc_controllable(self, input)?);
         }
         if [
             Obligation::Decomposable,
@@ -89,7 +156,7 @@ impl Design for Paper {
         .into_iter()
         .any(|o| input.wanted(o))
         {
-            abstract_rows(input, &mut out)?;
+            abstract_rows(self, input, &mut out)?;
         }
         Ok(out)
     }
@@ -103,7 +170,7 @@ impl Design for Paper {
     ) -> Result<Vec<Local>, FormationError> {
         let p = geometry.partition();
         let names = Names::new(2);
-        let kc = paper_collision_avoidance(&names, 0, 1, p);
+        let kc = self.kc(&names, 0, 1, p);
         let mut out = Vec::new();
         for (k, &start) in initial.iter().enumerate() {
             let keep: Vec<String> = names
@@ -121,7 +188,7 @@ impl Design for Paper {
             out.push(Local {
                 automata: vec![
                     refined_plant(&names, k, p, &[start]),
-                    reach_keep(&names, k, p, start.is_first_circle()),
+                    self.kf(&names, k, p, start.is_first_circle()),
                     local,
                 ],
                 rule: None,
@@ -132,7 +199,7 @@ impl Design for Paper {
 }
 
 /// Obligation 2: `K_C` of every pair against `L(A_k || A_l)` and `E_uc`.
-fn kc_controllable(input: &Input) -> Result<Finding, FormationError> {
+fn kc_controllable(design: &Paper, input: &Input) -> Result<Finding, FormationError> {
     let t = Instant::now();
     let n = input.names.followers();
     let mut states = 0u64;
@@ -143,7 +210,7 @@ fn kc_controllable(input: &Input) -> Result<Finding, FormationError> {
             &abstract_plant(&input.names, k, &input.partition),
             &abstract_plant(&input.names, l, &input.partition),
         ]);
-        let kc = paper_collision_avoidance(&input.names, k, l, &input.partition);
+        let kc = design.kc(&input.names, k, l, &input.partition);
         states += (plant.num_states() * kc.num_states()) as u64;
         transitions += (plant.num_transitions() + kc.num_transitions()) as u64;
         if let Verdict::Violated(w) = des::control::is_controllable(&plant, &kc)? {
@@ -172,7 +239,7 @@ struct Abstract {
 }
 
 impl Abstract {
-    fn new(input: &Input) -> Self {
+    fn new(design: &Paper, input: &Input) -> Self {
         let n = input.names.followers();
         let p = input.partition;
         Self {
@@ -180,11 +247,11 @@ impl Abstract {
                 .map(|k| abstract_plant(&input.names, k, &p))
                 .collect(),
             modules: (0..n)
-                .map(|k| reach_keep(&input.names, k, &p, false))
+                .map(|k| design.kf(&input.names, k, &p, false))
                 .collect(),
             kcs: pairs(n)
                 .into_iter()
-                .map(|(k, l)| ((k, l), paper_collision_avoidance(&input.names, k, l, &p)))
+                .map(|(k, l)| ((k, l), design.kc(&input.names, k, l, &p)))
                 .collect(),
         }
     }
@@ -211,8 +278,12 @@ struct Decompositions {
 }
 
 /// Obligations 3, 4 and 5 of the paper's design on the abstract plants.
-fn abstract_rows(input: &Input, out: &mut Vec<Finding>) -> Result<(), FormationError> {
-    let models = Abstract::new(input);
+fn abstract_rows(
+    design: &Paper,
+    input: &Input,
+    out: &mut Vec<Finding>,
+) -> Result<(), FormationError> {
+    let models = Abstract::new(design, input);
     let t = Instant::now();
     let dc = decompositions(input, &models)?;
     if input.wanted(Obligation::Decomposable) {
@@ -235,7 +306,7 @@ fn abstract_rows(input: &Input, out: &mut Vec<Finding>) -> Result<(), FormationE
         out.push(nonconflicting(input, &models));
     }
     if input.wanted(Obligation::Bisimilar) {
-        out.push(bisimilar(input, &models, &dc));
+        out.push(bisimilar(design, input, &models, &dc));
     }
     Ok(())
 }
@@ -345,14 +416,14 @@ fn nonconflicting(input: &Input, models: &Abstract) -> Finding {
 
 /// Obligation 5: the abstract decentralized closed loop bisimilar to the centralized one
 /// (both projection forms), then, as further evidence, the refined closed loops in lockstep.
-fn bisimilar(input: &Input, models: &Abstract, dc: &Decompositions) -> Finding {
+fn bisimilar(design: &Paper, input: &Input, models: &Abstract, dc: &Decompositions) -> Finding {
     let t = Instant::now();
     let (mut verdict, mut states, transitions) = abstract_bisimilar(models, &dc.reports);
     let mut refined = Vec::new();
     if verdict.holds() {
         for (name, g) in &input.formations {
             for form in [Projection::Observer, Projection::Quotient] {
-                let (line, pairs, violated) = refined_lockstep(input, name, g, form, dc);
+                let (line, pairs, violated) = refined_lockstep(design, input, name, g, form, dc);
                 states += pairs;
                 refined.push(line);
                 if let Some(w) = violated {
@@ -442,6 +513,7 @@ fn decentralized(
 /// beyond the paper's (abstract) claim: when it cannot be built, the phrase says so and the
 /// abstract verdict stands.
 fn refined_lockstep(
+    design: &Paper,
     input: &Input,
     name: &str,
     g: &Geometry,
@@ -471,7 +543,7 @@ fn refined_lockstep(
     let initial = all_safe_tuples(g);
     let not_flown =
         |e: FormationError| (format!("{name}: {} not flown ({e})", form.word()), 0, None);
-    let central = match Paper.closed_loop(g.clone(), &initial) {
+    let central = match design.closed_loop(g.clone(), &initial) {
         Ok(c) => c,
         Err(e) => return not_flown(e),
     };
@@ -479,7 +551,8 @@ fn refined_lockstep(
         .iter()
         .map(|l| PairSupervisor::Decentralized(Box::new((l[0].clone(), l[1].clone()))))
         .collect();
-    let decentral = match AnyClosedLoop::new(g.clone(), sups, &initial) {
+    let modules = design.modules(&Names::new(g.followers()), g.partition());
+    let decentral = match AnyClosedLoop::with_modules(g.clone(), modules, sups, &initial) {
         Ok(d) => d,
         Err(e) => return not_flown(e),
     };

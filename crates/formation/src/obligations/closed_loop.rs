@@ -173,7 +173,7 @@ pub(crate) fn witnessed<S: Packed>(
 /// [`Witness::path`]): each obligation of [`Obligation::CLOSED_LOOP`], in order.
 pub fn closed_loop_counterexamples(
     scenario: &Scenario,
-    design: DesignName,
+    design: &DesignName,
     formation: &str,
     threads: usize,
     max_states: Option<u64>,
@@ -191,7 +191,7 @@ pub fn closed_loop_counterexamples(
     };
     let g = scenario.geometry(f)?;
     let initial = all_safe_tuples(&g);
-    let any = design.design().closed_loop(g, &initial)?;
+    let any = scenario.design(design)?.closed_loop(g, &initial)?;
     with_closed_loop!(&any, cl => counterexamples_of(cl, threads, max_states))
 }
 
@@ -304,13 +304,13 @@ impl<S: Packed> Model for Restarted<'_, S> {
 
 /// The closed-loop rows of `design` on formation `f`, and the rows the design decides on them
 /// ([`crate::design::Design::decided_on_closed_loop`]).
-pub(super) fn rows(cx: &mut Ctx, design: DesignName, f: &Formation) -> Result<(), FormationError> {
+pub(super) fn rows(cx: &mut Ctx, design: &DesignName, f: &Formation) -> Result<(), FormationError> {
     let t = Instant::now();
     let g = cx.input.formations[formation_index(cx.scenario, f)]
         .1
         .clone();
     let initial = all_safe_tuples(&g);
-    let any = design.design().closed_loop(g, &initial)?;
+    let any = cx.scenario.design(design)?.closed_loop(g, &initial)?;
     with_closed_loop!(&any, cl => rows_of(cx, design, f, cl, t))
 }
 
@@ -326,12 +326,13 @@ fn formation_index(scenario: &Scenario, f: &Formation) -> usize {
 /// [`rows`] on one closed loop, built since `t`.
 fn rows_of<S: Packed>(
     cx: &mut Ctx,
-    design: DesignName,
+    name: &DesignName,
     f: &Formation,
     cl: &ClosedLoop<S>,
     t: Instant,
 ) -> Result<(), FormationError> {
-    let what = format!("{} / {}", design.word(), f.name);
+    let design = cx.scenario.design(name)?;
+    let what = format!("{} / {}", name.word(), f.name);
     let user = cx.options.progress;
     let cb = move |p: &checker::Progress| {
         if let Some(u) = user {
@@ -345,11 +346,11 @@ fn rows_of<S: Packed>(
     let note = format!(
         "refined closed loop G_k || K_Fk || {} || monitor from all {initial} initial tuples \
          that are not collisions",
-        design.design().supervisor()
+        design.supervisor()
     );
     let note = format!("{note}; {}", from_scenario_start(cx, f, cl)?);
     let missing = Verdict::Unknown("not requested".into());
-    let aliases = design.design().decided_on_closed_loop();
+    let aliases = design.decided_on_closed_loop();
     for obligation in Obligation::CLOSED_LOOP {
         let verdict = property(&report, obligation).unwrap_or(&missing);
         let verdict = witnessed(cl, verdict, obligation);
@@ -363,7 +364,7 @@ fn rows_of<S: Packed>(
                     secs,
                     alias.note.to_string(),
                 );
-                cx.push(design, row);
+                cx.push(name, row);
             }
         }
         if cx.wanted(obligation) {
@@ -375,7 +376,7 @@ fn rows_of<S: Packed>(
                 secs,
                 note.clone(),
             );
-            cx.push(design, row);
+            cx.push(name, row);
         }
     }
     Ok(())

@@ -117,12 +117,12 @@ impl Ctx<'_, '_> {
 
     /// Copies the row of `obligation` computed for an earlier design, if there is one, for
     /// `design`.
-    fn reuse_shared(&mut self, obligation: Obligation, design: DesignName) -> bool {
+    fn reuse_shared(&mut self, obligation: Obligation, design: &DesignName) -> bool {
         let Some(row) = self.shared.iter().find(|r| r.obligation == obligation) else {
             return false;
         };
         let mut row = row.clone();
-        row.design = design;
+        row.design = design.clone();
         row.expected = self.scenario.expected(design, obligation, "");
         row.meets_expectation = meets(row.expected, &row.verdict);
         row.note = format!("{} (shared by every design)", row.note);
@@ -136,7 +136,7 @@ impl Ctx<'_, '_> {
     }
 
     /// Adds `finding` as a row of `design`, with the scenario's expectation.
-    fn push(&mut self, design: DesignName, finding: Finding) {
+    fn push(&mut self, design: &DesignName, finding: Finding) {
         let expected = self.scenario.expected(
             design,
             finding.obligation,
@@ -145,7 +145,7 @@ impl Ctx<'_, '_> {
         self.rows.push(Row {
             number: finding.obligation.number(),
             obligation: finding.obligation,
-            design,
+            design: design.clone(),
             formation: finding.formation,
             meets_expectation: meets(expected, &finding.verdict),
             verdict: finding.verdict,
@@ -182,7 +182,7 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
         rows: Vec::new(),
         shared: Vec::new(),
     };
-    for &design in &scenario.designs {
+    for design in &scenario.designs {
         run_design(&mut cx, design)?;
     }
     let s = &scenario.safety;
@@ -217,11 +217,11 @@ pub fn run(scenario: &Scenario, options: &Options) -> Result<Report, FormationEr
 
 /// The rows of one design: obligation 1, the design's own rows, the closed-loop rows of every
 /// formation, obligation 7.
-fn run_design(cx: &mut Ctx, name: DesignName) -> Result<(), FormationError> {
-    let design = name.design();
+fn run_design(cx: &mut Ctx, name: &DesignName) -> Result<(), FormationError> {
+    let design = cx.scenario.design(name)?;
     let shared = design.shared_rows();
     if cx.wanted(Obligation::KfControllable) && shared.contains(&Obligation::KfControllable) {
-        shared::kf_controllable(cx, name)?;
+        shared::kf_controllable(cx, name, &*design)?;
     }
     if design.own_rows().iter().any(|&o| cx.wanted(o)) {
         for finding in design.rows(&cx.input)? {

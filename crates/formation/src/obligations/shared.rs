@@ -8,9 +8,9 @@ use std::time::Instant;
 use des::{Automaton, Verdict};
 
 use super::Ctx;
-use crate::design::{DesignName, Finding};
+use crate::design::{Design, DesignName, Finding};
 use crate::error::FormationError;
-use crate::models::{abstract_plant, reach_keep, refined_plant};
+use crate::models::{abstract_plant, refined_plant};
 use crate::obligation::Obligation;
 use crate::partition::Region;
 use crate::witness::controllability_witness;
@@ -67,10 +67,15 @@ fn plant_from(full: &Automaton, start: des::StateId) -> Automaton {
     }
 }
 
-/// Obligation 1 for `design`: `K_Fk` against `L(A_k)` (both initial states) and against
-/// `L(G_k)` in context from every region.
-pub(super) fn kf_controllable(cx: &mut Ctx, design: DesignName) -> Result<(), FormationError> {
-    if cx.reuse_shared(Obligation::KfControllable, design) {
+/// Obligation 1 for `design`: its `K_Fk` ([`Design::module`]) against `L(A_k)` (both initial
+/// states) and against `L(G_k)` in context from every region. Shared by the designs with the
+/// paper's `K_Fk`; a design with its own module has its own row.
+pub(super) fn kf_controllable(
+    cx: &mut Ctx,
+    name: &DesignName,
+    design: &dyn Design,
+) -> Result<(), FormationError> {
+    if !design.own_module() && cx.reuse_shared(Obligation::KfControllable, name) {
         return Ok(());
     }
     let t = Instant::now();
@@ -82,7 +87,7 @@ pub(super) fn kf_controllable(cx: &mut Ctx, design: DesignName) -> Result<(), Fo
     'all: for k in 0..n {
         let a = abstract_plant(&cx.input.names, k, &cx.input.partition);
         for start in [false, true] {
-            let spec = reach_keep(&cx.input.names, k, &cx.input.partition, start);
+            let spec = design.module(&cx.input.names, k, &cx.input.partition, start);
             states += (a.num_states() * spec.num_states()) as u64;
             transitions += a.num_transitions() as u64;
             if let Verdict::Violated(w) = des::control::is_controllable(&a, &spec)? {
@@ -93,8 +98,8 @@ pub(super) fn kf_controllable(cx: &mut Ctx, design: DesignName) -> Result<(), Fo
             }
         }
         let specs = [
-            reach_keep(&cx.input.names, k, &cx.input.partition, false),
-            reach_keep(&cx.input.names, k, &cx.input.partition, true),
+            design.module(&cx.input.names, k, &cx.input.partition, false),
+            design.module(&cx.input.names, k, &cx.input.partition, true),
         ];
         // The regions are checked in parallel and their results read in order: the counts and
         // the first violation are those of checking them one after the other.
@@ -139,11 +144,16 @@ pub(super) fn kf_controllable(cx: &mut Ctx, design: DesignName) -> Result<(), Fo
         }
     }
     let note = format!(
-        "K_Fk against A_k (both initial states) and against G_k from each of the {} regions",
+        "{}K_Fk against A_k (both initial states) and against G_k from each of the {} regions",
+        if design.own_module() {
+            "the design's own "
+        } else {
+            ""
+        },
         cx.input.partition.num_regions()
     );
     cx.push(
-        design,
+        name,
         Finding::new(
             Obligation::KfControllable,
             None,
@@ -153,12 +163,14 @@ pub(super) fn kf_controllable(cx: &mut Ctx, design: DesignName) -> Result<(), Fo
             note,
         ),
     );
-    cx.share_last();
+    if !design.own_module() {
+        cx.share_last();
+    }
     Ok(())
 }
 
 /// Obligation 7 for `design`: the simulator's vertex-condition check, when it is linked.
-pub(super) fn vertex_conditions(cx: &mut Ctx, design: DesignName) {
+pub(super) fn vertex_conditions(cx: &mut Ctx, design: &DesignName) {
     if cx.reuse_shared(Obligation::VertexConditions, design) {
         return;
     }

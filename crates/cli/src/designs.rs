@@ -97,8 +97,12 @@ pub fn export(scenario: &Scenario, dir: &Path) -> Result<Vec<(PathBuf, String)>,
     let names = Names::new(2);
     let kc = PAPER.kc(&names, 0, 1, &p);
     let mut automata: Vec<(&str, Automaton, Kind)> = vec![
-        ("K_C", kc.clone(), Kind::Pair),
-        ("K_F", PAPER.module(&names, 0, &p).automaton, Kind::Module),
+        ("K_C", kc.with_name("K_C{k}{l}"), Kind::Pair),
+        (
+            "K_F",
+            PAPER.module(&names, 0, &p).automaton.with_name("K_F{k}"),
+            Kind::Module,
+        ),
     ];
     // The local supervisors do not depend on where the followers start (only their plants
     // `G_k` do, which are not exported).
@@ -119,7 +123,7 @@ pub fn export(scenario: &Scenario, dir: &Path) -> Result<Vec<(PathBuf, String)>,
             .into_iter()
             .find(|a| a.name() == name)
             .ok_or_else(|| InputError::new(dir, format!("no local supervisor {name}")))?;
-        automata.push((name, a, Kind::Pair));
+        automata.push((name, a.with_name(["A_C{k}", "A_C{l}"][k]), Kind::Pair));
     }
     let mut out = Vec::new();
     for (file, a, kind) in automata {

@@ -475,8 +475,14 @@ impl Template {
         }
         let mut b = AutomatonBuilder::new(name, alphabet);
         b.add_states(a.num_states());
+        // State names may name the followers too (`{k}.turn`, as the paper's `K_C` does).
+        let state_name = |n: &str| {
+            fixed.iter().fold(n.to_string(), |n, (slot, f)| {
+                n.replace(slot.placeholder(), &(f + 1).to_string())
+            })
+        };
         for q in a.states() {
-            b.set_state_name(q, a.state_name(q).map(str::to_string));
+            b.set_state_name(q, a.state_name(q).map(state_name));
             b.set_marked(q, a.is_marked(q));
             for edge in a.edges(q) {
                 for &e in &ids[edge.event.index()] {
@@ -545,7 +551,8 @@ impl FileDesign {
 
 /// `a`, an automaton of the built-in designs over the events of a two-follower team, written
 /// in placeholder form as a template of `kind` (follower 1 is `{k}`; follower 2 is `{l}`, or
-/// `{o}` in a module): what `verify --export` writes, and what [`Template::new`] reads back.
+/// `{o}` in a module; so are the followers' numbers that begin state names, `1.turn` ->
+/// `{k}.turn`): what `verify --export` writes, and what [`Template::new`] reads back.
 /// `None` when an event of `a` is not one of a template of `kind`.
 pub fn placeholder_form(a: &Automaton, kind: Kind, p: &Partition) -> Option<Automaton> {
     let names = Names::new(2);
@@ -566,8 +573,13 @@ pub fn placeholder_form(a: &Automaton, kind: Kind, p: &Partition) -> Option<Auto
     }
     let mut b = AutomatonBuilder::new(a.name(), alphabet);
     b.add_states(a.num_states());
+    let state_name = |n: &str| match n.split_once('.') {
+        Some(("1", rest)) => format!("{{k}}.{rest}"),
+        Some(("2", rest)) => format!("{}.{rest}", second.placeholder()),
+        _ => n.to_string(),
+    };
     for q in a.states() {
-        b.set_state_name(q, a.state_name(q).map(str::to_string));
+        b.set_state_name(q, a.state_name(q).map(state_name));
         b.set_marked(q, a.is_marked(q));
         for edge in a.edges(q) {
             b.add_transition(q, EventId::new(edge.event.index()), edge.target);
@@ -641,6 +653,10 @@ mod tests {
         .unwrap();
         let back = t.pair(&names, 0, 1, kc.name().to_string());
         assert_eq!(back.num_states(), kc.num_states());
+        for q in kc.states() {
+            assert_eq!(back.state_name(q), kc.state_name(q));
+        }
+        assert_eq!(t.automaton().state_name(StateId::new(3)), Some("{k}.turn"));
         assert!(des::bisim::bisimilar(&back, &kc).holds());
         assert_eq!(back.alphabet().events().len(), kc.alphabet().len());
         for e in kc.alphabet().events() {
@@ -680,9 +696,11 @@ mod tests {
         )
         .unwrap();
         let built = t.pair(&three, 1, 2, "K_C23".into());
-        assert!(
-            des::bisim::bisimilar(&built, &paper_collision_avoidance(&three, 1, 2, &p)).holds()
-        );
+        let paper = paper_collision_avoidance(&three, 1, 2, &p);
+        assert!(des::bisim::bisimilar(&built, &paper).holds());
+        for q in paper.states() {
+            assert_eq!(built.state_name(q), paper.state_name(q));
+        }
     }
 
     #[test]

@@ -10,6 +10,9 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
+mod support;
+use support::redact_seconds;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -337,7 +340,7 @@ fn bad_file_designs_are_one_line_exit_2_and_write_nothing() {
     for (i, (body, message, line)) in cases.iter().enumerate() {
         let dir = scratch(&format!("bad-{i}"));
         assert_ne!(body, &good);
-        std::fs::write(dir.join("never_stops.gen"), &body).unwrap();
+        std::fs::write(dir.join("never_stops.gen"), body).unwrap();
         let scenario = dir.join("s.toml");
         std::fs::write(&scenario, &model).unwrap();
         let o = verify(&[
@@ -395,4 +398,35 @@ fn bad_file_designs_are_one_line_exit_2_and_write_nothing() {
         0,
         "nothing written"
     );
+}
+
+#[test]
+fn the_worked_example_in_the_docs_is_what_verify_prints() {
+    let doc = std::fs::read_to_string(root().join("docs/verify.md")).unwrap();
+    let start = doc
+        .find("$ verify models/examples/clockwise.toml")
+        .expect("docs/verify.md shows the worked example");
+    let block: Vec<&str> = doc[start..]
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.starts_with("```"))
+        .collect();
+    let o = verify(&["models/examples/clockwise.toml"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = redact_seconds(&text(&o.stdout));
+    let out: Vec<&str> = out.lines().collect();
+    let mut at = 0;
+    let mut shown = 0;
+    for line in block {
+        if line.trim() == "..." {
+            continue;
+        }
+        let want = redact_seconds(line);
+        match out[at..].iter().position(|l| *l == want) {
+            Some(i) => at += i + 1,
+            None => panic!("docs/verify.md: not in verify's output, in this order:\n{want}"),
+        }
+        shown += 1;
+    }
+    assert!(shown >= 20, "{shown} lines checked");
 }

@@ -63,6 +63,11 @@ pub struct Config {
     /// Decide nonblocking and convergence on a stored transition graph even when the model
     /// inverts its transitions (the reference the graph-free searches are tested against).
     pub stored_graph: bool,
+    /// A planted bug, for the certificate tests only (issue 15): the sparse visited set drops
+    /// every new state whose hash is divisible by this number (it is neither stored nor
+    /// explored), as a faulty engine would. Never set it otherwise.
+    #[doc(hidden)]
+    pub drop_one_in: Option<u64>,
 }
 
 impl Default for Config {
@@ -74,6 +79,7 @@ impl Default for Config {
             dense_limit: 512 << 20,
             visited: VisitedMode::Auto,
             stored_graph: false,
+            drop_one_in: None,
         }
     }
 }
@@ -428,6 +434,9 @@ pub(crate) fn explore<M: Model>(
                     Visited::Sparse(set) => {
                         let mut fresh = 0;
                         for &(_, t) in &acc.buf {
+                            if config.drop_one_in.is_some_and(|d| t.hash64() % d == 0) {
+                                continue;
+                            }
                             if set.insert(t) {
                                 acc.new.push(t);
                                 fresh += 1;

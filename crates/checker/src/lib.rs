@@ -32,6 +32,7 @@ mod compose;
 #[cfg(feature = "distributed")]
 pub mod distributed;
 mod error;
+pub mod evidence;
 mod explore;
 pub mod families;
 mod graph;

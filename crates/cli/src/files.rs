@@ -313,7 +313,10 @@ pub fn save_as(a: &Automaton, kind: Kind, path: &Path) -> Result<(), InputError>
 
 /// Writes rendered files into `dir` (created if missing), each atomically. Callers render every
 /// file first, so bad output leaves no partial set of files behind.
-pub fn write_all_in(dir: &Path, rendered: &[(PathBuf, String)]) -> Result<(), InputError> {
+pub fn write_all_in<T: AsRef<[u8]>>(
+    dir: &Path,
+    rendered: &[(PathBuf, T)],
+) -> Result<(), InputError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| InputError::new(dir, format!("cannot create the directory: {e}")))?;
     for (path, text) in rendered {
@@ -323,7 +326,7 @@ pub fn write_all_in(dir: &Path, rendered: &[(PathBuf, String)]) -> Result<(), In
 }
 
 /// Writes rendered `text` to `path` atomically, as [`save`] does.
-pub fn write_atomically(path: &Path, text: &str) -> Result<(), InputError> {
+pub fn write_atomically(path: &Path, text: impl AsRef<[u8]>) -> Result<(), InputError> {
     let file_name = path
         .file_name()
         .ok_or_else(|| InputError::new(path, "not a file name"))?;

@@ -483,6 +483,30 @@ impl<S: Packed> ClosedLoop<S> {
         &self.composition
     }
 
+    /// The successors of `state` as (label, state) pairs, as the engine explores them (the
+    /// successor function a certificate is checked against, without the checker's `Model`
+    /// trait: crate `certify`).
+    pub fn step(&self, state: S, out: &mut Vec<(u32, S)>) {
+        self.composition.successors(state, out);
+    }
+
+    /// The name of the event with `label`.
+    pub fn label_name_of(&self, label: u32) -> String {
+        <Self as Model>::label_name(self, label)
+    }
+
+    /// The state's name in counterexamples (each follower's region and mode, each module's,
+    /// monitor's and supervisor's state).
+    pub fn describe(&self, state: S) -> String {
+        <Self as Model>::state_name(self, state)
+    }
+
+    /// Whether `state` is in the formation (every component marked: what nonblocking reaches
+    /// and convergence ends in).
+    pub fn in_formation(&self, state: S) -> bool {
+        self.composition.is_marked(state)
+    }
+
     /// The labels of the hover commands `C0_k` (exempt self-loops for convergence).
     pub fn hover_labels(&self) -> Vec<u32> {
         self.hover.clone()

@@ -25,6 +25,7 @@
 
 #![deny(missing_docs)]
 
+pub mod certificate;
 pub mod closedloop;
 pub mod corrected;
 pub mod design;

@@ -50,6 +50,14 @@ struct Args {
     /// DIR/<file stem>/, and verify nothing (`docs/verify.md`, "Your own design").
     #[arg(long, value_name = "DIR")]
     export: Option<PathBuf>,
+    /// Write a certificate of every design's closed-loop rows that hold, one per design and
+    /// formation, to DIR/<file stem>-<design>-<formation>.cert (`docs/certificates.md`).
+    #[arg(long, value_name = "DIR")]
+    certificates: Option<PathBuf>,
+    /// Check every certificate in DIR with the independent checker (as `certify DIR` does)
+    /// and verify nothing: exit code 0 when all are valid, 1 when one is not, 2 for bad input.
+    #[arg(long, value_name = "DIR")]
+    check_certificates: Option<PathBuf>,
     /// A distributed run of the closed-loop explorations (`docs/distributed.md`).
     #[command(flatten)]
     cluster: cli::cluster::ClusterArgs,
@@ -184,6 +192,16 @@ fn vertex_check(s: &Scenario) -> (des::Verdict<Witness>, u64) {
 }
 
 fn run(args: &Args) -> Result<bool> {
+    if let Some(dir) = &args.check_certificates {
+        return certify::run_dir(dir, &mut std::io::stdout()).map_err(|e| anyhow!(BadInput(e)));
+    }
+    if args.certificates.is_some() && args.models.is_empty() {
+        return Err(BadInput(
+            "--certificates needs the scenario files on the command line (the certificates name them)"
+                .into(),
+        )
+        .into());
+    }
     let only = parse_only(&args.only)?;
     let models: Vec<(String, Scenario)> = if args.models.is_empty() {
         vec![("paper".to_string(), Scenario::paper())]
@@ -268,6 +286,25 @@ fn run(args: &Args) -> Result<bool> {
         // Process 0 of the cluster prints and writes; the others only took part.
         return Ok(all_met);
     }
+    if let Some(dir) = &args.certificates {
+        let mut rendered = Vec::new();
+        for ((stem, scenario), (path, (_, report))) in
+            models.iter().zip(args.models.iter().zip(&reports))
+        {
+            rendered.extend(certificates(
+                stem,
+                scenario,
+                path,
+                report,
+                args.threads,
+                dir,
+            )?);
+        }
+        cli::files::write_all_in(dir, &rendered).map_err(|e| anyhow!(e.to_string()))?;
+        for (path, text) in &rendered {
+            eprintln!("verify: wrote {} ({} bytes)", path.display(), text.len());
+        }
+    }
     if let Some(dir) = &args.write_proofs {
         for (stem, report) in &reports {
             let path = dir.join(format!("{stem}.json"));
@@ -304,6 +341,63 @@ fn run(args: &Args) -> Result<bool> {
         )?;
     }
     Ok(all_met)
+}
+
+/// The certificates of one model's report (`--certificates`): for every design whose closed
+/// loop is built from `formation::closedloop` (not the synthesized one, whose rows are on its
+/// supervised plant, nor a design from files, which `certify` does not read) and every formation
+/// with closed-loop rows that hold, the certificate, rendered.
+fn certificates(
+    stem: &str,
+    scenario: &Scenario,
+    path: &Path,
+    report: &obligations::Report,
+    threads: usize,
+    dir: &Path,
+) -> Result<Vec<(PathBuf, Vec<u8>)>> {
+    let bytes = std::fs::read(path).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    let config = checker::Config {
+        threads,
+        ..checker::Config::default()
+    };
+    let mut out = Vec::new();
+    for design in &scenario.designs {
+        if !matches!(
+            design,
+            formation::design::DesignName::Paper | formation::design::DesignName::Corrected
+        ) {
+            continue;
+        }
+        for f in &scenario.formations {
+            let holds: Vec<Obligation> = report
+                .rows
+                .iter()
+                .filter(|r| {
+                    &r.design == design
+                        && r.formation.as_deref() == Some(f.name.as_str())
+                        && Obligation::CLOSED_LOOP.contains(&r.obligation)
+                        && r.verdict.holds()
+                })
+                .map(|r| r.obligation)
+                .collect();
+            if holds.is_empty() {
+                continue;
+            }
+            let g = scenario.geometry(f)?;
+            let initial = formation::closedloop::all_safe_tuples(&g);
+            let cl = scenario.design(design)?.narrow_closed_loop(g, &initial)?;
+            let bytes = formation::certificate::write(
+                &cl,
+                (&path.display().to_string(), &bytes),
+                design.word(),
+                &f.name,
+                &holds,
+                &config,
+            )?;
+            out.push((dir.join(format!("{stem}-{design}-{}.cert", f.name)), bytes));
+        }
+    }
+    Ok(out)
 }
 
 fn progress_bar(json: bool) -> Option<indicatif::ProgressBar> {

@@ -1,0 +1,381 @@
+//! The independent checker of `verify`'s certificates (issue 15; the format is
+//! `docs/certificates.md`, what a checked certificate establishes is `SOUNDNESS.md`).
+//!
+//! A certificate claims that some closed-loop rows of obligation 6 hold for one design and
+//! formation of a scenario file. This crate reads it ([`read`]), rebuilds the closed loop from
+//! the scenario with crate `formation` (its initial states, its successor function
+//! `ClosedLoop::step`, its predicates), and checks each condition below on its own, one state
+//! at a time, single-threaded. It uses none of the engine's searches: no visited set, no
+//! breadth-first search, no backward search, no cycle detection; only membership in the
+//! certificate's sorted list.
+//!
+//! The conditions, each one function of [`conditions`]:
+//! - the states are strictly increasing ([`read`] rejects any other list);
+//! - every initial state is in the list;
+//! - every successor of every listed state is in the list (with the previous one: the list
+//!   holds every reachable state, an inductive invariant);
+//! - `collision-free`: no listed state is a collision; `closed-loop-controllable`: no listed
+//!   state has a supervisor disabling an uncontrollable event the plant offers;
+//! - `deadlock-free`: every listed state has a successor;
+//! - `nonblocking`: a state's distance is 0 exactly in the formation, and every other state has
+//!   a successor whose distance is one less;
+//! - `convergence`: along every transition leaving a state outside the formation, except a
+//!   hover command's self-loop, the rank strictly decreases.
+
+pub mod conditions;
+
+use std::io::Read as _;
+
+use formation::closedloop::{ClosedLoop, all_safe_tuples};
+use formation::design::DesignName;
+use formation::scenario::Scenario;
+use serde::Deserialize;
+use sha2::Digest as _;
+
+/// The first line of every certificate.
+pub const MAGIC: &str = "aviary-certificate 1";
+
+/// A certificate's header: what it claims, about which file.
+#[derive(Clone, Debug, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    /// The scenario file, as `verify` was given it (relative to where it ran).
+    pub scenario: String,
+    /// The SHA-256 of the scenario file's bytes, lowercase hex.
+    pub scenario_sha256: String,
+    /// The design.
+    pub design: String,
+    /// The formation.
+    pub formation: String,
+    /// The rows it certifies, by obligation name.
+    pub obligations: Vec<String>,
+    /// The number of states.
+    pub states: u64,
+    /// Whether distances follow the states.
+    pub distance: bool,
+    /// Whether convergence ranks follow.
+    pub rank: bool,
+}
+
+/// A certificate, read.
+#[derive(Clone, Debug)]
+pub struct Certificate {
+    /// What it claims.
+    pub header: Header,
+    /// The states, strictly increasing.
+    pub states: Vec<u64>,
+    /// Each state's distance to the formation, when `nonblocking` is claimed.
+    pub distance: Option<Vec<u64>>,
+    /// Each state's convergence rank, when `convergence` is claimed.
+    pub rank: Option<Vec<u64>>,
+}
+
+/// Why a certificate is not valid: the condition that fails, where, and what was found.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{row}: {condition} fails{}: {detail}", state.as_ref().map(|s| format!(" at state {s}")).unwrap_or_default())]
+pub struct Invalid {
+    /// The rows (design / formation, and the obligation when one is at stake).
+    pub row: String,
+    /// The condition, by the name of its function in [`conditions`].
+    pub condition: &'static str,
+    /// The state at fault, named as the closed loop names it.
+    pub state: Option<String>,
+    /// What is wrong.
+    pub detail: String,
+}
+
+/// The rows that may be certified, in the order they are checked.
+pub const ROWS: [&str; 5] = [
+    "collision-free",
+    "deadlock-free",
+    "nonblocking",
+    "convergence",
+    "closed-loop-controllable",
+];
+
+/// Reads LEB128 numbers.
+struct Numbers<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Numbers<'_> {
+    fn next(&mut self) -> Option<u64> {
+        let mut x = 0u64;
+        for shift in (0..64).step_by(7) {
+            let b = *self.bytes.get(self.at)?;
+            self.at += 1;
+            x |= u64::from(b & 0x7f) << shift;
+            if b & 0x80 == 0 {
+                return Some(x);
+            }
+        }
+        None
+    }
+}
+
+/// Reads a certificate: the magic line, the header, and the compressed body, with the states
+/// strictly increasing (`Err` with what is wrong: a malformed certificate is bad input, or, for
+/// a list out of order, a condition that fails).
+pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
+    let line = |from: usize| -> Result<(&str, usize), String> {
+        let end = bytes[from..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .ok_or("the certificate ends before its header")?;
+        let text = std::str::from_utf8(&bytes[from..from + end])
+            .map_err(|_| "the header is not UTF-8".to_string())?;
+        Ok((text, from + end + 1))
+    };
+    let (magic, at) = line(0)?;
+    if magic != MAGIC {
+        return Err(format!(
+            "not a certificate (first line '{magic}', expected '{MAGIC}')"
+        ));
+    }
+    let (json, at) = line(at)?;
+    let header: Header =
+        serde_json::from_str(json).map_err(|e| format!("the header is not valid: {e}"))?;
+    if let Some(o) = header
+        .obligations
+        .iter()
+        .find(|o| !ROWS.contains(&o.as_str()))
+    {
+        return Err(format!(
+            "the header names an obligation that is not certified: '{o}'"
+        ));
+    }
+    let mut body = Vec::new();
+    flate2::read::ZlibDecoder::new(&bytes[at..])
+        .read_to_end(&mut body)
+        .map_err(|e| format!("the body does not decompress: {e}"))?;
+    let mut numbers = Numbers {
+        bytes: &body,
+        at: 0,
+    };
+    let n = usize::try_from(header.states).map_err(|_| "too many states".to_string())?;
+    let mut take = |what: &str| -> Result<u64, String> {
+        numbers
+            .next()
+            .ok_or_else(|| format!("the body ends inside the {what}"))
+    };
+    let mut states = Vec::with_capacity(n);
+    let mut last = 0u64;
+    for i in 0..n {
+        let delta = take("states")?;
+        if i > 0 && delta == 0 {
+            return Err(format!(
+                "the states are not strictly increasing (state {i})"
+            ));
+        }
+        last = last
+            .checked_add(delta)
+            .ok_or("a state does not fit 64 bits")?;
+        states.push(last);
+    }
+    let mut list = |on: bool, what: &str| -> Result<Option<Vec<u64>>, String> {
+        on.then(|| (0..n).map(|_| take(what)).collect()).transpose()
+    };
+    let distance = list(header.distance, "distances")?;
+    let rank = list(header.rank, "ranks")?;
+    if numbers.at != body.len() {
+        return Err("the body has bytes after its last rank".into());
+    }
+    Ok(Certificate {
+        header,
+        states,
+        distance,
+        rank,
+    })
+}
+
+/// The SHA-256 of `bytes`, lowercase hex.
+fn sha256_hex(bytes: &[u8]) -> String {
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The closed loop the certificate is about, rebuilt from the scenario file's bytes: `Err` when
+/// the file is not the one certified or the design or formation is unknown (bad input).
+pub fn closed_loop(cert: &Certificate, scenario: &[u8]) -> Result<ClosedLoop, String> {
+    let h = &cert.header;
+    if sha256_hex(scenario) != h.scenario_sha256 {
+        return Err(format!(
+            "{} is not the scenario file certified (its SHA-256 differs)",
+            h.scenario
+        ));
+    }
+    let text = std::str::from_utf8(scenario).map_err(|_| "the scenario is not UTF-8")?;
+    let s = Scenario::parse(text).map_err(|e| format!("{}: {e}", h.scenario))?;
+    let f = s
+        .formations
+        .iter()
+        .find(|f| f.name == h.formation)
+        .ok_or_else(|| format!("{} has no formation '{}'", h.scenario, h.formation))?;
+    let g = s.geometry(f).map_err(|e| e.to_string())?;
+    let name = DesignName::from_word(&h.design);
+    if name.builtin().is_none() {
+        return Err(format!(
+            "design '{}' is a design from files, which certify does not read",
+            h.design
+        ));
+    }
+    let design = s.design(&name).map_err(|e| e.to_string())?;
+    design
+        .narrow_closed_loop(g.clone(), &all_safe_tuples(&g))
+        .map_err(|e| e.to_string())
+}
+
+/// Checks every condition of the certificate's claims on `cl` (module documentation), in
+/// order; the first that fails is the answer.
+pub fn check(cert: &Certificate, cl: &ClosedLoop) -> Result<(), Invalid> {
+    use conditions::*;
+    let h = &cert.header;
+    let row = |o: Option<&str>| match o {
+        Some(o) => format!("{} / {} {o}", h.design, h.formation),
+        None => format!("{} / {}", h.design, h.formation),
+    };
+    let claims = |o: &str| h.obligations.iter().any(|x| x == o);
+    let set = &cert.states;
+    let fail = |o: Option<&str>, c: Failure| Invalid {
+        row: row(o),
+        condition: c.condition,
+        state: c.state.map(|s| cl.describe(s)),
+        detail: c.detail,
+    };
+    contains_every_initial_state(cl, set).map_err(|c| fail(None, c))?;
+    closed_under_successors(cl, set).map_err(|c| fail(None, c))?;
+    if claims("collision-free") {
+        no_collision(cl, set).map_err(|c| fail(Some("collision-free"), c))?;
+    }
+    if claims("deadlock-free") {
+        every_state_has_a_successor(cl, set).map_err(|c| fail(Some("deadlock-free"), c))?;
+    }
+    if claims("nonblocking") {
+        let d = cert.distance.as_deref().ok_or_else(|| {
+            fail(
+                Some("nonblocking"),
+                Failure::missing("distance_decreases", "distances"),
+            )
+        })?;
+        distance_decreases(cl, set, d).map_err(|c| fail(Some("nonblocking"), c))?;
+    }
+    if claims("convergence") {
+        let r = cert.rank.as_deref().ok_or_else(|| {
+            fail(
+                Some("convergence"),
+                Failure::missing("rank_decreases", "ranks"),
+            )
+        })?;
+        rank_decreases(cl, set, r).map_err(|c| fail(Some("convergence"), c))?;
+    }
+    if claims("closed-loop-controllable") {
+        no_disabled_uncontrollable(cl, set)
+            .map_err(|c| fail(Some("closed-loop-controllable"), c))?;
+    }
+    Ok(())
+}
+
+/// A condition that fails: its name, the state, and what is wrong.
+#[derive(Clone, Debug)]
+pub struct Failure {
+    /// The condition's function name.
+    pub condition: &'static str,
+    /// The state at fault.
+    pub state: Option<u64>,
+    /// What is wrong.
+    pub detail: String,
+}
+
+impl Failure {
+    fn missing(condition: &'static str, what: &str) -> Self {
+        Self {
+            condition,
+            state: None,
+            detail: format!("the certificate has no {what}"),
+        }
+    }
+}
+
+/// The outcome of checking one certificate file.
+#[derive(Debug)]
+pub enum Outcome {
+    /// Every condition holds: the header's rows are certified (states checked).
+    Valid(Header),
+    /// A condition fails.
+    Invalid(Invalid),
+}
+
+/// Checks the certificate `bytes`, reading the scenario file it names with `read_scenario`
+/// (the caller's IO): `Err` for bad input (not a certificate, a different or missing scenario
+/// file), else the outcome.
+pub fn check_bytes(
+    bytes: &[u8],
+    read_scenario: impl Fn(&str) -> Result<Vec<u8>, String>,
+) -> Result<Outcome, String> {
+    let cert = match read(bytes) {
+        Ok(c) => c,
+        // A list out of order is a claim that fails, not bad input.
+        Err(e) if e.starts_with("the states are not strictly increasing") => {
+            return Ok(Outcome::Invalid(Invalid {
+                row: "the certificate".into(),
+                condition: "states_strictly_increasing",
+                state: None,
+                detail: e,
+            }));
+        }
+        Err(e) => return Err(e),
+    };
+    let scenario = read_scenario(&cert.header.scenario)?;
+    let cl = closed_loop(&cert, &scenario)?;
+    Ok(match check(&cert, &cl) {
+        Ok(()) => Outcome::Valid(cert.header),
+        Err(i) => Outcome::Invalid(i),
+    })
+}
+
+/// Checks every `*.cert` file of `dir` in name order, reading the scenario files they name
+/// relative to the current directory, and prints one line per certificate to `out`: `Ok(true)`
+/// when every one is valid, `Ok(false)` when one is not, `Err` (naming the file) for bad input
+/// (checked before anything is printed: no certificate, an unreadable one, a missing or
+/// different scenario file).
+pub fn run_dir(dir: &std::path::Path, out: &mut dyn std::io::Write) -> Result<bool, String> {
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "cert"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(format!("{}: no certificate (*.cert)", dir.display()));
+    }
+    let mut lines = Vec::new();
+    let mut all = true;
+    for f in &files {
+        let bytes = std::fs::read(f).map_err(|e| format!("{}: {e}", f.display()))?;
+        let outcome = check_bytes(&bytes, |s| {
+            std::fs::read(s).map_err(|e| format!("the scenario file {s}: {e}"))
+        })
+        .map_err(|e| format!("{}: {e}", f.display()))?;
+        lines.push(match outcome {
+            Outcome::Valid(h) => format!(
+                "valid    {}: {} / {}: {} ({} states)",
+                f.display(),
+                h.design,
+                h.formation,
+                h.obligations.join(", "),
+                h.states
+            ),
+            Outcome::Invalid(i) => {
+                all = false;
+                format!("INVALID  {}: {i}", f.display())
+            }
+        });
+    }
+    for l in lines {
+        writeln!(out, "{l}").map_err(|e| e.to_string())?;
+    }
+    Ok(all)
+}

@@ -168,9 +168,9 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
                 "the states are not strictly increasing (state {i})"
             ));
         }
-        last = last
-            .checked_add(delta)
-            .ok_or("a state does not fit 64 bits")?;
+        last = last.checked_add(delta).ok_or_else(|| {
+            format!("the states are not strictly increasing (state {i}: the deltas pass 2^64)")
+        })?;
         states.push(last);
     }
     let mut list = |on: bool, what: &str| -> Result<Option<Vec<u64>>, String> {
@@ -245,14 +245,20 @@ pub fn check(cert: &Certificate, cl: &ClosedLoop) -> Result<(), Invalid> {
         state: c.state.map(|s| cl.describe(s)),
         detail: c.detail,
     };
+    // What each listed state must be on its own first, then the set's closure, then the
+    // ranks.
     contains_every_initial_state(cl, set).map_err(|c| fail(None, c))?;
-    closed_under_successors(cl, set).map_err(|c| fail(None, c))?;
     if claims("collision-free") {
         no_collision(cl, set).map_err(|c| fail(Some("collision-free"), c))?;
+    }
+    if claims("closed-loop-controllable") {
+        no_disabled_uncontrollable(cl, set)
+            .map_err(|c| fail(Some("closed-loop-controllable"), c))?;
     }
     if claims("deadlock-free") {
         every_state_has_a_successor(cl, set).map_err(|c| fail(Some("deadlock-free"), c))?;
     }
+    closed_under_successors(cl, set).map_err(|c| fail(None, c))?;
     if claims("nonblocking") {
         let d = cert.distance.as_deref().ok_or_else(|| {
             fail(
@@ -270,10 +276,6 @@ pub fn check(cert: &Certificate, cl: &ClosedLoop) -> Result<(), Invalid> {
             )
         })?;
         rank_decreases(cl, set, r).map_err(|c| fail(Some("convergence"), c))?;
-    }
-    if claims("closed-loop-controllable") {
-        no_disabled_uncontrollable(cl, set)
-            .map_err(|c| fail(Some("closed-loop-controllable"), c))?;
     }
     Ok(())
 }

@@ -37,11 +37,14 @@ pub struct Evidence<S> {
     pub incomplete: Option<String>,
 }
 
-/// The evidence of `model` under `config`; `exempt` labels of self-loops do not count as
-/// cycles for convergence (the hover commands `C0_k`).
+/// The evidence of `model` under `config`: the states and, with `ranks`, the distances and
+/// convergence ranks; `exempt` labels of self-loops do not count as cycles for convergence
+/// (the hover commands `C0_k`). Without `ranks` the states are handed over as explored, with
+/// no check of their own (the certificate's checker does it).
 pub fn evidence<M: Model>(
     model: &M,
     exempt: &[u32],
+    ranks: bool,
     config: &Config,
 ) -> Result<Evidence<M::State>, CheckError> {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -49,12 +52,13 @@ pub fn evidence<M: Model>(
         .build()
         .map_err(|e| CheckError::ThreadPool(e.to_string()))?;
     let threads = pool.current_num_threads();
-    Ok(pool.install(|| evidence_in_pool(model, exempt, config, threads)))
+    Ok(pool.install(|| evidence_in_pool(model, exempt, ranks, config, threads)))
 }
 
 fn evidence_in_pool<M: Model>(
     model: &M,
     exempt: &[u32],
+    with_ranks: bool,
     config: &Config,
     threads: usize,
 ) -> Evidence<M::State> {
@@ -70,7 +74,7 @@ fn evidence_in_pool<M: Model>(
         rank: None,
         incomplete: why,
     };
-    if incomplete.is_some() {
+    if incomplete.is_some() || !with_ranks {
         return none(index, incomplete);
     }
     // The set must be closed under successors before the reverse adjacency is tabulated
@@ -224,7 +228,7 @@ mod tests {
 
     #[test]
     fn a_chain_has_both_ranks() {
-        let e = evidence(&Chain { n: 5, back: None }, &[], &Config::default()).unwrap();
+        let e = evidence(&Chain { n: 5, back: None }, &[], true, &Config::default()).unwrap();
         assert_eq!(e.states, [0, 1, 2, 3, 4, 5]);
         assert_eq!(e.distance.as_deref(), Some(&[5, 4, 3, 2, 1, 0][..]));
         assert_eq!(e.rank.as_deref(), Some(&[5, 4, 3, 2, 1, 0][..]));
@@ -266,9 +270,9 @@ mod tests {
             }
         }
         let cfg = Config::default();
-        assert_eq!(evidence(&Hover, &[], &cfg).unwrap().rank, None);
+        assert_eq!(evidence(&Hover, &[], true, &cfg).unwrap().rank, None);
         assert_eq!(
-            evidence(&Hover, &[7], &cfg).unwrap().rank.as_deref(),
+            evidence(&Hover, &[7], true, &cfg).unwrap().rank.as_deref(),
             Some(&[1, 0][..])
         );
     }

@@ -64,7 +64,7 @@ pub struct Config {
     /// inverts its transitions (the reference the graph-free searches are tested against).
     pub stored_graph: bool,
     /// A planted bug, for the certificate tests only (issue 15): the sparse visited set drops
-    /// every new state whose hash is divisible by this number (it is neither stored nor
+    /// every new state whose mixed hash is divisible by this number (it is neither stored nor
     /// explored), as a faulty engine would. Never set it otherwise.
     #[doc(hidden)]
     pub drop_one_in: Option<u64>,
@@ -434,7 +434,8 @@ pub(crate) fn explore<M: Model>(
                     Visited::Sparse(set) => {
                         let mut fresh = 0;
                         for &(_, t) in &acc.buf {
-                            if config.drop_one_in.is_some_and(|d| t.hash64() % d == 0) {
+                            let mixed = t.hash64().wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32;
+                            if config.drop_one_in.is_some_and(|d| mixed % d == 0) {
                                 continue;
                             }
                             if set.insert(t) {

@@ -82,15 +82,15 @@ pub fn write(
         .into_iter()
         .filter(|o| holds.contains(o))
         .collect();
-    let e = evidence(cl, &cl.hover_labels(), config)?;
+    let distance = certified.contains(&Obligation::Nonblocking);
+    let rank = certified.contains(&Obligation::Convergence);
+    let e = evidence(cl, &cl.hover_labels(), distance || rank, config)?;
     let missing = |what: &str| {
         FormationError::Parameter(format!("no certificate for {design} / {formation}: {what}"))
     };
     if let Some(why) = &e.incomplete {
         return Err(missing(why));
     }
-    let distance = certified.contains(&Obligation::Nonblocking);
-    let rank = certified.contains(&Obligation::Convergence);
     if distance && e.distance.is_none() {
         return Err(missing(
             "nonblocking holds but a state has no path to the formation",

@@ -4,8 +4,10 @@
 //! The model is `tests/data/small.toml`: the corrected design on a 54-region partition, where
 //! every closed-loop row holds (5,401 states).
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
+
+mod common;
+use common::encode;
 
 use certify::{Certificate, Outcome, check_bytes, read};
 use formation::closedloop::{ClosedLoop, all_safe_tuples};
@@ -48,44 +50,6 @@ fn written(holds: &[Obligation], config: &checker::Config) -> Vec<u8> {
 
 fn all_rows() -> Vec<u8> {
     written(&Obligation::CLOSED_LOOP, &checker::Config::default())
-}
-
-/// The certificate `c` written again (the format of `docs/certificates.md`, by the test's own
-/// encoder).
-fn encode(c: &Certificate) -> Vec<u8> {
-    fn leb(out: &mut Vec<u8>, mut x: u64) {
-        loop {
-            let b = (x & 0x7f) as u8;
-            x >>= 7;
-            if x == 0 {
-                out.push(b);
-                return;
-            }
-            out.push(b | 0x80);
-        }
-    }
-    let h = &c.header;
-    let header = serde_json::json!({
-        "scenario": h.scenario, "scenario_sha256": h.scenario_sha256, "design": h.design,
-        "formation": h.formation, "obligations": h.obligations, "states": c.states.len(),
-        "distance": c.distance.is_some(), "rank": c.rank.is_some(),
-    });
-    let mut body = Vec::new();
-    let mut last = 0;
-    for &s in &c.states {
-        leb(&mut body, s.wrapping_sub(last));
-        last = s;
-    }
-    for list in [&c.distance, &c.rank].into_iter().flatten() {
-        for &x in list {
-            leb(&mut body, x);
-        }
-    }
-    let mut out = format!("{}\n{header}\n", certify::MAGIC).into_bytes();
-    let mut z = flate2::write::ZlibEncoder::new(&mut out, flate2::Compression::fast());
-    z.write_all(&body).unwrap();
-    z.finish().unwrap();
-    out
 }
 
 fn outcome(bytes: &[u8]) -> Result<Outcome, String> {

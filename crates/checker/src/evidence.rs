@@ -161,8 +161,8 @@ fn ranks<M: Model>(
         let count = out
             .iter()
             .filter(|&&(l, t)| {
-                !(t == s && exempt.contains(&l))
-                    && !marked[index.rank(t).expect("closed under successors")]
+                let exempt_loop = t == s && exempt.contains(&l);
+                !exempt_loop && !marked[index.rank(t).expect("closed under successors")]
             })
             .count();
         pending[q] = count as u32;
@@ -243,6 +243,7 @@ mod tests {
                 back: Some(3),
             },
             &[],
+            true,
             &Config::default(),
         )
         .unwrap();

@@ -211,7 +211,7 @@ fn a_design_that_never_stops_the_other_follower_collides() {
         "--json",
         "--only",
         "collision-free",
-        "crates/cli/tests/data/designs/never_stops.toml",
+        "crates/cli/tests/design_files/never_stops.toml",
     ]);
     let r = json(&o);
     let row = &r["rows"][0];
@@ -241,7 +241,7 @@ fn a_design_that_never_stops_the_other_follower_collides() {
 #[test]
 fn a_wmod_pair_supervisor_reads_as_its_gen() {
     let dir = scratch("wmod");
-    let src = root().join("crates/cli/tests/data/designs");
+    let src = root().join("crates/cli/tests/design_files");
     let wmod = dir.join("never_stops.wmod");
     let o = run(
         env!("CARGO_BIN_EXE_des"),
@@ -300,7 +300,7 @@ fn simulate_flies_a_file_design_and_replays_it() {
 
 #[test]
 fn bad_file_designs_are_one_line_exit_2_and_write_nothing() {
-    let src = root().join("crates/cli/tests/data/designs");
+    let src = root().join("crates/cli/tests/design_files");
     let good = std::fs::read_to_string(src.join("never_stops.gen")).unwrap();
     let model = std::fs::read_to_string(src.join("never_stops.toml")).unwrap();
     // (the file changed, the message, the line at fault)

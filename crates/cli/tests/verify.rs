@@ -358,3 +358,27 @@ fn max_states_bounds_every_search_of_the_corrected_decomposition() {
         assert!(note.contains("at most 3000 triples each"), "{note}");
     }
 }
+
+#[test]
+fn check_certificates_runs_the_independent_checker() {
+    let o = verify()
+        .args(["--check-certificates", "proofs/certificates"])
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        out.lines().count() >= 10 && out.lines().all(|l| l.starts_with("valid ")),
+        "{out}"
+    );
+    let o = verify()
+        .args(["--check-certificates", "no-such-directory"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

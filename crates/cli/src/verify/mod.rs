@@ -385,7 +385,17 @@ fn certificates(
             }
             let g = scenario.geometry(f)?;
             let initial = formation::closedloop::all_safe_tuples(&g);
-            let cl = scenario.design(design)?.narrow_closed_loop(g, &initial)?;
+            let cl = match scenario.design(design)?.narrow_closed_loop(g, &initial) {
+                Ok(cl) => cl,
+                Err(e) => {
+                    // `certify` reads 64-bit states: a wider closed loop is not certified.
+                    eprintln!(
+                        "verify: no certificate for {stem} / {design} / {}: {e}",
+                        f.name
+                    );
+                    continue;
+                }
+            };
             let bytes = formation::certificate::write(
                 &cl,
                 (&path.display().to_string(), &bytes),

@@ -1,0 +1,122 @@
+//! The committed certificates of `proofs/certificates/` are valid, checked by the `certify`
+//! binary from the repository's root (where the scenario files they name are), and describe
+//! the closed loops of `proofs/`: each header's state count is that of its rows there. The
+//! binary's exit codes: 1 for an invalid certificate, 2 for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+mod common;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn certify(dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_certify"))
+        .arg(dir)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("aviary-certify-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn the_committed_certificates_are_valid_and_describe_the_proofs() {
+    let dir = root().join("proofs/certificates");
+    let o = certify(&dir);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "cert"))
+        .collect();
+    assert!(files.len() >= 10, "{} certificates", files.len());
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("valid")).count(),
+        files.len()
+    );
+    for f in &files {
+        let c = certify::read(&std::fs::read(f).unwrap()).unwrap();
+        let stem = Path::new(&c.header.scenario)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let proofs: Value = serde_json::from_str(
+            &std::fs::read_to_string(root().join(format!("proofs/{stem}.json"))).unwrap(),
+        )
+        .unwrap();
+        for o in &c.header.obligations {
+            let row = proofs["rows"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| {
+                    r["design"] == c.header.design.as_str()
+                        && r["formation"] == c.header.formation.as_str()
+                        && r["obligation"] == o.as_str()
+                })
+                .unwrap_or_else(|| panic!("{}: no row {o}", f.display()));
+            assert_eq!(row["verdict"]["verdict"], "holds", "{}: {o}", f.display());
+            assert_eq!(
+                row["states"].as_u64(),
+                Some(c.header.states),
+                "{}: {o}",
+                f.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn exit_codes_name_what_is_wrong() {
+    let small = root().join("proofs/certificates/four-corrected-square.cert");
+    let bytes = std::fs::read(&small).unwrap();
+    // A state removed: exit 1, one line naming the certificate, the row and the condition.
+    let dir = scratch("invalid");
+    let mut c = certify::read(&bytes).unwrap();
+    c.states.remove(c.states.len() / 2);
+    for list in [&mut c.distance, &mut c.rank].into_iter().flatten() {
+        list.remove(list.len() / 2);
+    }
+    std::fs::write(dir.join("broken.cert"), common::encode(&c)).unwrap();
+    let o = certify(&dir);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.starts_with("INVALID"), "{out}");
+    assert!(out.contains("corrected / square"), "{out}");
+    assert!(
+        out.contains("closed_under_successors fails at state UAV1"),
+        "{out}"
+    );
+    // A flipped byte: bad input, exit 2, nothing on standard output.
+    let dir = scratch("flipped");
+    let mut flipped = bytes.clone();
+    let at = flipped.len() / 2;
+    flipped[at] ^= 0x01;
+    std::fs::write(dir.join("flipped.cert"), flipped).unwrap();
+    let o = certify(&dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("flipped.cert"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    // No certificate at all.
+    let o = certify(&scratch("empty"));
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -120,3 +120,29 @@ fn exit_codes_name_what_is_wrong() {
     let o = certify(&scratch("empty"));
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn the_cost_table_of_the_docs_is_the_committed_files() {
+    let doc = std::fs::read_to_string(root().join("docs/certificates.md")).unwrap();
+    let mut rows = 0;
+    for line in doc.lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let [_, name, states, bytes, ..] = cells[..] else {
+            continue;
+        };
+        let file = root().join(format!("proofs/certificates/{name}.cert"));
+        if !file.is_file() {
+            continue;
+        }
+        let data = std::fs::read(&file).unwrap();
+        let number = |s: &str| s.replace(',', "").parse::<u64>().unwrap();
+        assert_eq!(number(bytes), data.len() as u64, "{name}: bytes");
+        let c = certify::read(&data).unwrap();
+        assert_eq!(number(states), c.header.states, "{name}: states");
+        rows += 1;
+    }
+    let files = std::fs::read_dir(root().join("proofs/certificates"))
+        .unwrap()
+        .count();
+    assert_eq!(rows, files, "one row per committed certificate");
+}

@@ -207,9 +207,10 @@ pub enum FlightError {
     /// A controller was asked for where it does not exist.
     #[error(transparent)]
     Controller(#[from] ControllerError),
-    /// The design could not build its automata.
+    /// The design could not build its automata (the message includes the design's, which is
+    /// therefore not also a source: chained displays would print it twice).
     #[error("design: {0}")]
-    Design(#[from] DesignError),
+    Design(DesignError),
     /// The followers did not reach a phase's stated initial offsets before the phase ended.
     #[error(
         "formation {phase}: the followers did not reach their stated initial offsets (within \
@@ -224,6 +225,12 @@ pub enum FlightError {
     /// Discrete events kept enabling each other without time passing.
     #[error("no progress: more than {0} discrete events at t = {1:.3} s")]
     Zeno(usize, f64),
+}
+
+impl From<DesignError> for FlightError {
+    fn from(e: DesignError) -> Self {
+        FlightError::Design(e)
+    }
 }
 
 /// One recorded discrete event.

@@ -11,7 +11,7 @@ use std::time::Instant;
 use des::Verdict;
 
 use super::{Alias, Design, Finding, Input, Local, LocalRule, pairs};
-use crate::closedloop::{AnyClosedLoop, ClosedLoop, PairSupervisor, all_safe_tuples};
+use crate::closedloop::{PairSupervisor, all_safe_tuples};
 use crate::corrected::Plan;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
@@ -43,24 +43,6 @@ impl Design for Corrected {
 
     fn supervisor(&self) -> &'static str {
         "K_C'"
-    }
-
-    fn closed_loop(
-        &self,
-        geometry: Geometry,
-        initial: &[Vec<Region>],
-    ) -> Result<AnyClosedLoop, FormationError> {
-        let sups = Self::supervisors(&geometry);
-        AnyClosedLoop::new(geometry, sups, initial)
-    }
-
-    fn narrow_closed_loop(
-        &self,
-        geometry: Geometry,
-        initial: &[Vec<Region>],
-    ) -> Result<ClosedLoop, FormationError> {
-        let sups = Self::supervisors(&geometry);
-        ClosedLoop::new(geometry, sups, initial)
     }
 
     fn pair_supervisors(&self, geometry: &Geometry) -> Option<Vec<PairSupervisor>> {

@@ -32,7 +32,7 @@ use std::sync::Arc;
 use des::{Automaton, Verdict};
 use serde::{Deserialize, Serialize};
 
-use crate::closedloop::{AnyClosedLoop, ClosedLoop, PairSupervisor};
+use crate::closedloop::{AnyClosedLoop, ClosedLoop, FollowerModule, PairSupervisor};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::Names;
@@ -52,12 +52,17 @@ pub trait Design: Sync {
 
     /// The refined closed loop of the design on `geometry`, started from every tuple of
     /// regions in `initial`, over the narrowest packed state that holds it (obligation 6 runs
-    /// on it).
+    /// on it). By default the closed loop of its pair supervisors and follower modules
+    /// ([`Design::pair_supervisors`], [`Design::follower_modules`]); a design that is not
+    /// pairwise builds its own.
     fn closed_loop(
         &self,
         geometry: Geometry,
         initial: &[Vec<Region>],
-    ) -> Result<AnyClosedLoop, FormationError>;
+    ) -> Result<AnyClosedLoop, FormationError> {
+        let (modules, sups) = self.pairwise(&geometry)?;
+        AnyClosedLoop::with_modules(geometry, modules, sups, initial)
+    }
 
     /// [`Design::closed_loop`] over `u64` states, an error when it needs more than 64 bits
     /// (what the lockstep of obligation 5 and the simulator's replay run on).
@@ -65,13 +70,38 @@ pub trait Design: Sync {
         &self,
         geometry: Geometry,
         initial: &[Vec<Region>],
-    ) -> Result<ClosedLoop, FormationError>;
+    ) -> Result<ClosedLoop, FormationError> {
+        let (modules, sups) = self.pairwise(&geometry)?;
+        ClosedLoop::with_modules(geometry, modules, sups, initial)
+    }
 
     /// The design as one supervisor per pair of followers, when it is one (`None` by default:
-    /// a design need not be pairwise). The Promela export and tests build closed loops from
-    /// them.
+    /// a design need not be pairwise). The default closed loops, the Promela export and tests
+    /// build closed loops from them.
     fn pair_supervisors(&self, _geometry: &Geometry) -> Option<Vec<PairSupervisor>> {
         None
+    }
+
+    /// The module of every follower in the closed loop, when it is not the paper's `K_Fk`
+    /// (`None` by default).
+    fn follower_modules(&self, _names: &Names, _p: &Partition) -> Option<Vec<FollowerModule>> {
+        None
+    }
+
+    /// The follower modules and pair supervisors of a pairwise design, an error for a design
+    /// that is not pairwise.
+    fn pairwise(
+        &self,
+        geometry: &Geometry,
+    ) -> Result<(Option<Vec<FollowerModule>>, Vec<PairSupervisor>), FormationError> {
+        let sups = self.pair_supervisors(geometry).ok_or_else(|| {
+            FormationError::Parameter(format!(
+                "design '{}' is not pairwise and builds no closed loop of pair supervisors",
+                self.name()
+            ))
+        })?;
+        let names = Names::new(geometry.followers());
+        Ok((self.follower_modules(&names, geometry.partition()), sups))
     }
 
     /// The obligations [`Design::rows`] decides: it is run when one of them is wanted.

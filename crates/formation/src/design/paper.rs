@@ -15,9 +15,7 @@ use des::{Automaton, Verdict};
 
 use super::file::FileDesign;
 use super::{Design, Finding, Input, Local, pairs};
-use crate::closedloop::{
-    AnyClosedLoop, ClosedLoop, FollowerModule, PairSupervisor, all_safe_tuples,
-};
+use crate::closedloop::{AnyClosedLoop, FollowerModule, PairSupervisor, all_safe_tuples};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep, refined_plant};
@@ -72,16 +70,6 @@ impl Paper {
         }
     }
 
-    /// The modules of a closed loop of `n` followers: `None` for the paper's `K_Fk`.
-    fn modules(&self, names: &Names, p: &Partition) -> Option<Vec<FollowerModule>> {
-        self.files.as_ref()?.module.as_ref()?;
-        Some(
-            (0..names.followers())
-                .map(|k| self.module(names, k, p))
-                .collect(),
-        )
-    }
-
     /// The design's supervisor of every pair on a geometry: `K_C` of every pair `k < l`, in
     /// lexicographic order.
     fn supervisors(&self, g: &Geometry) -> Vec<PairSupervisor> {
@@ -110,28 +98,18 @@ impl Design for Paper {
         "K_C"
     }
 
-    fn closed_loop(
-        &self,
-        geometry: Geometry,
-        initial: &[Vec<Region>],
-    ) -> Result<AnyClosedLoop, FormationError> {
-        let sups = self.supervisors(&geometry);
-        let modules = self.modules(&Names::new(geometry.followers()), geometry.partition());
-        AnyClosedLoop::with_modules(geometry, modules, sups, initial)
-    }
-
-    fn narrow_closed_loop(
-        &self,
-        geometry: Geometry,
-        initial: &[Vec<Region>],
-    ) -> Result<ClosedLoop, FormationError> {
-        let sups = self.supervisors(&geometry);
-        let modules = self.modules(&Names::new(geometry.followers()), geometry.partition());
-        ClosedLoop::with_modules(geometry, modules, sups, initial)
-    }
-
     fn pair_supervisors(&self, geometry: &Geometry) -> Option<Vec<PairSupervisor>> {
         Some(self.supervisors(geometry))
+    }
+
+    /// The file's module for every follower; `None` for the paper's `K_Fk`.
+    fn follower_modules(&self, names: &Names, p: &Partition) -> Option<Vec<FollowerModule>> {
+        self.files.as_ref()?.module.as_ref()?;
+        Some(
+            (0..names.followers())
+                .map(|k| Paper::module(self, names, k, p))
+                .collect(),
+        )
     }
 
     fn own_rows(&self) -> &'static [Obligation] {
@@ -551,7 +529,7 @@ fn refined_lockstep(
         .iter()
         .map(|l| PairSupervisor::Decentralized(Box::new((l[0].clone(), l[1].clone()))))
         .collect();
-    let modules = design.modules(&Names::new(g.followers()), g.partition());
+    let modules = design.follower_modules(&Names::new(g.followers()), g.partition());
     let decentral = match AnyClosedLoop::with_modules(g.clone(), modules, sups, &initial) {
         Ok(d) => d,
         Err(e) => return not_flown(e),

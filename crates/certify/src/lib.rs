@@ -26,36 +26,11 @@ pub mod conditions;
 
 use std::io::Read as _;
 
+use formation::certificate::sha256_hex;
+pub use formation::certificate::{Header, MAGIC};
 use formation::closedloop::{ClosedLoop, all_safe_tuples};
 use formation::design::DesignName;
 use formation::scenario::Scenario;
-use serde::Deserialize;
-use sha2::Digest as _;
-
-/// The first line of every certificate.
-pub const MAGIC: &str = "aviary-certificate 1";
-
-/// A certificate's header: what it claims, about which file.
-#[derive(Clone, Debug, PartialEq, Eq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Header {
-    /// The scenario file, as `verify` was given it (relative to where it ran).
-    pub scenario: String,
-    /// The SHA-256 of the scenario file's bytes, lowercase hex.
-    pub scenario_sha256: String,
-    /// The design.
-    pub design: String,
-    /// The formation.
-    pub formation: String,
-    /// The rows it certifies, by obligation name.
-    pub obligations: Vec<String>,
-    /// The number of states.
-    pub states: u64,
-    /// Whether distances follow the states.
-    pub distance: bool,
-    /// Whether convergence ranks follow.
-    pub rank: bool,
-}
 
 /// A certificate, read.
 #[derive(Clone, Debug)]
@@ -187,14 +162,6 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         distance,
         rank,
     })
-}
-
-/// The SHA-256 of `bytes`, lowercase hex.
-fn sha256_hex(bytes: &[u8]) -> String {
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// The closed loop the certificate is about, rebuilt from the scenario file's bytes: `Err` when

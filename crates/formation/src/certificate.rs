@@ -107,21 +107,44 @@ pub fn write(
         design: design.to_string(),
         formation: formation.to_string(),
         obligations: certified.iter().map(|o| o.name().to_string()).collect(),
-        states: e.states.len() as u64,
-        distance,
-        rank,
+        states: 0,
+        distance: false,
+        rank: false,
     };
-    let mut body = Vec::with_capacity(e.states.len() * 3);
+    let wide = |on: bool, r: &Option<Vec<u32>>| -> Option<Vec<u64>> {
+        on.then(|| r.iter().flatten().map(|&x| u64::from(x)).collect())
+    };
+    let (distance, rank) = (wide(distance, &e.distance), wide(rank, &e.rank));
+    Ok(encode(
+        header,
+        &e.states,
+        distance.as_deref(),
+        rank.as_deref(),
+    ))
+}
+
+/// The certificate of `states` (which should be strictly increasing) with the given lists,
+/// under `header`, whose counts and flags are set from them: the format of the module
+/// documentation. A decreasing step is written as its wrapping delta, which a reader rejects
+/// (the tests write such certificates on purpose).
+pub fn encode(
+    mut header: Header,
+    states: &[u64],
+    distance: Option<&[u64]>,
+    rank: Option<&[u64]>,
+) -> Vec<u8> {
+    header.states = states.len() as u64;
+    header.distance = distance.is_some();
+    header.rank = rank.is_some();
+    let mut body = Vec::with_capacity(states.len() * 3);
     let mut last = 0u64;
-    for &s in &e.states {
-        leb128(&mut body, s - last);
+    for &s in states {
+        leb128(&mut body, s.wrapping_sub(last));
         last = s;
     }
-    for (on, ranks) in [(distance, &e.distance), (rank, &e.rank)] {
-        if let (true, Some(r)) = (on, ranks) {
-            for &x in r {
-                leb128(&mut body, u64::from(x));
-            }
+    for list in [distance, rank].into_iter().flatten() {
+        for &x in list {
+            leb128(&mut body, x);
         }
     }
     let mut out = format!(
@@ -132,8 +155,8 @@ pub fn write(
     let mut z = flate2::write::ZlibEncoder::new(&mut out, flate2::Compression::best());
     z.write_all(&body)
         .and_then(|()| z.finish().map(|_| ()))
-        .map_err(|e| FormationError::Parameter(format!("compressing a certificate: {e}")))?;
-    Ok(out)
+        .expect("compressing into memory does not fail");
+    out
 }
 
 #[cfg(test)]

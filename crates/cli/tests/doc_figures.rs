@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 mod support;
-use support::redact_seconds;
+use support::assert_in_order;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -120,22 +120,6 @@ fn number_value(n: &str) -> u64 {
 fn proof_rows(stem: &str) -> Vec<Value> {
     let v: Value = serde_json::from_str(&read(&format!("proofs/{stem}.json"))).unwrap();
     v["rows"].as_array().unwrap().clone()
-}
-
-/// Lines of `doc_block` (times redacted, `...` skipped) must appear in `report`, in order.
-fn assert_in_order(doc: &str, doc_block: &[&str], report: &str, what: &str) {
-    let report: Vec<&str> = report.lines().collect();
-    let mut at = 0;
-    for line in doc_block {
-        if line.trim() == "..." {
-            continue;
-        }
-        let want = redact_seconds(line);
-        match report[at..].iter().position(|l| *l == want) {
-            Some(i) => at += i + 1,
-            None => panic!("{doc}: this line is not in {what} (in this order):\n{want}"),
-        }
-    }
 }
 
 #[test]

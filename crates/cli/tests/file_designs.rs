@@ -11,7 +11,7 @@ use std::process::{Command, Output};
 use serde_json::Value;
 
 mod support;
-use support::redact_seconds;
+use support::assert_in_order;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -298,6 +298,22 @@ fn simulate_flies_a_file_design_and_replays_it() {
     assert!(text(&o.stderr).contains("unknown design 'mine'"));
 }
 
+/// `verify --write-proofs proofs scenario` refuses the scenario as bad input: exit 2, one line
+/// on standard error containing `message`, nothing on standard output. Returns the line.
+fn refused(scenario: &Path, proofs: &Path, message: &str) -> String {
+    let o = verify(&[
+        "--write-proofs",
+        proofs.to_str().unwrap(),
+        scenario.to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{message}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains(message), "{message}: {err}");
+    assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
+    err
+}
+
 #[test]
 fn bad_file_designs_are_one_line_exit_2_and_write_nothing() {
     let src = root().join("crates/cli/tests/design_files");
@@ -343,20 +359,11 @@ fn bad_file_designs_are_one_line_exit_2_and_write_nothing() {
         std::fs::write(dir.join("never_stops.gen"), body).unwrap();
         let scenario = dir.join("s.toml");
         std::fs::write(&scenario, &model).unwrap();
-        let o = verify(&[
-            "--write-proofs",
-            proofs.to_str().unwrap(),
-            scenario.to_str().unwrap(),
-        ]);
-        let err = text(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{message}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-        assert!(err.contains(message), "{message}: {err}");
+        let err = refused(&scenario, &proofs, message);
         let file = dir.join("never_stops.gen");
         let at = body.lines().position(|x| x == *line).unwrap() + 1;
         let expected = format!("{}:{at}: ", file.display());
         assert!(err.contains(&expected), "{expected} in {err}");
-        assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
     }
     // Scenario-level problems: a design without its table, a table with a built-in's name, a
     // missing file.
@@ -383,15 +390,7 @@ fn bad_file_designs_are_one_line_exit_2_and_write_nothing() {
         let body = model.replacen(from, to, 1);
         assert_ne!(body, model);
         std::fs::write(&scenario, &body).unwrap();
-        let o = verify(&[
-            "--write-proofs",
-            proofs.to_str().unwrap(),
-            scenario.to_str().unwrap(),
-        ]);
-        let err = text(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{message}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-        assert!(err.contains(message), "{message}: {err}");
+        refused(&scenario, &proofs, message);
     }
     assert_eq!(
         std::fs::read_dir(&proofs).unwrap().count(),
@@ -413,20 +412,8 @@ fn the_worked_example_in_the_docs_is_what_verify_prints() {
         .collect();
     let o = verify(&["models/examples/clockwise.toml"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let out = redact_seconds(&text(&o.stdout));
-    let out: Vec<&str> = out.lines().collect();
-    let mut at = 0;
-    let mut shown = 0;
-    for line in block {
-        if line.trim() == "..." {
-            continue;
-        }
-        let want = redact_seconds(line);
-        match out[at..].iter().position(|l| *l == want) {
-            Some(i) => at += i + 1,
-            None => panic!("docs/verify.md: not in verify's output, in this order:\n{want}"),
-        }
-        shown += 1;
-    }
+    let out = support::redact_seconds(&text(&o.stdout));
+    assert_in_order("docs/verify.md", &block, &out, "verify's output");
+    let shown = block.iter().filter(|l| l.trim() != "...").count();
     assert!(shown >= 20, "{shown} lines checked");
 }

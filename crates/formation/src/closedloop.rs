@@ -148,7 +148,7 @@ impl ClosedLoop {
         pair_supervisors: Vec<PairSupervisor>,
         initial: &[Vec<Region>],
     ) -> Result<Self, FormationError> {
-        Self::build(Arc::new(geometry), None, pair_supervisors, initial, true)
+        Self::with_modules(geometry, None, pair_supervisors, initial)
     }
 
     /// [`ClosedLoop::new`] with the given module of every follower in place of the paper's

@@ -16,3 +16,20 @@ pub fn redact_seconds(text: &str) -> String {
         .collect::<Vec<_>>()
         .join("\n")
 }
+
+/// Lines of `doc_block` (times redacted, `...` skipped) must appear in `report`, in order.
+#[allow(dead_code)] // not every test binary that includes this module uses it
+pub fn assert_in_order(doc: &str, doc_block: &[&str], report: &str, what: &str) {
+    let report: Vec<&str> = report.lines().collect();
+    let mut at = 0;
+    for line in doc_block {
+        if line.trim() == "..." {
+            continue;
+        }
+        let want = redact_seconds(line);
+        match report[at..].iter().position(|l| *l == want) {
+            Some(i) => at += i + 1,
+            None => panic!("{doc}: this line is not in {what} (in this order):\n{want}"),
+        }
+    }
+}

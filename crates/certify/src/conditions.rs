@@ -3,7 +3,7 @@
 //! certificate's list of states, strictly increasing; membership is a binary search. Each
 //! returns the first state, in the list's order, at which it fails.
 
-use formation::closedloop::ClosedLoop;
+use formation::closedloop::{ClosedLoop, Decentralized};
 
 use crate::Failure;
 
@@ -12,10 +12,10 @@ fn member(set: &[u64], s: u64) -> bool {
     set.binary_search(&s).is_ok()
 }
 
-fn failure(condition: &'static str, state: u64, detail: String) -> Failure {
+fn failure(cl: &ClosedLoop, condition: &'static str, state: u64, detail: String) -> Failure {
     Failure {
         condition,
-        state: Some(state),
+        state: Some(cl.describe(state)),
         detail,
     }
 }
@@ -26,6 +26,7 @@ pub fn contains_every_initial_state(cl: &ClosedLoop, set: &[u64]) -> Result<(), 
     match cl.initial_states().iter().find(|&&s| !member(set, s)) {
         None => Ok(()),
         Some(&s) => Err(failure(
+            cl,
             "contains_every_initial_state",
             s,
             "an initial state is not in the certificate".into(),
@@ -42,6 +43,7 @@ pub fn closed_under_successors(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failu
         cl.step(s, &mut out);
         if let Some(&(l, t)) = out.iter().find(|&&(_, t)| !member(set, t)) {
             return Err(failure(
+                cl,
                 "closed_under_successors",
                 s,
                 format!(
@@ -60,6 +62,7 @@ pub fn no_collision(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failure> {
     match set.iter().find_map(|&s| cl.collision(s).map(|p| (s, p))) {
         None => Ok(()),
         Some((s, (k, l))) => Err(failure(
+            cl,
             "no_collision",
             s,
             format!("followers {} and {} are in a collision pair", k + 1, l + 1),
@@ -76,6 +79,7 @@ pub fn no_disabled_uncontrollable(cl: &ClosedLoop, set: &[u64]) -> Result<(), Fa
     {
         None => Ok(()),
         Some((s, (e, who))) => Err(failure(
+            cl,
             "no_disabled_uncontrollable",
             s,
             format!("{who} disables the uncontrollable {e}"),
@@ -91,6 +95,7 @@ pub fn every_state_has_a_successor(cl: &ClosedLoop, set: &[u64]) -> Result<(), F
         cl.step(s, &mut out);
         if out.is_empty() {
             return Err(failure(
+                cl,
                 "every_state_has_a_successor",
                 s,
                 "no event is enabled".into(),
@@ -109,6 +114,7 @@ pub fn distance_decreases(cl: &ClosedLoop, set: &[u64], distance: &[u64]) -> Res
         let marked = cl.in_formation(s);
         if marked != (d == 0) {
             return Err(failure(
+                cl,
                 "distance_decreases",
                 s,
                 format!(
@@ -128,6 +134,7 @@ pub fn distance_decreases(cl: &ClosedLoop, set: &[u64], distance: &[u64]) -> Res
         });
         if !closer {
             return Err(failure(
+                cl,
                 "distance_decreases",
                 s,
                 format!("distance {d}, but no successor has distance {}", d - 1),
@@ -159,6 +166,7 @@ pub fn rank_decreases(cl: &ClosedLoop, set: &[u64], rank: &[u64]) -> Result<(), 
                 continue;
             }
             return Err(failure(
+                cl,
                 "rank_decreases",
                 s,
                 match rt {
@@ -172,6 +180,161 @@ pub fn rank_decreases(cl: &ClosedLoop, set: &[u64], rank: &[u64]) -> Result<(), 
                     ),
                 },
             ));
+        }
+    }
+    Ok(())
+}
+
+/// The two closed loops of obligation 5 (the centralized one and the decentralized one flown
+/// with the local supervisors) and the map between their labels by event name.
+pub struct Lockstep<'a> {
+    /// The closed loop under the design's centralized supervisors.
+    pub central: &'a ClosedLoop,
+    /// The closed loop flown with the local supervisors.
+    pub decentral: &'a Decentralized,
+    /// A label of the decentralized closed loop -> the centralized one's label of the same
+    /// event (`None`: the centralized one has no such event).
+    translate: Vec<Option<u32>>,
+}
+
+impl<'a> Lockstep<'a> {
+    /// The two closed loops, their labels matched by event name.
+    pub fn new(central: &'a ClosedLoop, decentral: &'a Decentralized) -> Self {
+        let (a, b) = (central.alphabet(), decentral.closed_loop().alphabet());
+        let translate = b
+            .ids()
+            .map(|e| a.get(b.name(e)).map(|x| x.as_u32()))
+            .collect();
+        Self {
+            central,
+            decentral,
+            translate,
+        }
+    }
+
+    fn failure(&self, condition: &'static str, (x, y): Pair, detail: String) -> Failure {
+        Failure {
+            condition,
+            state: Some(format!(
+                "centralized: {}; decentralized: {}",
+                self.central.describe(x),
+                self.decentral.describe(y)
+            )),
+            detail,
+        }
+    }
+
+    /// The transitions of both sides of `(x, y)`, each sorted by the centralized label (the
+    /// decentralized side's translated; an event the centralized side lacks sorts last).
+    fn steps(&self, (x, y): Pair) -> (Vec<(u32, u64)>, Vec<Translated>) {
+        let (mut sa, mut sb) = (Vec::new(), Vec::new());
+        self.central.step(x, &mut sa);
+        self.decentral.step(y, &mut sb);
+        let mut nb: Vec<Translated> = sb
+            .into_iter()
+            .map(|(l, t)| (self.translate[l as usize], t))
+            .collect();
+        sa.sort_unstable();
+        nb.sort_unstable_by_key(|&(l, t)| (l.is_none(), l, t));
+        (sa, nb)
+    }
+}
+
+/// A transition of the decentralized closed loop, its label translated to the centralized
+/// one's.
+type Translated = (Option<u32>, (u64, u64));
+
+/// A state pair of obligation 5's certificate: the centralized closed loop's state and the
+/// decentralized one's.
+pub type Pair = (u64, (u64, u64));
+
+/// Obligation 5: both closed loops have one initial state per initial tuple, in the same
+/// order, and every pair of the `i`-th initial states is in the relation.
+pub fn contains_every_initial_pair(ls: &Lockstep, set: &[Pair]) -> Result<(), Failure> {
+    let (ia, ib) = (ls.central.initial_states(), ls.decentral.initial_states());
+    if ia.len() != ib.len() {
+        return Err(Failure {
+            condition: "contains_every_initial_pair",
+            state: None,
+            detail: format!(
+                "the closed loops have {} and {} initial states",
+                ia.len(),
+                ib.len()
+            ),
+        });
+    }
+    match ia
+        .iter()
+        .zip(ib)
+        .map(|(&x, &y)| (x, y))
+        .find(|p| set.binary_search(p).is_err())
+    {
+        None => Ok(()),
+        Some(p) => Err(ls.failure(
+            "contains_every_initial_pair",
+            p,
+            "an initial pair is not in the certificate".into(),
+        )),
+    }
+}
+
+/// Obligation 5: in every pair of the relation, both sides are deterministic (no event twice),
+/// enable the same events and agree on marking (the formation).
+pub fn pairs_agree(ls: &Lockstep, set: &[Pair]) -> Result<(), Failure> {
+    for &(x, y) in set {
+        let (sa, nb) = ls.steps((x, y));
+        let fail = |detail: String| Err(ls.failure("pairs_agree", (x, y), detail));
+        if sa.windows(2).any(|w| w[0].0 == w[1].0) || nb.windows(2).any(|w| w[0].0 == w[1].0) {
+            return fail("a closed loop enables an event twice (nondeterministic)".into());
+        }
+        let (la, lb): (Vec<_>, Vec<_>) = (
+            sa.iter().map(|t| Some(t.0)).collect(),
+            nb.iter().map(|t| t.0).collect(),
+        );
+        if la != lb {
+            let name = |l: Option<u32>| {
+                l.map_or("an event the centralized one lacks".into(), |l| {
+                    ls.central.label_name_of(l)
+                })
+            };
+            let only = |p: &[Option<u32>], q: &[Option<u32>]| -> Vec<String> {
+                p.iter()
+                    .filter(|l| !q.contains(l))
+                    .map(|&l| name(l))
+                    .collect()
+            };
+            return fail(format!(
+                "only the centralized closed loop enables {:?}, only the decentralized {:?}",
+                only(&la, &lb),
+                only(&lb, &la)
+            ));
+        }
+        let (ma, mb) = (ls.central.in_formation(x), ls.decentral.marked(y));
+        if ma != mb {
+            return fail(format!("marked: {ma} (centralized) / {mb} (decentralized)"));
+        }
+    }
+    Ok(())
+}
+
+/// Obligation 5: for every pair of the relation and every event both enable, the pair of
+/// successors is in the relation. With the two conditions above, the relation is a
+/// bisimulation with marking that relates the initial states: the decentralized closed loop
+/// behaves as the centralized one from every initial tuple.
+pub fn closed_under_lockstep(ls: &Lockstep, set: &[Pair]) -> Result<(), Failure> {
+    for &(x, y) in set {
+        let (sa, nb) = ls.steps((x, y));
+        for (&(l, x2), &(m, y2)) in sa.iter().zip(&nb) {
+            if Some(l) != m || set.binary_search(&(x2, y2)).is_err() {
+                return Err(ls.failure(
+                    "closed_under_lockstep",
+                    (x, y),
+                    format!(
+                        "its pair of successors under {} is not in the certificate",
+                        ls.central.label_name_of(l)
+                    ),
+                ));
+            }
         }
     }
     Ok(())

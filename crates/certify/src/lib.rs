@@ -1,8 +1,8 @@
 //! The independent checker of `verify`'s certificates (issue 15; the format is
 //! `docs/certificates.md`, what a checked certificate establishes is `SOUNDNESS.md`).
 //!
-//! A certificate claims that some closed-loop rows of obligation 6 hold for one design and
-//! formation of a scenario file. This crate reads it ([`read`]), rebuilds the closed loop from
+//! A certificate claims that some closed-loop rows of obligation 6, or obligation 5, hold for
+//! one design and formation of a scenario file. This crate reads it ([`read`]), rebuilds the closed loop from
 //! the scenario with crate `formation` (its initial states, its successor function
 //! `ClosedLoop::step`, its predicates), and checks each condition below on its own, one state
 //! at a time, single-threaded. It uses none of the engine's searches: no visited set, no
@@ -20,7 +20,12 @@
 //! - `nonblocking`: a state's distance is 0 exactly in the formation, and every other state has
 //!   a successor whose distance is one less;
 //! - `convergence`: along every transition leaving a state outside the formation, except a
-//!   hover command's self-loop, the rank strictly decreases.
+//!   hover command's self-loop, the rank strictly decreases;
+//! - `bisimilar` (obligation 5, a certificate of its own: pairs of the closed loop under the
+//!   design's supervisors and the one flown with its local supervisors,
+//!   `Design::decentralized`): every pair of initial states is listed, the two states of every
+//!   listed pair are deterministic, enable the same events and agree on marking, and their
+//!   successors under each event form a listed pair.
 
 pub mod conditions;
 
@@ -28,7 +33,7 @@ use std::io::Read as _;
 
 use formation::certificate::sha256_hex;
 pub use formation::certificate::{Header, MAGIC};
-use formation::closedloop::{ClosedLoop, all_safe_tuples};
+use formation::closedloop::{ClosedLoop, Decentralized, all_safe_tuples};
 use formation::design::DesignName;
 use formation::scenario::Scenario;
 
@@ -43,6 +48,9 @@ pub struct Certificate {
     pub distance: Option<Vec<u64>>,
     /// Each state's convergence rank, when `convergence` is claimed.
     pub rank: Option<Vec<u64>>,
+    /// For obligation 5 (width 3), the state pairs, strictly increasing (`states` is then
+    /// empty).
+    pub pairs: Vec<conditions::Pair>,
 }
 
 /// Why a certificate is not valid: the condition that fails, where, and what was found.
@@ -59,7 +67,10 @@ pub struct Invalid {
     pub detail: String,
 }
 
-/// The rows that may be certified, in the order they are checked.
+/// Obligation 5's row, certified on its own (a certificate of width 3).
+pub const BISIMILAR: &str = "bisimilar";
+
+/// The closed-loop rows that may be certified together, in the order they are checked.
 pub const ROWS: [&str; 5] = [
     "collision-free",
     "deadlock-free",
@@ -111,7 +122,21 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
     let (json, at) = line(at)?;
     let header: Header =
         serde_json::from_str(json).map_err(|e| format!("the header is not valid: {e}"))?;
-    if let Some(o) = header
+    let relation = header.width == 3;
+    if relation {
+        if header.obligations != [BISIMILAR] || header.distance || header.rank {
+            return Err(format!(
+                "a certificate of width 3 certifies '{BISIMILAR}' alone, with no distances or \
+                 ranks"
+            ));
+        }
+    } else if header.width != 1 {
+        return Err(format!(
+            "the header's width is {} (1 for a closed loop's states, 3 for obligation 5's \
+             pairs)",
+            header.width
+        ));
+    } else if let Some(o) = header
         .obligations
         .iter()
         .find(|o| !ROWS.contains(&o.as_str()))
@@ -134,20 +159,35 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
             .next()
             .ok_or_else(|| format!("the body ends inside the {what}"))
     };
-    let mut states = Vec::with_capacity(n);
-    let mut last = 0u64;
+    // Each entry: its first word as the delta from the previous entry's, every other word as
+    // the zigzag of its difference from the previous entry's same word.
+    let width = header.width as usize;
+    let mut entries = Vec::with_capacity(n);
+    let mut last = vec![0u64; width];
     for i in 0..n {
-        let delta = take("states")?;
-        if i > 0 && delta == 0 {
+        let mut entry = vec![0u64; width];
+        entry[0] = last[0].checked_add(take("states")?).ok_or_else(|| {
+            format!("the states are not strictly increasing (state {i}: the deltas pass 2^64)")
+        })?;
+        for j in 1..width {
+            let z = take("states")?;
+            let diff = ((z >> 1) as i64) ^ -((z & 1) as i64);
+            entry[j] = last[j].wrapping_add(diff as u64);
+        }
+        if i > 0 && entry <= last {
             return Err(format!(
                 "the states are not strictly increasing (state {i})"
             ));
         }
-        last = last.checked_add(delta).ok_or_else(|| {
-            format!("the states are not strictly increasing (state {i}: the deltas pass 2^64)")
-        })?;
-        states.push(last);
+        last.copy_from_slice(&entry);
+        entries.push(entry);
     }
+    let (states, pairs) = if relation {
+        let pairs = entries.iter().map(|e| (e[0], (e[1], e[2]))).collect();
+        (Vec::new(), pairs)
+    } else {
+        (entries.iter().map(|e| e[0]).collect(), Vec::new())
+    };
     let mut list = |on: bool, what: &str| -> Result<Option<Vec<u64>>, String> {
         on.then(|| (0..n).map(|_| take(what)).collect()).transpose()
     };
@@ -161,6 +201,7 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         states,
         distance,
         rank,
+        pairs,
     })
 }
 
@@ -195,6 +236,49 @@ pub fn closed_loop(cert: &Certificate, scenario: &[u8]) -> Result<ClosedLoop, St
         .map_err(|e| e.to_string())
 }
 
+/// The decentralized closed loop that the design's obligation 5 flies against `cl` (bad input
+/// when the design flies none).
+pub fn decentralized(
+    cert: &Certificate,
+    cl: &ClosedLoop,
+    scenario: &[u8],
+) -> Result<Decentralized, String> {
+    let h = &cert.header;
+    let text = std::str::from_utf8(scenario).map_err(|_| "the scenario is not UTF-8")?;
+    let s = Scenario::parse(text).map_err(|e| format!("{}: {e}", h.scenario))?;
+    let design = s
+        .design(&DesignName::from_word(&h.design))
+        .map_err(|e| e.to_string())?;
+    match design.decentralized(cl) {
+        Some(d) => d.map_err(|e| e.to_string()),
+        None => Err(format!(
+            "design '{}' flies no decentralized closed loop for obligation 5",
+            h.design
+        )),
+    }
+}
+
+/// Checks the conditions of obligation 5's certificate on the centralized closed loop `cl` and
+/// the decentralized one, in order; the first that fails is the answer.
+pub fn check_bisimilar(
+    cert: &Certificate,
+    cl: &ClosedLoop,
+    decentral: &Decentralized,
+) -> Result<(), Invalid> {
+    use conditions::*;
+    let h = &cert.header;
+    let ls = Lockstep::new(cl, decentral);
+    let fail = |c: Failure| Invalid {
+        row: format!("{} / {} {BISIMILAR}", h.design, h.formation),
+        condition: c.condition,
+        state: c.state,
+        detail: c.detail,
+    };
+    contains_every_initial_pair(&ls, &cert.pairs).map_err(fail)?;
+    pairs_agree(&ls, &cert.pairs).map_err(fail)?;
+    closed_under_lockstep(&ls, &cert.pairs).map_err(fail)
+}
+
 /// Checks every condition of the certificate's claims on `cl` (module documentation), in
 /// order; the first that fails is the answer.
 pub fn check(cert: &Certificate, cl: &ClosedLoop) -> Result<(), Invalid> {
@@ -209,7 +293,7 @@ pub fn check(cert: &Certificate, cl: &ClosedLoop) -> Result<(), Invalid> {
     let fail = |o: Option<&str>, c: Failure| Invalid {
         row: row(o),
         condition: c.condition,
-        state: c.state.map(|s| cl.describe(s)),
+        state: c.state,
         detail: c.detail,
     };
     // What each listed state must be on its own first, then the set's closure, then the
@@ -252,8 +336,8 @@ pub fn check(cert: &Certificate, cl: &ClosedLoop) -> Result<(), Invalid> {
 pub struct Failure {
     /// The condition's function name.
     pub condition: &'static str,
-    /// The state at fault.
-    pub state: Option<u64>,
+    /// The state at fault, named as the closed loop names it.
+    pub state: Option<String>,
     /// What is wrong.
     pub detail: String,
 }
@@ -299,7 +383,12 @@ pub fn check_bytes(
     };
     let scenario = read_scenario(&cert.header.scenario)?;
     let cl = closed_loop(&cert, &scenario)?;
-    Ok(match check(&cert, &cl) {
+    let checked = if cert.header.width == 3 {
+        check_bisimilar(&cert, &cl, &decentralized(&cert, &cl, &scenario)?)
+    } else {
+        check(&cert, &cl)
+    };
+    Ok(match checked {
         Ok(()) => Outcome::Valid(cert.header),
         Err(i) => Outcome::Invalid(i),
     })
@@ -330,12 +419,17 @@ pub fn run_dir(dir: &std::path::Path, out: &mut dyn std::io::Write) -> Result<bo
         .map_err(|e| format!("{}: {e}", f.display()))?;
         lines.push(match outcome {
             Outcome::Valid(h) => format!(
-                "valid    {}: {} / {}: {} ({} states)",
+                "valid    {}: {} / {}: {} ({} {})",
                 f.display(),
                 h.design,
                 h.formation,
                 h.obligations.join(", "),
-                h.states
+                h.states,
+                if h.width == 3 {
+                    "state pairs"
+                } else {
+                    "states"
+                }
             ),
             Outcome::Invalid(i) => {
                 all = false;

@@ -61,24 +61,50 @@ fn the_committed_certificates_are_valid_and_describe_the_proofs() {
             &std::fs::read_to_string(root().join(format!("proofs/{stem}.json"))).unwrap(),
         )
         .unwrap();
-        for o in &c.header.obligations {
-            let row = proofs["rows"]
+        // The row of obligation `o` for this design and formation (the paper's obligation 5
+        // is one row for every formation).
+        let row = |o: &str| {
+            proofs["rows"]
                 .as_array()
                 .unwrap()
                 .iter()
                 .find(|r| {
                     r["design"] == c.header.design.as_str()
-                        && r["formation"] == c.header.formation.as_str()
-                        && r["obligation"] == o.as_str()
+                        && (r["formation"] == c.header.formation.as_str()
+                            || r["formation"].is_null())
+                        && r["obligation"] == o
                 })
-                .unwrap_or_else(|| panic!("{}: no row {o}", f.display()));
-            assert_eq!(row["verdict"]["verdict"], "holds", "{}: {o}", f.display());
+                .unwrap_or_else(|| panic!("{}: no row {o}", f.display()))
+                .clone()
+        };
+        for o in &c.header.obligations {
             assert_eq!(
-                row["states"].as_u64(),
-                Some(c.header.states),
+                row(o)["verdict"]["verdict"],
+                "holds",
                 "{}: {o}",
                 f.display()
             );
+        }
+        if c.header.width == 3 {
+            // Obligation 5's pairs: their centralized states are the closed loop's reachable
+            // states, those of its obligation-6 rows.
+            let mut central: Vec<u64> = c.pairs.iter().map(|p| p.0).collect();
+            central.dedup();
+            assert_eq!(
+                row("deadlock-free")["states"].as_u64(),
+                Some(central.len() as u64),
+                "{}",
+                f.display()
+            );
+        } else {
+            for o in &c.header.obligations {
+                assert_eq!(
+                    row(o)["states"].as_u64(),
+                    Some(c.header.states),
+                    "{}: {o}",
+                    f.display()
+                );
+            }
         }
     }
 }

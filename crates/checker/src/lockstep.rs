@@ -111,10 +111,52 @@ where
     A::State: Send + Sync,
     B::State: Send + Sync,
 {
-    let unknown = |why: String, pairs: u64, transitions: u64| Lockstep {
-        verdict: Verdict::Unknown(why),
-        pairs,
-        transitions,
+    search(a, b, translate, max_pairs).0
+}
+
+/// The state pairs of a lockstep of `A` and `B`.
+pub type Relation<A, B> = Vec<(<A as Stepped>::State, <B as Stepped>::State)>;
+
+/// [`lockstep`], with the pairs it explored: when the verdict holds, they are every reachable
+/// pair, a relation that contains the initial pairs and is closed under the lockstep (the
+/// certificate of obligation 5, issue 15). The pairs are in the order met.
+pub fn lockstep_relation<A, B>(
+    a: &A,
+    b: &B,
+    translate: &(dyn Fn(u32) -> Option<u32> + Sync),
+    max_pairs: Option<u64>,
+) -> (Lockstep, Relation<A, B>)
+where
+    A: Stepped + Sync,
+    B: Stepped + Sync,
+    A::State: Send + Sync,
+    B::State: Send + Sync,
+{
+    search(a, b, translate, max_pairs)
+}
+
+/// The search of [`lockstep`] and [`lockstep_relation`].
+fn search<A, B>(
+    a: &A,
+    b: &B,
+    translate: &(dyn Fn(u32) -> Option<u32> + Sync),
+    max_pairs: Option<u64>,
+) -> (Lockstep, Relation<A, B>)
+where
+    A: Stepped + Sync,
+    B: Stepped + Sync,
+    A::State: Send + Sync,
+    B::State: Send + Sync,
+{
+    let unknown = |why: String, pairs: u64, transitions: u64| {
+        (
+            Lockstep {
+                verdict: Verdict::Unknown(why),
+                pairs,
+                transitions,
+            },
+            Vec::new(),
+        )
     };
     let (mut ia, mut ib) = (Vec::new(), Vec::new());
     a.initial(&mut ia);
@@ -186,7 +228,7 @@ where
                         );
                     }
                     Found::Differs(detail) => {
-                        return Lockstep {
+                        let found = Lockstep {
                             verdict: Verdict::Violated(Difference {
                                 events: path_to(&parent, at),
                                 detail,
@@ -194,6 +236,7 @@ where
                             pairs: explored,
                             transitions,
                         };
+                        return (found, Vec::new());
                     }
                 };
                 transitions += (end - from) as u64;
@@ -209,11 +252,13 @@ where
             }
         }
     }
-    Lockstep {
+    drop(index);
+    let found = Lockstep {
         verdict: Verdict::Holds,
-        pairs: index.len() as u64,
+        pairs: pairs.len() as u64,
         transitions,
-    }
+    };
+    (found, pairs)
 }
 
 /// The expansion of pair `(x, y)` (the body of the sequential search's loop), its successors
@@ -299,6 +344,13 @@ mod tests {
         let r = lockstep(&ca, &cb, &same_names(&ca, &cb), None);
         assert_eq!(r.verdict, Verdict::Holds);
         assert_eq!((r.pairs, r.transitions), (2, 2));
+        // The relation: each of A's two states with B's one.
+        let (r2, pairs) = lockstep_relation(&ca, &cb, &same_names(&ca, &cb), None);
+        assert_eq!(r2, r);
+        let (ia, ib) = (ca.initial_states()[0], cb.initial_states()[0]);
+        assert_eq!(pairs.len(), 2);
+        assert_eq!(pairs[0], (ia, ib));
+        assert!(pairs[1].0 != ia && pairs[1].1 == ib);
     }
 
     #[test]

@@ -1,21 +1,27 @@
-//! Certificates of the closed-loop rows of obligation 6 (issue 15; the format is
-//! `docs/certificates.md`): what `verify --certificates` writes for a design and formation whose
-//! rows hold, so that crate `certify` can establish them again without the engine's searches.
+//! Certificates of the closed-loop rows of obligation 6 and of obligation 5 (issue 15; the
+//! format is `docs/certificates.md`): what `verify --certificates` writes for a design and
+//! formation whose rows hold, so that crate `certify` can establish them again without the
+//! engine's searches.
 //!
 //! A certificate is one header line naming the format, then one JSON line ([`Header`]: the
 //! scenario file and its SHA-256, the design, the formation, the rows it certifies and the
-//! counts), then a zlib stream: the reachable states of the closed loop in increasing order as
-//! LEB128 deltas, then, when `nonblocking` is certified, each state's distance to the formation,
-//! then, when `convergence` is, each state's convergence rank, both as LEB128 numbers in the
-//! states' order. The states and ranks come from [`checker::evidence`].
+//! counts), then a zlib stream of LEB128 numbers ([`encode_entries`]):
+//! - for obligation 6 ([`write`]), the reachable states of the closed loop in increasing order
+//!   as deltas, then, when `nonblocking` is certified, each state's distance to the formation,
+//!   then, when `convergence` is, each state's convergence rank, in the states' order; the
+//!   states and ranks come from [`checker::evidence`];
+//! - for obligation 5 ([`write_bisimilar`]), the pairs of the centralized closed loop's state
+//!   and the decentralized one's (three words), in increasing order; they come from
+//!   [`checker::lockstep::lockstep_relation`], the lockstep of the row itself.
 
 use std::io::Write as _;
 
 use checker::evidence::evidence;
+use checker::lockstep::lockstep_relation;
 use serde::{Deserialize, Serialize};
 use sha2::Digest as _;
 
-use crate::closedloop::ClosedLoop;
+use crate::closedloop::{ClosedLoop, Decentralized};
 use crate::error::FormationError;
 use crate::obligation::Obligation;
 
@@ -42,7 +48,24 @@ pub struct Header {
     pub distance: bool,
     /// Whether the convergence ranks follow (`convergence`).
     pub rank: bool,
+    /// The words of each entry of the list: 1 for the states of a closed loop (obligation 6),
+    /// 3 for the state pairs of obligation 5 (the centralized closed loop's state, then the
+    /// decentralized one's two words). Written only when it is not 1.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub width: u64,
 }
+
+fn one() -> u64 {
+    1
+}
+
+fn is_one(x: &u64) -> bool {
+    *x == 1
+}
+
+/// The obligations a certificate may claim: the closed-loop rows of obligation 6 (a reachable
+/// set, with ranks), or obligation 5 alone (a relation of state pairs).
+pub const RELATION: Obligation = Obligation::Bisimilar;
 
 /// The SHA-256 of `bytes`, lowercase hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -110,6 +133,7 @@ pub fn write(
         states: 0,
         distance: false,
         rank: false,
+        width: 1,
     };
     let wide = |on: bool, r: &Option<Vec<u32>>| -> Option<Vec<u64>> {
         on.then(|| r.iter().flatten().map(|&x| u64::from(x)).collect())
@@ -123,24 +147,96 @@ pub fn write(
     ))
 }
 
+/// The certificate of obligation 5 for `design` on `formation`: the state pairs of `central`
+/// and `decentral` (the design's [`crate::design::Design::decentralized`]) flown in lockstep
+/// from every initial tuple, found again by the engine's lockstep on `config.threads` threads.
+/// An error when the lockstep does not hold (the row the engine reported as holding is not
+/// borne out).
+pub fn write_bisimilar(
+    central: &ClosedLoop,
+    decentral: &Decentralized,
+    (scenario, bytes): (&str, &[u8]),
+    design: &str,
+    formation: &str,
+    config: &checker::Config,
+) -> Result<Vec<u8>, FormationError> {
+    let map = crate::closedloop::decentralized_translation(central, decentral);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()
+        .map_err(|e| FormationError::Parameter(format!("no thread pool: {e}")))?;
+    let (found, pairs) =
+        pool.install(|| lockstep_relation(central, decentral, &|l| map[l as usize], None));
+    if !found.verdict.holds() {
+        return Err(FormationError::Parameter(format!(
+            "no certificate for {design} / {formation} {}: the lockstep is {}",
+            RELATION.name(),
+            found.verdict.word()
+        )));
+    }
+    let mut entries: Vec<[u64; 3]> = pairs.into_iter().map(|(x, (y0, y1))| [x, y0, y1]).collect();
+    entries.sort_unstable();
+    let header = Header {
+        scenario: scenario.to_string(),
+        scenario_sha256: sha256_hex(bytes),
+        design: design.to_string(),
+        formation: formation.to_string(),
+        obligations: vec![RELATION.name().to_string()],
+        states: 0,
+        distance: false,
+        rank: false,
+        width: 3,
+    };
+    Ok(encode_entries(
+        header,
+        3,
+        entries.as_flattened(),
+        None,
+        None,
+    ))
+}
+
 /// The certificate of `states` (which should be strictly increasing) with the given lists,
 /// under `header`, whose counts and flags are set from them: the format of the module
 /// documentation. A decreasing step is written as its wrapping delta, which a reader rejects
 /// (the tests write such certificates on purpose).
 pub fn encode(
-    mut header: Header,
+    header: Header,
     states: &[u64],
     distance: Option<&[u64]>,
     rank: Option<&[u64]>,
 ) -> Vec<u8> {
-    header.states = states.len() as u64;
+    encode_entries(header, 1, states, distance, rank)
+}
+
+/// Zigzag: a signed difference as an unsigned number, small for small magnitudes.
+fn zigzag(x: i64) -> u64 {
+    ((x << 1) ^ (x >> 63)) as u64
+}
+
+/// The certificate of a list of entries of `width` words each (`words`, entry after entry, in
+/// increasing lexicographic order), with the given lists: the first word of each entry as its
+/// delta from the previous entry's, every other word as the zigzag of its difference from the
+/// previous entry's same word (for width 1, [`encode`]).
+pub fn encode_entries(
+    mut header: Header,
+    width: usize,
+    words: &[u64],
+    distance: Option<&[u64]>,
+    rank: Option<&[u64]>,
+) -> Vec<u8> {
+    header.width = width as u64;
+    header.states = (words.len() / width) as u64;
     header.distance = distance.is_some();
     header.rank = rank.is_some();
-    let mut body = Vec::with_capacity(states.len() * 3);
-    let mut last = 0u64;
-    for &s in states {
-        leb128(&mut body, s.wrapping_sub(last));
-        last = s;
+    let mut body = Vec::with_capacity(words.len() * 3);
+    let mut last = vec![0u64; width];
+    for entry in words.chunks_exact(width) {
+        leb128(&mut body, entry[0].wrapping_sub(last[0]));
+        for j in 1..width {
+            leb128(&mut body, zigzag(entry[j].wrapping_sub(last[j]) as i64));
+        }
+        last.copy_from_slice(entry);
     }
     for list in [distance, rank].into_iter().flatten() {
         for &x in list {
@@ -176,6 +272,7 @@ mod tests {
                 1
             ]
         );
+        assert_eq!([0, -1, 1, -2, i64::MIN].map(zigzag), [0, 1, 2, 3, u64::MAX]);
         assert_eq!(
             sha256_hex(b"abc"),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"

@@ -43,6 +43,7 @@ use crate::split::{PairAlphabet, Sharing};
 use checker::lockstep::lockstep as run_lockstep;
 
 pub use checker::lockstep::Difference;
+pub use local::Decentralized;
 
 /// The collision-avoidance supervision of one pair.
 #[derive(Clone, Debug)]
@@ -512,6 +513,14 @@ impl<S: Packed> ClosedLoop<S> {
         self.hover.clone()
     }
 
+    /// The initial tuples of regions, one per initial state, in their order.
+    pub fn initial_tuples(&self) -> Vec<Vec<Region>> {
+        self.initial
+            .chunks(self.geometry.followers())
+            .map(<[Region]>::to_vec)
+            .collect()
+    }
+
     /// The packed initial states.
     pub fn initial_states(&self) -> &[S] {
         self.composition.initial_states()
@@ -796,20 +805,14 @@ pub fn lockstep<S: Packed, T: Packed>(
     (r.verdict, r.pairs)
 }
 
-/// Obligation 5 for the corrected design: the refined closed loop flown with the local
-/// supervisors `P_k(K_C')` of every pair ([`local::LocalSupervisor`]: each knows its own
-/// follower's region and crossing and tracks the other's region from the events `sharing`
-/// lets it observe) in lockstep with the same closed loop under the centralized `K_C'`
-/// (`central`, built with [`PairSupervisor::Corrected`] for every pair), from every initial
-/// tuple. Both are deterministic, so agreement is bisimulation. [`Sharing::moves`] is the
-/// corrected design's sharing; with less, the local supervisors lose track of each other and
-/// the loops differ. Returns the verdict, the number of state pairs and the number of
-/// transitions of the pairs explored.
-pub fn lockstep_locals(
+/// The refined closed loop of `central` (built with [`PairSupervisor::Corrected`] for every
+/// pair) flown with the local supervisors `P_k(K_C')` of every pair instead of `K_C'`
+/// ([`local::LocalSupervisor`]: each knows its own follower's region and crossing and tracks the
+/// other's region from the events `sharing` lets it observe), from the same initial tuples.
+pub fn decentralized(
     central: &ClosedLoop,
     sharing: &dyn Fn(&PairAlphabet) -> Sharing,
-    max_pairs: Option<u64>,
-) -> Result<(Verdict<Difference>, u64, u64), FormationError> {
+) -> Result<Decentralized, FormationError> {
     if central
         .supervisors
         .iter()
@@ -823,15 +826,35 @@ pub fn lockstep_locals(
         central.geometry.clone(),
         None,
         central.supervisors.clone(),
-        &central
-            .initial
-            .chunks(central.geometry.followers())
-            .map(<[Region]>::to_vec)
-            .collect::<Vec<_>>(),
+        &central.initial_tuples(),
         false,
     )?;
-    let decentral = local::Decentralized::new(inner, sharing)?;
-    let map = translation(central, decentral.closed_loop());
+    local::Decentralized::new(inner, sharing)
+}
+
+/// Maps the labels of the decentralized closed loop to those of `central` with the same event
+/// names (what obligation 5's lockstep and its certificate compare by).
+pub fn decentralized_translation(
+    central: &ClosedLoop,
+    decentral: &Decentralized,
+) -> Vec<Option<u32>> {
+    translation(central, decentral.closed_loop())
+}
+
+/// Obligation 5 for the corrected design: the refined closed loop flown with the local
+/// supervisors of every pair ([`decentralized`]) in lockstep with the same closed loop under
+/// the centralized `K_C'` (`central`, built with [`PairSupervisor::Corrected`] for every pair),
+/// from every initial tuple. Both are deterministic, so agreement is bisimulation.
+/// [`Sharing::moves`] is the corrected design's sharing; with less, the local supervisors lose
+/// track of each other and the loops differ. Returns the verdict, the number of state pairs and
+/// the number of transitions of the pairs explored.
+pub fn lockstep_locals(
+    central: &ClosedLoop,
+    sharing: &dyn Fn(&PairAlphabet) -> Sharing,
+    max_pairs: Option<u64>,
+) -> Result<(Verdict<Difference>, u64, u64), FormationError> {
+    let decentral = decentralized(central, sharing)?;
+    let map = decentralized_translation(central, &decentral);
     let Lockstep {
         verdict,
         pairs,

@@ -345,8 +345,9 @@ fn run(args: &Args) -> Result<bool> {
 
 /// The certificates of one model's report (`--certificates`): for every design whose closed
 /// loop is built from `formation::closedloop` (not the synthesized one, whose rows are on its
-/// supervised plant, nor a design from files, which `certify` does not read) and every formation
-/// with closed-loop rows that hold, the certificate, rendered.
+/// supervised plant, nor a design from files, which `certify` does not read) and every formation,
+/// the certificate of its closed-loop rows that hold (obligation 6) and the certificate of its
+/// obligation 5 when that holds and the design flies a decentralized closed loop, rendered.
 fn certificates(
     stem: &str,
     scenario: &Scenario,
@@ -356,6 +357,7 @@ fn certificates(
     dir: &Path,
 ) -> Result<Vec<(PathBuf, Vec<u8>)>> {
     let bytes = std::fs::read(path).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    let source = (path.display().to_string(), bytes);
     let config = checker::Config {
         threads,
         ..checker::Config::default()
@@ -369,23 +371,27 @@ fn certificates(
             continue;
         }
         for f in &scenario.formations {
-            let holds: Vec<Obligation> = report
-                .rows
-                .iter()
-                .filter(|r| {
+            // A row holds for this formation (the paper's obligation 5 is one row for all).
+            let holding = |o: Obligation| {
+                report.rows.iter().any(|r| {
                     &r.design == design
-                        && r.formation.as_deref() == Some(f.name.as_str())
-                        && Obligation::CLOSED_LOOP.contains(&r.obligation)
+                        && r.obligation == o
+                        && r.formation.as_deref().is_none_or(|x| x == f.name)
                         && r.verdict.holds()
                 })
-                .map(|r| r.obligation)
+            };
+            let holds: Vec<Obligation> = Obligation::CLOSED_LOOP
+                .into_iter()
+                .filter(|&o| holding(o))
                 .collect();
-            if holds.is_empty() {
+            let bisimilar = holding(formation::certificate::RELATION);
+            if holds.is_empty() && !bisimilar {
                 continue;
             }
             let g = scenario.geometry(f)?;
             let initial = formation::closedloop::all_safe_tuples(&g);
-            let cl = match scenario.design(design)?.narrow_closed_loop(g, &initial) {
+            let d = scenario.design(design)?;
+            let cl = match d.narrow_closed_loop(g, &initial) {
                 Ok(cl) => cl,
                 Err(e) => {
                     // `certify` reads 64-bit states: a wider closed loop is not certified.
@@ -396,15 +402,36 @@ fn certificates(
                     continue;
                 }
             };
-            let bytes = formation::certificate::write(
-                &cl,
-                (&path.display().to_string(), &bytes),
-                design.word(),
-                &f.name,
-                &holds,
-                &config,
-            )?;
-            out.push((dir.join(format!("{stem}-{design}-{}.cert", f.name)), bytes));
+            let name = format!("{stem}-{design}-{}", f.name);
+            if !holds.is_empty() {
+                let bytes = formation::certificate::write(
+                    &cl,
+                    (&source.0, &source.1),
+                    design.word(),
+                    &f.name,
+                    &holds,
+                    &config,
+                )?;
+                out.push((dir.join(format!("{name}.cert")), bytes));
+            }
+            match d.decentralized(&cl).filter(|_| bisimilar) {
+                None => {}
+                Some(Err(e)) => eprintln!(
+                    "verify: no certificate for {stem} / {design} / {} bisimilar: {e}",
+                    f.name
+                ),
+                Some(Ok(decentral)) => {
+                    let bytes = formation::certificate::write_bisimilar(
+                        &cl,
+                        &decentral,
+                        (&source.0, &source.1),
+                        design.word(),
+                        &f.name,
+                        &config,
+                    )?;
+                    out.push((dir.join(format!("{name}-bisimilar.cert")), bytes));
+                }
+            }
         }
     }
     Ok(out)

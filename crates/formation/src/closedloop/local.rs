@@ -25,10 +25,13 @@ use crate::models::{Mode, RefinedLayout};
 use crate::partition::{Direction, Partition};
 use crate::split::{LocalState, PairAlphabet, PairEvent, Sharing};
 
-/// The decentralized closed loop of the corrected design: a state is the closed loop's state
-/// (its `K_C'` components leave commands alone) and the packed states of the local supervisors
-/// (two per pair, in pair order).
-pub(super) struct Decentralized {
+/// The decentralized closed loop that obligation 5 flies against the centralized one. For the
+/// corrected design a state is the closed loop's state (its `K_C'` components leave commands
+/// alone) and the packed states of the local supervisors (two per pair, in pair order); for a
+/// design whose local supervisors are automata of the closed loop itself (the paper's
+/// `P_k(A_C)`, [`Decentralized::of_closed_loop`]) there are no local supervisors beside it and
+/// the second word is 0.
+pub struct Decentralized {
     inner: ClosedLoop,
     locals: Vec<LocalSupervisor>,
     /// Per local supervisor: the closed loop's label -> its own event index.
@@ -40,7 +43,7 @@ pub(super) struct Decentralized {
 impl Decentralized {
     /// The local supervisors of every pair of `inner` (built with every pair corrected and
     /// `decides` off), observing what `sharing` gives them.
-    pub(super) fn new(
+    pub(crate) fn new(
         inner: ClosedLoop,
         sharing: &dyn Fn(&PairAlphabet) -> Sharing,
     ) -> Result<Self, FormationError> {
@@ -116,9 +119,78 @@ impl Decentralized {
         Ok(me)
     }
 
+    /// A closed loop whose collision supervisors are already the local ones (built with
+    /// [`super::PairSupervisor::Decentralized`]), as a decentralized closed loop with no local
+    /// supervisors beside it.
+    pub fn of_closed_loop(inner: ClosedLoop) -> Self {
+        let initial = inner.initial_states().iter().map(|&x| (x, 0)).collect();
+        Self {
+            inner,
+            locals: Vec::new(),
+            observes: Vec::new(),
+            radix: 1,
+            initial,
+        }
+    }
+
     /// The closed loop the local supervisors fly.
-    pub(super) fn closed_loop(&self) -> &ClosedLoop {
+    pub fn closed_loop(&self) -> &ClosedLoop {
         &self.inner
+    }
+
+    /// The initial states, one per initial tuple of the closed loop, in its order.
+    pub fn initial_states(&self) -> &[(u64, u64)] {
+        &self.initial
+    }
+
+    /// The successors of `state` as (label, state) pairs: the closed loop's transitions that
+    /// every local supervisor observing them allows, with the local supervisors' next states
+    /// (what obligation 5's lockstep explores and its certificate is checked against).
+    pub fn step(&self, (x, yv): (u64, u64), out: &mut Vec<(u32, (u64, u64))>) {
+        let mut next = Vec::new();
+        self.inner.step(x, &mut next);
+        if self.locals.is_empty() {
+            out.extend(next.into_iter().map(|(label, x2)| (label, (x2, yv))));
+            return;
+        }
+        let before = self.inner.composition.decode(x);
+        let mut y = Vec::new();
+        self.decode(yv, &mut y);
+        let mut y2 = Vec::with_capacity(y.len());
+        let mut buf = Vec::new();
+        'transitions: for (label, x2) in next {
+            y2.clear();
+            y2.extend_from_slice(&y);
+            for (i, loc) in self.locals.iter().enumerate() {
+                let Some(le) = self.observes[i][label as usize] else {
+                    continue;
+                };
+                buf.clear();
+                loc.step(y[i], &before, le, &mut buf);
+                match buf.first() {
+                    Some(&q) => y2[i] = q,
+                    None => continue 'transitions,
+                }
+            }
+            out.push((label, (x2, self.encode(&y2))));
+        }
+    }
+
+    /// Whether `state` is marked (its closed-loop state is in the formation).
+    pub fn marked(&self, (x, _): (u64, u64)) -> bool {
+        self.inner.in_formation(x)
+    }
+
+    /// The state's name: the closed loop's, then each local supervisor's.
+    pub fn describe(&self, (x, yv): (u64, u64)) -> String {
+        let mut text = self.inner.describe(x);
+        let mut y = Vec::new();
+        self.decode(yv, &mut y);
+        let p = self.inner.geometry.partition();
+        for (loc, &own) in self.locals.iter().zip(&y) {
+            text.push_str(&format!(", {} {}", loc.name, describe(p, own)));
+        }
+        text
     }
 
     fn encode(&self, y: &[u32]) -> u64 {
@@ -143,34 +215,12 @@ impl Stepped for Decentralized {
         out.extend_from_slice(&self.initial);
     }
 
-    fn step(&self, (x, yv): (u64, u64), out: &mut Vec<(u32, (u64, u64))>) {
-        let mut next = Vec::new();
-        self.inner.successors(x, &mut next);
-        let before = self.inner.composition.decode(x);
-        let mut y = Vec::new();
-        self.decode(yv, &mut y);
-        let mut y2 = Vec::with_capacity(y.len());
-        let mut buf = Vec::new();
-        'transitions: for (label, x2) in next {
-            y2.clear();
-            y2.extend_from_slice(&y);
-            for (i, loc) in self.locals.iter().enumerate() {
-                let Some(le) = self.observes[i][label as usize] else {
-                    continue;
-                };
-                buf.clear();
-                loc.step(y[i], &before, le, &mut buf);
-                match buf.first() {
-                    Some(&q) => y2[i] = q,
-                    None => continue 'transitions,
-                }
-            }
-            out.push((label, (x2, self.encode(&y2))));
-        }
+    fn step(&self, state: (u64, u64), out: &mut Vec<(u32, (u64, u64))>) {
+        Decentralized::step(self, state, out);
     }
 
-    fn marked(&self, (x, _): (u64, u64)) -> bool {
-        self.inner.is_marked(x)
+    fn marked(&self, state: (u64, u64)) -> bool {
+        Decentralized::marked(self, state)
     }
 
     fn label(&self, label: u32) -> String {

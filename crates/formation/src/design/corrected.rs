@@ -11,7 +11,7 @@ use std::time::Instant;
 use des::Verdict;
 
 use super::{Alias, Design, Finding, Input, Local, LocalRule, pairs};
-use crate::closedloop::{PairSupervisor, all_safe_tuples};
+use crate::closedloop::{ClosedLoop, Decentralized, PairSupervisor, all_safe_tuples};
 use crate::corrected::Plan;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
@@ -47,6 +47,12 @@ impl Design for Corrected {
 
     fn pair_supervisors(&self, geometry: &Geometry) -> Option<Vec<PairSupervisor>> {
         Some(Self::supervisors(geometry))
+    }
+
+    /// The local supervisors `P_k(K_C')` of every pair, observing each other's move commands
+    /// ([`Sharing::moves`]): what [`bisimilar`] flies.
+    fn decentralized(&self, central: &ClosedLoop) -> Option<Result<Decentralized, FormationError>> {
+        Some(crate::closedloop::decentralized(central, &Sharing::moves))
     }
 
     fn own_rows(&self) -> &'static [Obligation] {

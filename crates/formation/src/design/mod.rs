@@ -32,7 +32,7 @@ use std::sync::Arc;
 use des::{Automaton, Verdict};
 use serde::{Deserialize, Serialize};
 
-use crate::closedloop::{AnyClosedLoop, ClosedLoop, FollowerModule, PairSupervisor};
+use crate::closedloop::{AnyClosedLoop, ClosedLoop, Decentralized, FollowerModule, PairSupervisor};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::Names;
@@ -73,6 +73,17 @@ pub trait Design: Sync {
     ) -> Result<ClosedLoop, FormationError> {
         let (modules, sups) = self.pairwise(&geometry)?;
         ClosedLoop::with_modules(geometry, modules, sups, initial)
+    }
+
+    /// The decentralized closed loop that obligation 5 flies in lockstep with `central` (the
+    /// design's [`Design::narrow_closed_loop`]), from the same initial tuples, when the
+    /// design's obligation 5 flies one: the certificate of obligation 5 is a relation over the
+    /// two (issue 15, `docs/certificates.md`). `None` by default.
+    fn decentralized(
+        &self,
+        _central: &ClosedLoop,
+    ) -> Option<Result<Decentralized, FormationError>> {
+        None
     }
 
     /// The design as one supervisor per pair of followers, when it is one (`None` by default:

@@ -15,7 +15,9 @@ use des::{Automaton, Verdict};
 
 use super::file::FileDesign;
 use super::{Design, Finding, Input, Local, pairs};
-use crate::closedloop::{AnyClosedLoop, FollowerModule, PairSupervisor, all_safe_tuples};
+use crate::closedloop::{
+    AnyClosedLoop, ClosedLoop, Decentralized, FollowerModule, PairSupervisor, all_safe_tuples,
+};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep, refined_plant};
@@ -96,6 +98,43 @@ impl Design for Paper {
 
     fn supervisor(&self) -> &'static str {
         "K_C"
+    }
+
+    /// The closed loop flown with the observer projections `P_k(A_C)` of every pair's `A_C`
+    /// (the local supervisors obligation 5 flies first, and the simulator flies), from the
+    /// same initial tuples.
+    fn decentralized(&self, central: &ClosedLoop) -> Option<Result<Decentralized, FormationError>> {
+        let g = central.geometry();
+        let (p, names) = (g.partition(), Names::new(g.followers()));
+        let flown = || -> Result<Decentralized, FormationError> {
+            let mut locals = Vec::new();
+            for (k, l) in pairs(g.followers()) {
+                let kc = self.kc(&names, k, l, p);
+                let agents = pair_agents(&names, p, (k, l), &kc)?;
+                let pair = des::decompose::local_automata(
+                    &kc,
+                    &agents,
+                    Projection::Observer,
+                    &DcOptions::default(),
+                )?;
+                if pair.iter().any(|a| !a.is_deterministic()) {
+                    return Err(FormationError::Parameter(format!(
+                        "the observer projections of K_C{}{} are nondeterministic",
+                        k + 1,
+                        l + 1
+                    )));
+                }
+                locals.push(pair);
+            }
+            let inner = ClosedLoop::with_modules(
+                g.clone(),
+                self.follower_modules(&names, p),
+                flown_supervisors(locals.iter()),
+                &central.initial_tuples(),
+            )?;
+            Ok(Decentralized::of_closed_loop(inner))
+        };
+        Some(flown())
     }
 
     fn pair_supervisors(&self, geometry: &Geometry) -> Option<Vec<PairSupervisor>> {
@@ -299,19 +338,7 @@ fn decompositions(input: &Input, models: &Abstract) -> Result<Decompositions, Fo
         differ: 0,
     };
     for ((k, l), kc) in &models.kcs {
-        let sets: Vec<Vec<String>> = [*k, *l]
-            .iter()
-            .map(|&f| {
-                input
-                    .names
-                    .local_events(f, &input.partition)
-                    .into_iter()
-                    .map(|e| e.name)
-                    .filter(|e| kc.alphabet().contains(e))
-                    .collect()
-            })
-            .collect();
-        let agents = Agents::new(kc, &sets)?;
+        let agents = pair_agents(&input.names, &input.partition, (*k, *l), kc)?;
         let report = des::decompose::check(kc, &agents, &DcOptions::default())?;
         dc.states += kc.num_states() as u64;
         dc.transitions += kc.num_transitions() as u64;
@@ -329,6 +356,36 @@ fn decompositions(input: &Input, models: &Abstract) -> Result<Decompositions, Fo
         .filter(|d| d.is_some())
         .count();
     Ok(dc)
+}
+
+/// The two followers of pair `(k, l)` as the agents of its `kc`: each observes its own events
+/// that `kc` has (the paper's `E_k ∩ E_C`).
+fn pair_agents(
+    names: &Names,
+    p: &Partition,
+    (k, l): (usize, usize),
+    kc: &Automaton,
+) -> Result<Agents, FormationError> {
+    let sets: Vec<Vec<String>> = [k, l]
+        .iter()
+        .map(|&f| {
+            names
+                .local_events(f, p)
+                .into_iter()
+                .map(|e| e.name)
+                .filter(|e| kc.alphabet().contains(e))
+                .collect()
+        })
+        .collect();
+    Ok(Agents::new(kc, &sets)?)
+}
+
+/// The pair supervisors of a closed loop flown with the local supervisors `locals` of every
+/// pair (in pair order, two per pair) instead of `K_C`.
+fn flown_supervisors<'a>(locals: impl Iterator<Item = &'a Vec<Automaton>>) -> Vec<PairSupervisor> {
+    locals
+        .map(|l| PairSupervisor::Decentralized(Box::new((l[0].clone(), l[1].clone()))))
+        .collect()
 }
 
 /// The verdict of the first projection form (observer, then quotient) under which `kc`'s
@@ -525,10 +582,7 @@ fn refined_lockstep(
         Ok(c) => c,
         Err(e) => return not_flown(e),
     };
-    let sups = locals
-        .iter()
-        .map(|l| PairSupervisor::Decentralized(Box::new((l[0].clone(), l[1].clone()))))
-        .collect();
+    let sups = flown_supervisors(locals.iter().copied());
     let modules = design.follower_modules(&Names::new(g.followers()), g.partition());
     let decentral = match AnyClosedLoop::with_modules(g.clone(), modules, sups, &initial) {
         Ok(d) => d,

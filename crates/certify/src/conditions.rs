@@ -4,6 +4,8 @@
 //! returns the first state, in the list's order, at which it fails.
 
 use formation::closedloop::{ClosedLoop, Decentralized};
+use formation::partition::Region;
+use formation::split::{KcPrime, Sharing};
 
 use crate::Failure;
 
@@ -332,6 +334,224 @@ pub fn closed_under_lockstep(ls: &Lockstep, set: &[Pair]) -> Result<(), Failure>
                     format!(
                         "its pair of successors under {} is not in the certificate",
                         ls.central.label_name_of(l)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A triple of obligation 3's certificate: the pair's index, the state of `K_C'`, and the
+/// indices of the two projections' sets of `K_C'` states.
+pub type Triple = (u64, u64, u64, u64);
+
+/// One pair's part of obligation 3's certificate: its `K_C'`, the followers' observations
+/// (each its own events, the pair's shared events and the other's move commands,
+/// [`Sharing::moves`]), its triples (sorted) and the certificate's sets.
+///
+/// The triples claim the direct test `K_C' ≅ P_k(K_C') || P_l(K_C')` from every root:
+/// `(q, A, B)` says that after some string `K_C'` is in `q` and every state `K_C'` may be in
+/// after a string that follower `k` (`l`) cannot tell apart from it is in `A` (`B`). The sets may
+/// be larger than the projections' states (the subset construction's), never smaller: the
+/// conditions below then show `L(P_k(K_C') || P_l(K_C')) ⊆ L(K_C')`, by induction on the
+/// length of a string, and the other inclusion always holds.
+pub struct Split<'a> {
+    kc: &'a KcPrime<'a>,
+    sharing: Sharing,
+    triples: &'a [Triple],
+    sets: &'a [Vec<u32>],
+}
+
+impl<'a> Split<'a> {
+    /// The pair's part: `triples` are those of its index.
+    pub fn new(kc: &'a KcPrime<'a>, triples: &'a [Triple], sets: &'a [Vec<u32>]) -> Self {
+        Self {
+            kc,
+            sharing: Sharing::moves(kc.alphabet()),
+            triples,
+            sets,
+        }
+    }
+
+    fn failure(&self, condition: &'static str, q: u64, detail: String) -> Failure {
+        Failure {
+            condition,
+            state: Some(format!("K_C' at {}", self.kc.describe(q as u32))),
+            detail,
+        }
+    }
+
+    /// The sets of a triple, by side.
+    fn sets_of(&self, t: &Triple) -> [&'a [u32]; 2] {
+        [&self.sets[t.2 as usize], &self.sets[t.3 as usize]]
+    }
+
+    /// Whether some state of `set` enables `e`.
+    fn enables(&self, set: &[u32], e: usize) -> bool {
+        set.iter().any(|&p| self.kc.step(p, e).is_some())
+    }
+
+    /// The listed triples whose state is `q`.
+    fn at(&self, q: u64) -> &'a [Triple] {
+        let from = self.triples.partition_point(|t| t.1 < q);
+        let to = self.triples.partition_point(|t| t.1 <= q);
+        &self.triples[from..to]
+    }
+}
+
+/// Whether sorted `small` is a subset of sorted `big`.
+fn subset(small: &[u32], big: &[u32]) -> bool {
+    small.iter().all(|x| big.binary_search(x).is_ok())
+}
+
+/// Obligation 3: every event of the pair is observed by one of the followers at least (an
+/// event neither observes would be allowed by `P_k(K_C') || P_l(K_C')` everywhere).
+pub fn every_event_observed(s: &Split) -> Result<(), Failure> {
+    let a = s.kc.alphabet();
+    match (0..a.len()).find(|&e| !s.sharing.observes(0, e) && !s.sharing.observes(1, e)) {
+        None => Ok(()),
+        Some(e) => Err(Failure {
+            condition: "every_event_observed",
+            state: None,
+            detail: format!("neither follower observes {}", a.name(e)),
+        }),
+    }
+}
+
+/// Obligation 3: for every root (a pair of regions that is not a collision pair), a triple
+/// with `K_C'`'s initial state there is listed.
+pub fn contains_every_root(s: &Split, roots: &[(Region, Region)]) -> Result<(), Failure> {
+    for &(rk, rl) in roots {
+        let q = u64::from(s.kc.root(rk, rl));
+        if s.at(q).is_empty() {
+            return Err(s.failure(
+                "contains_every_root",
+                q,
+                "no triple starts from this root".into(),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Obligation 3: in every triple `(q, A, B)`, `q` is in `A` and in `B`, and `A` (`B`) holds
+/// every successor of its states under the events follower `k` (`l`) does not observe: it
+/// holds every state `K_C'` may move to unseen by that follower.
+pub fn sets_hold_the_state_and_are_closed(s: &Split) -> Result<(), Failure> {
+    let mut enabled = Vec::new();
+    for t in s.triples {
+        for (side, set) in s.sets_of(t).into_iter().enumerate() {
+            if set.binary_search(&(t.1 as u32)).is_err() {
+                return Err(s.failure(
+                    "sets_hold_the_state_and_are_closed",
+                    t.1,
+                    format!("the set of side {side} does not hold the state"),
+                ));
+            }
+            for &p in set {
+                enabled.clear();
+                s.kc.candidates(p, &mut enabled);
+                for &e in enabled.iter().filter(|&&e| !s.sharing.observes(side, e)) {
+                    let next = s.kc.step(p, e);
+                    if next.is_some_and(|x| set.binary_search(&x).is_err()) {
+                        return Err(s.failure(
+                            "sets_hold_the_state_and_are_closed",
+                            t.1,
+                            format!(
+                                "the set of side {side} lacks the successor of {} under {}",
+                                s.kc.describe(p),
+                                s.kc.alphabet().name(e)
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Obligation 3, decomposability itself: in every triple `(q, A, B)`, an event that every
+/// follower observing it finds enabled in some state of its set is enabled by `K_C'` in `q`
+/// (what `P_k(K_C') || P_l(K_C')` allows, `K_C'` allows).
+pub fn joint_implies_global(s: &Split) -> Result<(), Failure> {
+    let mut enabled = Vec::new();
+    for t in s.triples {
+        let sets = s.sets_of(t);
+        enabled.clear();
+        for (side, set) in sets.iter().enumerate() {
+            for &p in *set {
+                let at = enabled.len();
+                s.kc.candidates(p, &mut enabled);
+                // Keep the events this side observes: those it could allow.
+                let mut i = at;
+                while i < enabled.len() {
+                    if s.sharing.observes(side, enabled[i]) {
+                        i += 1;
+                    } else {
+                        enabled.swap_remove(i);
+                    }
+                }
+            }
+        }
+        enabled.sort_unstable();
+        enabled.dedup();
+        for &e in &enabled {
+            let joint = (0..2)
+                .filter(|&side| s.sharing.observes(side, e))
+                .all(|side| s.enables(sets[side], e));
+            if joint && s.kc.step(t.1 as u32, e).is_none() {
+                return Err(s.failure(
+                    "joint_implies_global",
+                    t.1,
+                    format!(
+                        "P_k(K_C') || P_l(K_C') allows {}, K_C' does not",
+                        s.kc.alphabet().name(e)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Obligation 3: for every triple `(q, A, B)` and every event `e` that `K_C'` enables in `q`, a
+/// triple `(q', A', B')` is listed with `q'` the successor of `q`, and `A'` holding the
+/// successors of `A`'s states under `e` when follower `k` observes `e`, else `A` itself
+/// (likewise `B'`).
+pub fn closed_under_projected_steps(s: &Split) -> Result<(), Failure> {
+    let mut enabled = Vec::new();
+    let mut next: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+    for t in s.triples {
+        let sets = s.sets_of(t);
+        enabled.clear();
+        s.kc.candidates(t.1 as u32, &mut enabled);
+        for &e in &enabled {
+            let Some(q2) = s.kc.step(t.1 as u32, e) else {
+                continue;
+            };
+            for side in 0..2 {
+                next[side].clear();
+                if s.sharing.observes(side, e) {
+                    next[side].extend(sets[side].iter().filter_map(|&p| s.kc.step(p, e)));
+                    next[side].sort_unstable();
+                    next[side].dedup();
+                } else {
+                    next[side].extend_from_slice(sets[side]);
+                }
+            }
+            let listed = s.at(u64::from(q2)).iter().any(|u| {
+                let [a, b] = s.sets_of(u);
+                subset(&next[0], a) && subset(&next[1], b)
+            });
+            if !listed {
+                return Err(s.failure(
+                    "closed_under_projected_steps",
+                    t.1,
+                    format!(
+                        "no listed triple follows it under {}",
+                        s.kc.alphabet().name(e)
                     ),
                 ));
             }

@@ -34,8 +34,11 @@ use std::io::Read as _;
 use formation::certificate::sha256_hex;
 pub use formation::certificate::{Header, MAGIC};
 use formation::closedloop::{ClosedLoop, Decentralized, all_safe_tuples};
+use formation::corrected::Plan;
 use formation::design::DesignName;
+use formation::geometry::Geometry;
 use formation::scenario::Scenario;
+use formation::split::{self, KcPrime};
 
 /// A certificate, read.
 #[derive(Clone, Debug)]
@@ -51,6 +54,11 @@ pub struct Certificate {
     /// For obligation 5 (width 3), the state pairs, strictly increasing (`states` is then
     /// empty).
     pub pairs: Vec<conditions::Pair>,
+    /// For obligation 3 (width 4), the triples (pair index, state of `K_C'`, the indices of
+    /// the two projections' sets in `sets`), strictly increasing.
+    pub triples: Vec<conditions::Triple>,
+    /// For obligation 3, the sets of `K_C'` states, each strictly increasing.
+    pub sets: Vec<Vec<u32>>,
 }
 
 /// Why a certificate is not valid: the condition that fails, where, and what was found.
@@ -69,6 +77,9 @@ pub struct Invalid {
 
 /// Obligation 5's row, certified on its own (a certificate of width 3).
 pub const BISIMILAR: &str = "bisimilar";
+
+/// Obligation 3's row of the corrected design, certified on its own (width 4).
+pub const DECOMPOSABLE: &str = "decomposable";
 
 /// The closed-loop rows that may be certified together, in the order they are checked.
 pub const ROWS: [&str; 5] = [
@@ -122,24 +133,31 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
     let (json, at) = line(at)?;
     let header: Header =
         serde_json::from_str(json).map_err(|e| format!("the header is not valid: {e}"))?;
-    let relation = header.width == 3;
-    if relation {
-        if header.obligations != [BISIMILAR] || header.distance || header.rank {
+    let alone = |o: &str| -> Result<(), String> {
+        if header.obligations != [o] || header.distance || header.rank {
             return Err(format!(
-                "a certificate of width 3 certifies '{BISIMILAR}' alone, with no distances or \
-                 ranks"
+                "a certificate of width {} certifies '{o}' alone, with no distances or ranks",
+                header.width
             ));
         }
-    } else if header.width != 1 {
-        return Err(format!(
-            "the header's width is {} (1 for a closed loop's states, 3 for obligation 5's \
-             pairs)",
-            header.width
-        ));
-    } else if let Some(o) = header
+        Ok(())
+    };
+    match header.width {
+        1 if header.sets == 0 => {}
+        3 if header.sets == 0 => alone(BISIMILAR)?,
+        4 => alone(DECOMPOSABLE)?,
+        w => {
+            return Err(format!(
+                "the header's width is {w} with {} sets (1 for a closed loop's states, 3 for \
+                 obligation 5's pairs, 4 for obligation 3's triples with their sets)",
+                header.sets
+            ));
+        }
+    }
+    if let Some(o) = header
         .obligations
         .iter()
-        .find(|o| !ROWS.contains(&o.as_str()))
+        .find(|o| header.width == 1 && !ROWS.contains(&o.as_str()))
     {
         return Err(format!(
             "the header names an obligation that is not certified: '{o}'"
@@ -182,17 +200,48 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         last.copy_from_slice(&entry);
         entries.push(entry);
     }
-    let (states, pairs) = if relation {
-        let pairs = entries.iter().map(|e| (e[0], (e[1], e[2]))).collect();
-        (Vec::new(), pairs)
-    } else {
-        (entries.iter().map(|e| e[0]).collect(), Vec::new())
-    };
+    let (mut states, mut pairs, mut triples) = (Vec::new(), Vec::new(), Vec::new());
+    match width {
+        3 => pairs = entries.iter().map(|e| (e[0], (e[1], e[2]))).collect(),
+        4 => triples = entries.iter().map(|e| (e[0], e[1], e[2], e[3])).collect(),
+        _ => states = entries.iter().map(|e| e[0]).collect(),
+    }
     let mut list = |on: bool, what: &str| -> Result<Option<Vec<u64>>, String> {
         on.then(|| (0..n).map(|_| take(what)).collect()).transpose()
     };
     let distance = list(header.distance, "distances")?;
     let rank = list(header.rank, "ranks")?;
+    // Each set: its size, its first state as the (wrapping) delta from the previous set's
+    // first, each further state as the delta from the previous one.
+    let mut sets: Vec<Vec<u32>> = Vec::new();
+    for i in 0..header.sets {
+        let len = numbers.next().ok_or("the body ends inside the sets")?;
+        let mut set: Vec<u32> = Vec::new();
+        for j in 0..len {
+            let x = numbers.next().ok_or("the body ends inside the sets")?;
+            let x = if j == 0 {
+                Some(u64::from(sets.last().map_or(0, |s| s[0])).wrapping_add(x))
+            } else {
+                (x > 0).then(|| u64::from(set[set.len() - 1]) + x)
+            };
+            set.push(
+                x.and_then(|x| u32::try_from(x).ok())
+                    .ok_or_else(|| format!("set {i} is not strictly increasing 32-bit states"))?,
+            );
+        }
+        if set.is_empty() {
+            return Err(format!("set {i} is empty"));
+        }
+        sets.push(set);
+    }
+    if let Some(t) = triples
+        .iter()
+        .find(|t| t.2 >= header.sets || t.3 >= header.sets || t.1 > u64::from(u32::MAX))
+    {
+        return Err(format!(
+            "a triple names a set or a state that is not there: {t:?}"
+        ));
+    }
     if numbers.at != body.len() {
         return Err("the body has bytes after its last rank".into());
     }
@@ -202,12 +251,32 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         distance,
         rank,
         pairs,
+        triples,
+        sets,
     })
 }
 
 /// The closed loop the certificate is about, rebuilt from the scenario file's bytes: `Err` when
 /// the file is not the one certified or the design or formation is unknown (bad input).
 pub fn closed_loop(cert: &Certificate, scenario: &[u8]) -> Result<ClosedLoop, String> {
+    let h = &cert.header;
+    let (s, g) = scenario_geometry(cert, scenario)?;
+    let name = DesignName::from_word(&h.design);
+    if name.builtin().is_none() {
+        return Err(format!(
+            "design '{}' is a design from files, which certify does not read",
+            h.design
+        ));
+    }
+    let design = s.design(&name).map_err(|e| e.to_string())?;
+    design
+        .narrow_closed_loop(g.clone(), &all_safe_tuples(&g))
+        .map_err(|e| e.to_string())
+}
+
+/// The scenario and the geometry of the certified formation, from the scenario file's bytes:
+/// `Err` when the file is not the one certified or has no such formation (bad input).
+fn scenario_geometry(cert: &Certificate, scenario: &[u8]) -> Result<(Scenario, Geometry), String> {
     let h = &cert.header;
     if sha256_hex(scenario) != h.scenario_sha256 {
         return Err(format!(
@@ -223,17 +292,67 @@ pub fn closed_loop(cert: &Certificate, scenario: &[u8]) -> Result<ClosedLoop, St
         .find(|f| f.name == h.formation)
         .ok_or_else(|| format!("{} has no formation '{}'", h.scenario, h.formation))?;
     let g = s.geometry(f).map_err(|e| e.to_string())?;
-    let name = DesignName::from_word(&h.design);
-    if name.builtin().is_none() {
+    Ok((s, g))
+}
+
+/// The geometry of an obligation-3 certificate's formation (bad input when the file is not the
+/// one certified, or the design is not the corrected one, the only one whose obligation 3 is
+/// certified).
+pub fn geometry(cert: &Certificate, scenario: &[u8]) -> Result<Geometry, String> {
+    if cert.header.design != "corrected" {
         return Err(format!(
-            "design '{}' is a design from files, which certify does not read",
-            h.design
+            "obligation 3 is certified for the corrected design only, not '{}'",
+            cert.header.design
         ));
     }
-    let design = s.design(&name).map_err(|e| e.to_string())?;
-    design
-        .narrow_closed_loop(g.clone(), &all_safe_tuples(&g))
-        .map_err(|e| e.to_string())
+    Ok(scenario_geometry(cert, scenario)?.1)
+}
+
+/// Checks the conditions of obligation 3's certificate for every pair of followers of `g`, in
+/// pair order; the first that fails is the answer.
+pub fn check_decomposable(cert: &Certificate, g: &Geometry) -> Result<(), Invalid> {
+    use conditions::*;
+    let h = &cert.header;
+    let pairs = formation::design::pairs(g.followers());
+    if let Some(t) = cert.triples.iter().find(|t| t.0 >= pairs.len() as u64) {
+        return Err(Invalid {
+            row: format!("{} / {} {DECOMPOSABLE}", h.design, h.formation),
+            condition: "contains_every_root",
+            state: None,
+            detail: format!("a triple names pair {}, of {}", t.0, pairs.len()),
+        });
+    }
+    for (i, &(k, l)) in pairs.iter().enumerate() {
+        let fail = |c: Failure| Invalid {
+            row: format!(
+                "{} / {} {DECOMPOSABLE} K_C'{}{}",
+                h.design,
+                h.formation,
+                k + 1,
+                l + 1
+            ),
+            condition: c.condition,
+            state: c.state,
+            detail: c.detail,
+        };
+        let plan = Plan::new(g, k, l);
+        let Some(kc) = KcPrime::new(g, &plan, k, l) else {
+            return Err(fail(Failure {
+                condition: "contains_every_root",
+                state: None,
+                detail: "the partition has too many regions for K_C'".into(),
+            }));
+        };
+        let from = cert.triples.partition_point(|t| t.0 < i as u64);
+        let to = cert.triples.partition_point(|t| t.0 <= i as u64);
+        let split = Split::new(&kc, &cert.triples[from..to], &cert.sets);
+        every_event_observed(&split).map_err(fail)?;
+        contains_every_root(&split, &split::roots(g, k, l)).map_err(fail)?;
+        sets_hold_the_state_and_are_closed(&split).map_err(fail)?;
+        joint_implies_global(&split).map_err(fail)?;
+        closed_under_projected_steps(&split).map_err(fail)?;
+    }
+    Ok(())
 }
 
 /// The decentralized closed loop that the design's obligation 5 flies against `cl` (bad input
@@ -382,6 +501,13 @@ pub fn check_bytes(
         Err(e) => return Err(e),
     };
     let scenario = read_scenario(&cert.header.scenario)?;
+    if cert.header.width == 4 {
+        let g = geometry(&cert, &scenario)?;
+        return Ok(match check_decomposable(&cert, &g) {
+            Ok(()) => Outcome::Valid(cert.header),
+            Err(i) => Outcome::Invalid(i),
+        });
+    }
     let cl = closed_loop(&cert, &scenario)?;
     let checked = if cert.header.width == 3 {
         check_bisimilar(&cert, &cl, &decentralized(&cert, &cl, &scenario)?)
@@ -425,10 +551,10 @@ pub fn run_dir(dir: &std::path::Path, out: &mut dyn std::io::Write) -> Result<bo
                 h.formation,
                 h.obligations.join(", "),
                 h.states,
-                if h.width == 3 {
-                    "state pairs"
-                } else {
-                    "states"
+                match h.width {
+                    3 => "state pairs",
+                    4 => "triples",
+                    _ => "states",
                 }
             ),
             Outcome::Invalid(i) => {

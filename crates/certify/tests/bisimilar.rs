@@ -139,6 +139,7 @@ fn a_malformed_header_is_bad_input() {
             .collect::<Vec<_>>(),
         None,
         None,
+        &[],
     );
     let e = outcome(&bytes).unwrap_err();
     assert!(e.contains("the header's width is 2"), "{e}");

@@ -359,10 +359,22 @@ fn max_states_bounds_every_search_of_the_corrected_decomposition() {
     }
 }
 
+/// `--check-certificates` is `certify`'s checker (`crates/certify/tests/committed.rs` checks
+/// every committed certificate; here the three of `models/four.toml`: obligations 3, 5, 6).
 #[test]
 fn check_certificates_runs_the_independent_checker() {
+    let dir = temp_dir("certificates");
+    for kind in ["", "-bisimilar", "-decomposable"] {
+        let name = format!("four-corrected-square{kind}.cert");
+        std::fs::copy(
+            root().join("proofs/certificates").join(&name),
+            dir.join(&name),
+        )
+        .unwrap();
+    }
     let o = verify()
-        .args(["--check-certificates", "proofs/certificates"])
+        .arg("--check-certificates")
+        .arg(&dir)
         .output()
         .unwrap();
     let out = String::from_utf8_lossy(&o.stdout);
@@ -372,10 +384,10 @@ fn check_certificates_runs_the_independent_checker() {
         "{out}{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(
-        out.lines().count() >= 10 && out.lines().all(|l| l.starts_with("valid ")),
-        "{out}"
-    );
+    assert_eq!(out.lines().count(), 3, "{out}");
+    assert!(out.lines().all(|l| l.starts_with("valid ")), "{out}");
+    assert!(out.contains("decomposable (8944 triples)"), "{out}");
+    assert!(out.contains("bisimilar (34832 state pairs)"), "{out}");
     let o = verify()
         .args(["--check-certificates", "no-such-directory"])
         .output()

@@ -22,8 +22,11 @@ use serde::{Deserialize, Serialize};
 use sha2::Digest as _;
 
 use crate::closedloop::{ClosedLoop, Decentralized};
+use crate::corrected::Plan;
 use crate::error::FormationError;
+use crate::geometry::Geometry;
 use crate::obligation::Obligation;
+use crate::split;
 
 /// The first line of every certificate (the format and its version).
 pub const MAGIC: &str = "aviary-certificate 1";
@@ -53,6 +56,14 @@ pub struct Header {
     /// decentralized one's two words). Written only when it is not 1.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub width: u64,
+    /// For obligation 3 (width 4): the number of sets of `K_C'` states in the table that
+    /// follows the entries. Written only when it is not 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub sets: u64,
+}
+
+fn is_zero(x: &u64) -> bool {
+    *x == 0
 }
 
 fn one() -> u64 {
@@ -63,9 +74,14 @@ fn is_one(x: &u64) -> bool {
     *x == 1
 }
 
-/// The obligations a certificate may claim: the closed-loop rows of obligation 6 (a reachable
-/// set, with ranks), or obligation 5 alone (a relation of state pairs).
+/// Obligation 5, certified alone by a relation of state pairs (width 3); the other
+/// certificates are of the closed-loop rows of obligation 6 (a reachable set, with ranks) and
+/// of obligation 3 ([`SPLIT`]).
 pub const RELATION: Obligation = Obligation::Bisimilar;
+
+/// Obligation 3 of the corrected design, certified alone by the triples of the direct test
+/// (width 4).
+pub const SPLIT: Obligation = Obligation::Decomposable;
 
 /// The SHA-256 of `bytes`, lowercase hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -134,6 +150,7 @@ pub fn write(
         distance: false,
         rank: false,
         width: 1,
+        sets: 0,
     };
     let wide = |on: bool, r: &Option<Vec<u32>>| -> Option<Vec<u64>> {
         on.then(|| r.iter().flatten().map(|&x| u64::from(x)).collect())
@@ -186,6 +203,7 @@ pub fn write_bisimilar(
         distance: false,
         rank: false,
         width: 3,
+        sets: 0,
     };
     Ok(encode_entries(
         header,
@@ -193,6 +211,103 @@ pub fn write_bisimilar(
         entries.as_flattened(),
         None,
         None,
+        &[],
+    ))
+}
+
+/// The certificate of obligation 3 for the corrected design on `formation` (geometry `g`): for
+/// every pair `(k, l)`, in pair order, the triples of the direct test `K_C' ≅ P_k(K_C') ||
+/// P_l(K_C')` from every root, with the move commands shared ([`split::direct_relation`], the
+/// search of the row, on `config.threads` threads). An entry is the pair's index, the state of
+/// `K_C'` and the indices of the two projections' sets in the table of sets that follows the
+/// entries, in increasing order (each set: its size, then its states in increasing order, the
+/// first as the delta from the previous set's first, each further one as the delta from the
+/// previous state). An error when the test does not hold.
+pub fn write_decomposable(
+    g: &Geometry,
+    (scenario, bytes): (&str, &[u8]),
+    formation: &str,
+    config: &checker::Config,
+) -> Result<Vec<u8>, FormationError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()
+        .map_err(|e| FormationError::Parameter(format!("no thread pool: {e}")))?;
+    let fail = |why: String| {
+        FormationError::Parameter(format!(
+            "no certificate for corrected / {formation} {}: {why}",
+            SPLIT.name()
+        ))
+    };
+    let mut found: Vec<(usize, split::Triple)> = Vec::new();
+    for (i, (k, l)) in crate::design::pairs(g.followers()).into_iter().enumerate() {
+        let plan = Plan::new(g, k, l);
+        let kc = split::KcPrime::new(g, &plan, k, l)
+            .ok_or_else(|| fail("the partition has too many regions".into()))?;
+        let sharing = split::Sharing::moves(kc.alphabet());
+        let roots = split::roots(g, k, l);
+        let (outcome, triples) =
+            pool.install(|| split::direct_relation(&kc, &sharing, &roots, None));
+        if !outcome.verdict.holds() {
+            return Err(fail(format!(
+                "the direct test of K_C'{}{} is {}",
+                k + 1,
+                l + 1,
+                outcome.verdict.word()
+            )));
+        }
+        found.extend(triples.into_iter().map(|t| (i, t)));
+    }
+    // The table of sets, sorted, and each triple by the indices of its sets.
+    let mut sets: Vec<&[u32]> = found
+        .iter()
+        .flat_map(|(_, (_, a, b))| [a.as_slice(), b.as_slice()])
+        .collect();
+    sets.sort_unstable();
+    sets.dedup();
+    let index = |set: &[u32]| sets.binary_search(&set).expect("a listed set") as u64;
+    let mut entries: Vec<[u64; 4]> = found
+        .iter()
+        .map(|(i, (q, a, b))| [*i as u64, u64::from(*q), index(a), index(b)])
+        .collect();
+    entries.sort_unstable();
+    let mut tail = Vec::new();
+    let mut first = 0u64;
+    for set in &sets {
+        tail.push(set.len() as u64);
+        let mut last = 0u64;
+        for (j, &x) in set.iter().enumerate() {
+            let x = u64::from(x);
+            tail.push(if j == 0 {
+                x.wrapping_sub(first)
+            } else {
+                x - last
+            });
+            if j == 0 {
+                first = x;
+            }
+            last = x;
+        }
+    }
+    let header = Header {
+        scenario: scenario.to_string(),
+        scenario_sha256: sha256_hex(bytes),
+        design: "corrected".to_string(),
+        formation: formation.to_string(),
+        obligations: vec![SPLIT.name().to_string()],
+        states: 0,
+        distance: false,
+        rank: false,
+        width: 4,
+        sets: sets.len() as u64,
+    };
+    Ok(encode_entries(
+        header,
+        4,
+        entries.as_flattened(),
+        None,
+        None,
+        &tail,
     ))
 }
 
@@ -206,7 +321,7 @@ pub fn encode(
     distance: Option<&[u64]>,
     rank: Option<&[u64]>,
 ) -> Vec<u8> {
-    encode_entries(header, 1, states, distance, rank)
+    encode_entries(header, 1, states, distance, rank, &[])
 }
 
 /// Zigzag: a signed difference as an unsigned number, small for small magnitudes.
@@ -217,13 +332,14 @@ fn zigzag(x: i64) -> u64 {
 /// The certificate of a list of entries of `width` words each (`words`, entry after entry, in
 /// increasing lexicographic order), with the given lists: the first word of each entry as its
 /// delta from the previous entry's, every other word as the zigzag of its difference from the
-/// previous entry's same word (for width 1, [`encode`]).
+/// previous entry's same word (for width 1, [`encode`]); then `tail`'s numbers as they are.
 pub fn encode_entries(
     mut header: Header,
     width: usize,
     words: &[u64],
     distance: Option<&[u64]>,
     rank: Option<&[u64]>,
+    tail: &[u64],
 ) -> Vec<u8> {
     header.width = width as u64;
     header.states = (words.len() / width) as u64;
@@ -238,7 +354,7 @@ pub fn encode_entries(
         }
         last.copy_from_slice(entry);
     }
-    for list in [distance, rank].into_iter().flatten() {
+    for list in [distance, rank, Some(tail)].into_iter().flatten() {
         for &x in list {
             leb128(&mut body, x);
         }

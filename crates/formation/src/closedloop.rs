@@ -132,13 +132,6 @@ impl<S: Packed> std::fmt::Debug for ClosedLoop<S> {
     }
 }
 
-/// The pairs `k < l` of `n` followers, in lexicographic order.
-fn pairs_of(n: usize) -> Vec<(usize, usize)> {
-    (0..n)
-        .flat_map(|k| (k + 1..n).map(move |l| (k, l)))
-        .collect()
-}
-
 impl ClosedLoop {
     /// The closed loop of `G_k || K_Fk` for every follower, the given pair supervisors (one per
     /// pair `k < l`, in lexicographic order) and the monitors, started from every tuple of
@@ -235,7 +228,7 @@ impl AnyClosedLoop {
 
     /// The plant of synthesis ([`ClosedLoop::plant`]) over the narrowest state type.
     pub fn plant(geometry: Geometry, initial: &[Vec<Region>]) -> Result<Self, FormationError> {
-        let pairs = pairs_of(geometry.followers()).len();
+        let pairs = crate::design::pairs(geometry.followers()).len();
         Self::new(geometry, vec![PairSupervisor::Team; pairs], initial)
     }
 
@@ -275,7 +268,7 @@ impl Assembly {
         let p = *geometry.partition();
         let n = geometry.followers();
         let names = Names::new(n);
-        let pairs_idx = pairs_of(n);
+        let pairs_idx = crate::design::pairs(n);
         if supervisors.len() != pairs_idx.len() {
             return Err(FormationError::Parameter(format!(
                 "{} pair supervisors given for {} pairs",
@@ -569,7 +562,7 @@ impl<S: Packed> ClosedLoop<S> {
         let p = self.geometry.partition();
         let n = self.geometry.followers();
         let region = |k: usize| self.layouts[k].decode(p, t[k] as usize).0;
-        pairs_of(n)
+        crate::design::pairs(n)
             .into_iter()
             .find(|&(k, l)| self.geometry.is_collision(k, region(k), l, region(l)))
     }

@@ -404,7 +404,13 @@ impl<'a> KcPrime<'a> {
         (t != u16::MAX).then_some(t as usize)
     }
 
-    fn root(&self, rk: Region, rl: Region) -> u32 {
+    /// The pair's followers `(k, l)`.
+    pub fn pair(&self) -> (usize, usize) {
+        (self.k, self.l)
+    }
+
+    /// The initial state of `K_C'` with the pair in regions `rk`, `rl` (idle, no alarm seen).
+    pub fn root(&self, rk: Region, rl: Region) -> u32 {
         let p = self.partition();
         Joint {
             r: [p.index(rk), p.index(rl)],
@@ -414,9 +420,9 @@ impl<'a> KcPrime<'a> {
         .pack()
     }
 
-    /// The transition of `K_C'` from packed state `q` on event `e`.
+    /// The transition of `K_C'` from packed state `q` on event `e` (`None`: not enabled).
     #[inline]
-    fn step(&self, q: u32, e: usize) -> Option<u32> {
+    pub fn step(&self, q: u32, e: usize) -> Option<u32> {
         let mut j = Joint::unpack(q);
         match self.alphabet.kind(e) {
             PairEvent::Move(s, d) => {
@@ -448,7 +454,7 @@ impl<'a> KcPrime<'a> {
     /// The events enabled at `q`, appended to `out` (the `Clr` self-loops included; stop
     /// requests and releases, never enabled, left out).
     #[inline]
-    fn candidates(&self, q: u32, out: &mut Vec<usize>) {
+    pub fn candidates(&self, q: u32, out: &mut Vec<usize>) {
         let j = Joint::unpack(q);
         let a = &self.alphabet;
         let n = a.regions;
@@ -532,11 +538,26 @@ impl<'a> KcPrime<'a> {
             .map(LocalState::pack)
     }
 
-    fn describe(&self, q: u32) -> String {
+    /// The state's name: the pair's regions.
+    pub fn describe(&self, q: u32) -> String {
         let j = Joint::unpack(q);
         format!("{} / {}", self.region(j.r[0]), self.region(j.r[1]))
     }
 }
+
+/// The region pairs of followers `k`, `l` that are not collision pairs: the roots of
+/// [`direct_test`] for obligation 3.
+pub fn roots(g: &Geometry, k: usize, l: usize) -> Vec<(Region, Region)> {
+    let p = g.partition();
+    p.regions()
+        .flat_map(|rk| p.regions().map(move |rl| (rk, rl)))
+        .filter(|&(rk, rl)| !g.is_collision(k, rk, l, rl))
+        .collect()
+}
+
+/// A triple of [`direct_relation`]: the state of `K_C'` and the two projections' states, each
+/// a set of states of `K_C'` (sorted).
+pub type Triple = (u32, Vec<u32>, Vec<u32>);
 
 /// A disagreement found by [`direct_test`].
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -968,6 +989,31 @@ pub fn direct_test(
     check_locals: bool,
     max_states: Option<u64>,
 ) -> SplitOutcome {
+    search(kc, sharing, roots, check_locals, max_states, false).0
+}
+
+/// [`direct_test`] without the local supervisors' check, with the triples it explored: when
+/// the verdict holds, every reachable triple, a relation that contains the roots' triples and
+/// is closed under the lockstep (the certificate of obligation 3, issue 15), in the order met.
+pub fn direct_relation(
+    kc: &KcPrime,
+    sharing: &Sharing,
+    roots: &[(Region, Region)],
+    max_states: Option<u64>,
+) -> (SplitOutcome, Vec<Triple>) {
+    search(kc, sharing, roots, false, max_states, true)
+}
+
+/// The search of [`direct_test`] and [`direct_relation`] (the triples kept with `keep`, when
+/// it holds).
+fn search(
+    kc: &KcPrime,
+    sharing: &Sharing,
+    roots: &[(Region, Region)],
+    check_locals: bool,
+    max_states: Option<u64>,
+    keep: bool,
+) -> (SplitOutcome, Vec<Triple>) {
     use rayon::prelude::*;
     let a = &kc.alphabet;
     let mut store = [SetStore::new(), SetStore::new()];
@@ -1038,7 +1084,7 @@ pub fn direct_test(
             let mut from = 0;
             for (end, delta, violation) in out.ends {
                 if max_states.is_some_and(|m| nodes.len() as u64 > m) {
-                    return SplitOutcome {
+                    let found = SplitOutcome {
                         verdict: Verdict::Unknown(format!(
                             "more than {} triples",
                             max_states.unwrap_or_default()
@@ -1046,6 +1092,7 @@ pub fn direct_test(
                         states: nodes.len() as u64,
                         transitions,
                     };
+                    return (found, Vec::new());
                 }
                 for &(mut node, e) in &out.succ[from..end] {
                     for side in 0..2 {
@@ -1062,21 +1109,36 @@ pub fn direct_test(
                 from = end;
                 transitions += delta;
                 if let Some(detail) = violation {
-                    return SplitOutcome {
+                    let found = SplitOutcome {
                         verdict: Verdict::Violated(witness(&nodes, &parent, at, detail)),
                         states: nodes.len() as u64,
                         transitions,
                     };
+                    return (found, Vec::new());
                 }
                 at += 1;
             }
         }
     }
-    SplitOutcome {
+    let found = SplitOutcome {
         verdict: Verdict::Holds,
         states: nodes.len() as u64,
         transitions,
-    }
+    };
+    let triples = if keep {
+        let mut m = [Vec::new(), Vec::new()];
+        nodes
+            .iter()
+            .map(|n| {
+                store[0].members(n[1], &mut m[0]);
+                store[1].members(n[2], &mut m[1]);
+                (n[0] as u32, m[0].clone(), m[1].clone())
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    (found, triples)
 }
 
 /// Why one observation of [`Sharing::moves`] is needed: the event, the follower that observes

@@ -1,18 +1,52 @@
 //! Certificates the engine would not write, in the format of `docs/certificates.md`
-//! (`formation::certificate::encode` and `encode_entries`).
+//! (`formation::certificate::encode` and `encode_entries`; obligation 3's table of sets as
+//! `formation::certificate::write_decomposable` writes it).
 
 use certify::Certificate;
 
 /// The certificate `c` written again, its header's counts and flags taken from its lists (its
 /// state pairs for a certificate of obligation 5, its states otherwise).
 pub fn encode(c: &Certificate) -> Vec<u8> {
+    if c.header.width == 4 {
+        let words: Vec<u64> = c
+            .triples
+            .iter()
+            .flat_map(|&(i, q, a, b)| [i, q, a, b])
+            .collect();
+        let mut tail = Vec::new();
+        let mut first = 0u64;
+        for set in &c.sets {
+            tail.push(set.len() as u64);
+            for (j, &x) in set.iter().enumerate() {
+                let x = u64::from(x);
+                tail.push(if j == 0 {
+                    x.wrapping_sub(first)
+                } else {
+                    x - u64::from(set[j - 1])
+                });
+                if j == 0 {
+                    first = x;
+                }
+            }
+        }
+        let mut header = c.header.clone();
+        header.sets = c.sets.len() as u64;
+        return formation::certificate::encode_entries(header, 4, &words, None, None, &tail);
+    }
     if c.header.width == 3 {
         let words: Vec<u64> = c
             .pairs
             .iter()
             .flat_map(|&(x, (y0, y1))| [x, y0, y1])
             .collect();
-        return formation::certificate::encode_entries(c.header.clone(), 3, &words, None, None);
+        return formation::certificate::encode_entries(
+            c.header.clone(),
+            3,
+            &words,
+            None,
+            None,
+            &[],
+        );
     }
     formation::certificate::encode(
         c.header.clone(),

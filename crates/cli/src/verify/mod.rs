@@ -346,8 +346,9 @@ fn run(args: &Args) -> Result<bool> {
 /// The certificates of one model's report (`--certificates`): for every design whose closed
 /// loop is built from `formation::closedloop` (not the synthesized one, whose rows are on its
 /// supervised plant, nor a design from files, which `certify` does not read) and every formation,
-/// the certificate of its closed-loop rows that hold (obligation 6) and the certificate of its
-/// obligation 5 when that holds and the design flies a decentralized closed loop, rendered.
+/// the certificate of its closed-loop rows that hold (obligation 6), the certificate of its
+/// obligation 5 when that holds and the design flies a decentralized closed loop, and that of
+/// its obligation 3 when that holds and the design certifies it, rendered.
 fn certificates(
     stem: &str,
     scenario: &Scenario,
@@ -385,12 +386,20 @@ fn certificates(
                 .filter(|&o| holding(o))
                 .collect();
             let bisimilar = holding(formation::certificate::RELATION);
-            if holds.is_empty() && !bisimilar {
+            let decomposable = holding(formation::certificate::SPLIT);
+            if holds.is_empty() && !bisimilar && !decomposable {
                 continue;
             }
             let g = scenario.geometry(f)?;
             let initial = formation::closedloop::all_safe_tuples(&g);
             let d = scenario.design(design)?;
+            let name = format!("{stem}-{design}-{}", f.name);
+            if let Some(bytes) = d
+                .decomposable_certificate(&g, (&source.0, &source.1), &f.name, &config)
+                .filter(|_| decomposable)
+            {
+                out.push((dir.join(format!("{name}-decomposable.cert")), bytes?));
+            }
             let cl = match d.narrow_closed_loop(g, &initial) {
                 Ok(cl) => cl,
                 Err(e) => {
@@ -402,7 +411,6 @@ fn certificates(
                     continue;
                 }
             };
-            let name = format!("{stem}-{design}-{}", f.name);
             if !holds.is_empty() {
                 let bytes = formation::certificate::write(
                     &cl,

@@ -49,6 +49,19 @@ impl Design for Corrected {
         Some(Self::supervisors(geometry))
     }
 
+    /// The triples of the direct test of every pair, with the move commands shared.
+    fn decomposable_certificate(
+        &self,
+        geometry: &Geometry,
+        source: (&str, &[u8]),
+        formation: &str,
+        config: &checker::Config,
+    ) -> Option<Result<Vec<u8>, FormationError>> {
+        Some(crate::certificate::write_decomposable(
+            geometry, source, formation, config,
+        ))
+    }
+
     /// The local supervisors `P_k(K_C')` of every pair, observing each other's move commands
     /// ([`Sharing::moves`]): what [`bisimilar`] flies.
     fn decentralized(&self, central: &ClosedLoop) -> Option<Result<Decentralized, FormationError>> {
@@ -247,7 +260,7 @@ fn search(
     let t = Instant::now();
     let plan = Plan::new(g, k, l);
     let kc = split::KcPrime::new(g, &plan, k, l)?;
-    let roots = safe_pairs(g, k, l);
+    let roots = split::roots(g, k, l);
     let sharing = Sharing::moves(kc.alphabet());
     let (direct, (paper, needed)) = rayon::join(
         || split::direct_test(&kc, &sharing, &roots, true, max_states),
@@ -410,16 +423,6 @@ fn bisimilar(input: &Input, name: &str, g: &Geometry, decomposable: &Verdict<Wit
             initial.len()
         ),
     )
-}
-
-/// The region pairs of followers `k`, `l` that are not collision pairs (the roots of
-/// [`split::direct_test`]).
-fn safe_pairs(g: &Geometry, k: usize, l: usize) -> Vec<(Region, Region)> {
-    let p = g.partition();
-    p.regions()
-        .flat_map(|rk| p.regions().map(move |rl| (rk, rl)))
-        .filter(|&(rk, rl)| !g.is_collision(k, rk, l, rl))
-        .collect()
 }
 
 /// A decomposition witness in the paper's vocabulary.

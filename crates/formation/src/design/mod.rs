@@ -86,6 +86,20 @@ pub trait Design: Sync {
         None
     }
 
+    /// The certificate of obligation 3 on `geometry` (formation `formation` of the scenario
+    /// file `source`: its path and bytes), when the design's obligation 3 is decided by a
+    /// search whose relation can be certified (issue 15; the corrected design's direct test,
+    /// [`crate::certificate::write_decomposable`]). `None` by default.
+    fn decomposable_certificate(
+        &self,
+        _geometry: &Geometry,
+        _source: (&str, &[u8]),
+        _formation: &str,
+        _config: &checker::Config,
+    ) -> Option<Result<Vec<u8>, FormationError>> {
+        None
+    }
+
     /// The design as one supervisor per pair of followers, when it is one (`None` by default:
     /// a design need not be pairwise). The default closed loops, the Promela export and tests
     /// build closed loops from them.
@@ -356,8 +370,9 @@ pub trait LocalRule {
     fn name(&self) -> String;
 }
 
-/// The pairs `k < l` of `n` followers, in lexicographic order.
-pub(crate) fn pairs(n: usize) -> Vec<(usize, usize)> {
+/// The pairs `k < l` of `n` followers, in lexicographic order (the order of every per-pair
+/// list: supervisors, monitors, rows' notes, certificates).
+pub fn pairs(n: usize) -> Vec<(usize, usize)> {
     (0..n)
         .flat_map(|k| (k + 1..n).map(move |l| (k, l)))
         .collect()

@@ -31,11 +31,14 @@ pub mod conditions;
 
 use std::io::Read as _;
 
-use formation::certificate::sha256_hex;
+use formation::certificate::{DesignFiles, sha256_hex};
 pub use formation::certificate::{Header, MAGIC};
 use formation::closedloop::{ClosedLoop, Decentralized, all_safe_tuples};
 use formation::corrected::Plan;
-use formation::design::DesignName;
+use std::sync::Arc;
+
+use formation::design::paper::Paper;
+use formation::design::{Design, DesignName};
 use formation::geometry::Geometry;
 use formation::scenario::Scenario;
 use formation::split::{self, KcPrime};
@@ -59,6 +62,8 @@ pub struct Certificate {
     pub triples: Vec<conditions::Triple>,
     /// For obligation 3, the sets of `K_C'` states, each strictly increasing.
     pub sets: Vec<Vec<u32>>,
+    /// For a design from files, its templates, from the end of the body.
+    pub design_files: Option<DesignFiles>,
 }
 
 /// Why a certificate is not valid: the condition that fails, where, and what was found.
@@ -242,6 +247,28 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
             "a triple names a set or a state that is not there: {t:?}"
         ));
     }
+    let design_files = match header.design_files {
+        None => None,
+        Some(sizes) => {
+            let mut text = |n: u64| -> Result<String, String> {
+                let bytes = (0..n)
+                    .map(|_| {
+                        let x = numbers
+                            .next()
+                            .ok_or("the body ends inside the design's files")?;
+                        u8::try_from(x).map_err(|_| "the design's files are not bytes".to_string())
+                    })
+                    .collect::<Result<Vec<u8>, String>>()?;
+                String::from_utf8(bytes).map_err(|_| "the design's files are not UTF-8".into())
+            };
+            let pair_supervisor = text(sizes.pair_supervisor)?;
+            let follower_module = sizes.follower_module.map(&mut text).transpose()?;
+            Some(DesignFiles {
+                pair_supervisor,
+                follower_module,
+            })
+        }
+    };
     if numbers.at != body.len() {
         return Err("the body has bytes after its last rank".into());
     }
@@ -253,22 +280,15 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         pairs,
         triples,
         sets,
+        design_files,
     })
 }
 
 /// The closed loop the certificate is about, rebuilt from the scenario file's bytes: `Err` when
 /// the file is not the one certified or the design or formation is unknown (bad input).
 pub fn closed_loop(cert: &Certificate, scenario: &[u8]) -> Result<ClosedLoop, String> {
-    let h = &cert.header;
     let (s, g) = scenario_geometry(cert, scenario)?;
-    let name = DesignName::from_word(&h.design);
-    if name.builtin().is_none() {
-        return Err(format!(
-            "design '{}' is a design from files, which certify does not read",
-            h.design
-        ));
-    }
-    let design = s.design(&name).map_err(|e| e.to_string())?;
+    let design = design(cert, s, &g)?;
     design
         .narrow_closed_loop(g.clone(), &all_safe_tuples(&g))
         .map_err(|e| e.to_string())
@@ -293,6 +313,27 @@ fn scenario_geometry(cert: &Certificate, scenario: &[u8]) -> Result<(Scenario, G
         .ok_or_else(|| format!("{} has no formation '{}'", h.scenario, h.formation))?;
     let g = s.geometry(f).map_err(|e| e.to_string())?;
     Ok((s, g))
+}
+
+/// The certified design: a built-in one, or a design from files rebuilt from the automata
+/// embedded in the header (bad input when they are missing or do not read as its templates).
+fn design(cert: &Certificate, mut s: Scenario, g: &Geometry) -> Result<Arc<dyn Design>, String> {
+    let h = &cert.header;
+    let name = DesignName::from_word(&h.design);
+    if name.builtin().is_none() {
+        let files = cert.design_files.as_ref().ok_or_else(|| {
+            format!(
+                "design '{}' is a design from files and the certificate does not embed them",
+                h.design
+            )
+        })?;
+        let d = files
+            .design(&h.design, g.partition())
+            .map_err(|e| format!("the design '{}' embedded: {e}", h.design))?;
+        s.attach(&h.design, Paper::from_files(d))
+            .map_err(|e| e.to_string())?;
+    }
+    s.design(&name).map_err(|e| e.to_string())
 }
 
 /// The geometry of an obligation-3 certificate's formation (bad input when the file is not the
@@ -363,12 +404,8 @@ pub fn decentralized(
     scenario: &[u8],
 ) -> Result<Decentralized, String> {
     let h = &cert.header;
-    let text = std::str::from_utf8(scenario).map_err(|_| "the scenario is not UTF-8")?;
-    let s = Scenario::parse(text).map_err(|e| format!("{}: {e}", h.scenario))?;
-    let design = s
-        .design(&DesignName::from_word(&h.design))
-        .map_err(|e| e.to_string())?;
-    match design.decentralized(cl) {
+    let (s, g) = scenario_geometry(cert, scenario)?;
+    match design(cert, s, &g)?.decentralized(cl) {
         Some(d) => d.map_err(|e| e.to_string()),
         None => Err(format!(
             "design '{}' flies no decentralized closed loop for obligation 5",

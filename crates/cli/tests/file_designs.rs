@@ -417,3 +417,64 @@ fn the_worked_example_in_the_docs_is_what_verify_prints() {
     let shown = block.iter().filter(|l| l.trim() != "...").count();
     assert!(shown >= 20, "{shown} lines checked");
 }
+
+/// A design from files is certified with its templates embedded in the certificates, and
+/// `certify` checks the rows against them: the same certificate with the paper's `K_C` embedded
+/// instead of the clockwise one is invalid.
+#[test]
+fn a_file_designs_certificates_carry_its_templates() {
+    let dir = scratch("certificates");
+    let o = verify(&[
+        "--certificates",
+        dir.to_str().unwrap(),
+        "models/examples/clockwise.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let ours = dir.join("clockwise-clockwise-phase1.cert");
+    let bytes = std::fs::read(&ours).unwrap();
+    let c = certify::read(&bytes).unwrap();
+    let files = c.design_files.clone().expect("the templates are embedded");
+    assert!(files.pair_supervisor.contains("Ct-"), "the clockwise K_C");
+    // Only the clockwise design's certificates are checked here (the paper's are committed).
+    for f in std::fs::read_dir(&dir).unwrap() {
+        let f = f.unwrap().path();
+        if !f.to_string_lossy().contains("clockwise-clockwise-phase1") {
+            std::fs::remove_file(f).unwrap();
+        }
+    }
+    let o = verify(&["--check-certificates", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
+    assert_eq!(text(&o.stdout).lines().count(), 2, "{}", text(&o.stdout));
+    // Another pair supervisor in place of the clockwise one (one that never stops the other
+    // follower): the closed loop differs.
+    let mut header = c.header.clone();
+    header.design_files = None;
+    let plain =
+        formation::certificate::encode(header, &c.states, c.distance.as_deref(), c.rank.as_deref());
+    let never_stops =
+        std::fs::read_to_string(root().join("crates/cli/tests/design_files/never_stops.gen"))
+            .unwrap();
+    let other = formation::certificate::DesignFiles {
+        pair_supervisor: des::format::json::write(
+            &des::format::faudes::parse(&never_stops).unwrap(),
+        ),
+        follower_module: None,
+    };
+    std::fs::write(&ours, formation::certificate::embed(&plain, &other)).unwrap();
+    let o = verify(&["--check-certificates", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stdout));
+    assert!(
+        text(&o.stdout).contains("INVALID") && text(&o.stdout).contains("clockwise / phase1"),
+        "{}",
+        text(&o.stdout)
+    );
+    // No templates at all: bad input.
+    std::fs::write(&ours, &plain).unwrap();
+    let o = verify(&["--check-certificates", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("does not embed them"),
+        "{}",
+        text(&o.stderr)
+    );
+}

@@ -14,7 +14,7 @@
 //!   and the decentralized one's (three words), in increasing order; they come from
 //!   [`checker::lockstep::lockstep_relation`], the lockstep of the row itself.
 
-use std::io::Write as _;
+use std::io::{Read as _, Write as _};
 
 use checker::evidence::evidence;
 use checker::lockstep::lockstep_relation;
@@ -23,9 +23,11 @@ use sha2::Digest as _;
 
 use crate::closedloop::{ClosedLoop, Decentralized};
 use crate::corrected::Plan;
+use crate::design::file::{FileDesign, Kind, Template};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::obligation::Obligation;
+use crate::partition::Partition;
 use crate::split;
 
 /// The first line of every certificate (the format and its version).
@@ -60,6 +62,106 @@ pub struct Header {
     /// follows the entries. Written only when it is not 0.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub sets: u64,
+    /// For a design from files (issue 17): the sizes in bytes of its templates, which end the
+    /// body, so that the certificate is checked against them. Written only for such a design.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_files: Option<Embedded>,
+}
+
+/// The sizes of a design from files' templates at the end of a certificate's body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Embedded {
+    /// The pair supervisor's, in bytes.
+    pub pair_supervisor: u64,
+    /// The follower module's, when the design has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follower_module: Option<u64>,
+}
+
+/// The automata of a design from files, embedded in its certificates: each template as it was
+/// read, in the JSON form of `des::format::json`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DesignFiles {
+    /// The pair supervisor's template.
+    pub pair_supervisor: String,
+    /// The follower module's template, when the design has one.
+    pub follower_module: Option<String>,
+}
+
+impl DesignFiles {
+    /// The templates of `design`.
+    pub fn of(design: &FileDesign) -> Self {
+        Self {
+            pair_supervisor: des::format::json::write(design.pair.automaton()),
+            follower_module: design
+                .module
+                .as_ref()
+                .map(|m| des::format::json::write(m.automaton())),
+        }
+    }
+
+    /// The design `name` they describe on partition `p` (`Err` with what is wrong).
+    pub fn design(&self, name: &str, p: &Partition) -> Result<FileDesign, String> {
+        let template = |text: &str, kind: Kind| -> Result<Template, String> {
+            let a = des::format::json::parse(text).map_err(|e| e.to_string())?;
+            Template::new(kind, a, p).map_err(|e| e.message)
+        };
+        let pair = template(&self.pair_supervisor, Kind::Pair)?;
+        let module = self
+            .follower_module
+            .as_deref()
+            .map(|m| template(m, Kind::Module))
+            .transpose()?;
+        FileDesign::new(name, pair, module).map_err(|e| e.message)
+    }
+}
+
+/// The certificate `bytes` (as this module writes them) with `files` embedded: their sizes in
+/// the header, their bytes at the end of the body, one LEB128 number per byte (a design from
+/// files' rows).
+pub fn embed(bytes: &[u8], files: &DesignFiles) -> Vec<u8> {
+    let first = bytes
+        .iter()
+        .position(|&b| b == b'\n')
+        .expect("the magic line")
+        + 1;
+    let second = first
+        + bytes[first..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .expect("the header line");
+    let mut header: Header =
+        serde_json::from_slice(&bytes[first..second]).expect("a header this module wrote");
+    let mut body = Vec::new();
+    flate2::read::ZlibDecoder::new(&bytes[second + 1..])
+        .read_to_end(&mut body)
+        .expect("a body this module wrote");
+    let texts = [Some(&files.pair_supervisor), files.follower_module.as_ref()];
+    for text in texts.iter().flatten() {
+        for &b in text.as_bytes() {
+            leb128(&mut body, u64::from(b));
+        }
+    }
+    header.design_files = Some(Embedded {
+        pair_supervisor: files.pair_supervisor.len() as u64,
+        follower_module: files.follower_module.as_ref().map(|m| m.len() as u64),
+    });
+    framed(&header, &body)
+}
+
+/// The magic line, `header` and the compressed `body`.
+fn framed(header: &Header, body: &[u8]) -> Vec<u8> {
+    let mut out = format!(
+        "{MAGIC}\n{}\n",
+        serde_json::to_string(header).expect("a header serializes")
+    )
+    .into_bytes();
+    let mut z = flate2::write::ZlibEncoder::new(&mut out, flate2::Compression::best());
+    z.write_all(body)
+        .and_then(|()| z.finish().map(|_| ()))
+        .expect("compressing into memory does not fail");
+    out
 }
 
 fn is_zero(x: &u64) -> bool {
@@ -151,6 +253,7 @@ pub fn write(
         rank: false,
         width: 1,
         sets: 0,
+        design_files: None,
     };
     let wide = |on: bool, r: &Option<Vec<u32>>| -> Option<Vec<u64>> {
         on.then(|| r.iter().flatten().map(|&x| u64::from(x)).collect())
@@ -204,6 +307,7 @@ pub fn write_bisimilar(
         rank: false,
         width: 3,
         sets: 0,
+        design_files: None,
     };
     Ok(encode_entries(
         header,
@@ -300,6 +404,7 @@ pub fn write_decomposable(
         rank: false,
         width: 4,
         sets: sets.len() as u64,
+        design_files: None,
     };
     Ok(encode_entries(
         header,
@@ -359,16 +464,7 @@ pub fn encode_entries(
             leb128(&mut body, x);
         }
     }
-    let mut out = format!(
-        "{MAGIC}\n{}\n",
-        serde_json::to_string(&header).expect("a header serializes")
-    )
-    .into_bytes();
-    let mut z = flate2::write::ZlibEncoder::new(&mut out, flate2::Compression::best());
-    z.write_all(&body)
-        .and_then(|()| z.finish().map(|_| ()))
-        .expect("compressing into memory does not fail");
-    out
+    framed(&header, &body)
 }
 
 #[cfg(test)]

@@ -269,6 +269,11 @@ impl Scenario {
         Ok(())
     }
 
+    /// The design from files `name`, when it has been attached.
+    pub fn attached(&self, name: &str) -> Option<&crate::design::file::FileDesign> {
+        self.attached.0.get(name).and_then(|d| d.files())
+    }
+
     /// The designs of `designs` that come from files, with their tables.
     pub fn file_designs(&self) -> impl Iterator<Item = (&str, &DesignFiles)> {
         self.designs.iter().filter_map(|d| match d {

@@ -345,7 +345,8 @@ fn run(args: &Args) -> Result<bool> {
 
 /// The certificates of one model's report (`--certificates`): for every design whose closed
 /// loop is built from `formation::closedloop` (not the synthesized one, whose rows are on its
-/// supervised plant, nor a design from files, which `certify` does not read) and every formation,
+/// supervised plant; a design from files' automata are embedded in its certificates) and every
+/// formation,
 /// the certificate of its closed-loop rows that hold (obligation 6), the certificate of its
 /// obligation 5 when that holds and the design flies a decentralized closed loop, and that of
 /// its obligation 3 when that holds and the design certifies it, rendered.
@@ -365,12 +366,19 @@ fn certificates(
     };
     let mut out = Vec::new();
     for design in &scenario.designs {
-        if !matches!(
-            design,
-            formation::design::DesignName::Paper | formation::design::DesignName::Corrected
-        ) {
+        if *design == formation::design::DesignName::Synthesized {
             continue;
         }
+        let files = match design {
+            formation::design::DesignName::File(name) => scenario
+                .attached(name)
+                .map(formation::certificate::DesignFiles::of),
+            _ => None,
+        };
+        let embed = |bytes: Vec<u8>| match &files {
+            Some(f) => formation::certificate::embed(&bytes, f),
+            None => bytes,
+        };
         for f in &scenario.formations {
             // A row holds for this formation (the paper's obligation 5 is one row for all).
             let holding = |o: Obligation| {
@@ -420,7 +428,7 @@ fn certificates(
                     &holds,
                     &config,
                 )?;
-                out.push((dir.join(format!("{name}.cert")), bytes));
+                out.push((dir.join(format!("{name}.cert")), embed(bytes)));
             }
             match d.decentralized(&cl).filter(|_| bisimilar) {
                 None => {}
@@ -437,7 +445,7 @@ fn certificates(
                         &f.name,
                         &config,
                     )?;
-                    out.push((dir.join(format!("{name}-bisimilar.cert")), bytes));
+                    out.push((dir.join(format!("{name}-bisimilar.cert")), embed(bytes)));
                 }
             }
         }

@@ -44,6 +44,11 @@ impl Paper {
         }
     }
 
+    /// The design's files, when it is a design from files.
+    pub fn files(&self) -> Option<&FileDesign> {
+        self.files.as_deref()
+    }
+
     /// The collision avoidance of the pair `k < l` of a team named by `names`: the paper's
     /// `K_C`, or the file's pair supervisor instantiated for the pair.
     pub fn kc(&self, names: &Names, k: usize, l: usize, p: &Partition) -> Automaton {

@@ -7,7 +7,7 @@ use formation::closedloop::{ClosedLoop, Decentralized};
 use formation::partition::Region;
 use formation::split::{KcPrime, Sharing};
 
-use crate::Failure;
+use crate::{Failure, Sets};
 
 /// Whether `s` is in `set`.
 fn member(set: &[u64], s: u64) -> bool {
@@ -360,12 +360,12 @@ pub struct Split<'a> {
     kc: &'a KcPrime<'a>,
     sharing: Sharing,
     triples: &'a [Triple],
-    sets: &'a [Vec<u32>],
+    sets: &'a Sets,
 }
 
 impl<'a> Split<'a> {
     /// The pair's part: `triples` are those of its index.
-    pub fn new(kc: &'a KcPrime<'a>, triples: &'a [Triple], sets: &'a [Vec<u32>]) -> Self {
+    pub fn new(kc: &'a KcPrime<'a>, triples: &'a [Triple], sets: &'a Sets) -> Self {
         Self {
             kc,
             sharing: Sharing::moves(kc.alphabet()),

@@ -61,9 +61,48 @@ pub struct Certificate {
     /// the two projections' sets in `sets`), strictly increasing.
     pub triples: Vec<conditions::Triple>,
     /// For obligation 3, the sets of `K_C'` states, each strictly increasing.
-    pub sets: Vec<Vec<u32>>,
+    pub sets: Sets,
     /// For a design from files, its templates, from the end of the body.
     pub design_files: Option<DesignFiles>,
+}
+
+/// Obligation 3's table of sets of `K_C'` states, flat: set `i` is `states[ends[i - 1]..ends[i]]`
+/// (indexing gives it as a slice).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Sets {
+    states: Vec<u32>,
+    ends: Vec<usize>,
+}
+
+impl Sets {
+    /// Appends a set.
+    pub fn push(&mut self, set: &[u32]) {
+        self.states.extend_from_slice(set);
+        self.ends.push(self.states.len());
+    }
+
+    /// The number of sets.
+    pub fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    /// Whether there is no set.
+    pub fn is_empty(&self) -> bool {
+        self.ends.is_empty()
+    }
+
+    /// The sets in order.
+    pub fn iter(&self) -> impl Iterator<Item = &[u32]> {
+        (0..self.len()).map(|i| &self[i])
+    }
+}
+
+impl std::ops::Index<usize> for Sets {
+    type Output = [u32];
+    fn index(&self, i: usize) -> &[u32] {
+        let from = if i == 0 { 0 } else { self.ends[i - 1] };
+        &self.states[from..self.ends[i]]
+    }
 }
 
 /// Why a certificate is not valid: the condition that fails, where, and what was found.
@@ -185,10 +224,10 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
     // Each entry: its first word as the delta from the previous entry's, every other word as
     // the zigzag of its difference from the previous entry's same word.
     let width = header.width as usize;
-    let mut entries = Vec::with_capacity(n);
+    let mut words: Vec<u64> = Vec::with_capacity(n * width);
     let mut last = vec![0u64; width];
+    let mut entry = vec![0u64; width];
     for i in 0..n {
-        let mut entry = vec![0u64; width];
         entry[0] = last[0].checked_add(take("states")?).ok_or_else(|| {
             format!("the states are not strictly increasing (state {i}: the deltas pass 2^64)")
         })?;
@@ -203,13 +242,14 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
             ));
         }
         last.copy_from_slice(&entry);
-        entries.push(entry);
+        words.extend_from_slice(&entry);
     }
     let (mut states, mut pairs, mut triples) = (Vec::new(), Vec::new(), Vec::new());
+    let entries = words.chunks_exact(width.max(1));
     match width {
-        3 => pairs = entries.iter().map(|e| (e[0], (e[1], e[2]))).collect(),
-        4 => triples = entries.iter().map(|e| (e[0], e[1], e[2], e[3])).collect(),
-        _ => states = entries.iter().map(|e| e[0]).collect(),
+        3 => pairs = entries.map(|e| (e[0], (e[1], e[2]))).collect(),
+        4 => triples = entries.map(|e| (e[0], e[1], e[2], e[3])).collect(),
+        _ => states = words,
     }
     let mut list = |on: bool, what: &str| -> Result<Option<Vec<u64>>, String> {
         on.then(|| (0..n).map(|_| take(what)).collect()).transpose()
@@ -218,14 +258,16 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
     let rank = list(header.rank, "ranks")?;
     // Each set: its size, its first state as the (wrapping) delta from the previous set's
     // first, each further state as the delta from the previous one.
-    let mut sets: Vec<Vec<u32>> = Vec::new();
+    let mut sets = Sets::default();
+    let mut set: Vec<u32> = Vec::new();
     for i in 0..header.sets {
         let len = numbers.next().ok_or("the body ends inside the sets")?;
-        let mut set: Vec<u32> = Vec::new();
+        let previous = set.first().copied().unwrap_or(0);
+        set.clear();
         for j in 0..len {
             let x = numbers.next().ok_or("the body ends inside the sets")?;
             let x = if j == 0 {
-                Some(u64::from(sets.last().map_or(0, |s| s[0])).wrapping_add(x))
+                Some(u64::from(previous).wrapping_add(x))
             } else {
                 (x > 0).then(|| u64::from(set[set.len() - 1]) + x)
             };
@@ -237,7 +279,7 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         if set.is_empty() {
             return Err(format!("set {i} is empty"));
         }
-        sets.push(set);
+        sets.push(&set);
     }
     if let Some(t) = triples
         .iter()

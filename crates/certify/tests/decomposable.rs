@@ -108,7 +108,7 @@ fn a_removed_triple_or_a_shrunk_set_is_caught() {
         .copied()
         .filter(|&x| u64::from(x) != t.1)
         .collect();
-    bad.sets.push(other);
+    bad.sets.push(&other);
     bad.header.sets += 1;
     bad.triples[i].2 = (bad.sets.len() - 1) as u64;
     bad.triples.sort_unstable();
@@ -137,14 +137,14 @@ fn projections_that_allow_more_than_k_c_are_caught() {
         .find(|(a, b)| enabled(b.1).iter().any(|e| !enabled(a.1).contains(e)))
         .unwrap();
     let union = |x: u64, y: u64| {
-        let mut s = [c.sets[x as usize].clone(), c.sets[y as usize].clone()].concat();
+        let mut s = [&c.sets[x as usize], &c.sets[y as usize]].concat();
         s.sort_unstable();
         s.dedup();
         s
     };
     let mut sets = c.sets.clone();
-    sets.push(union(a.2, b.2));
-    sets.push(union(a.3, b.3));
+    sets.push(&union(a.2, b.2));
+    sets.push(&union(a.3, b.3));
     let t = [(a.0, a.1, (sets.len() - 2) as u64, (sets.len() - 1) as u64)];
     let split = Split::new(&kc, &t, &sets);
     let f = joint_implies_global(&split).unwrap_err();

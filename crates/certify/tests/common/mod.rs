@@ -15,7 +15,7 @@ pub fn encode(c: &Certificate) -> Vec<u8> {
             .collect();
         let mut tail = Vec::new();
         let mut first = 0u64;
-        for set in &c.sets {
+        for set in c.sets.iter() {
             tail.push(set.len() as u64);
             for (j, &x) in set.iter().enumerate() {
                 let x = u64::from(x);

@@ -1,20 +1,36 @@
 //! The conditions a certificate must meet, one function each, checked state by state against
 //! the closed loop's own successor function and predicates (crate `formation`). `set` is the
-//! certificate's list of states, strictly increasing; membership is a binary search. Each
+//! certificate's list of states, strictly increasing; membership is a binary search. Closed loops of any width are read
+//! (`u64` states, or `Wide` ones of several words). Each
 //! returns the first state, in the list's order, at which it fails.
 
-use formation::closedloop::{ClosedLoop, Decentralized};
+use formation::closedloop::{ClosedLoop, Decentralized, Packed};
 use formation::partition::Region;
 use formation::split::{KcPrime, Sharing};
 
 use crate::{Failure, Sets};
 
-/// Whether `s` is in `set`.
-fn member(set: &[u64], s: u64) -> bool {
-    set.binary_search(&s).is_ok()
+/// The position of `s` in `set`, which is sorted by its states' words in order (the
+/// certificate's order, for states of any width).
+fn position<S: Packed>(set: &[S], s: S) -> Result<usize, usize> {
+    set.binary_search_by(|x| {
+        (0..S::WORDS)
+            .map(|i| x.word(i))
+            .cmp((0..S::WORDS).map(|i| s.word(i)))
+    })
 }
 
-fn failure(cl: &ClosedLoop, condition: &'static str, state: u64, detail: String) -> Failure {
+/// Whether `s` is in `set`.
+fn member<S: Packed>(set: &[S], s: S) -> bool {
+    position(set, s).is_ok()
+}
+
+fn failure<S: Packed>(
+    cl: &ClosedLoop<S>,
+    condition: &'static str,
+    state: S,
+    detail: String,
+) -> Failure {
     Failure {
         condition,
         state: Some(cl.describe(state)),
@@ -24,7 +40,10 @@ fn failure(cl: &ClosedLoop, condition: &'static str, state: u64, detail: String)
 
 /// Every initial state of the closed loop (one per initial tuple of regions that is not a
 /// collision) is in the set.
-pub fn contains_every_initial_state(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failure> {
+pub fn contains_every_initial_state<S: Packed>(
+    cl: &ClosedLoop<S>,
+    set: &[S],
+) -> Result<(), Failure> {
     match cl.initial_states().iter().find(|&&s| !member(set, s)) {
         None => Ok(()),
         Some(&s) => Err(failure(
@@ -38,7 +57,7 @@ pub fn contains_every_initial_state(cl: &ClosedLoop, set: &[u64]) -> Result<(), 
 
 /// Every successor of every state in the set is in the set. With the initial states in it,
 /// the set holds every reachable state: it is an inductive invariant.
-pub fn closed_under_successors(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failure> {
+pub fn closed_under_successors<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> Result<(), Failure> {
     let mut out = Vec::new();
     for &s in set {
         out.clear();
@@ -60,7 +79,7 @@ pub fn closed_under_successors(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failu
 }
 
 /// `collision-free`: no state in the set puts two followers in a collision pair of regions.
-pub fn no_collision(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failure> {
+pub fn no_collision<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> Result<(), Failure> {
     match set.iter().find_map(|&s| cl.collision(s).map(|p| (s, p))) {
         None => Ok(()),
         Some((s, (k, l))) => Err(failure(
@@ -74,7 +93,7 @@ pub fn no_collision(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failure> {
 
 /// `closed-loop-controllable`: in no state of the set does a supervisor disable an
 /// uncontrollable event that the plant offers.
-pub fn no_disabled_uncontrollable(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failure> {
+pub fn no_disabled_uncontrollable<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> Result<(), Failure> {
     match set
         .iter()
         .find_map(|&s| cl.disabled_uncontrollable(s).map(|x| (s, x)))
@@ -90,7 +109,10 @@ pub fn no_disabled_uncontrollable(cl: &ClosedLoop, set: &[u64]) -> Result<(), Fa
 }
 
 /// `deadlock-free`: every state of the set has a successor.
-pub fn every_state_has_a_successor(cl: &ClosedLoop, set: &[u64]) -> Result<(), Failure> {
+pub fn every_state_has_a_successor<S: Packed>(
+    cl: &ClosedLoop<S>,
+    set: &[S],
+) -> Result<(), Failure> {
     let mut out = Vec::new();
     for &s in set {
         out.clear();
@@ -110,7 +132,11 @@ pub fn every_state_has_a_successor(cl: &ClosedLoop, set: &[u64]) -> Result<(), F
 /// `nonblocking`: `distance[i]` (of the `i`-th state) is 0 exactly for the states in the
 /// formation, and every other state has a successor whose distance is one less. Following
 /// such successors from any state of the set reaches the formation in `distance` steps.
-pub fn distance_decreases(cl: &ClosedLoop, set: &[u64], distance: &[u64]) -> Result<(), Failure> {
+pub fn distance_decreases<S: Packed>(
+    cl: &ClosedLoop<S>,
+    set: &[S],
+    distance: &[u64],
+) -> Result<(), Failure> {
     let mut out = Vec::new();
     for (&s, &d) in set.iter().zip(distance) {
         let marked = cl.in_formation(s);
@@ -130,10 +156,9 @@ pub fn distance_decreases(cl: &ClosedLoop, set: &[u64], distance: &[u64]) -> Res
         }
         out.clear();
         cl.step(s, &mut out);
-        let closer = out.iter().any(|&(_, t)| {
-            set.binary_search(&t)
-                .is_ok_and(|i| distance[i].checked_add(1) == Some(d))
-        });
+        let closer = out
+            .iter()
+            .any(|&(_, t)| position(set, t).is_ok_and(|i| distance[i].checked_add(1) == Some(d)));
         if !closer {
             return Err(failure(
                 cl,
@@ -150,7 +175,11 @@ pub fn distance_decreases(cl: &ClosedLoop, set: &[u64], distance: &[u64]) -> Res
 /// self-loop of a hover command `C0_k`, the rank strictly decreases. Ranks are natural
 /// numbers, so no path outside the formation is longer than its first state's rank: every
 /// cycle outside the formation is a hover self-loop.
-pub fn rank_decreases(cl: &ClosedLoop, set: &[u64], rank: &[u64]) -> Result<(), Failure> {
+pub fn rank_decreases<S: Packed>(
+    cl: &ClosedLoop<S>,
+    set: &[S],
+    rank: &[u64],
+) -> Result<(), Failure> {
     let hover = cl.hover_labels();
     let mut out = Vec::new();
     for (&s, &r) in set.iter().zip(rank) {
@@ -163,7 +192,7 @@ pub fn rank_decreases(cl: &ClosedLoop, set: &[u64], rank: &[u64]) -> Result<(), 
             if t == s && hover.contains(&l) {
                 continue;
             }
-            let rt = set.binary_search(&t).map(|i| rank[i]);
+            let rt = position(set, t).map(|i| rank[i]);
             if rt.is_ok_and(|rt| rt < r) {
                 continue;
             }

@@ -33,8 +33,9 @@ use std::io::Read as _;
 
 use formation::certificate::{DesignFiles, sha256_hex};
 pub use formation::certificate::{Header, MAGIC};
-use formation::closedloop::{ClosedLoop, Decentralized, all_safe_tuples};
+use formation::closedloop::{AnyClosedLoop, ClosedLoop, Decentralized, Packed, all_safe_tuples};
 use formation::corrected::Plan;
+use formation::with_closed_loop;
 use std::sync::Arc;
 
 use formation::design::paper::Paper;
@@ -48,7 +49,8 @@ use formation::split::{self, KcPrime};
 pub struct Certificate {
     /// What it claims.
     pub header: Header,
-    /// The states, strictly increasing.
+    /// The states, strictly increasing, each `header.width` words (in the order of the closed
+    /// loop's packed state).
     pub states: Vec<u64>,
     /// Each state's distance to the formation, when `nonblocking` is claimed.
     pub distance: Option<Vec<u64>>,
@@ -64,6 +66,17 @@ pub struct Certificate {
     pub sets: Sets,
     /// For a design from files, its templates, from the end of the body.
     pub design_files: Option<DesignFiles>,
+}
+
+/// What a certificate's entries are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    /// A closed loop's states (obligation 6).
+    States,
+    /// Obligation 5's state pairs.
+    Pairs,
+    /// Obligation 3's triples.
+    Triples,
 }
 
 /// Obligation 3's table of sets of `K_C'` states, flat: set `i` is `states[ends[i - 1]..ends[i]]`
@@ -186,22 +199,34 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         }
         Ok(())
     };
-    match header.width {
-        1 if header.sets == 0 => {}
-        3 if header.sets == 0 => alone(BISIMILAR)?,
-        4 => alone(DECOMPOSABLE)?,
-        w => {
-            return Err(format!(
-                "the header's width is {w} with {} sets (1 for a closed loop's states, 3 for \
-                 obligation 5's pairs, 4 for obligation 3's triples with their sets)",
-                header.sets
-            ));
-        }
+    // What the entries are follows from the rows claimed: obligation 5's pairs (width 3),
+    // obligation 3's triples (width 4) with their sets, or a closed loop's states (1 to 4
+    // words each, as its packed states have).
+    let kind = if header.obligations.iter().any(|o| o == BISIMILAR) {
+        alone(BISIMILAR)?;
+        Kind::Pairs
+    } else if header.obligations.iter().any(|o| o == DECOMPOSABLE) {
+        alone(DECOMPOSABLE)?;
+        Kind::Triples
+    } else {
+        Kind::States
+    };
+    let expected = match kind {
+        Kind::Pairs => header.width == 3 && header.sets == 0,
+        Kind::Triples => header.width == 4,
+        Kind::States => (1..=4).contains(&header.width) && header.sets == 0,
+    };
+    if !expected {
+        return Err(format!(
+            "the header's width is {} with {} sets (1 to 4 for a closed loop's states, 3 for \
+             obligation 5's pairs, 4 for obligation 3's triples with their sets)",
+            header.width, header.sets
+        ));
     }
     if let Some(o) = header
         .obligations
         .iter()
-        .find(|o| header.width == 1 && !ROWS.contains(&o.as_str()))
+        .find(|o| kind == Kind::States && !ROWS.contains(&o.as_str()))
     {
         return Err(format!(
             "the header names an obligation that is not certified: '{o}'"
@@ -245,11 +270,11 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         words.extend_from_slice(&entry);
     }
     let (mut states, mut pairs, mut triples) = (Vec::new(), Vec::new(), Vec::new());
-    let entries = words.chunks_exact(width.max(1));
-    match width {
-        3 => pairs = entries.map(|e| (e[0], (e[1], e[2]))).collect(),
-        4 => triples = entries.map(|e| (e[0], e[1], e[2], e[3])).collect(),
-        _ => states = words,
+    let entries = words.chunks_exact(width);
+    match kind {
+        Kind::Pairs => pairs = entries.map(|e| (e[0], (e[1], e[2]))).collect(),
+        Kind::Triples => triples = entries.map(|e| (e[0], e[1], e[2], e[3])).collect(),
+        Kind::States => states = words,
     }
     let mut list = |on: bool, what: &str| -> Result<Option<Vec<u64>>, String> {
         on.then(|| (0..n).map(|_| take(what)).collect()).transpose()
@@ -328,11 +353,11 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
 
 /// The closed loop the certificate is about, rebuilt from the scenario file's bytes: `Err` when
 /// the file is not the one certified or the design or formation is unknown (bad input).
-pub fn closed_loop(cert: &Certificate, scenario: &[u8]) -> Result<ClosedLoop, String> {
+pub fn closed_loop(cert: &Certificate, scenario: &[u8]) -> Result<AnyClosedLoop, String> {
     let (s, g) = scenario_geometry(cert, scenario)?;
     let design = design(cert, s, &g)?;
     design
-        .narrow_closed_loop(g.clone(), &all_safe_tuples(&g))
+        .closed_loop(g.clone(), &all_safe_tuples(&g))
         .map_err(|e| e.to_string())
 }
 
@@ -477,9 +502,28 @@ pub fn check_bisimilar(
     closed_under_lockstep(&ls, &cert.pairs).map_err(fail)
 }
 
+/// The words of `cl`'s packed states.
+fn closed_loop_words<S: Packed>(_: &ClosedLoop<S>) -> u64 {
+    S::WORDS as u64
+}
+
+/// The certificate's states as `S`s (each `S::WORDS` words of the list, in order).
+fn packed<S: Packed>(words: &[u64]) -> Vec<S> {
+    words
+        .chunks_exact(S::WORDS)
+        .map(|w| {
+            let mut s = S::default();
+            for (i, &x) in w.iter().enumerate() {
+                s.add(i, x);
+            }
+            s
+        })
+        .collect()
+}
+
 /// Checks every condition of the certificate's claims on `cl` (module documentation), in
-/// order; the first that fails is the answer.
-pub fn check(cert: &Certificate, cl: &ClosedLoop) -> Result<(), Invalid> {
+/// order; the first that fails is the answer. The certificate's states have `S::WORDS` words.
+pub fn check<S: Packed>(cert: &Certificate, cl: &ClosedLoop<S>) -> Result<(), Invalid> {
     use conditions::*;
     let h = &cert.header;
     let row = |o: Option<&str>| match o {
@@ -487,7 +531,7 @@ pub fn check(cert: &Certificate, cl: &ClosedLoop) -> Result<(), Invalid> {
         None => format!("{} / {}", h.design, h.formation),
     };
     let claims = |o: &str| h.obligations.iter().any(|x| x == o);
-    let set = &cert.states;
+    let set = &packed::<S>(&cert.states);
     let fail = |o: Option<&str>, c: Failure| Invalid {
         row: row(o),
         condition: c.condition,
@@ -587,11 +631,23 @@ pub fn check_bytes(
             Err(i) => Outcome::Invalid(i),
         });
     }
-    let cl = closed_loop(&cert, &scenario)?;
-    let checked = if cert.header.width == 3 {
-        check_bisimilar(&cert, &cl, &decentralized(&cert, &cl, &scenario)?)
+    let any = closed_loop(&cert, &scenario)?;
+    let checked = if cert.header.obligations == [BISIMILAR] {
+        let AnyClosedLoop::Narrow(cl) = &any else {
+            return Err("obligation 5 is certified on closed loops of 64-bit states only".into());
+        };
+        check_bisimilar(&cert, cl, &decentralized(&cert, cl, &scenario)?)
     } else {
-        check(&cert, &cl)
+        with_closed_loop!(&any, cl => {
+            if cert.header.width != closed_loop_words(cl) {
+                return Err(format!(
+                    "the certificate's states have {} words, the closed loop's {}",
+                    cert.header.width,
+                    closed_loop_words(cl)
+                ));
+            }
+            check(&cert, cl)
+        })
     };
     Ok(match checked {
         Ok(()) => Outcome::Valid(cert.header),
@@ -630,9 +686,9 @@ pub fn run_dir(dir: &std::path::Path, out: &mut dyn std::io::Write) -> Result<bo
                 h.formation,
                 h.obligations.join(", "),
                 h.states,
-                match h.width {
-                    3 => "state pairs",
-                    4 => "triples",
+                match h.obligations.first().map(String::as_str) {
+                    Some(BISIMILAR) => "state pairs",
+                    Some(DECOMPOSABLE) => "triples",
                     _ => "states",
                 }
             ),

@@ -172,3 +172,36 @@ fn the_cost_table_of_the_docs_is_the_committed_files() {
         .count();
     assert_eq!(rows, files, "one row per committed certificate");
 }
+
+/// A closed loop wider than 64 bits (`four_fine`: two words per state) is certified word by
+/// word: its committed certificate has width 2, and without its first state it is invalid.
+#[test]
+fn a_wide_closed_loops_certificate_is_checked_word_by_word() {
+    let path = root().join("proofs/certificates/four_fine-corrected-square.cert");
+    let mut c = certify::read(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(c.header.width, 2);
+    assert_eq!(c.states.len() as u64, 2 * c.header.states);
+    c.states.drain(..2);
+    for list in [&mut c.distance, &mut c.rank].into_iter().flatten() {
+        list.remove(0);
+    }
+    let bytes = formation::certificate::encode_entries(
+        c.header.clone(),
+        2,
+        &c.states,
+        c.distance.as_deref(),
+        c.rank.as_deref(),
+        &[],
+    );
+    let outcome = certify::check_bytes(&bytes, |s| {
+        std::fs::read(root().join(s)).map_err(|e| e.to_string())
+    })
+    .unwrap();
+    match outcome {
+        certify::Outcome::Invalid(i) => assert!(
+            ["contains_every_initial_state", "closed_under_successors"].contains(&i.condition),
+            "{i}"
+        ),
+        certify::Outcome::Valid(_) => panic!("a state removed, and still valid"),
+    }
+}

@@ -16,6 +16,7 @@
 
 use std::io::{Read as _, Write as _};
 
+use checker::Packed;
 use checker::evidence::evidence;
 use checker::lockstep::lockstep_relation;
 use serde::{Deserialize, Serialize};
@@ -211,8 +212,8 @@ fn leb128(out: &mut Vec<u8>, mut x: u64) {
 /// bytes). The evidence is found again by the engine under `config` (its thread count and
 /// budgets; the rows' verdicts do not depend on them). An error when the evidence does not
 /// bear out a row the engine reported as holding.
-pub fn write(
-    cl: &ClosedLoop,
+pub fn write<S: Packed>(
+    cl: &ClosedLoop<S>,
     (scenario, bytes): (&str, &[u8]),
     design: &str,
     formation: &str,
@@ -259,11 +260,23 @@ pub fn write(
         on.then(|| r.iter().flatten().map(|&x| u64::from(x)).collect())
     };
     let (distance, rank) = (wide(distance, &e.distance), wide(rank, &e.rank));
-    Ok(encode(
+    // A state is its words in order, and the list is sorted by them (which need not be the
+    // order `Packed` states compare in), the distances and ranks along.
+    let key = |i: usize| -> Vec<u64> { (0..S::WORDS).map(|w| e.states[i].word(w)).collect() };
+    let mut order: Vec<usize> = (0..e.states.len()).collect();
+    if S::WORDS > 1 {
+        order.sort_by_cached_key(|&i| key(i));
+    }
+    let words: Vec<u64> = order.iter().flat_map(|&i| key(i)).collect();
+    let along = |l: Option<Vec<u64>>| l.map(|l| order.iter().map(|&i| l[i]).collect::<Vec<_>>());
+    let (distance, rank) = (along(distance), along(rank));
+    Ok(encode_entries(
         header,
-        &e.states,
+        S::WORDS,
+        &words,
         distance.as_deref(),
         rank.as_deref(),
+        &[],
     ))
 }
 

@@ -31,7 +31,7 @@ pub(crate) mod monitor;
 use std::sync::Arc;
 
 use checker::lockstep::Lockstep;
-use checker::{CheckError, Composition, CompositionBuilder, Model, Packed, Role, Wide};
+use checker::{CheckError, Composition, CompositionBuilder, Model, Role};
 use des::{Automaton, EventId, StateId, Verdict};
 
 use crate::corrected::Plan;
@@ -43,6 +43,9 @@ use crate::split::{PairAlphabet, Sharing};
 use checker::lockstep::lockstep as run_lockstep;
 
 pub use checker::lockstep::Difference;
+/// The packed state types of closed loops (`u64`, and [`Wide`] for wider ones), for code that
+/// reads closed loops' states without depending on crate `checker` (crate `certify`).
+pub use checker::{Packed, Wide};
 pub use local::Decentralized;
 
 /// The collision-avoidance supervision of one pair.

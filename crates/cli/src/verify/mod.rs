@@ -408,29 +408,30 @@ fn certificates(
             {
                 out.push((dir.join(format!("{name}-decomposable.cert")), bytes?));
             }
-            let cl = match d.narrow_closed_loop(g, &initial) {
-                Ok(cl) => cl,
-                Err(e) => {
-                    // `certify` reads 64-bit states: a wider closed loop is not certified.
-                    eprintln!(
-                        "verify: no certificate for {stem} / {design} / {}: {e}",
-                        f.name
-                    );
-                    continue;
-                }
-            };
+            let any = d.closed_loop(g, &initial)?;
             if !holds.is_empty() {
-                let bytes = formation::certificate::write(
-                    &cl,
+                let bytes = formation::with_closed_loop!(&any, cl => formation::certificate::write(
+                    cl,
                     (&source.0, &source.1),
                     design.word(),
                     &f.name,
                     &holds,
                     &config,
-                )?;
+                ))?;
                 out.push((dir.join(format!("{name}.cert")), embed(bytes)));
             }
-            match d.decentralized(&cl).filter(|_| bisimilar) {
+            let formation::closedloop::AnyClosedLoop::Narrow(cl) = &any else {
+                if bisimilar {
+                    // Obligation 5's local supervisors are flown on 64-bit states only.
+                    eprintln!(
+                        "verify: no certificate for {stem} / {design} / {} bisimilar: the closed \
+                         loop is wider than 64 bits",
+                        f.name
+                    );
+                }
+                continue;
+            };
+            match d.decentralized(cl).filter(|_| bisimilar) {
                 None => {}
                 Some(Err(e)) => eprintln!(
                     "verify: no certificate for {stem} / {design} / {} bisimilar: {e}",
@@ -438,7 +439,7 @@ fn certificates(
                 ),
                 Some(Ok(decentral)) => {
                     let bytes = formation::certificate::write_bisimilar(
-                        &cl,
+                        cl,
                         &decentral,
                         (&source.0, &source.1),
                         design.word(),

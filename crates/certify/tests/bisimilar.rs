@@ -5,24 +5,14 @@
 //! closed loop flown with the local supervisors `P_k(K_C')` pairs up with the one under `K_C'`
 //! one pair per state (5,401 pairs).
 
-use std::path::{Path, PathBuf};
-
 mod common;
-use common::encode;
+use common::{encode, outcome, scenario_bytes, scenario_path};
 
-use certify::{Certificate, Outcome, check_bytes, read};
+use certify::{Certificate, Outcome, read};
 use formation::closedloop::{ClosedLoop, all_safe_tuples};
 use formation::design::corrected::Corrected;
 use formation::design::{Design, DesignName};
 use formation::scenario::Scenario;
-
-fn scenario_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/small.toml")
-}
-
-fn scenario_bytes() -> Vec<u8> {
-    std::fs::read(scenario_path()).unwrap()
-}
 
 fn closed_loop() -> ClosedLoop {
     let text = String::from_utf8(scenario_bytes()).unwrap();
@@ -48,10 +38,6 @@ fn written() -> Vec<u8> {
         &checker::Config::default(),
     )
     .unwrap()
-}
-
-fn outcome(bytes: &[u8]) -> Result<Outcome, String> {
-    check_bytes(bytes, |p| std::fs::read(p).map_err(|e| e.to_string()))
 }
 
 fn failing(c: &Certificate) -> Option<&'static str> {

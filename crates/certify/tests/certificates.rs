@@ -4,24 +4,14 @@
 //! The model is `tests/data/small.toml`: the corrected design on a 54-region partition, where
 //! every closed-loop row holds (5,401 states).
 
-use std::path::{Path, PathBuf};
-
 mod common;
-use common::encode;
+use common::{encode, outcome, scenario_bytes, scenario_path};
 
 use certify::{Certificate, Outcome, check_bytes, read};
 use formation::closedloop::{ClosedLoop, all_safe_tuples};
 use formation::design::DesignName;
 use formation::obligation::Obligation;
 use formation::scenario::Scenario;
-
-fn scenario_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/small.toml")
-}
-
-fn scenario_bytes() -> Vec<u8> {
-    std::fs::read(scenario_path()).unwrap()
-}
 
 fn closed_loop() -> ClosedLoop {
     let text = String::from_utf8(scenario_bytes()).unwrap();
@@ -50,10 +40,6 @@ fn written(holds: &[Obligation], config: &checker::Config) -> Vec<u8> {
 
 fn all_rows() -> Vec<u8> {
     written(&Obligation::CLOSED_LOOP, &checker::Config::default())
-}
-
-fn outcome(bytes: &[u8]) -> Result<Outcome, String> {
-    check_bytes(bytes, |p| std::fs::read(p).map_err(|e| e.to_string()))
 }
 
 /// The condition that fails for `bytes` (`None` when the certificate is valid).

@@ -173,10 +173,11 @@ fn the_cost_table_of_the_docs_is_the_committed_files() {
     assert_eq!(rows, files, "one row per committed certificate");
 }
 
-/// A closed loop wider than 64 bits (`four_fine`: two words per state) is certified word by
-/// word: its committed certificate has width 2, and without its first state it is invalid.
+/// A closed loop wider than 64 bits (`four_fine`: two words per state) is certified: its
+/// committed certificate has width 2 (its validity, which needs the word-by-word order, is
+/// checked with the others above), and without its first state it is invalid.
 #[test]
-fn a_wide_closed_loops_certificate_is_checked_word_by_word() {
+fn a_wide_closed_loops_certificate_without_a_state_is_invalid() {
     let path = root().join("proofs/certificates/four_fine-corrected-square.cert");
     let mut c = certify::read(&std::fs::read(&path).unwrap()).unwrap();
     assert_eq!(c.header.width, 2);

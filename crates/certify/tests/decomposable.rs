@@ -4,24 +4,14 @@
 //! The model is `tests/data/small.toml`: the corrected design on a 54-region partition, two
 //! followers, one pair.
 
-use std::path::{Path, PathBuf};
-
 mod common;
-use common::encode;
+use common::{encode, outcome, scenario_bytes, scenario_path};
 
 use certify::conditions::{Split, joint_implies_global};
-use certify::{Certificate, Outcome, check_bytes, read};
+use certify::{Certificate, Outcome, read};
 use formation::corrected::Plan;
 use formation::scenario::Scenario;
 use formation::split::KcPrime;
-
-fn scenario_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/small.toml")
-}
-
-fn scenario_bytes() -> Vec<u8> {
-    std::fs::read(scenario_path()).unwrap()
-}
 
 fn geometry() -> formation::geometry::Geometry {
     let text = String::from_utf8(scenario_bytes()).unwrap();
@@ -39,10 +29,6 @@ fn written() -> Vec<u8> {
         &checker::Config::default(),
     )
     .unwrap()
-}
-
-fn outcome(bytes: &[u8]) -> Result<Outcome, String> {
-    check_bytes(bytes, |p| std::fs::read(p).map_err(|e| e.to_string()))
 }
 
 fn failing(c: &Certificate) -> Option<&'static str> {

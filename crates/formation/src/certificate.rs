@@ -186,6 +186,40 @@ pub const RELATION: Obligation = Obligation::Bisimilar;
 /// (width 4).
 pub const SPLIT: Obligation = Obligation::Decomposable;
 
+impl Header {
+    /// The header of a certificate of `obligations` for `design` on `formation` of the scenario
+    /// file `source` (its path as given and its bytes); the counts, flags and width are set by
+    /// [`encode_entries`].
+    fn of(
+        (scenario, bytes): (&str, &[u8]),
+        design: &str,
+        formation: &str,
+        obligations: Vec<String>,
+    ) -> Self {
+        Self {
+            scenario: scenario.to_string(),
+            scenario_sha256: sha256_hex(bytes),
+            design: design.to_string(),
+            formation: formation.to_string(),
+            obligations,
+            states: 0,
+            distance: false,
+            rank: false,
+            width: 1,
+            sets: 0,
+            design_files: None,
+        }
+    }
+}
+
+/// A thread pool of `config.threads` threads, for the searches that write certificates.
+fn pool(config: &checker::Config) -> Result<rayon::ThreadPool, FormationError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()
+        .map_err(|e| FormationError::Parameter(format!("no thread pool: {e}")))
+}
+
 /// The SHA-256 of `bytes`, lowercase hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     sha2::Sha256::digest(bytes)
@@ -243,19 +277,12 @@ pub fn write<S: Packed>(
             "convergence holds but a cycle stays outside the formation",
         ));
     }
-    let header = Header {
-        scenario: scenario.to_string(),
-        scenario_sha256: sha256_hex(bytes),
-        design: design.to_string(),
-        formation: formation.to_string(),
-        obligations: certified.iter().map(|o| o.name().to_string()).collect(),
-        states: 0,
-        distance: false,
-        rank: false,
-        width: 1,
-        sets: 0,
-        design_files: None,
-    };
+    let header = Header::of(
+        (scenario, bytes),
+        design,
+        formation,
+        certified.iter().map(|o| o.name().to_string()).collect(),
+    );
     let wide = |on: bool, r: &Option<Vec<u32>>| -> Option<Vec<u64>> {
         on.then(|| r.iter().flatten().map(|&x| u64::from(x)).collect())
     };
@@ -294,10 +321,7 @@ pub fn write_bisimilar(
     config: &checker::Config,
 ) -> Result<Vec<u8>, FormationError> {
     let map = crate::closedloop::decentralized_translation(central, decentral);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()
-        .map_err(|e| FormationError::Parameter(format!("no thread pool: {e}")))?;
+    let pool = pool(config)?;
     let (found, pairs) =
         pool.install(|| lockstep_relation(central, decentral, &|l| map[l as usize], None));
     if !found.verdict.holds() {
@@ -309,19 +333,12 @@ pub fn write_bisimilar(
     }
     let mut entries: Vec<[u64; 3]> = pairs.into_iter().map(|(x, (y0, y1))| [x, y0, y1]).collect();
     entries.sort_unstable();
-    let header = Header {
-        scenario: scenario.to_string(),
-        scenario_sha256: sha256_hex(bytes),
-        design: design.to_string(),
-        formation: formation.to_string(),
-        obligations: vec![RELATION.name().to_string()],
-        states: 0,
-        distance: false,
-        rank: false,
-        width: 3,
-        sets: 0,
-        design_files: None,
-    };
+    let header = Header::of(
+        (scenario, bytes),
+        design,
+        formation,
+        vec![RELATION.name().to_string()],
+    );
     Ok(encode_entries(
         header,
         3,
@@ -346,10 +363,7 @@ pub fn write_decomposable(
     formation: &str,
     config: &checker::Config,
 ) -> Result<Vec<u8>, FormationError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()
-        .map_err(|e| FormationError::Parameter(format!("no thread pool: {e}")))?;
+    let pool = pool(config)?;
     let fail = |why: String| {
         FormationError::Parameter(format!(
             "no certificate for corrected / {formation} {}: {why}",
@@ -406,19 +420,13 @@ pub fn write_decomposable(
             last = x;
         }
     }
-    let header = Header {
-        scenario: scenario.to_string(),
-        scenario_sha256: sha256_hex(bytes),
-        design: "corrected".to_string(),
-        formation: formation.to_string(),
-        obligations: vec![SPLIT.name().to_string()],
-        states: 0,
-        distance: false,
-        rank: false,
-        width: 4,
-        sets: sets.len() as u64,
-        design_files: None,
-    };
+    let mut header = Header::of(
+        (scenario, bytes),
+        "corrected",
+        formation,
+        vec![SPLIT.name().to_string()],
+    );
+    header.sets = sets.len() as u64;
     Ok(encode_entries(
         header,
         4,

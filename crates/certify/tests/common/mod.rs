@@ -2,7 +2,27 @@
 //! (`formation::certificate::encode` and `encode_entries`; obligation 3's table of sets as
 //! `formation::certificate::write_decomposable` writes it).
 
-use certify::Certificate;
+use std::path::{Path, PathBuf};
+
+use certify::{Certificate, Outcome, check_bytes};
+
+/// `tests/data/small.toml`, the model of the corruption tests.
+#[allow(dead_code)] // Not every test file uses every helper.
+pub fn scenario_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/small.toml")
+}
+
+/// Its bytes.
+#[allow(dead_code)]
+pub fn scenario_bytes() -> Vec<u8> {
+    std::fs::read(scenario_path()).unwrap()
+}
+
+/// The outcome of checking the certificate `bytes`, the scenario read from the path it names.
+#[allow(dead_code)]
+pub fn outcome(bytes: &[u8]) -> Result<Outcome, String> {
+    check_bytes(bytes, |p| std::fs::read(p).map_err(|e| e.to_string()))
+}
 
 /// The certificate `c` written again, its header's counts and flags taken from its lists (its
 /// state pairs for a certificate of obligation 5, its states otherwise).

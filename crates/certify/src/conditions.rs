@@ -10,9 +10,58 @@ use formation::split::{KcPrime, Sharing};
 
 use crate::{Failure, Sets};
 
+/// What the closed-loop conditions read of the system certified: a closed loop of
+/// `formation::closedloop` ([`ClosedLoop`]), or the synthesized design's plant under the
+/// supervisor its certificate carries ([`crate::supervised::Supervised`]).
+pub trait System<S: Packed> {
+    /// The initial states.
+    fn initial_states(&self) -> Vec<S>;
+    /// The successors of `s`, as (label, state) pairs, appended to `out`.
+    fn step(&self, s: S, out: &mut Vec<(u32, S)>);
+    /// The first pair of followers in a collision pair in `s`, if any.
+    fn collision(&self, s: S) -> Option<(usize, usize)>;
+    /// An uncontrollable event the plant offers in `s` that a supervisor disables, and who.
+    fn disabled_uncontrollable(&self, s: S) -> Option<(String, String)>;
+    /// Whether `s` is in the formation.
+    fn in_formation(&self, s: S) -> bool;
+    /// The hover commands' labels (their self-loops are exempt from convergence).
+    fn hover_labels(&self) -> Vec<u32>;
+    /// The state's name.
+    fn describe(&self, s: S) -> String;
+    /// The event's name.
+    fn label_name_of(&self, l: u32) -> String;
+}
+
+impl<S: Packed> System<S> for ClosedLoop<S> {
+    fn initial_states(&self) -> Vec<S> {
+        ClosedLoop::initial_states(self).to_vec()
+    }
+    fn step(&self, s: S, out: &mut Vec<(u32, S)>) {
+        ClosedLoop::step(self, s, out);
+    }
+    fn collision(&self, s: S) -> Option<(usize, usize)> {
+        ClosedLoop::collision(self, s)
+    }
+    fn disabled_uncontrollable(&self, s: S) -> Option<(String, String)> {
+        ClosedLoop::disabled_uncontrollable(self, s)
+    }
+    fn in_formation(&self, s: S) -> bool {
+        ClosedLoop::in_formation(self, s)
+    }
+    fn hover_labels(&self) -> Vec<u32> {
+        ClosedLoop::hover_labels(self)
+    }
+    fn describe(&self, s: S) -> String {
+        ClosedLoop::describe(self, s)
+    }
+    fn label_name_of(&self, l: u32) -> String {
+        ClosedLoop::label_name_of(self, l)
+    }
+}
+
 /// The position of `s` in `set`, which is sorted by its states' words in order (the
 /// certificate's order, for states of any width).
-fn position<S: Packed>(set: &[S], s: S) -> Result<usize, usize> {
+pub(crate) fn position<S: Packed>(set: &[S], s: S) -> Result<usize, usize> {
     set.binary_search_by(|x| {
         (0..S::WORDS)
             .map(|i| x.word(i))
@@ -26,7 +75,7 @@ fn member<S: Packed>(set: &[S], s: S) -> bool {
 }
 
 fn failure<S: Packed>(
-    cl: &ClosedLoop<S>,
+    cl: &impl System<S>,
     condition: &'static str,
     state: S,
     detail: String,
@@ -41,12 +90,12 @@ fn failure<S: Packed>(
 /// Every initial state of the closed loop (one per initial tuple of regions that is not a
 /// collision) is in the set.
 pub fn contains_every_initial_state<S: Packed>(
-    cl: &ClosedLoop<S>,
+    cl: &impl System<S>,
     set: &[S],
 ) -> Result<(), Failure> {
-    match cl.initial_states().iter().find(|&&s| !member(set, s)) {
+    match cl.initial_states().into_iter().find(|&s| !member(set, s)) {
         None => Ok(()),
-        Some(&s) => Err(failure(
+        Some(s) => Err(failure(
             cl,
             "contains_every_initial_state",
             s,
@@ -57,7 +106,7 @@ pub fn contains_every_initial_state<S: Packed>(
 
 /// Every successor of every state in the set is in the set. With the initial states in it,
 /// the set holds every reachable state: it is an inductive invariant.
-pub fn closed_under_successors<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> Result<(), Failure> {
+pub fn closed_under_successors<S: Packed>(cl: &impl System<S>, set: &[S]) -> Result<(), Failure> {
     let mut out = Vec::new();
     for &s in set {
         out.clear();
@@ -79,7 +128,7 @@ pub fn closed_under_successors<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> Resu
 }
 
 /// `collision-free`: no state in the set puts two followers in a collision pair of regions.
-pub fn no_collision<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> Result<(), Failure> {
+pub fn no_collision<S: Packed>(cl: &impl System<S>, set: &[S]) -> Result<(), Failure> {
     match set.iter().find_map(|&s| cl.collision(s).map(|p| (s, p))) {
         None => Ok(()),
         Some((s, (k, l))) => Err(failure(
@@ -93,7 +142,10 @@ pub fn no_collision<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> Result<(), Fail
 
 /// `closed-loop-controllable`: in no state of the set does a supervisor disable an
 /// uncontrollable event that the plant offers.
-pub fn no_disabled_uncontrollable<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> Result<(), Failure> {
+pub fn no_disabled_uncontrollable<S: Packed>(
+    cl: &impl System<S>,
+    set: &[S],
+) -> Result<(), Failure> {
     match set
         .iter()
         .find_map(|&s| cl.disabled_uncontrollable(s).map(|x| (s, x)))
@@ -110,7 +162,7 @@ pub fn no_disabled_uncontrollable<S: Packed>(cl: &ClosedLoop<S>, set: &[S]) -> R
 
 /// `deadlock-free`: every state of the set has a successor.
 pub fn every_state_has_a_successor<S: Packed>(
-    cl: &ClosedLoop<S>,
+    cl: &impl System<S>,
     set: &[S],
 ) -> Result<(), Failure> {
     let mut out = Vec::new();
@@ -133,7 +185,7 @@ pub fn every_state_has_a_successor<S: Packed>(
 /// formation, and every other state has a successor whose distance is one less. Following
 /// such successors from any state of the set reaches the formation in `distance` steps.
 pub fn distance_decreases<S: Packed>(
-    cl: &ClosedLoop<S>,
+    cl: &impl System<S>,
     set: &[S],
     distance: &[u64],
 ) -> Result<(), Failure> {
@@ -176,7 +228,7 @@ pub fn distance_decreases<S: Packed>(
 /// numbers, so no path outside the formation is longer than its first state's rank: every
 /// cycle outside the formation is a hover self-loop.
 pub fn rank_decreases<S: Packed>(
-    cl: &ClosedLoop<S>,
+    cl: &impl System<S>,
     set: &[S],
     rank: &[u64],
 ) -> Result<(), Failure> {
@@ -587,4 +639,24 @@ pub fn closed_under_projected_steps(s: &Split) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// The synthesized design: every initial state the certificate excludes is an initial state
+/// of the plant (the rows are then claimed from all the others).
+pub fn excluded_are_initial_states<S: Packed>(
+    plant: &ClosedLoop<S>,
+    excluded: &[S],
+) -> Result<(), Failure> {
+    match excluded
+        .iter()
+        .find(|s| !plant.initial_states().contains(s))
+    {
+        None => Ok(()),
+        Some(&s) => Err(failure(
+            plant,
+            "excluded_are_initial_states",
+            s,
+            "the certificate excludes a state that is not initial".into(),
+        )),
+    }
 }

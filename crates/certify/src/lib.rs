@@ -1,10 +1,11 @@
 //! The independent checker of `verify`'s certificates (issue 15; the format is
 //! `docs/certificates.md`, what a checked certificate establishes is `SOUNDNESS.md`).
 //!
-//! A certificate claims that some closed-loop rows of obligation 6, or obligation 5, hold for
-//! one design and formation of a scenario file. This crate reads it ([`read`]), rebuilds the closed loop from
+//! A certificate claims that some closed-loop rows of obligation 6, or obligation 5 or 3, hold
+//! for one design and formation of a scenario file. This crate reads it ([`read`]), rebuilds the closed loop from
 //! the scenario with crate `formation` (its initial states, its successor function
-//! `ClosedLoop::step`, its predicates), and checks each condition below on its own, one state
+//! `ClosedLoop::step`, its predicates; for the synthesized design, its plant under the
+//! supervisor the certificate carries, [`supervised`]), and checks each condition below on its own, one state
 //! at a time, single-threaded. It uses none of the engine's searches: no visited set, no
 //! breadth-first search, no backward search, no cycle detection; only membership in the
 //! certificate's sorted list.
@@ -28,6 +29,7 @@
 //!   successors under each event form a listed pair.
 
 pub mod conditions;
+pub mod supervised;
 
 use std::io::Read as _;
 
@@ -43,6 +45,7 @@ use formation::design::{Design, DesignName};
 use formation::geometry::Geometry;
 use formation::scenario::Scenario;
 use formation::split::{self, KcPrime};
+use formation::synthesis::NO_RANK;
 
 /// A certificate, read.
 #[derive(Clone, Debug)]
@@ -64,6 +67,11 @@ pub struct Certificate {
     pub triples: Vec<conditions::Triple>,
     /// For obligation 3, the sets of `K_C'` states, each strictly increasing.
     pub sets: Sets,
+    /// For the synthesized design, the team supervisor's rank of each state.
+    pub supervisor: Option<Vec<u32>>,
+    /// For the synthesized design, the initial states its supervisor excludes, each
+    /// `header.width` words.
+    pub excluded: Vec<u64>,
     /// For a design from files, its templates, from the end of the body.
     pub design_files: Option<DesignFiles>,
 }
@@ -281,6 +289,17 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
     };
     let distance = list(header.distance, "distances")?;
     let rank = list(header.rank, "ranks")?;
+    let supervisor = list(header.supervisor, "supervisor's ranks")?
+        .map(|l| {
+            l.into_iter()
+                .map(|x| u32::try_from(x).ok().filter(|&x| x != NO_RANK))
+                .collect::<Option<Vec<u32>>>()
+                .ok_or("a supervisor's rank is not below 2^32 - 1")
+        })
+        .transpose()?;
+    let excluded = (0..header.excluded.saturating_mul(header.width))
+        .map(|_| take("excluded states"))
+        .collect::<Result<Vec<u64>, String>>()?;
     // Each set: its size, its first state as the (wrapping) delta from the previous set's
     // first, each further state as the delta from the previous one.
     let mut sets = Sets::default();
@@ -347,6 +366,8 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         pairs,
         triples,
         sets,
+        supervisor,
+        excluded,
         design_files,
     })
 }
@@ -355,6 +376,23 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
 /// the file is not the one certified or the design or formation is unknown (bad input).
 pub fn closed_loop(cert: &Certificate, scenario: &[u8]) -> Result<AnyClosedLoop, String> {
     let (s, g) = scenario_geometry(cert, scenario)?;
+    let synthesized = DesignName::from_word(&cert.header.design) == DesignName::Synthesized;
+    if synthesized != cert.supervisor.is_some() {
+        return Err(format!(
+            "a certificate of the synthesized design carries its supervisor, and only such a \
+             certificate does (design '{}', supervisor {})",
+            cert.header.design,
+            if cert.supervisor.is_some() {
+                "present"
+            } else {
+                "absent"
+            }
+        ));
+    }
+    if synthesized {
+        // The design's rows are on its plant under the certificate's supervisor.
+        return AnyClosedLoop::plant(g.clone(), &all_safe_tuples(&g)).map_err(|e| e.to_string());
+    }
     let design = design(cert, s, &g)?;
     design
         .closed_loop(g.clone(), &all_safe_tuples(&g))
@@ -523,7 +561,35 @@ fn packed<S: Packed>(words: &[u64]) -> Vec<S> {
 
 /// Checks every condition of the certificate's claims on `cl` (module documentation), in
 /// order; the first that fails is the answer. The certificate's states have `S::WORDS` words.
+/// For the synthesized design, `cl` is the plant, checked under the certificate's supervisor
+/// from the initial states it does not exclude ([`supervised`]).
 pub fn check<S: Packed>(cert: &Certificate, cl: &ClosedLoop<S>) -> Result<(), Invalid> {
+    let set = packed::<S>(&cert.states);
+    let Some(ranks) = &cert.supervisor else {
+        return check_system(cert, cl, &set);
+    };
+    let h = &cert.header;
+    let fail = |c: Failure| Invalid {
+        row: format!("{} / {}", h.design, h.formation),
+        condition: c.condition,
+        state: c.state,
+        detail: c.detail,
+    };
+    let excluded = packed::<S>(&cert.excluded);
+    conditions::excluded_are_initial_states(cl, &excluded).map_err(fail)?;
+    check_system(
+        cert,
+        &supervised::Supervised::new(cl, &set, ranks, &excluded),
+        &set,
+    )
+}
+
+/// [`check`] on the system `cl`, the certificate's states being `set`.
+fn check_system<S: Packed>(
+    cert: &Certificate,
+    cl: &impl conditions::System<S>,
+    set: &[S],
+) -> Result<(), Invalid> {
     use conditions::*;
     let h = &cert.header;
     let row = |o: Option<&str>| match o {
@@ -531,7 +597,6 @@ pub fn check<S: Packed>(cert: &Certificate, cl: &ClosedLoop<S>) -> Result<(), In
         None => format!("{} / {}", h.design, h.formation),
     };
     let claims = |o: &str| h.obligations.iter().any(|x| x == o);
-    let set = &packed::<S>(&cert.states);
     let fail = |o: Option<&str>, c: Failure| Invalid {
         row: row(o),
         condition: c.condition,
@@ -680,7 +745,7 @@ pub fn run_dir(dir: &std::path::Path, out: &mut dyn std::io::Write) -> Result<bo
         .map_err(|e| format!("{}: {e}", f.display()))?;
         lines.push(match outcome {
             Outcome::Valid(h) => format!(
-                "valid    {}: {} / {}: {} ({} {})",
+                "valid    {}: {} / {}: {} ({} {}{})",
                 f.display(),
                 h.design,
                 h.formation,
@@ -690,6 +755,15 @@ pub fn run_dir(dir: &std::path::Path, out: &mut dyn std::io::Write) -> Result<bo
                     Some(BISIMILAR) => "state pairs",
                     Some(DECOMPOSABLE) => "triples",
                     _ => "states",
+                },
+                if h.supervisor {
+                    format!(
+                        ", under the supervisor it carries, from every initial state but {} \
+                         excluded",
+                        h.excluded
+                    )
+                } else {
+                    String::new()
                 }
             ),
             Outcome::Invalid(i) => {

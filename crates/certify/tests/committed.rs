@@ -167,10 +167,16 @@ fn the_cost_table_of_the_docs_is_the_committed_files() {
         assert_eq!(number(states), c.header.states, "{name}: states");
         rows += 1;
     }
-    let files = std::fs::read_dir(root().join("proofs/certificates"))
+    let files: Vec<PathBuf> = std::fs::read_dir(root().join("proofs/certificates"))
         .unwrap()
-        .count();
-    assert_eq!(rows, files, "one row per committed certificate");
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(rows, files.len(), "one row per committed certificate");
+    // The total the docs give, in kB with a thousands separator.
+    let bytes: u64 = files.iter().map(|f| f.metadata().unwrap().len()).sum();
+    let kb = (bytes + 500) / 1000;
+    let total = format!("{} files, {},{:03} KB", files.len(), kb / 1000, kb % 1000);
+    assert!(doc.contains(&total), "the docs do not say '{total}'");
 }
 
 /// A closed loop wider than 64 bits (`four_fine`: two words per state) is certified: its

@@ -565,13 +565,7 @@ impl<S: Packed> Synthesis<S> {
         let controls = &self.controls;
         match which {
             Supervisor::Convergent => {
-                let r = self.rank(s);
-                retain_from(succ, from, |l, t| {
-                    !controls.class(l).controllable() || {
-                        let q = self.rank(t);
-                        q != NO_RANK && (q < r || q == 0 && r == 0)
-                    }
-                });
+                convergent_rule(controls, self.rank(s), |t| self.rank(t), succ, from);
             }
             Supervisor::Supremal => {
                 let must_preempt = succ[from..]
@@ -582,14 +576,42 @@ impl<S: Packed> Synthesis<S> {
                     Class::Urgent => must_preempt && self.supremal(t),
                     Class::Uncontrollable | Class::Preempted => true,
                 });
+                priority_rule(controls, succ, from);
             }
         }
-        if succ[from..]
-            .iter()
-            .any(|&(l, _)| controls.class(l) == Class::Urgent)
-        {
-            retain_from(succ, from, |l, _| controls.class(l) != Class::Preempted);
+    }
+}
+
+/// The convergent supervisor's rule, the design it flies: of the plant's transitions
+/// `succ[from..]` leaving a state of rank `r`, it keeps the uncontrollable ones, and a
+/// controllable one when its target's rank (`rank_of`, [`NO_RANK`] for none) is below `r`, or
+/// both are 0 (a move inside the formation); then the priority rule ([`priority_rule`]).
+/// `succ[..from]` is left alone. Crate `certify` applies it to the ranks a certificate carries.
+pub fn convergent_rule<S: Copy>(
+    controls: &Controls,
+    r: u32,
+    rank_of: impl Fn(S) -> u32,
+    succ: &mut Vec<(u32, S)>,
+    from: usize,
+) {
+    retain_from(succ, from, |l, t| {
+        !controls.class(l).controllable() || {
+            let q = rank_of(t);
+            q != NO_RANK && (q < r || q == 0 && r == 0)
         }
+    });
+    priority_rule(controls, succ, from);
+}
+
+/// The priority rule of every closed loop of this project (DESIGN.md section 4): where an
+/// urgent event (a stop request) is kept in `succ[from..]`, the preempted ones (detections) do
+/// not occur.
+pub fn priority_rule<S: Copy>(controls: &Controls, succ: &mut Vec<(u32, S)>, from: usize) {
+    if succ[from..]
+        .iter()
+        .any(|&(l, _)| controls.class(l) == Class::Urgent)
+    {
+        retain_from(succ, from, |l, _| controls.class(l) != Class::Preempted);
     }
 }
 

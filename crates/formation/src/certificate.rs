@@ -9,7 +9,9 @@
 //! - for obligation 6 ([`write`]), the reachable states of the closed loop in increasing order
 //!   as deltas, then, when `nonblocking` is certified, each state's distance to the formation,
 //!   then, when `convergence` is, each state's convergence rank, in the states' order; the
-//!   states and ranks come from [`checker::evidence`];
+//!   states and ranks come from [`checker::evidence`]; for the synthesized design
+//!   ([`write_synthesized`]), on its plant under the team supervisor, the supervisor's rank of
+//!   every state follows, then the initial states it excludes;
 //! - for obligation 5 ([`write_bisimilar`]), the pairs of the centralized closed loop's state
 //!   and the decentralized one's (three words), in increasing order; they come from
 //!   [`checker::lockstep::lockstep_relation`], the lockstep of the row itself.
@@ -30,6 +32,7 @@ use crate::geometry::Geometry;
 use crate::obligation::Obligation;
 use crate::partition::Partition;
 use crate::split;
+use crate::synthesis::Synthesized;
 
 /// The first line of every certificate (the format and its version).
 pub const MAGIC: &str = "aviary-certificate 1";
@@ -63,6 +66,15 @@ pub struct Header {
     /// follows the entries. Written only when it is not 0.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub sets: u64,
+    /// For the synthesized design: the team supervisor's rank of every state follows the
+    /// states' other lists, and the initial states it excludes end the list of numbers before
+    /// any design files. Written only when it is set.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub supervisor: bool,
+    /// For the synthesized design: the number of initial states the supervisor excludes (from
+    /// which no supervisor exists, the `synthesis` row says). Written only when it is not 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub excluded: u64,
     /// For a design from files (issue 17): the sizes in bytes of its templates, which end the
     /// body, so that the certificate is checked against them. Written only for such a design.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -165,6 +177,10 @@ fn framed(header: &Header, body: &[u8]) -> Vec<u8> {
     out
 }
 
+fn is_false(x: &bool) -> bool {
+    !*x
+}
+
 fn is_zero(x: &u64) -> bool {
     *x == 0
 }
@@ -207,6 +223,8 @@ impl Header {
             rank: false,
             width: 1,
             sets: 0,
+            supervisor: false,
+            excluded: 0,
             design_files: None,
         }
     }
@@ -248,63 +266,155 @@ fn leb128(out: &mut Vec<u8>, mut x: u64) {
 /// bear out a row the engine reported as holding.
 pub fn write<S: Packed>(
     cl: &ClosedLoop<S>,
-    (scenario, bytes): (&str, &[u8]),
+    source: (&str, &[u8]),
     design: &str,
     formation: &str,
     holds: &[Obligation],
     config: &checker::Config,
 ) -> Result<Vec<u8>, FormationError> {
-    let certified: Vec<Obligation> = Obligation::CLOSED_LOOP
+    let found = Found::of(cl, &cl.hover_labels(), (design, formation), holds, config)?;
+    let header = Header::of(source, design, formation, found.certified.clone());
+    Ok(found.encode(header, &[]))
+}
+
+/// The certificate of the rows `holds` of the synthesized design on `formation`: those of
+/// [`write`] for the plant under the team supervisor, with the supervisor itself (its rank of
+/// every listed state: with the plant's successor function, that is the supervised closed loop,
+/// [`crate::synthesis::convergent_rule`]) and the initial states it excludes.
+pub fn write_synthesized<S: Packed>(
+    team: &Synthesized<S>,
+    source: (&str, &[u8]),
+    formation: &str,
+    holds: &[Obligation],
+    config: &checker::Config,
+) -> Result<Vec<u8>, FormationError> {
+    let design = "synthesized";
+    let plant = team.plant();
+    let syn = team.synthesis();
+    let found = Found::of(
+        &team.closed_loop(),
+        &plant.hover_labels(),
+        (design, formation),
+        holds,
+        config,
+    )?;
+    let mut tail = Vec::with_capacity(found.order.len());
+    for &i in &found.order {
+        let r = syn.rank(found.states[i]);
+        if r == crate::synthesis::NO_RANK {
+            return Err(FormationError::Parameter(format!(
+                "no certificate for {design} / {formation}: the supervised closed loop reaches a \
+                 state outside the supervisor's domain: {}",
+                plant.describe(found.states[i])
+            )));
+        }
+        tail.push(u64::from(r));
+    }
+    let mut excluded: Vec<Vec<u64>> = syn
+        .excluded(checker::synthesis::Supervisor::Convergent)
         .into_iter()
-        .filter(|o| holds.contains(o))
+        .map(|s| words(&s))
         .collect();
-    let distance = certified.contains(&Obligation::Nonblocking);
-    let rank = certified.contains(&Obligation::Convergence);
-    let e = evidence(cl, &cl.hover_labels(), distance || rank, config)?;
-    let missing = |what: &str| {
-        FormationError::Parameter(format!("no certificate for {design} / {formation}: {what}"))
-    };
-    if let Some(why) = &e.incomplete {
-        return Err(missing(why));
+    excluded.sort_unstable();
+    tail.extend(excluded.iter().flatten());
+    let mut header = Header::of(source, design, formation, found.certified.clone());
+    header.supervisor = true;
+    header.excluded = excluded.len() as u64;
+    Ok(found.encode(header, &tail))
+}
+
+/// A state's words in order (the certificate's order of states of any width).
+fn words<S: Packed>(s: &S) -> Vec<u64> {
+    (0..S::WORDS).map(|w| s.word(w)).collect()
+}
+
+/// The evidence of a closed loop's rows, found again by the engine, in the certificate's order.
+struct Found<S> {
+    /// The rows certified, by name.
+    certified: Vec<String>,
+    /// The reachable states, as the engine sorted them.
+    states: Vec<S>,
+    /// The certificate's order of `states`: by their words in order (which need not be the
+    /// order `Packed` states compare in).
+    order: Vec<usize>,
+    /// Each state's distance to the formation (`nonblocking`), in `states`' order.
+    distance: Option<Vec<u32>>,
+    /// Each state's convergence rank (`convergence`), in `states`' order.
+    rank: Option<Vec<u32>>,
+}
+
+impl<S: Packed> Found<S> {
+    /// The evidence of `model`'s rows `holds` (`hover`: its self-loops exempt from convergence),
+    /// an error naming `design / formation` when it does not bear out a row.
+    fn of<M: checker::Model<State = S>>(
+        model: &M,
+        hover: &[u32],
+        (design, formation): (&str, &str),
+        holds: &[Obligation],
+        config: &checker::Config,
+    ) -> Result<Self, FormationError> {
+        let certified: Vec<Obligation> = Obligation::CLOSED_LOOP
+            .into_iter()
+            .filter(|o| holds.contains(o))
+            .collect();
+        let distance = certified.contains(&Obligation::Nonblocking);
+        let rank = certified.contains(&Obligation::Convergence);
+        let e = evidence(model, hover, distance || rank, config)?;
+        let missing = |what: &str| {
+            FormationError::Parameter(format!("no certificate for {design} / {formation}: {what}"))
+        };
+        if let Some(why) = &e.incomplete {
+            return Err(missing(why));
+        }
+        if distance && e.distance.is_none() {
+            return Err(missing(
+                "nonblocking holds but a state has no path to the formation",
+            ));
+        }
+        if rank && e.rank.is_none() {
+            return Err(missing(
+                "convergence holds but a cycle stays outside the formation",
+            ));
+        }
+        let mut order: Vec<usize> = (0..e.states.len()).collect();
+        if S::WORDS > 1 {
+            order.sort_by_cached_key(|&i| words(&e.states[i]));
+        }
+        Ok(Self {
+            certified: certified.iter().map(|o| o.name().to_string()).collect(),
+            states: e.states,
+            order,
+            distance: e.distance.filter(|_| distance),
+            rank: e.rank.filter(|_| rank),
+        })
     }
-    if distance && e.distance.is_none() {
-        return Err(missing(
-            "nonblocking holds but a state has no path to the formation",
-        ));
+
+    /// The certificate under `header`: the states' words in the certificate's order, the
+    /// distances and ranks along, then `tail`.
+    fn encode(&self, header: Header, tail: &[u64]) -> Vec<u8> {
+        let words: Vec<u64> = self
+            .order
+            .iter()
+            .flat_map(|&i| words(&self.states[i]))
+            .collect();
+        let along = |l: &Option<Vec<u32>>| {
+            l.as_ref().map(|l| {
+                self.order
+                    .iter()
+                    .map(|&i| u64::from(l[i]))
+                    .collect::<Vec<_>>()
+            })
+        };
+        let (distance, rank) = (along(&self.distance), along(&self.rank));
+        encode_entries(
+            header,
+            S::WORDS,
+            &words,
+            distance.as_deref(),
+            rank.as_deref(),
+            tail,
+        )
     }
-    if rank && e.rank.is_none() {
-        return Err(missing(
-            "convergence holds but a cycle stays outside the formation",
-        ));
-    }
-    let header = Header::of(
-        (scenario, bytes),
-        design,
-        formation,
-        certified.iter().map(|o| o.name().to_string()).collect(),
-    );
-    let wide = |on: bool, r: &Option<Vec<u32>>| -> Option<Vec<u64>> {
-        on.then(|| r.iter().flatten().map(|&x| u64::from(x)).collect())
-    };
-    let (distance, rank) = (wide(distance, &e.distance), wide(rank, &e.rank));
-    // A state is its words in order, and the list is sorted by them (which need not be the
-    // order `Packed` states compare in), the distances and ranks along.
-    let key = |i: usize| -> Vec<u64> { (0..S::WORDS).map(|w| e.states[i].word(w)).collect() };
-    let mut order: Vec<usize> = (0..e.states.len()).collect();
-    if S::WORDS > 1 {
-        order.sort_by_cached_key(|&i| key(i));
-    }
-    let words: Vec<u64> = order.iter().flat_map(|&i| key(i)).collect();
-    let along = |l: Option<Vec<u64>>| l.map(|l| order.iter().map(|&i| l[i]).collect::<Vec<_>>());
-    let (distance, rank) = (along(distance), along(rank));
-    Ok(encode_entries(
-        header,
-        S::WORDS,
-        &words,
-        distance.as_deref(),
-        rank.as_deref(),
-        &[],
-    ))
 }
 
 /// The certificate of obligation 5 for `design` on `formation`: the state pairs of `central`

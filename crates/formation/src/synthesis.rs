@@ -21,7 +21,10 @@
 //! The supremal controllable nonblocking supervisor (Wonham's `supcon`, the standard fixpoint)
 //! is computed alongside and reported: it is larger, but nonblocking alone allows circling.
 
-use checker::synthesis::{Class, Controls, Supervised, Supervisor, Synthesis, synthesize};
+/// The label classes, the rule the synthesized supervisor flies, and the rank of no state, for
+/// crate `certify` (which depends on this crate, not on `checker`).
+pub use checker::synthesis::{Class, Controls, NO_RANK, convergent_rule};
+use checker::synthesis::{Supervised, Supervisor, Synthesis, synthesize};
 use checker::{Config, Packed, Wide};
 
 use crate::closedloop::{AnyClosedLoop, ClosedLoop};

@@ -9,7 +9,15 @@ use certify::{Certificate, Outcome, check_bytes};
 /// `tests/data/small.toml`, the model of the corruption tests.
 #[allow(dead_code)] // Not every test file uses every helper.
 pub fn scenario_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/small.toml")
+    data("small.toml")
+}
+
+/// `tests/data/<name>`.
+#[allow(dead_code)]
+pub fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 /// Its bytes.
@@ -68,10 +76,25 @@ pub fn encode(c: &Certificate) -> Vec<u8> {
             &[],
         );
     }
-    formation::certificate::encode(
-        c.header.clone(),
+    // A closed loop's states, with the synthesized design's supervisor and excluded states
+    // after the ranks.
+    let mut header = c.header.clone();
+    let width = header.width as usize;
+    header.supervisor = c.supervisor.is_some();
+    header.excluded = (c.excluded.len() / width) as u64;
+    let tail: Vec<u64> = c
+        .supervisor
+        .iter()
+        .flatten()
+        .map(|&r| u64::from(r))
+        .chain(c.excluded.iter().copied())
+        .collect();
+    formation::certificate::encode_entries(
+        header,
+        width,
         &c.states,
         c.distance.as_deref(),
         c.rank.as_deref(),
+        &tail,
     )
 }

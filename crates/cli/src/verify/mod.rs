@@ -367,6 +367,9 @@ fn certificates(
     let mut out = Vec::new();
     for design in &scenario.designs {
         if *design == formation::design::DesignName::Synthesized {
+            out.extend(synthesized_certificates(
+                stem, scenario, &source, report, &config, dir,
+            )?);
             continue;
         }
         let files = match design {
@@ -450,6 +453,51 @@ fn certificates(
                 }
             }
         }
+    }
+    Ok(out)
+}
+
+/// The synthesized design's certificates (`--certificates`): for every formation whose
+/// closed-loop rows hold, the supervisor synthesized again (as the rows were) and the
+/// certificate of those rows on the plant under it, with the supervisor.
+fn synthesized_certificates(
+    stem: &str,
+    scenario: &Scenario,
+    source: &(String, Vec<u8>),
+    report: &obligations::Report,
+    config: &checker::Config,
+    dir: &Path,
+) -> Result<Vec<(PathBuf, Vec<u8>)>> {
+    let design = formation::design::DesignName::Synthesized;
+    let mut out = Vec::new();
+    for f in &scenario.formations {
+        let holds: Vec<Obligation> = Obligation::CLOSED_LOOP
+            .into_iter()
+            .filter(|&o| {
+                report.rows.iter().any(|r| {
+                    r.design == design
+                        && r.obligation == o
+                        && r.formation.as_deref() == Some(f.name.as_str())
+                        && r.verdict.holds()
+                })
+            })
+            .collect();
+        if holds.is_empty() {
+            continue;
+        }
+        let g = scenario.geometry(f)?;
+        let initial = formation::closedloop::all_safe_tuples(&g);
+        let team = formation::synthesis::synthesize_on(g, &initial, config)?;
+        let bytes = formation::with_synthesized!(&team, s => {
+            formation::certificate::write_synthesized(
+                s,
+                (&source.0, &source.1),
+                &f.name,
+                &holds,
+                config,
+            )
+        })?;
+        out.push((dir.join(format!("{stem}-{design}-{}.cert", f.name)), bytes));
     }
     Ok(out)
 }

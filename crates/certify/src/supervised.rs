@@ -1,0 +1,118 @@
+//! The synthesized design's closed loop as its certificate defines it: the plant of synthesis
+//! (`formation::closedloop::AnyClosedLoop::plant`, the followers' plants and the geometry
+//! monitors) under the team supervisor whose rank of every listed state the certificate
+//! carries, flown by the supervisor's rule (`formation::synthesis::convergent_rule`: a
+//! controllable event is enabled when it leads to a listed state of lower rank, or moves inside
+//! the formation; the stops preempt the detections), from the plant's initial states that the
+//! certificate does not list as excluded.
+//!
+//! A state the certificate does not list has no rank, so no controllable event leads to it:
+//! the certificate defines a supervisor over every plant state, and the conditions check the
+//! plant under it. On the listed states it is the engine's supervisor whenever the list is the
+//! engine's reachable set (a controllable transition the engine enables reaches a listed state).
+
+use formation::closedloop::{ClosedLoop, Packed};
+use formation::synthesis::{Class, Controls, NO_RANK, controls, convergent_rule};
+
+use crate::conditions::{System, position};
+
+/// The plant under the certificate's supervisor.
+pub struct Supervised<'a, S: Packed> {
+    plant: &'a ClosedLoop<S>,
+    controls: Controls,
+    set: &'a [S],
+    ranks: &'a [u32],
+    excluded: &'a [S],
+}
+
+impl<'a, S: Packed> Supervised<'a, S> {
+    /// `plant` under the supervisor of rank `ranks[i]` at `set[i]` (the certificate's states
+    /// and supervisor column), from the initial states not in `excluded`.
+    pub fn new(
+        plant: &'a ClosedLoop<S>,
+        set: &'a [S],
+        ranks: &'a [u32],
+        excluded: &'a [S],
+    ) -> Self {
+        Self {
+            plant,
+            controls: controls(plant),
+            set,
+            ranks,
+            excluded,
+        }
+    }
+
+    /// The supervisor's rank of `s` ([`NO_RANK`] when the certificate does not list it).
+    fn rank(&self, s: S) -> u32 {
+        position(self.set, s).map_or(NO_RANK, |i| self.ranks[i])
+    }
+}
+
+impl<S: Packed> System<S> for Supervised<'_, S> {
+    fn initial_states(&self) -> Vec<S> {
+        self.plant
+            .initial_states()
+            .iter()
+            .copied()
+            .filter(|s| !self.excluded.contains(s))
+            .collect()
+    }
+
+    fn step(&self, s: S, out: &mut Vec<(u32, S)>) {
+        let from = out.len();
+        self.plant.step(s, out);
+        convergent_rule(&self.controls, self.rank(s), |t| self.rank(t), out, from);
+    }
+
+    fn collision(&self, s: S) -> Option<(usize, usize)> {
+        self.plant.collision(s)
+    }
+
+    /// The plant's own (its composition has no supervisor), else an uncontrollable event the
+    /// plant offers that the supervisor's rule drops: a detection counts as uncontrollable
+    /// unless a stop is enabled (the priority rule preempts it then).
+    fn disabled_uncontrollable(&self, s: S) -> Option<(String, String)> {
+        if let Some(x) = self.plant.disabled_uncontrollable(s) {
+            return Some(x);
+        }
+        let (mut offered, mut kept) = (Vec::new(), Vec::new());
+        self.plant.step(s, &mut offered);
+        self.step(s, &mut kept);
+        let stop = kept
+            .iter()
+            .any(|&(l, _)| self.controls.class(l) == Class::Urgent);
+        offered
+            .iter()
+            .find(|&&(l, t)| {
+                let uncontrollable = match self.controls.class(l) {
+                    Class::Uncontrollable => true,
+                    Class::Preempted => !stop,
+                    Class::Controllable | Class::Urgent => false,
+                };
+                uncontrollable && !kept.contains(&(l, t))
+            })
+            .map(|&(l, _)| {
+                (
+                    self.plant.label_name_of(l),
+                    "the synthesized supervisor".to_string(),
+                )
+            })
+    }
+
+    fn in_formation(&self, s: S) -> bool {
+        self.plant.in_formation(s)
+    }
+
+    fn hover_labels(&self) -> Vec<u32> {
+        self.plant.hover_labels()
+    }
+
+    fn describe(&self, s: S) -> String {
+        self.plant.describe(s)
+    }
+
+    fn label_name_of(&self, l: u32) -> String {
+        self.plant.label_name_of(l)
+    }
+}

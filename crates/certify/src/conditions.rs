@@ -270,19 +270,19 @@ pub fn rank_decreases<S: Packed>(
 
 /// The two closed loops of obligation 5 (the centralized one and the decentralized one flown
 /// with the local supervisors) and the map between their labels by event name.
-pub struct Lockstep<'a> {
+pub struct Lockstep<'a, S: Packed = u64> {
     /// The closed loop under the design's centralized supervisors.
     pub central: &'a ClosedLoop,
-    /// The closed loop flown with the local supervisors.
-    pub decentral: &'a Decentralized,
+    /// The closed loop flown with the local supervisors (`S`: its packed state).
+    pub decentral: &'a Decentralized<S>,
     /// A label of the decentralized closed loop -> the centralized one's label of the same
     /// event (`None`: the centralized one has no such event).
     translate: Vec<Option<u32>>,
 }
 
-impl<'a> Lockstep<'a> {
+impl<'a, S: Packed> Lockstep<'a, S> {
     /// The two closed loops, their labels matched by event name.
-    pub fn new(central: &'a ClosedLoop, decentral: &'a Decentralized) -> Self {
+    pub fn new(central: &'a ClosedLoop, decentral: &'a Decentralized<S>) -> Self {
         let (a, b) = (central.alphabet(), decentral.closed_loop().alphabet());
         let translate = b
             .ids()
@@ -295,7 +295,7 @@ impl<'a> Lockstep<'a> {
         }
     }
 
-    fn failure(&self, condition: &'static str, (x, y): Pair, detail: String) -> Failure {
+    fn failure(&self, condition: &'static str, (x, y): Pair<S>, detail: String) -> Failure {
         Failure {
             condition,
             state: Some(format!(
@@ -309,11 +309,11 @@ impl<'a> Lockstep<'a> {
 
     /// The transitions of both sides of `(x, y)`, each sorted by the centralized label (the
     /// decentralized side's translated; an event the centralized side lacks sorts last).
-    fn steps(&self, (x, y): Pair) -> (Vec<(u32, u64)>, Vec<Translated>) {
+    fn steps(&self, (x, y): Pair<S>) -> (Vec<(u32, u64)>, Vec<Translated<S>>) {
         let (mut sa, mut sb) = (Vec::new(), Vec::new());
         self.central.step(x, &mut sa);
         self.decentral.step(y, &mut sb);
-        let mut nb: Vec<Translated> = sb
+        let mut nb: Vec<Translated<S>> = sb
             .into_iter()
             .map(|(l, t)| (self.translate[l as usize], t))
             .collect();
@@ -325,15 +325,31 @@ impl<'a> Lockstep<'a> {
 
 /// A transition of the decentralized closed loop, its label translated to the centralized
 /// one's.
-type Translated = (Option<u32>, (u64, u64));
+type Translated<S> = (Option<u32>, (S, u64));
 
 /// A state pair of obligation 5's certificate: the centralized closed loop's state and the
-/// decentralized one's.
-pub type Pair = (u64, (u64, u64));
+/// decentralized one's (its closed loop's packed state `S` and its local supervisors' word).
+pub type Pair<S = u64> = (u64, (S, u64));
+
+/// The words of a pair in order: the certificate's order of pairs.
+fn pair_words<S: Packed>((x, (y, v)): Pair<S>) -> impl Iterator<Item = u64> {
+    std::iter::once(x)
+        .chain((0..S::WORDS).map(move |i| y.word(i)))
+        .chain(std::iter::once(v))
+}
+
+/// Whether `p` is in `set`, which is sorted by its pairs' words in order.
+fn pair_member<S: Packed>(set: &[Pair<S>], p: Pair<S>) -> bool {
+    set.binary_search_by(|&q| pair_words(q).cmp(pair_words(p)))
+        .is_ok()
+}
 
 /// Obligation 5: both closed loops have one initial state per initial tuple, in the same
 /// order, and every pair of the `i`-th initial states is in the relation.
-pub fn contains_every_initial_pair(ls: &Lockstep, set: &[Pair]) -> Result<(), Failure> {
+pub fn contains_every_initial_pair<S: Packed>(
+    ls: &Lockstep<S>,
+    set: &[Pair<S>],
+) -> Result<(), Failure> {
     let (ia, ib) = (ls.central.initial_states(), ls.decentral.initial_states());
     if ia.len() != ib.len() {
         return Err(Failure {
@@ -350,7 +366,7 @@ pub fn contains_every_initial_pair(ls: &Lockstep, set: &[Pair]) -> Result<(), Fa
         .iter()
         .zip(ib)
         .map(|(&x, &y)| (x, y))
-        .find(|p| set.binary_search(p).is_err())
+        .find(|&p| !pair_member(set, p))
     {
         None => Ok(()),
         Some(p) => Err(ls.failure(
@@ -363,7 +379,7 @@ pub fn contains_every_initial_pair(ls: &Lockstep, set: &[Pair]) -> Result<(), Fa
 
 /// Obligation 5: in every pair of the relation, both sides are deterministic (no event twice),
 /// enable the same events and agree on marking (the formation).
-pub fn pairs_agree(ls: &Lockstep, set: &[Pair]) -> Result<(), Failure> {
+pub fn pairs_agree<S: Packed>(ls: &Lockstep<S>, set: &[Pair<S>]) -> Result<(), Failure> {
     for &(x, y) in set {
         let (sa, nb) = ls.steps((x, y));
         let fail = |detail: String| Err(ls.failure("pairs_agree", (x, y), detail));
@@ -404,11 +420,11 @@ pub fn pairs_agree(ls: &Lockstep, set: &[Pair]) -> Result<(), Failure> {
 /// successors is in the relation. With the two conditions above, the relation is a
 /// bisimulation with marking that relates the initial states: the decentralized closed loop
 /// behaves as the centralized one from every initial tuple.
-pub fn closed_under_lockstep(ls: &Lockstep, set: &[Pair]) -> Result<(), Failure> {
+pub fn closed_under_lockstep<S: Packed>(ls: &Lockstep<S>, set: &[Pair<S>]) -> Result<(), Failure> {
     for &(x, y) in set {
         let (sa, nb) = ls.steps((x, y));
         for (&(l, x2), &(m, y2)) in sa.iter().zip(&nb) {
-            if Some(l) != m || set.binary_search(&(x2, y2)).is_err() {
+            if Some(l) != m || !pair_member(set, (x2, y2)) {
                 return Err(ls.failure(
                     "closed_under_lockstep",
                     (x, y),

@@ -35,9 +35,11 @@ use std::io::Read as _;
 
 use formation::certificate::{DesignFiles, sha256_hex};
 pub use formation::certificate::{Header, MAGIC};
-use formation::closedloop::{AnyClosedLoop, ClosedLoop, Decentralized, Packed, all_safe_tuples};
+use formation::closedloop::{
+    AnyClosedLoop, AnyDecentralized, ClosedLoop, Decentralized, Packed, all_safe_tuples,
+};
 use formation::corrected::Plan;
-use formation::with_closed_loop;
+use formation::{with_closed_loop, with_decentralized};
 use std::sync::Arc;
 
 use formation::design::paper::Paper;
@@ -59,9 +61,10 @@ pub struct Certificate {
     pub distance: Option<Vec<u64>>,
     /// Each state's convergence rank, when `convergence` is claimed.
     pub rank: Option<Vec<u64>>,
-    /// For obligation 5 (width 3), the state pairs, strictly increasing (`states` is then
-    /// empty).
-    pub pairs: Vec<conditions::Pair>,
+    /// For obligation 5 (width 3 to 6), the state pairs' words, each pair `header.width` words
+    /// (the centralized state, the decentralized closed loop's state, its local supervisors'
+    /// word), strictly increasing (`states` is then empty).
+    pub pairs: Vec<u64>,
     /// For obligation 3 (width 4), the triples (pair index, state of `K_C'`, the indices of
     /// the two projections' sets in `sets`), strictly increasing.
     pub triples: Vec<conditions::Triple>,
@@ -220,14 +223,14 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
         Kind::States
     };
     let expected = match kind {
-        Kind::Pairs => header.width == 3 && header.sets == 0,
+        Kind::Pairs => (3..=6).contains(&header.width) && header.sets == 0,
         Kind::Triples => header.width == 4,
         Kind::States => (1..=4).contains(&header.width) && header.sets == 0,
     };
     if !expected {
         return Err(format!(
-            "the header's width is {} with {} sets (1 to 4 for a closed loop's states, 3 for \
-             obligation 5's pairs, 4 for obligation 3's triples with their sets)",
+            "the header's width is {} with {} sets (1 to 4 for a closed loop's states, 3 to 6 \
+             for obligation 5's pairs, 4 for obligation 3's triples with their sets)",
             header.width, header.sets
         ));
     }
@@ -280,7 +283,7 @@ pub fn read(bytes: &[u8]) -> Result<Certificate, String> {
     let (mut states, mut pairs, mut triples) = (Vec::new(), Vec::new(), Vec::new());
     let entries = words.chunks_exact(width);
     match kind {
-        Kind::Pairs => pairs = entries.map(|e| (e[0], (e[1], e[2]))).collect(),
+        Kind::Pairs => pairs = words,
         Kind::Triples => triples = entries.map(|e| (e[0], e[1], e[2], e[3])).collect(),
         Kind::States => states = words,
     }
@@ -507,7 +510,7 @@ pub fn decentralized(
     cert: &Certificate,
     cl: &ClosedLoop,
     scenario: &[u8],
-) -> Result<Decentralized, String> {
+) -> Result<AnyDecentralized, String> {
     let h = &cert.header;
     let (s, g) = scenario_geometry(cert, scenario)?;
     match design(cert, s, &g)?.decentralized(cl) {
@@ -519,12 +522,32 @@ pub fn decentralized(
     }
 }
 
-/// Checks the conditions of obligation 5's certificate on the centralized closed loop `cl` and
-/// the decentralized one, in order; the first that fails is the answer.
-pub fn check_bisimilar(
+/// The certificate's pairs as pairs of the centralized closed loop's state and the
+/// decentralized one's (`S`, then its local supervisors' word): `Err` with what is wrong when
+/// the certificate's width is not `S::WORDS + 2`.
+pub fn pairs<S: Packed>(cert: &Certificate) -> Result<Vec<conditions::Pair<S>>, String> {
+    let width = S::WORDS + 2;
+    if cert.header.width != width as u64 {
+        return Err(format!(
+            "the certificate's pairs have {} words, the closed loops' {width}",
+            cert.header.width
+        ));
+    }
+    Ok(cert
+        .pairs
+        .chunks_exact(width)
+        .map(|w| (w[0], (packed::<S>(&w[1..=S::WORDS])[0], w[width - 1])))
+        .collect())
+}
+
+/// Checks the conditions of obligation 5's certificate (its pairs `set`, [`pairs`]) on the
+/// centralized closed loop `cl` and the decentralized one, in order; the first that fails is
+/// the answer.
+pub fn check_bisimilar<S: Packed>(
     cert: &Certificate,
+    set: &[conditions::Pair<S>],
     cl: &ClosedLoop,
-    decentral: &Decentralized,
+    decentral: &Decentralized<S>,
 ) -> Result<(), Invalid> {
     use conditions::*;
     let h = &cert.header;
@@ -535,9 +558,9 @@ pub fn check_bisimilar(
         state: c.state,
         detail: c.detail,
     };
-    contains_every_initial_pair(&ls, &cert.pairs).map_err(fail)?;
-    pairs_agree(&ls, &cert.pairs).map_err(fail)?;
-    closed_under_lockstep(&ls, &cert.pairs).map_err(fail)
+    contains_every_initial_pair(&ls, set).map_err(fail)?;
+    pairs_agree(&ls, set).map_err(fail)?;
+    closed_under_lockstep(&ls, set).map_err(fail)
 }
 
 /// The words of `cl`'s packed states.
@@ -689,7 +712,7 @@ pub fn check_bytes(
         Err(e) => return Err(e),
     };
     let scenario = read_scenario(&cert.header.scenario)?;
-    if cert.header.width == 4 {
+    if cert.header.obligations == [DECOMPOSABLE] {
         let g = geometry(&cert, &scenario)?;
         return Ok(match check_decomposable(&cert, &g) {
             Ok(()) => Outcome::Valid(cert.header),
@@ -701,7 +724,9 @@ pub fn check_bytes(
         let AnyClosedLoop::Narrow(cl) = &any else {
             return Err("obligation 5 is certified on closed loops of 64-bit states only".into());
         };
-        check_bisimilar(&cert, cl, &decentralized(&cert, cl, &scenario)?)
+        with_decentralized!(&decentralized(&cert, cl, &scenario)?, d => {
+            check_bisimilar(&cert, &pairs(&cert)?, cl, d)
+        })
     } else {
         with_closed_loop!(&any, cl => {
             if cert.header.width != closed_loop_words(cl) {

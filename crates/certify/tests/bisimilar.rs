@@ -8,8 +8,9 @@
 mod common;
 use common::{encode, outcome, scenario_bytes, scenario_path};
 
+use certify::conditions::Pair;
 use certify::{Certificate, Outcome, read};
-use formation::closedloop::{ClosedLoop, all_safe_tuples};
+use formation::closedloop::{AnyDecentralized, ClosedLoop, Decentralized, all_safe_tuples};
 use formation::design::corrected::Corrected;
 use formation::design::{Design, DesignName};
 use formation::scenario::Scenario;
@@ -24,10 +25,30 @@ fn closed_loop() -> ClosedLoop {
         .unwrap()
 }
 
+/// The corrected design's decentralized closed loop (64-bit states here).
+fn flown(cl: &ClosedLoop) -> Decentralized {
+    match Corrected.decentralized(cl).unwrap().unwrap() {
+        AnyDecentralized::Narrow(d) => d,
+        _ => panic!("one word"),
+    }
+}
+
+/// The certificate's pairs.
+fn typed(c: &Certificate) -> Vec<Pair> {
+    certify::pairs::<u64>(c).unwrap()
+}
+
+/// `c` with the pairs `pairs` instead of its own.
+fn with(c: &Certificate, pairs: &[Pair]) -> Certificate {
+    let mut c = c.clone();
+    c.pairs = pairs.iter().flat_map(|&(x, (y, v))| [x, y, v]).collect();
+    c
+}
+
 /// The engine's certificate of obligation 5.
 fn written() -> Vec<u8> {
     let cl = closed_loop();
-    let decentral = Corrected.decentralized(&cl).unwrap().unwrap();
+    let decentral = flown(&cl);
     let path = scenario_path().display().to_string();
     formation::certificate::write_bisimilar(
         &cl,
@@ -58,7 +79,7 @@ fn the_engines_relation_is_valid_and_one_pair_per_state() {
         Outcome::Invalid(i) => panic!("{i}"),
     }
     let c = read(&bytes).unwrap();
-    let mut central: Vec<u64> = c.pairs.iter().map(|p| p.0).collect();
+    let mut central: Vec<u64> = typed(&c).iter().map(|p| p.0).collect();
     central.dedup();
     assert_eq!(central.len(), 5401, "one pair per centralized state");
     assert_eq!(
@@ -73,18 +94,18 @@ fn a_removed_pair_is_caught() {
     let c = read(&written()).unwrap();
     let cl = closed_loop();
     let initial = cl.initial_states();
-    let i = c
-        .pairs
-        .iter()
-        .position(|p| !initial.contains(&p.0))
-        .unwrap();
-    let mut bad = c.clone();
-    bad.pairs.remove(i);
-    assert_eq!(failing(&bad), Some("closed_under_lockstep"));
-    let i = c.pairs.iter().position(|p| p.0 == initial[0]).unwrap();
-    let mut bad = c;
-    bad.pairs.remove(i);
-    assert_eq!(failing(&bad), Some("contains_every_initial_pair"));
+    let pairs = typed(&c);
+    let i = pairs.iter().position(|p| !initial.contains(&p.0)).unwrap();
+    let mut bad = pairs.clone();
+    bad.remove(i);
+    assert_eq!(failing(&with(&c, &bad)), Some("closed_under_lockstep"));
+    let i = pairs.iter().position(|p| p.0 == initial[0]).unwrap();
+    let mut bad = pairs;
+    bad.remove(i);
+    assert_eq!(
+        failing(&with(&c, &bad)),
+        Some("contains_every_initial_pair")
+    );
 }
 
 #[test]
@@ -92,13 +113,13 @@ fn a_pair_that_disagrees_is_caught() {
     // A centralized state in the formation with the decentralized partner of one outside it.
     let c = read(&written()).unwrap();
     let cl = closed_loop();
-    let marked = c.pairs.iter().find(|p| cl.in_formation(p.0)).unwrap().0;
-    let unmarked = c.pairs.iter().find(|p| !cl.in_formation(p.0)).unwrap().1;
-    let mut bad = c;
+    let mut pairs = typed(&c);
+    let marked = pairs.iter().find(|p| cl.in_formation(p.0)).unwrap().0;
+    let unmarked = pairs.iter().find(|p| !cl.in_formation(p.0)).unwrap().1;
     let p = (marked, unmarked);
-    let at = bad.pairs.binary_search(&p).unwrap_err();
-    bad.pairs.insert(at, p);
-    assert_eq!(failing(&bad), Some("pairs_agree"));
+    let at = pairs.binary_search(&p).unwrap_err();
+    pairs.insert(at, p);
+    assert_eq!(failing(&with(&c, &pairs)), Some("pairs_agree"));
 }
 
 #[test]
@@ -113,13 +134,13 @@ fn a_malformed_header_is_bad_input() {
     assert!(e.contains("certifies 'bisimilar' alone"), "{e}");
     // A width the format does not have.
     assert!(text.contains("\"width\":3"));
+    let pairs = typed(&c);
     let mut wide = c;
     wide.header.width = 2;
     let bytes = formation::certificate::encode_entries(
         wide.header.clone(),
         2,
-        &wide
-            .pairs
+        &pairs
             .iter()
             .flat_map(|&(x, (y, _))| [x, y])
             .collect::<Vec<_>>(),
@@ -140,7 +161,8 @@ fn local_supervisors_that_observe_less_are_caught() {
     let cl = closed_loop();
     let blind =
         formation::closedloop::decentralized(&cl, &formation::split::Sharing::paper).unwrap();
-    let i = certify::check_bisimilar(&c, &cl, &blind).unwrap_err();
+    let set = typed(&c);
+    let i = certify::check_bisimilar(&c, &set, &cl, &blind).unwrap_err();
     assert!(
         ["pairs_agree", "closed_under_lockstep"].contains(&i.condition),
         "{i}"
@@ -149,6 +171,5 @@ fn local_supervisors_that_observe_less_are_caught() {
         i.to_string().starts_with("corrected / f bisimilar: "),
         "{i}"
     );
-    let decentral = Corrected.decentralized(&cl).unwrap().unwrap();
-    assert_eq!(certify::check_bisimilar(&c, &cl, &decentral), Ok(()));
+    assert_eq!(certify::check_bisimilar(&c, &set, &cl, &flown(&cl)), Ok(()));
 }

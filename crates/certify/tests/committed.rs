@@ -85,10 +85,11 @@ fn the_committed_certificates_are_valid_and_describe_the_proofs() {
                 f.display()
             );
         }
-        if c.header.width == 3 {
-            // Obligation 5's pairs: their centralized states are the closed loop's reachable
-            // states, those of its obligation-6 rows.
-            let mut central: Vec<u64> = c.pairs.iter().map(|p| p.0).collect();
+        if c.header.obligations == ["bisimilar"] {
+            // Obligation 5's pairs: their centralized states (each pair's first word) are the
+            // closed loop's reachable states, those of its obligation-6 rows.
+            let width = c.header.width as usize;
+            let mut central: Vec<u64> = c.pairs.chunks_exact(width).map(|p| p[0]).collect();
             central.dedup();
             assert_eq!(
                 row("deadlock-free")["states"].as_u64(),
@@ -177,6 +178,32 @@ fn the_cost_table_of_the_docs_is_the_committed_files() {
     let kb = (bytes + 500) / 1000;
     let total = format!("{} files, {},{:03} KB", files.len(), kb / 1000, kb % 1000);
     assert!(doc.contains(&total), "the docs do not say '{total}'");
+}
+
+/// Obligation 5 with a decentralized closed loop wider than 64 bits (the paper design's on
+/// `three`: its observer projections `P_k(A_C)` have 14 states): the committed certificate's
+/// pairs are four words (the centralized state, the decentralized one's two, and 0 for its
+/// local supervisors, which are components of its closed loop); without its middle pair it
+/// is invalid.
+#[test]
+fn a_wide_decentralized_closed_loops_certificate_without_a_pair_is_invalid() {
+    let path = root().join("proofs/certificates/three-paper-triangle-bisimilar.cert");
+    let mut c = certify::read(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(c.header.width, 4);
+    assert!(c.pairs.chunks_exact(4).all(|p| p[3] == 0));
+    let i = c.header.states as usize / 2;
+    c.pairs.drain(4 * i..4 * i + 4);
+    let outcome = certify::check_bytes(&common::encode(&c), |s| {
+        std::fs::read(root().join(s)).map_err(|e| e.to_string())
+    })
+    .unwrap();
+    match outcome {
+        certify::Outcome::Invalid(i) => assert!(
+            ["contains_every_initial_pair", "closed_under_lockstep"].contains(&i.condition),
+            "{i}"
+        ),
+        certify::Outcome::Valid(_) => panic!("a pair removed, and still valid"),
+    }
 }
 
 /// A closed loop wider than 64 bits (`four_fine`: two words per state) is certified: its

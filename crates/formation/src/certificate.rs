@@ -13,7 +13,8 @@
 //!   ([`write_synthesized`]), on its plant under the team supervisor, the supervisor's rank of
 //!   every state follows, then the initial states it excludes;
 //! - for obligation 5 ([`write_bisimilar`]), the pairs of the centralized closed loop's state
-//!   and the decentralized one's (three words), in increasing order; they come from
+//!   and the decentralized one's (its closed loop's words, then its local supervisors' word:
+//!   three to six words), in increasing order; they come from
 //!   [`checker::lockstep::lockstep_relation`], the lockstep of the row itself.
 
 use std::io::{Read as _, Write as _};
@@ -57,9 +58,10 @@ pub struct Header {
     pub distance: bool,
     /// Whether the convergence ranks follow (`convergence`).
     pub rank: bool,
-    /// The words of each entry of the list: 1 for the states of a closed loop (obligation 6),
-    /// 3 for the state pairs of obligation 5 (the centralized closed loop's state, then the
-    /// decentralized one's two words). Written only when it is not 1.
+    /// The words of each entry of the list: 1 to 4 for the states of a closed loop (obligation
+    /// 6: its packed state's words), 3 to 6 for the state pairs of obligation 5 (the
+    /// centralized closed loop's state, then the decentralized closed loop's words and its local
+    /// supervisors' word), 4 for obligation 3's triples. Written only when it is not 1.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub width: u64,
     /// For obligation 3 (width 4): the number of sets of `K_C'` states in the table that
@@ -193,7 +195,7 @@ fn is_one(x: &u64) -> bool {
     *x == 1
 }
 
-/// Obligation 5, certified alone by a relation of state pairs (width 3); the other
+/// Obligation 5, certified alone by a relation of state pairs (width 3 to 6); the other
 /// certificates are of the closed-loop rows of obligation 6 (a reachable set, with ranks) and
 /// of obligation 3 ([`SPLIT`]).
 pub const RELATION: Obligation = Obligation::Bisimilar;
@@ -422,9 +424,9 @@ impl<S: Packed> Found<S> {
 /// from every initial tuple, found again by the engine's lockstep on `config.threads` threads.
 /// An error when the lockstep does not hold (the row the engine reported as holding is not
 /// borne out).
-pub fn write_bisimilar(
+pub fn write_bisimilar<S: Packed>(
     central: &ClosedLoop,
-    decentral: &Decentralized,
+    decentral: &Decentralized<S>,
     (scenario, bytes): (&str, &[u8]),
     design: &str,
     formation: &str,
@@ -441,7 +443,17 @@ pub fn write_bisimilar(
             found.verdict.word()
         )));
     }
-    let mut entries: Vec<[u64; 3]> = pairs.into_iter().map(|(x, (y0, y1))| [x, y0, y1]).collect();
+    // An entry: the centralized state, the decentralized closed loop's words, its local
+    // supervisors' word; sorted by the words in order.
+    let mut entries: Vec<Vec<u64>> = pairs
+        .into_iter()
+        .map(|(x, (y, v))| {
+            let mut e = vec![x];
+            e.extend(words(&y));
+            e.push(v);
+            e
+        })
+        .collect();
     entries.sort_unstable();
     let header = Header::of(
         (scenario, bytes),
@@ -451,8 +463,8 @@ pub fn write_bisimilar(
     );
     Ok(encode_entries(
         header,
-        3,
-        entries.as_flattened(),
+        S::WORDS + 2,
+        &entries.concat(),
         None,
         None,
         &[],

@@ -202,6 +202,51 @@ macro_rules! with_closed_loop {
     };
 }
 
+/// [`Decentralized`] over the narrowest packed state of its closed loop (the paper design's
+/// observer projections make the flown closed loop wider than the centralized one: 14-state
+/// local supervisors for three followers).
+pub enum AnyDecentralized {
+    /// One word.
+    Narrow(Decentralized<u64>),
+    /// Two words.
+    Wide2(Decentralized<Wide<2>>),
+    /// Three words.
+    Wide3(Decentralized<Wide<3>>),
+    /// Four words.
+    Wide4(Decentralized<Wide<4>>),
+}
+
+/// Runs `$body` with `$d` bound to the [`Decentralized`] inside an [`AnyDecentralized`].
+#[macro_export]
+macro_rules! with_decentralized {
+    ($any:expr, $d:ident => $body:expr) => {
+        match $any {
+            $crate::closedloop::AnyDecentralized::Narrow($d) => $body,
+            $crate::closedloop::AnyDecentralized::Wide2($d) => $body,
+            $crate::closedloop::AnyDecentralized::Wide3($d) => $body,
+            $crate::closedloop::AnyDecentralized::Wide4($d) => $body,
+        }
+    };
+}
+
+impl AnyDecentralized {
+    /// The closed loop `any`, whose collision supervisors are already the local ones, flown as
+    /// it is ([`Decentralized::of_closed_loop`]).
+    pub fn of_closed_loop(any: AnyClosedLoop) -> Self {
+        match any {
+            AnyClosedLoop::Narrow(c) => Self::Narrow(Decentralized::of_closed_loop(c)),
+            AnyClosedLoop::Wide2(c) => Self::Wide2(Decentralized::of_closed_loop(c)),
+            AnyClosedLoop::Wide3(c) => Self::Wide3(Decentralized::of_closed_loop(c)),
+            AnyClosedLoop::Wide4(c) => Self::Wide4(Decentralized::of_closed_loop(c)),
+        }
+    }
+
+    /// The 64-bit words of its closed loop's packed state.
+    pub fn words(&self) -> usize {
+        with_decentralized!(self, d => d.closed_loop().composition.words())
+    }
+}
+
 impl AnyClosedLoop {
     /// The closed loop of [`ClosedLoop::new`], over the narrowest state type that holds it.
     pub fn new(
@@ -830,9 +875,9 @@ pub fn decentralized(
 
 /// Maps the labels of the decentralized closed loop to those of `central` with the same event
 /// names (what obligation 5's lockstep and its certificate compare by).
-pub fn decentralized_translation(
+pub fn decentralized_translation<S: Packed>(
     central: &ClosedLoop,
-    decentral: &Decentralized,
+    decentral: &Decentralized<S>,
 ) -> Vec<Option<u32>> {
     translation(central, decentral.closed_loop())
 }

@@ -35,7 +35,7 @@ pub fn outcome(bytes: &[u8]) -> Result<Outcome, String> {
 /// The certificate `c` written again, its header's counts and flags taken from its lists (its
 /// state pairs for a certificate of obligation 5, its states otherwise).
 pub fn encode(c: &Certificate) -> Vec<u8> {
-    if c.header.width == 4 {
+    if c.header.obligations == ["decomposable"] {
         let words: Vec<u64> = c
             .triples
             .iter()
@@ -61,16 +61,11 @@ pub fn encode(c: &Certificate) -> Vec<u8> {
         header.sets = c.sets.len() as u64;
         return formation::certificate::encode_entries(header, 4, &words, None, None, &tail);
     }
-    if c.header.width == 3 {
-        let words: Vec<u64> = c
-            .pairs
-            .iter()
-            .flat_map(|&(x, (y0, y1))| [x, y0, y1])
-            .collect();
+    if c.header.obligations == ["bisimilar"] {
         return formation::certificate::encode_entries(
             c.header.clone(),
-            3,
-            &words,
+            c.header.width as usize,
+            &c.pairs,
             None,
             None,
             &[],

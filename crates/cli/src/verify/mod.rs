@@ -441,14 +441,16 @@ fn certificates(
                     f.name
                 ),
                 Some(Ok(decentral)) => {
-                    let bytes = formation::certificate::write_bisimilar(
-                        cl,
-                        &decentral,
-                        (&source.0, &source.1),
-                        design.word(),
-                        &f.name,
-                        &config,
-                    )?;
+                    let bytes = formation::with_decentralized!(&decentral, d => {
+                        formation::certificate::write_bisimilar(
+                            cl,
+                            d,
+                            (&source.0, &source.1),
+                            design.word(),
+                            &f.name,
+                            &config,
+                        )
+                    })?;
                     out.push((dir.join(format!("{name}-bisimilar.cert")), embed(bytes)));
                 }
             }

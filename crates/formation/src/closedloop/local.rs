@@ -14,7 +14,7 @@
 use std::sync::Arc;
 
 use checker::lockstep::Stepped;
-use checker::{Component, Model};
+use checker::{Component, Model, Packed};
 use des::Event;
 
 use super::ClosedLoop;
@@ -31,20 +31,20 @@ use crate::split::{LocalState, PairAlphabet, PairEvent, Sharing};
 /// design whose local supervisors are automata of the closed loop itself (the paper's
 /// `P_k(A_C)`, [`Decentralized::of_closed_loop`]) there are no local supervisors beside it and
 /// the second word is 0.
-pub struct Decentralized {
-    inner: ClosedLoop,
+pub struct Decentralized<S: Packed = u64> {
+    inner: ClosedLoop<S>,
     locals: Vec<LocalSupervisor>,
     /// Per local supervisor: the closed loop's label -> its own event index.
     observes: Vec<Vec<Option<usize>>>,
     radix: u64,
-    initial: Vec<(u64, u64)>,
+    initial: Vec<(S, u64)>,
 }
 
-impl Decentralized {
+impl<S: Packed> Decentralized<S> {
     /// The local supervisors of every pair of `inner` (built with every pair corrected and
     /// `decides` off), observing what `sharing` gives them.
     pub(crate) fn new(
-        inner: ClosedLoop,
+        inner: ClosedLoop<S>,
         sharing: &dyn Fn(&PairAlphabet) -> Sharing,
     ) -> Result<Self, FormationError> {
         let p = *inner.geometry.partition();
@@ -122,7 +122,7 @@ impl Decentralized {
     /// A closed loop whose collision supervisors are already the local ones (built with
     /// [`super::PairSupervisor::Decentralized`]), as a decentralized closed loop with no local
     /// supervisors beside it.
-    pub fn of_closed_loop(inner: ClosedLoop) -> Self {
+    pub fn of_closed_loop(inner: ClosedLoop<S>) -> Self {
         let initial = inner.initial_states().iter().map(|&x| (x, 0)).collect();
         Self {
             inner,
@@ -134,19 +134,19 @@ impl Decentralized {
     }
 
     /// The closed loop the local supervisors fly.
-    pub fn closed_loop(&self) -> &ClosedLoop {
+    pub fn closed_loop(&self) -> &ClosedLoop<S> {
         &self.inner
     }
 
     /// The initial states, one per initial tuple of the closed loop, in its order.
-    pub fn initial_states(&self) -> &[(u64, u64)] {
+    pub fn initial_states(&self) -> &[(S, u64)] {
         &self.initial
     }
 
     /// The successors of `state` as (label, state) pairs: the closed loop's transitions that
     /// every local supervisor observing them allows, with the local supervisors' next states
     /// (what obligation 5's lockstep explores and its certificate is checked against).
-    pub fn step(&self, (x, yv): (u64, u64), out: &mut Vec<(u32, (u64, u64))>) {
+    pub fn step(&self, (x, yv): (S, u64), out: &mut Vec<(u32, (S, u64))>) {
         let mut next = Vec::new();
         self.inner.step(x, &mut next);
         if self.locals.is_empty() {
@@ -177,12 +177,12 @@ impl Decentralized {
     }
 
     /// Whether `state` is marked (its closed-loop state is in the formation).
-    pub fn marked(&self, (x, _): (u64, u64)) -> bool {
+    pub fn marked(&self, (x, _): (S, u64)) -> bool {
         self.inner.in_formation(x)
     }
 
     /// The state's name: the closed loop's, then each local supervisor's.
-    pub fn describe(&self, (x, yv): (u64, u64)) -> String {
+    pub fn describe(&self, (x, yv): (S, u64)) -> String {
         let mut text = self.inner.describe(x);
         let mut y = Vec::new();
         self.decode(yv, &mut y);
@@ -208,18 +208,18 @@ impl Decentralized {
     }
 }
 
-impl Stepped for Decentralized {
-    type State = (u64, u64);
+impl<S: Packed> Stepped for Decentralized<S> {
+    type State = (S, u64);
 
-    fn initial(&self, out: &mut Vec<(u64, u64)>) {
+    fn initial(&self, out: &mut Vec<(S, u64)>) {
         out.extend_from_slice(&self.initial);
     }
 
-    fn step(&self, state: (u64, u64), out: &mut Vec<(u32, (u64, u64))>) {
+    fn step(&self, state: (S, u64), out: &mut Vec<(u32, (S, u64))>) {
         Decentralized::step(self, state, out);
     }
 
-    fn marked(&self, state: (u64, u64)) -> bool {
+    fn marked(&self, state: (S, u64)) -> bool {
         Decentralized::marked(self, state)
     }
 

@@ -11,7 +11,7 @@ use std::time::Instant;
 use des::Verdict;
 
 use super::{Alias, Design, Finding, Input, Local, LocalRule, pairs};
-use crate::closedloop::{ClosedLoop, Decentralized, PairSupervisor, all_safe_tuples};
+use crate::closedloop::{AnyDecentralized, ClosedLoop, PairSupervisor, all_safe_tuples};
 use crate::corrected::Plan;
 use crate::error::FormationError;
 use crate::geometry::Geometry;
@@ -64,8 +64,14 @@ impl Design for Corrected {
 
     /// The local supervisors `P_k(K_C')` of every pair, observing each other's move commands
     /// ([`Sharing::moves`]): what [`bisimilar`] flies.
-    fn decentralized(&self, central: &ClosedLoop) -> Option<Result<Decentralized, FormationError>> {
-        Some(crate::closedloop::decentralized(central, &Sharing::moves))
+    fn decentralized(
+        &self,
+        central: &ClosedLoop,
+    ) -> Option<Result<AnyDecentralized, FormationError>> {
+        Some(
+            crate::closedloop::decentralized(central, &Sharing::moves)
+                .map(AnyDecentralized::Narrow),
+        )
     }
 
     fn own_rows(&self) -> &'static [Obligation] {

@@ -32,7 +32,9 @@ use std::sync::Arc;
 use des::{Automaton, Verdict};
 use serde::{Deserialize, Serialize};
 
-use crate::closedloop::{AnyClosedLoop, ClosedLoop, Decentralized, FollowerModule, PairSupervisor};
+use crate::closedloop::{
+    AnyClosedLoop, AnyDecentralized, ClosedLoop, FollowerModule, PairSupervisor,
+};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::models::Names;
@@ -82,7 +84,7 @@ pub trait Design: Sync {
     fn decentralized(
         &self,
         _central: &ClosedLoop,
-    ) -> Option<Result<Decentralized, FormationError>> {
+    ) -> Option<Result<AnyDecentralized, FormationError>> {
         None
     }
 

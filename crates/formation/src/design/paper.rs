@@ -16,7 +16,7 @@ use des::{Automaton, Verdict};
 use super::file::FileDesign;
 use super::{Design, Finding, Input, Local, pairs};
 use crate::closedloop::{
-    AnyClosedLoop, ClosedLoop, Decentralized, FollowerModule, PairSupervisor, all_safe_tuples,
+    AnyClosedLoop, AnyDecentralized, ClosedLoop, FollowerModule, PairSupervisor, all_safe_tuples,
 };
 use crate::error::FormationError;
 use crate::geometry::Geometry;
@@ -108,10 +108,13 @@ impl Design for Paper {
     /// The closed loop flown with the observer projections `P_k(A_C)` of every pair's `A_C`
     /// (the local supervisors obligation 5 flies first, and the simulator flies), from the
     /// same initial tuples.
-    fn decentralized(&self, central: &ClosedLoop) -> Option<Result<Decentralized, FormationError>> {
+    fn decentralized(
+        &self,
+        central: &ClosedLoop,
+    ) -> Option<Result<AnyDecentralized, FormationError>> {
         let g = central.geometry();
         let (p, names) = (g.partition(), Names::new(g.followers()));
-        let flown = || -> Result<Decentralized, FormationError> {
+        let flown = || -> Result<AnyDecentralized, FormationError> {
             let mut locals = Vec::new();
             for (k, l) in pairs(g.followers()) {
                 let kc = self.kc(&names, k, l, p);
@@ -131,13 +134,13 @@ impl Design for Paper {
                 }
                 locals.push(pair);
             }
-            let inner = ClosedLoop::with_modules(
+            let inner = AnyClosedLoop::with_modules(
                 g.clone(),
                 self.follower_modules(&names, p),
                 flown_supervisors(locals.iter()),
                 &central.initial_tuples(),
             )?;
-            Ok(Decentralized::of_closed_loop(inner))
+            Ok(AnyDecentralized::of_closed_loop(inner))
         };
         Some(flown())
     }

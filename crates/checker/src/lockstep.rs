@@ -93,7 +93,7 @@ enum Found {
 /// label in `a` (`None`: `a` has no such event, which is a difference as soon as `b` enables
 /// it). At most `max_pairs` pairs are explored.
 ///
-/// The pairs are met in breadth-first order; rounds of [`ROUND`] consecutive pairs of that order
+/// The pairs are met in breadth-first order; rounds of `ROUND` consecutive pairs of that order
 /// are expanded in parallel on the current rayon pool, then merged into the visited set one pair
 /// after the other, in order. So the result (pairs, transitions, the first difference and its
 /// shortest path, where a budget stops the search) is that of a sequential breadth-first

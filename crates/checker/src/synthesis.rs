@@ -1,7 +1,7 @@
 //! Supervisor synthesis over the engine's own exploration of a plant (DESIGN.md section 4,
 //! "Beyond the paper": a supervisor synthesized for "no bad state, every follower reaches the
 //! formation"), by fixpoints over the reachable states and their tabulated reverse adjacency
-//! ([`crate::implicit`]), never over a product built by `des`.
+//! (`crate::implicit`), never over a product built by `des`.
 //!
 //! Every transition label has a [`Class`]: controllable or not, and two classes for a priority
 //! rule (the closed loop's urgent stop requests): an *urgent* controllable event, once the

@@ -14,7 +14,7 @@
 //!   Lemma 1), [`nonblocking`] (Lemma 2), [`decompose`] (Lemma 5, DC1-DC4).
 //! - [`Module`]: named components with their kinds (plant, spec, supervisor, property), as
 //!   Supremica and CIF files hold them.
-//! - [`format`]: libFAUDES `.gen`, JSON, DOT, DESUMA `.fsm`, Waters `.wmod`, CIF.
+//! - [`mod@format`]: libFAUDES `.gen`, JSON, DOT, DESUMA `.fsm`, Waters `.wmod`, CIF.
 //!
 //! This crate does no IO: formats go to and from strings.
 //!

@@ -6,7 +6,7 @@
 //! A certificate is one header line naming the format, then one JSON line ([`Header`]: the
 //! scenario file and its SHA-256, the design, the formation, the rows it certifies and the
 //! counts), then a zlib stream of LEB128 numbers ([`encode_entries`]):
-//! - for obligation 6 ([`write`]), the reachable states of the closed loop in increasing order
+//! - for obligation 6 ([`fn@write`]), the reachable states of the closed loop in increasing order
 //!   as deltas, then, when `nonblocking` is certified, each state's distance to the formation,
 //!   then, when `convergence` is, each state's convergence rank, in the states' order; the
 //!   states and ranks come from [`checker::evidence`]; for the synthesized design
@@ -280,7 +280,7 @@ pub fn write<S: Packed>(
 }
 
 /// The certificate of the rows `holds` of the synthesized design on `formation`: those of
-/// [`write`] for the plant under the team supervisor, with the supervisor itself (its rank of
+/// [`fn@write`] for the plant under the team supervisor, with the supervisor itself (its rank of
 /// every listed state: with the plant's successor function, that is the supervised closed loop,
 /// [`crate::synthesis::convergent_rule`]) and the initial states it excludes.
 pub fn write_synthesized<S: Packed>(

@@ -8,9 +8,9 @@
 //! counterexamples read it):
 //! 1. the plants `G_1 .. G_N` (automata, role plant);
 //! 2. the modules `K_F1 .. K_FN` (automata, role supervisor);
-//! 3. for each pair `k < l` in lexicographic order: its monitor ([`monitor::Monitor`], a Rust
+//! 3. for each pair `k < l` in lexicographic order: its monitor (`monitor::Monitor`, a Rust
 //!    component, role plant), then its supervisor: `K_C` (one automaton), `P_k(K_C)` and
-//!    `P_l(K_C)` (two automata), or `K_C'` ([`corrected::CorrectedSupervisor`], a Rust
+//!    `P_l(K_C)` (two automata), or `K_C'` (`corrected::CorrectedSupervisor`, a Rust
 //!    component reading both followers' regions).
 //!
 //! Two rules of the closed loop are *urgency* (DESIGN.md section 4, `SOUNDNESS.md`):
@@ -22,7 +22,7 @@
 //!
 //! Obligation 5 compares two such compositions in lockstep ([`checker::lockstep`]): the
 //! decentralized one replaces each pair supervisor by its local supervisors
-//! ([`local::LocalSupervisor`] for the corrected design).
+//! (`local::LocalSupervisor` for the corrected design).
 
 mod corrected;
 mod local;
@@ -63,7 +63,7 @@ pub enum PairSupervisor {
     /// are all `Team` is the *plant* of synthesis: the plants `G_k` and the monitors, without
     /// the modules `K_Fk` and without the priority of stop requests (the supervisor's
     /// choice decides which stops are enabled, so the priority is applied after it:
-    /// `checker::synthesis`). See [`ClosedLoop::plant`].
+    /// `checker::synthesis`). See [`AnyClosedLoop::plant`].
     Team,
 }
 
@@ -274,7 +274,8 @@ impl AnyClosedLoop {
         })
     }
 
-    /// The plant of synthesis ([`ClosedLoop::plant`]) over the narrowest state type.
+    /// The plant of synthesis (the closed loop of [`PairSupervisor::Team`] for every pair) over
+    /// the narrowest state type.
     pub fn plant(geometry: Geometry, initial: &[Vec<Region>]) -> Result<Self, FormationError> {
         let pairs = crate::design::pairs(geometry.followers()).len();
         Self::new(geometry, vec![PairSupervisor::Team; pairs], initial)
@@ -848,7 +849,7 @@ pub fn lockstep<S: Packed, T: Packed>(
 
 /// The refined closed loop of `central` (built with [`PairSupervisor::Corrected`] for every
 /// pair) flown with the local supervisors `P_k(K_C')` of every pair instead of `K_C'`
-/// ([`local::LocalSupervisor`]: each knows its own follower's region and crossing and tracks the
+/// (`local::LocalSupervisor`: each knows its own follower's region and crossing and tracks the
 /// other's region from the events `sharing` lets it observe), from the same initial tuples.
 pub fn decentralized(
     central: &ClosedLoop,

@@ -979,7 +979,7 @@ fn expand(
 ///
 /// The search is breadth-first and its result (counts, the first disagreement and its
 /// shortest witness, where a budget stops it) is that of the sequential search that expands
-/// the triples one by one in the order they were met: rounds of [`ROUND`] consecutive triples
+/// the triples one by one in the order they were met: rounds of `ROUND` consecutive triples
 /// are expanded in parallel on the current rayon pool, then their successors are merged into
 /// the visited set in that order, one triple after the other.
 pub fn direct_test(

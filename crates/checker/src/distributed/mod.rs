@@ -6,7 +6,7 @@
 //! engine, and every process of the cluster must make the same sequence of runs (each run opens
 //! its connections and closes them at its end).
 //!
-//! - The forward search is distributed ([`bfs`]): every worker owns the states that hash to
+//! - The forward search is distributed (`bfs`): every worker owns the states that hash to
 //!   it, keeps its own exact visited set and its share of every level, and the levels are
 //!   exchanged in batches between the owners, level-synchronously, with timely's progress
 //!   tracking closing every round.

@@ -63,7 +63,7 @@ impl Design for Corrected {
     }
 
     /// The local supervisors `P_k(K_C')` of every pair, observing each other's move commands
-    /// ([`Sharing::moves`]): what [`bisimilar`] flies.
+    /// ([`Sharing::moves`]): what its obligation-5 row flies.
     fn decentralized(
         &self,
         central: &ClosedLoop,

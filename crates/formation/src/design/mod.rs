@@ -19,7 +19,7 @@
 //!   pair ([`Design::pair_supervisors`], for the Promela export and the tests).
 //!
 //! Scenario files name designs by [`DesignName`], the one place that lists the built-in ones;
-//! a scenario's `[design.NAME]` tables add designs from automaton files ([`file`], run as
+//! a scenario's `[design.NAME]` tables add designs from automaton files ([`mod@file`], run as
 //! [`paper::Paper::from_files`]), resolved by [`crate::scenario::Scenario::design`].
 
 pub mod corrected;
@@ -195,7 +195,7 @@ pub enum DesignName {
     /// The team supervisor synthesized by the engine ([`synthesized`]).
     Synthesized,
     /// A design from automaton files, by its name in the scenario's `[design.NAME]` table
-    /// ([`file`]).
+    /// ([`mod@file`]).
     File(Arc<str>),
 }
 

@@ -2,11 +2,11 @@
 //! `docs/certificates.md`, what a checked certificate establishes is `SOUNDNESS.md`).
 //!
 //! A certificate claims that some closed-loop rows of obligation 6, or obligation 5 or 3, hold
-//! for one design and formation of a scenario file. This crate reads it ([`read`]), rebuilds the closed loop from
-//! the scenario with crate `formation` (its initial states, its successor function
-//! `ClosedLoop::step`, its predicates; for the synthesized design, its plant under the
-//! supervisor the certificate carries, [`supervised`]), and checks each condition below on its own, one state
-//! at a time, single-threaded. It uses none of the engine's searches: no visited set, no
+//! for one design and formation of a scenario file. This crate reads it ([`read`]), rebuilds
+//! the closed loop from the scenario with crate `formation` (its initial states, its successor
+//! function `ClosedLoop::step`, its predicates; for the synthesized design, its plant under the
+//! supervisor the certificate carries, [`supervised`]), and checks each condition below on its
+//! own, one state at a time, single-threaded. It uses none of the engine's searches: no visited set, no
 //! breadth-first search, no backward search, no cycle detection; only membership in the
 //! certificate's sorted list.
 //!
@@ -26,7 +26,13 @@
 //!   design's supervisors and the one flown with its local supervisors,
 //!   `Design::decentralized`): every pair of initial states is listed, the two states of every
 //!   listed pair are deterministic, enable the same events and agree on marking, and their
-//!   successors under each event form a listed pair.
+//!   successors under each event form a listed pair;
+//! - `decomposable` (the corrected design's obligation 3, a certificate of its own: the
+//!   triples of the direct test with their table of sets): the conditions of
+//!   [`check_decomposable`];
+//! - the synthesized design: every initial state its certificate excludes is an initial state
+//!   of the plant, and the rows' conditions above hold for the plant under the certificate's
+//!   supervisor.
 
 pub mod conditions;
 pub mod supervised;

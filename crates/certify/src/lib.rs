@@ -542,7 +542,7 @@ pub fn pairs<S: Packed>(cert: &Certificate) -> Result<Vec<conditions::Pair<S>>, 
     Ok(cert
         .pairs
         .chunks_exact(width)
-        .map(|w| (w[0], (packed::<S>(&w[1..=S::WORDS])[0], w[width - 1])))
+        .map(|w| (w[0], (from_words(&w[1..=S::WORDS]), w[width - 1])))
         .collect())
 }
 
@@ -576,16 +576,16 @@ fn closed_loop_words<S: Packed>(_: &ClosedLoop<S>) -> u64 {
 
 /// The certificate's states as `S`s (each `S::WORDS` words of the list, in order).
 fn packed<S: Packed>(words: &[u64]) -> Vec<S> {
-    words
-        .chunks_exact(S::WORDS)
-        .map(|w| {
-            let mut s = S::default();
-            for (i, &x) in w.iter().enumerate() {
-                s.add(i, x);
-            }
-            s
-        })
-        .collect()
+    words.chunks_exact(S::WORDS).map(from_words).collect()
+}
+
+/// The state whose words in order are `w` (`S::WORDS` of them).
+fn from_words<S: Packed>(w: &[u64]) -> S {
+    let mut s = S::default();
+    for (i, &x) in w.iter().enumerate() {
+        s.add(i, x);
+    }
+    s
 }
 
 /// Checks every condition of the certificate's claims on `cl` (module documentation), in

@@ -12,7 +12,7 @@
 //! engine's reachable set (a controllable transition the engine enables reaches a listed state).
 
 use formation::closedloop::{ClosedLoop, Packed};
-use formation::synthesis::{Class, Controls, NO_RANK, controls, convergent_rule};
+use formation::synthesis::{Controls, NO_RANK, controls, convergent_rule, dropped_uncontrollable};
 
 use crate::conditions::{System, position};
 
@@ -47,6 +47,12 @@ impl<'a, S: Packed> Supervised<'a, S> {
     fn rank(&self, s: S) -> u32 {
         position(self.set, s).map_or(NO_RANK, |i| self.ranks[i])
     }
+
+    /// Keeps of the plant's transitions `out[from..]` from `s` those the supervisor's rule
+    /// allows.
+    fn restrict_from(&self, s: S, out: &mut Vec<(u32, S)>, from: usize) {
+        convergent_rule(&self.controls, self.rank(s), |t| self.rank(t), out, from);
+    }
 }
 
 impl<S: Packed> System<S> for Supervised<'_, S> {
@@ -62,7 +68,7 @@ impl<S: Packed> System<S> for Supervised<'_, S> {
     fn step(&self, s: S, out: &mut Vec<(u32, S)>) {
         let from = out.len();
         self.plant.step(s, out);
-        convergent_rule(&self.controls, self.rank(s), |t| self.rank(t), out, from);
+        self.restrict_from(s, out, from);
     }
 
     fn collision(&self, s: S) -> Option<(usize, usize)> {
@@ -70,34 +76,23 @@ impl<S: Packed> System<S> for Supervised<'_, S> {
     }
 
     /// The plant's own (its composition has no supervisor), else an uncontrollable event the
-    /// plant offers that the supervisor's rule drops: a detection counts as uncontrollable
-    /// unless a stop is enabled (the priority rule preempts it then).
+    /// plant offers that the supervisor's rule drops
+    /// (`formation::synthesis::dropped_uncontrollable`: a detection preempted by an enabled
+    /// stop is not dropped by the supervisor).
     fn disabled_uncontrollable(&self, s: S) -> Option<(String, String)> {
         if let Some(x) = self.plant.disabled_uncontrollable(s) {
             return Some(x);
         }
-        let (mut offered, mut kept) = (Vec::new(), Vec::new());
+        let mut offered = Vec::new();
         self.plant.step(s, &mut offered);
-        self.step(s, &mut kept);
-        let stop = kept
-            .iter()
-            .any(|&(l, _)| self.controls.class(l) == Class::Urgent);
-        offered
-            .iter()
-            .find(|&&(l, t)| {
-                let uncontrollable = match self.controls.class(l) {
-                    Class::Uncontrollable => true,
-                    Class::Preempted => !stop,
-                    Class::Controllable | Class::Urgent => false,
-                };
-                uncontrollable && !kept.contains(&(l, t))
-            })
-            .map(|&(l, _)| {
-                (
-                    self.plant.label_name_of(l),
-                    "the synthesized supervisor".to_string(),
-                )
-            })
+        let mut kept = offered.clone();
+        self.restrict_from(s, &mut kept, 0);
+        dropped_uncontrollable(&self.controls, &offered, &kept).map(|l| {
+            (
+                self.plant.label_name_of(l),
+                "the synthesized supervisor".to_string(),
+            )
+        })
     }
 
     fn in_formation(&self, s: S) -> bool {

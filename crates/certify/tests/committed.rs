@@ -193,17 +193,10 @@ fn a_wide_decentralized_closed_loops_certificate_without_a_pair_is_invalid() {
     assert!(c.pairs.chunks_exact(4).all(|p| p[3] == 0));
     let i = c.header.states as usize / 2;
     c.pairs.drain(4 * i..4 * i + 4);
-    let outcome = certify::check_bytes(&common::encode(&c), |s| {
-        std::fs::read(root().join(s)).map_err(|e| e.to_string())
-    })
-    .unwrap();
-    match outcome {
-        certify::Outcome::Invalid(i) => assert!(
-            ["contains_every_initial_pair", "closed_under_lockstep"].contains(&i.condition),
-            "{i}"
-        ),
-        certify::Outcome::Valid(_) => panic!("a pair removed, and still valid"),
-    }
+    assert_invalid(
+        &common::encode(&c),
+        &["contains_every_initial_pair", "closed_under_lockstep"],
+    );
 }
 
 /// A closed loop wider than 64 bits (`four_fine`: two words per state) is certified: its
@@ -219,23 +212,21 @@ fn a_wide_closed_loops_certificate_without_a_state_is_invalid() {
     for list in [&mut c.distance, &mut c.rank].into_iter().flatten() {
         list.remove(0);
     }
-    let bytes = formation::certificate::encode_entries(
-        c.header.clone(),
-        2,
-        &c.states,
-        c.distance.as_deref(),
-        c.rank.as_deref(),
-        &[],
+    assert_invalid(
+        &common::encode(&c),
+        &["contains_every_initial_state", "closed_under_successors"],
     );
-    let outcome = certify::check_bytes(&bytes, |s| {
+}
+
+/// The certificate `bytes` (its scenario read from the repository's root) is invalid, for one
+/// of `conditions`.
+fn assert_invalid(bytes: &[u8], conditions: &[&str]) {
+    let outcome = certify::check_bytes(bytes, |s| {
         std::fs::read(root().join(s)).map_err(|e| e.to_string())
     })
     .unwrap();
     match outcome {
-        certify::Outcome::Invalid(i) => assert!(
-            ["contains_every_initial_state", "closed_under_successors"].contains(&i.condition),
-            "{i}"
-        ),
-        certify::Outcome::Valid(_) => panic!("a state removed, and still valid"),
+        certify::Outcome::Invalid(i) => assert!(conditions.contains(&i.condition), "{i}"),
+        certify::Outcome::Valid(_) => panic!("an entry removed, and still valid"),
     }
 }

@@ -109,6 +109,32 @@ pub fn controls<S: Packed>(plant: &ClosedLoop<S>) -> Controls {
     c
 }
 
+/// The label of the first of the plant's transitions `offered` (from one state) that carries
+/// an uncontrollable event and is missing from `kept`, the supervised closed loop's transitions
+/// from that state; a detection counts as uncontrollable unless a stop is kept (the priority
+/// rule preempts it then, not the supervisor). What `closed-loop-controllable` asks of the
+/// synthesized design, in the engine and in crate `certify`.
+pub fn dropped_uncontrollable<S: PartialEq>(
+    controls: &Controls,
+    offered: &[(u32, S)],
+    kept: &[(u32, S)],
+) -> Option<u32> {
+    let stop = kept
+        .iter()
+        .any(|&(l, _)| controls.class(l) == Class::Urgent);
+    offered
+        .iter()
+        .find(|(l, t)| {
+            let uncontrollable = match controls.class(*l) {
+                Class::Uncontrollable => true,
+                Class::Preempted => !stop,
+                Class::Controllable | Class::Urgent => false,
+            };
+            uncontrollable && !kept.iter().any(|(m, u)| m == l && u == t)
+        })
+        .map(|&(l, _)| l)
+}
+
 /// Synthesizes the team's supervisor on geometry `g`, from the initial tuples `initial`, with
 /// the engine's limits `config` (an exploration cut short leaves
 /// [`checker::synthesis::Synthesis::incomplete`] set).

@@ -384,18 +384,8 @@ fn certificates(
         };
         for f in &scenario.formations {
             // A row holds for this formation (the paper's obligation 5 is one row for all).
-            let holding = |o: Obligation| {
-                report.rows.iter().any(|r| {
-                    &r.design == design
-                        && r.obligation == o
-                        && r.formation.as_deref().is_none_or(|x| x == f.name)
-                        && r.verdict.holds()
-                })
-            };
-            let holds: Vec<Obligation> = Obligation::CLOSED_LOOP
-                .into_iter()
-                .filter(|&o| holding(o))
-                .collect();
+            let holding = |o: Obligation| holds_for(report, design, &f.name, o);
+            let holds = closed_loop_holding(report, design, &f.name);
             let bisimilar = holding(formation::certificate::RELATION);
             let decomposable = holding(formation::certificate::SPLIT);
             if holds.is_empty() && !bisimilar && !decomposable {
@@ -459,6 +449,35 @@ fn certificates(
     Ok(out)
 }
 
+/// Whether `design`'s row of obligation `o` holds for `formation` in `report` (a row of no
+/// formation, as the paper's obligation 5, is for every one).
+fn holds_for(
+    report: &obligations::Report,
+    design: &formation::design::DesignName,
+    formation: &str,
+    o: Obligation,
+) -> bool {
+    report.rows.iter().any(|r| {
+        &r.design == design
+            && r.obligation == o
+            && r.formation.as_deref().is_none_or(|x| x == formation)
+            && r.verdict.holds()
+    })
+}
+
+/// The closed-loop rows of `design` that hold for `formation` in `report` (obligation 6's,
+/// in their order).
+fn closed_loop_holding(
+    report: &obligations::Report,
+    design: &formation::design::DesignName,
+    formation: &str,
+) -> Vec<Obligation> {
+    Obligation::CLOSED_LOOP
+        .into_iter()
+        .filter(|&o| holds_for(report, design, formation, o))
+        .collect()
+}
+
 /// The synthesized design's certificates (`--certificates`): for every formation whose
 /// closed-loop rows hold, the supervisor synthesized again (as the rows were) and the
 /// certificate of those rows on the plant under it, with the supervisor.
@@ -473,17 +492,7 @@ fn synthesized_certificates(
     let design = formation::design::DesignName::Synthesized;
     let mut out = Vec::new();
     for f in &scenario.formations {
-        let holds: Vec<Obligation> = Obligation::CLOSED_LOOP
-            .into_iter()
-            .filter(|&o| {
-                report.rows.iter().any(|r| {
-                    r.design == design
-                        && r.obligation == o
-                        && r.formation.as_deref() == Some(f.name.as_str())
-                        && r.verdict.holds()
-                })
-            })
-            .collect();
+        let holds = closed_loop_holding(report, &design, &f.name);
         if holds.is_empty() {
             continue;
         }

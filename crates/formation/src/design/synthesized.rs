@@ -17,7 +17,7 @@
 
 use std::time::Instant;
 
-use checker::synthesis::{Class, Supervisor};
+use checker::synthesis::Supervisor;
 use checker::{Checker, Config, Invariant, Model, Packed};
 use des::Verdict;
 
@@ -28,7 +28,9 @@ use crate::geometry::Geometry;
 use crate::obligation::Obligation;
 use crate::obligations::{check_model, closed_loop_witness, property, witnessed};
 use crate::partition::Region;
-use crate::synthesis::{Permissiveness, Synthesized as Team, permissiveness, synthesize_on};
+use crate::synthesis::{
+    Permissiveness, Synthesized as Team, dropped_uncontrollable, permissiveness, synthesize_on,
+};
 use crate::witness::Witness;
 use crate::{with_closed_loop, with_synthesized};
 
@@ -205,18 +207,7 @@ fn controllability<S: Packed>(s: &Team<S>) -> Invariant<'_, S> {
         let (mut offered, mut kept) = (Vec::new(), Vec::new());
         plant.successors(x, &mut offered);
         s.closed_loop().successors(x, &mut kept);
-        let stop = kept
-            .iter()
-            .any(|&(l, _)| controls.class(l) == Class::Urgent);
-        offered
-            .iter()
-            .find(|&&(l, t)| {
-                let class = controls.class(l);
-                let uncontrollable =
-                    class == Class::Uncontrollable || class == Class::Preempted && !stop;
-                uncontrollable && !kept.contains(&(l, t))
-            })
-            .map(|&(l, _)| plant.label_name(l))
+        dropped_uncontrollable(controls, &offered, &kept).map(|l| plant.label_name(l))
     };
     let explain = disabled;
     Invariant {

@@ -4,8 +4,9 @@
 //! (`u64` states, or `Wide` ones of several words). Each
 //! returns the first state, in the list's order, at which it fails.
 
+use des::decompose::Agents;
+use des::{Automaton, EventId, StateId};
 use formation::closedloop::{ClosedLoop, Decentralized, Packed};
-use formation::partition::Region;
 use formation::split::{KcPrime, Sharing};
 
 use crate::{Failure, Sets};
@@ -439,42 +440,158 @@ pub fn closed_under_lockstep<S: Packed>(ls: &Lockstep<S>, set: &[Pair<S>]) -> Re
     Ok(())
 }
 
-/// A triple of obligation 3's certificate: the pair's index, the state of `K_C'`, and the
-/// indices of the two projections' sets of `K_C'` states.
+/// A triple of obligation 3's certificate: the pair's index, the state of its supervisor, and
+/// the indices of the two projections' sets of the supervisor's states.
 pub type Triple = (u64, u64, u64, u64);
 
-/// One pair's part of obligation 3's certificate: its `K_C'`, the followers' observations
-/// (each its own events, the pair's shared events and the other's move commands,
-/// [`Sharing::moves`]), its triples (sorted) and the certificate's sets.
-///
-/// The triples claim the direct test `K_C' ≅ P_k(K_C') || P_l(K_C')` from every root:
-/// `(q, A, B)` says that after some string `K_C'` is in `q` and every state `K_C'` may be in
-/// after a string that follower `k` (`l`) cannot tell apart from it is in `A` (`B`). The sets may
-/// be larger than the projections' states (the subset construction's), never smaller: the
-/// conditions below then show `L(P_k(K_C') || P_l(K_C')) ⊆ L(K_C')`, by induction on the
-/// length of a string, and the other inclusion always holds.
-pub struct Split<'a> {
+/// A pair's supervisor as obligation 3 reads it: a deterministic automaton over the pair's
+/// events, and which of the two followers (side 0 or 1) observes each event. The corrected
+/// design's `K_C'` ([`CorrectedPair`]) and the paper's (or a file design's) `A_C`
+/// ([`AutomatonPair`]) are two.
+pub trait Decomposed {
+    /// The supervisor's name in messages (`K_C'12`, `K_C12`).
+    fn name(&self) -> String;
+    /// How many events the pair has (they are `0..events()`).
+    fn events(&self) -> usize;
+    /// The name of event `e`.
+    fn event_name(&self, e: usize) -> String;
+    /// The state after `e` from `q`, when the supervisor enables `e` there.
+    fn step(&self, q: u32, e: usize) -> Option<u32>;
+    /// Appends to `out` (at least) every event enabled in `q`.
+    fn candidates(&self, q: u32, out: &mut Vec<usize>);
+    /// The state's name.
+    fn describe(&self, q: u32) -> String;
+    /// Whether the follower of side `side` observes event `e`.
+    fn observes(&self, side: usize, e: usize) -> bool;
+}
+
+/// The corrected design's `K_C'` of a pair, its followers observing each other's move commands
+/// ([`Sharing::moves`], the sharing its obligation 3 decides).
+pub struct CorrectedPair<'a> {
     kc: &'a KcPrime<'a>,
     sharing: Sharing,
+    name: String,
+}
+
+impl<'a> CorrectedPair<'a> {
+    /// The pair `(k, l)`'s `K_C'`.
+    pub fn new(kc: &'a KcPrime<'a>, (k, l): (usize, usize)) -> Self {
+        Self {
+            kc,
+            sharing: Sharing::moves(kc.alphabet()),
+            name: format!("K_C'{}{}", k + 1, l + 1),
+        }
+    }
+}
+
+impl Decomposed for CorrectedPair<'_> {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn events(&self) -> usize {
+        self.kc.alphabet().len()
+    }
+    fn event_name(&self, e: usize) -> String {
+        self.kc.alphabet().name(e).to_string()
+    }
+    fn step(&self, q: u32, e: usize) -> Option<u32> {
+        self.kc.step(q, e)
+    }
+    fn candidates(&self, q: u32, out: &mut Vec<usize>) {
+        self.kc.candidates(q, out);
+    }
+    fn describe(&self, q: u32) -> String {
+        self.kc.describe(q)
+    }
+    fn observes(&self, side: usize, e: usize) -> bool {
+        self.sharing.observes(side, e)
+    }
+}
+
+/// A pair's supervisor given as a deterministic automaton (the paper design's `A_C`, or a file
+/// design's pair supervisor), each follower observing the events of its agent
+/// (`formation::design::paper::pair_agents`: its own events that the automaton has).
+pub struct AutomatonPair<'a> {
+    kc: &'a Automaton,
+    agents: &'a Agents,
+}
+
+impl<'a> AutomatonPair<'a> {
+    /// The automaton `kc`, observed by the two `agents`.
+    pub fn new(kc: &'a Automaton, agents: &'a Agents) -> Self {
+        Self { kc, agents }
+    }
+}
+
+impl Decomposed for AutomatonPair<'_> {
+    fn name(&self) -> String {
+        self.kc.name().to_string()
+    }
+    fn events(&self) -> usize {
+        self.kc.alphabet().len()
+    }
+    fn event_name(&self, e: usize) -> String {
+        self.kc.alphabet().name(EventId::new(e)).to_string()
+    }
+    fn step(&self, q: u32, e: usize) -> Option<u32> {
+        let q = StateId::from_u32(q);
+        (q.index() < self.kc.num_states())
+            .then(|| self.kc.successor(q, EventId::new(e)))
+            .flatten()
+            .map(StateId::as_u32)
+    }
+    fn candidates(&self, q: u32, out: &mut Vec<usize>) {
+        let q = StateId::from_u32(q);
+        if q.index() < self.kc.num_states() {
+            out.extend(self.kc.edges(q).iter().map(|x| x.event.index()));
+        }
+    }
+    fn describe(&self, q: u32) -> String {
+        let q = StateId::from_u32(q);
+        if q.index() < self.kc.num_states() {
+            self.kc.state_label(q)
+        } else {
+            format!(
+                "{} (not a state: it has {})",
+                q.index(),
+                self.kc.num_states()
+            )
+        }
+    }
+    fn observes(&self, side: usize, e: usize) -> bool {
+        self.agents.contains(side, EventId::new(e))
+    }
+}
+
+/// One pair's part of obligation 3's certificate: its supervisor `K` with the followers'
+/// observations ([`Decomposed`]), its triples (sorted) and the certificate's sets.
+///
+/// The triples claim the direct test `K ≅ P_k(K) || P_l(K)` from every root: `(q, A, B)` says
+/// that after some string `K` is in `q` and every state `K` may be in after a string that
+/// follower `k` (`l`) cannot tell apart from it is in `A` (`B`). The sets may be larger than
+/// the projections' states (the subset construction's), never smaller: the conditions below
+/// then show `L(P_k(K) || P_l(K)) ⊆ L(K)`, by induction on the length of a string, and the
+/// other inclusion always holds.
+pub struct Split<'a, D: Decomposed> {
+    kc: &'a D,
     triples: &'a [Triple],
     sets: &'a Sets,
 }
 
-impl<'a> Split<'a> {
+impl<'a, D: Decomposed> Split<'a, D> {
     /// The pair's part: `triples` are those of its index.
-    pub fn new(kc: &'a KcPrime<'a>, triples: &'a [Triple], sets: &'a Sets) -> Self {
-        Self {
-            kc,
-            sharing: Sharing::moves(kc.alphabet()),
-            triples,
-            sets,
-        }
+    pub fn new(kc: &'a D, triples: &'a [Triple], sets: &'a Sets) -> Self {
+        Self { kc, triples, sets }
     }
 
     fn failure(&self, condition: &'static str, q: u64, detail: String) -> Failure {
         Failure {
             condition,
-            state: Some(format!("K_C' at {}", self.kc.describe(q as u32))),
+            state: Some(format!(
+                "{} at {}",
+                self.kc.name(),
+                self.kc.describe(q as u32)
+            )),
             detail,
         }
     }
@@ -503,28 +620,26 @@ fn subset(small: &[u32], big: &[u32]) -> bool {
 }
 
 /// Obligation 3: every event of the pair is observed by one of the followers at least (an
-/// event neither observes would be allowed by `P_k(K_C') || P_l(K_C')` everywhere).
-pub fn every_event_observed(s: &Split) -> Result<(), Failure> {
-    let a = s.kc.alphabet();
-    match (0..a.len()).find(|&e| !s.sharing.observes(0, e) && !s.sharing.observes(1, e)) {
+/// event neither observes would be allowed by `P_k(K) || P_l(K)` everywhere).
+pub fn every_event_observed<D: Decomposed>(s: &Split<D>) -> Result<(), Failure> {
+    match (0..s.kc.events()).find(|&e| !s.kc.observes(0, e) && !s.kc.observes(1, e)) {
         None => Ok(()),
         Some(e) => Err(Failure {
             condition: "every_event_observed",
             state: None,
-            detail: format!("neither follower observes {}", a.name(e)),
+            detail: format!("neither follower observes {}", s.kc.event_name(e)),
         }),
     }
 }
 
-/// Obligation 3: for every root (a pair of regions that is not a collision pair), a triple
-/// with `K_C'`'s initial state there is listed.
-pub fn contains_every_root(s: &Split, roots: &[(Region, Region)]) -> Result<(), Failure> {
-    for &(rk, rl) in roots {
-        let q = u64::from(s.kc.root(rk, rl));
-        if s.at(q).is_empty() {
+/// Obligation 3: for every root (an initial state of the supervisor: for `K_C'`, its state at
+/// each pair of regions that is not a collision pair), a triple with that state is listed.
+pub fn contains_every_root<D: Decomposed>(s: &Split<D>, roots: &[u32]) -> Result<(), Failure> {
+    for &q in roots {
+        if s.at(u64::from(q)).is_empty() {
             return Err(s.failure(
                 "contains_every_root",
-                q,
+                u64::from(q),
                 "no triple starts from this root".into(),
             ));
         }
@@ -534,8 +649,8 @@ pub fn contains_every_root(s: &Split, roots: &[(Region, Region)]) -> Result<(), 
 
 /// Obligation 3: in every triple `(q, A, B)`, `q` is in `A` and in `B`, and `A` (`B`) holds
 /// every successor of its states under the events follower `k` (`l`) does not observe: it
-/// holds every state `K_C'` may move to unseen by that follower.
-pub fn sets_hold_the_state_and_are_closed(s: &Split) -> Result<(), Failure> {
+/// holds every state `K` may move to unseen by that follower.
+pub fn sets_hold_the_state_and_are_closed<D: Decomposed>(s: &Split<D>) -> Result<(), Failure> {
     let mut enabled = Vec::new();
     for t in s.triples {
         for (side, set) in s.sets_of(t).into_iter().enumerate() {
@@ -549,7 +664,7 @@ pub fn sets_hold_the_state_and_are_closed(s: &Split) -> Result<(), Failure> {
             for &p in set {
                 enabled.clear();
                 s.kc.candidates(p, &mut enabled);
-                for &e in enabled.iter().filter(|&&e| !s.sharing.observes(side, e)) {
+                for &e in enabled.iter().filter(|&&e| !s.kc.observes(side, e)) {
                     let next = s.kc.step(p, e);
                     if next.is_some_and(|x| set.binary_search(&x).is_err()) {
                         return Err(s.failure(
@@ -558,7 +673,7 @@ pub fn sets_hold_the_state_and_are_closed(s: &Split) -> Result<(), Failure> {
                             format!(
                                 "the set of side {side} lacks the successor of {} under {}",
                                 s.kc.describe(p),
-                                s.kc.alphabet().name(e)
+                                s.kc.event_name(e)
                             ),
                         ));
                     }
@@ -570,9 +685,9 @@ pub fn sets_hold_the_state_and_are_closed(s: &Split) -> Result<(), Failure> {
 }
 
 /// Obligation 3, decomposability itself: in every triple `(q, A, B)`, an event that every
-/// follower observing it finds enabled in some state of its set is enabled by `K_C'` in `q`
-/// (what `P_k(K_C') || P_l(K_C')` allows, `K_C'` allows).
-pub fn joint_implies_global(s: &Split) -> Result<(), Failure> {
+/// follower observing it finds enabled in some state of its set is enabled by `K` in `q`
+/// (what `P_k(K) || P_l(K)` allows, `K` allows).
+pub fn joint_implies_global<D: Decomposed>(s: &Split<D>) -> Result<(), Failure> {
     let mut enabled = Vec::new();
     for t in s.triples {
         let sets = s.sets_of(t);
@@ -584,7 +699,7 @@ pub fn joint_implies_global(s: &Split) -> Result<(), Failure> {
                 // Keep the events this side observes: those it could allow.
                 let mut i = at;
                 while i < enabled.len() {
-                    if s.sharing.observes(side, enabled[i]) {
+                    if s.kc.observes(side, enabled[i]) {
                         i += 1;
                     } else {
                         enabled.swap_remove(i);
@@ -596,15 +711,16 @@ pub fn joint_implies_global(s: &Split) -> Result<(), Failure> {
         enabled.dedup();
         for &e in &enabled {
             let joint = (0..2)
-                .filter(|&side| s.sharing.observes(side, e))
+                .filter(|&side| s.kc.observes(side, e))
                 .all(|side| s.enables(sets[side], e));
             if joint && s.kc.step(t.1 as u32, e).is_none() {
                 return Err(s.failure(
                     "joint_implies_global",
                     t.1,
                     format!(
-                        "P_k(K_C') || P_l(K_C') allows {}, K_C' does not",
-                        s.kc.alphabet().name(e)
+                        "the local supervisors P_k || P_l allow {}, {} does not",
+                        s.kc.event_name(e),
+                        s.kc.name()
                     ),
                 ));
             }
@@ -613,11 +729,11 @@ pub fn joint_implies_global(s: &Split) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Obligation 3: for every triple `(q, A, B)` and every event `e` that `K_C'` enables in `q`, a
+/// Obligation 3: for every triple `(q, A, B)` and every event `e` that `K` enables in `q`, a
 /// triple `(q', A', B')` is listed with `q'` the successor of `q`, and `A'` holding the
 /// successors of `A`'s states under `e` when follower `k` observes `e`, else `A` itself
 /// (likewise `B'`).
-pub fn closed_under_projected_steps(s: &Split) -> Result<(), Failure> {
+pub fn closed_under_projected_steps<D: Decomposed>(s: &Split<D>) -> Result<(), Failure> {
     let mut enabled = Vec::new();
     let mut next: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
     for t in s.triples {
@@ -630,7 +746,7 @@ pub fn closed_under_projected_steps(s: &Split) -> Result<(), Failure> {
             };
             for side in 0..2 {
                 next[side].clear();
-                if s.sharing.observes(side, e) {
+                if s.kc.observes(side, e) {
                     next[side].extend(sets[side].iter().filter_map(|&p| s.kc.step(p, e)));
                     next[side].sort_unstable();
                     next[side].dedup();
@@ -646,10 +762,7 @@ pub fn closed_under_projected_steps(s: &Split) -> Result<(), Failure> {
                 return Err(s.failure(
                     "closed_under_projected_steps",
                     t.1,
-                    format!(
-                        "no listed triple follows it under {}",
-                        s.kc.alphabet().name(e)
-                    ),
+                    format!("no listed triple follows it under {}", s.kc.event_name(e)),
                 ));
             }
         }

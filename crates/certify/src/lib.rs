@@ -27,8 +27,9 @@
 //!   `Design::decentralized`): every pair of initial states is listed, the two states of every
 //!   listed pair are deterministic, enable the same events and agree on marking, and their
 //!   successors under each event form a listed pair;
-//! - `decomposable` (the corrected design's obligation 3, a certificate of its own: the
-//!   triples of the direct test with their table of sets): the conditions of
+//! - `decomposable` (obligation 3, a certificate of its own: the triples of the direct test with
+//!   their table of sets, for every pair's `K_C'` of the corrected design or `A_C` of the paper's
+//!   or a file design, read through [`conditions::Decomposed`]): the conditions of
 //!   [`check_decomposable`];
 //! - the synthesized design: every initial state its certificate excludes is an initial state
 //!   of the plant, and the rows' conditions above hold for the plant under the certificate's
@@ -48,9 +49,14 @@ use formation::corrected::Plan;
 use formation::{with_closed_loop, with_decentralized};
 use std::sync::Arc;
 
-use formation::design::paper::Paper;
+use conditions::Decomposed as _;
+use des::Automaton;
+use des::decompose::Agents;
+use formation::closedloop::PairSupervisor;
+use formation::design::paper::{Paper, pair_agents};
 use formation::design::{Design, DesignName};
 use formation::geometry::Geometry;
+use formation::models::Names;
 use formation::scenario::Scenario;
 use formation::split::{self, KcPrime};
 use formation::synthesis::NO_RANK;
@@ -71,10 +77,10 @@ pub struct Certificate {
     /// (the centralized state, the decentralized closed loop's state, its local supervisors'
     /// word), strictly increasing (`states` is then empty).
     pub pairs: Vec<u64>,
-    /// For obligation 3 (width 4), the triples (pair index, state of `K_C'`, the indices of
+    /// For obligation 3 (width 4), the triples (pair index, state of the pair's supervisor, the indices of
     /// the two projections' sets in `sets`), strictly increasing.
     pub triples: Vec<conditions::Triple>,
-    /// For obligation 3, the sets of `K_C'` states, each strictly increasing.
+    /// For obligation 3, the sets of the supervisors' states, each strictly increasing.
     pub sets: Sets,
     /// For the synthesized design, the team supervisor's rank of each state.
     pub supervisor: Option<Vec<u32>>,
@@ -96,7 +102,7 @@ enum Kind {
     Triples,
 }
 
-/// Obligation 3's table of sets of `K_C'` states, flat: set `i` is `states[ends[i - 1]..ends[i]]`
+/// Obligation 3's table of sets of supervisor states, flat: set `i` is `states[ends[i - 1]..ends[i]]`
 /// (indexing gives it as a slice).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Sets {
@@ -152,7 +158,7 @@ pub struct Invalid {
 /// Obligation 5's row, certified on its own (a certificate of width 3).
 pub const BISIMILAR: &str = "bisimilar";
 
-/// Obligation 3's row of the corrected design, certified on its own (width 4).
+/// Obligation 3's row, certified on its own (width 4).
 pub const DECOMPOSABLE: &str = "decomposable";
 
 /// The closed-loop rows that may be certified together, in the order they are checked.
@@ -450,64 +456,126 @@ fn design(cert: &Certificate, mut s: Scenario, g: &Geometry) -> Result<Arc<dyn D
     s.design(&name).map_err(|e| e.to_string())
 }
 
-/// The geometry of an obligation-3 certificate's formation (bad input when the file is not the
-/// one certified, or the design is not the corrected one, the only one whose obligation 3 is
-/// certified).
-pub fn geometry(cert: &Certificate, scenario: &[u8]) -> Result<Geometry, String> {
-    if cert.header.design != "corrected" {
-        return Err(format!(
-            "obligation 3 is certified for the corrected design only, not '{}'",
-            cert.header.design
-        ));
-    }
-    Ok(scenario_geometry(cert, scenario)?.1)
+/// The pair supervisors of an obligation-3 certificate, rebuilt from the scenario file.
+pub enum PairSupervisors {
+    /// The corrected design: each pair's `K_C'` is built from the formation's geometry.
+    Corrected(Geometry),
+    /// A design whose pair supervisors are automata (the paper's `A_C`, or a design from
+    /// files'): each pair's, in pair order, with the followers as its agents.
+    Automata(Vec<((usize, usize), Automaton, Agents)>),
 }
 
-/// Checks the conditions of obligation 3's certificate for every pair of followers of `g`, in
-/// pair order; the first that fails is the answer.
-pub fn check_decomposable(cert: &Certificate, g: &Geometry) -> Result<(), Invalid> {
-    use conditions::*;
-    let h = &cert.header;
+/// The pair supervisors whose decomposition an obligation-3 certificate claims (bad input when
+/// the file is not the one certified, or the design has no pair supervisors to decompose).
+pub fn pair_supervisors(cert: &Certificate, scenario: &[u8]) -> Result<PairSupervisors, String> {
+    let (s, g) = scenario_geometry(cert, scenario)?;
+    match DesignName::from_word(&cert.header.design) {
+        DesignName::Corrected => return Ok(PairSupervisors::Corrected(g)),
+        DesignName::Synthesized => {
+            return Err("obligation 3 is not certified for the synthesized design".into());
+        }
+        _ => {}
+    }
+    let d = design(cert, s, &g)?;
+    let none = || {
+        format!(
+            "design '{}' has no pair supervisors whose decomposition is certified",
+            cert.header.design
+        )
+    };
+    let names = Names::new(g.followers());
     let pairs = formation::design::pairs(g.followers());
-    if let Some(t) = cert.triples.iter().find(|t| t.0 >= pairs.len() as u64) {
+    let supervisors = d.pair_supervisors(&g).ok_or_else(none)?;
+    let mut out = Vec::new();
+    for ((k, l), sup) in pairs.into_iter().zip(supervisors) {
+        let PairSupervisor::Centralized(kc) = sup else {
+            return Err(none());
+        };
+        let agents = pair_agents(&names, g.partition(), (k, l), &kc).map_err(|e| e.to_string())?;
+        out.push(((k, l), kc, agents));
+    }
+    Ok(PairSupervisors::Automata(out))
+}
+
+/// Checks the conditions of obligation 3's certificate for every pair of followers, in pair
+/// order; the first that fails is the answer.
+pub fn check_decomposable(
+    cert: &Certificate,
+    supervisors: &PairSupervisors,
+) -> Result<(), Invalid> {
+    let h = &cert.header;
+    let row = |name: &str| {
+        format!("{} / {} {DECOMPOSABLE} {name}", h.design, h.formation)
+            .trim_end()
+            .to_string()
+    };
+    let count = match supervisors {
+        PairSupervisors::Corrected(g) => formation::design::pairs(g.followers()).len(),
+        PairSupervisors::Automata(v) => v.len(),
+    };
+    if let Some(t) = cert.triples.iter().find(|t| t.0 >= count as u64) {
         return Err(Invalid {
-            row: format!("{} / {} {DECOMPOSABLE}", h.design, h.formation),
+            row: row(""),
             condition: "contains_every_root",
             state: None,
-            detail: format!("a triple names pair {}, of {}", t.0, pairs.len()),
+            detail: format!("a triple names pair {}, of {count}", t.0),
         });
     }
-    for (i, &(k, l)) in pairs.iter().enumerate() {
-        let fail = |c: Failure| Invalid {
-            row: format!(
-                "{} / {} {DECOMPOSABLE} K_C'{}{}",
-                h.design,
-                h.formation,
-                k + 1,
-                l + 1
-            ),
-            condition: c.condition,
-            state: c.state,
-            detail: c.detail,
-        };
-        let plan = Plan::new(g, k, l);
-        let Some(kc) = KcPrime::new(g, &plan, k, l) else {
-            return Err(fail(Failure {
-                condition: "contains_every_root",
-                state: None,
-                detail: "the partition has too many regions for K_C'".into(),
-            }));
-        };
+    let triples = |i: usize| {
         let from = cert.triples.partition_point(|t| t.0 < i as u64);
         let to = cert.triples.partition_point(|t| t.0 <= i as u64);
-        let split = Split::new(&kc, &cert.triples[from..to], &cert.sets);
-        every_event_observed(&split).map_err(fail)?;
-        contains_every_root(&split, &split::roots(g, k, l)).map_err(fail)?;
-        sets_hold_the_state_and_are_closed(&split).map_err(fail)?;
-        joint_implies_global(&split).map_err(fail)?;
-        closed_under_projected_steps(&split).map_err(fail)?;
+        &cert.triples[from..to]
+    };
+    match supervisors {
+        PairSupervisors::Corrected(g) => {
+            for (i, (k, l)) in formation::design::pairs(g.followers())
+                .into_iter()
+                .enumerate()
+            {
+                let plan = Plan::new(g, k, l);
+                let Some(kc) = KcPrime::new(g, &plan, k, l) else {
+                    return Err(Invalid {
+                        row: row(&format!("K_C'{}{}", k + 1, l + 1)),
+                        condition: "contains_every_root",
+                        state: None,
+                        detail: "the partition has too many regions for K_C'".into(),
+                    });
+                };
+                let pair = conditions::CorrectedPair::new(&kc, (k, l));
+                let roots: Vec<u32> = split::roots(g, k, l)
+                    .into_iter()
+                    .map(|(rk, rl)| kc.root(rk, rl))
+                    .collect();
+                check_pair(&pair, triples(i), &cert.sets, &roots)
+                    .map_err(|c| c.at(row(&pair.name())))?;
+            }
+        }
+        PairSupervisors::Automata(v) => {
+            for (i, (_, kc, agents)) in v.iter().enumerate() {
+                let pair = conditions::AutomatonPair::new(kc, agents);
+                let roots: Vec<u32> = kc.initial().iter().map(|q| q.as_u32()).collect();
+                check_pair(&pair, triples(i), &cert.sets, &roots)
+                    .map_err(|c| c.at(row(&pair.name())))?;
+            }
+        }
     }
     Ok(())
+}
+
+/// Obligation 3's conditions for one pair's supervisor `kc` from its `roots`, in order.
+fn check_pair<D: conditions::Decomposed>(
+    kc: &D,
+    triples: &[conditions::Triple],
+    sets: &Sets,
+    roots: &[u32],
+) -> Result<(), Failure> {
+    use conditions::*;
+    let split = Split::new(kc, triples, sets);
+    every_event_observed(&split)?;
+    contains_every_root(&split, roots)?;
+    sets_hold_the_state_and_are_closed(&split)?;
+    joint_implies_global(&split)?;
+    closed_under_projected_steps(&split)
 }
 
 /// The decentralized closed loop that the design's obligation 5 flies against `cl` (bad input
@@ -679,6 +747,16 @@ pub struct Failure {
 }
 
 impl Failure {
+    /// The failure as the verdict on `row`.
+    fn at(self, row: String) -> Invalid {
+        Invalid {
+            row,
+            condition: self.condition,
+            state: self.state,
+            detail: self.detail,
+        }
+    }
+
     fn missing(condition: &'static str, what: &str) -> Self {
         Self {
             condition,
@@ -719,8 +797,8 @@ pub fn check_bytes(
     };
     let scenario = read_scenario(&cert.header.scenario)?;
     if cert.header.obligations == [DECOMPOSABLE] {
-        let g = geometry(&cert, &scenario)?;
-        return Ok(match check_decomposable(&cert, &g) {
+        let supervisors = pair_supervisors(&cert, &scenario)?;
+        return Ok(match check_decomposable(&cert, &supervisors) {
             Ok(()) => Outcome::Valid(cert.header),
             Err(i) => Outcome::Invalid(i),
         });

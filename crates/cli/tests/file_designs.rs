@@ -444,7 +444,13 @@ fn a_file_designs_certificates_carry_its_templates() {
     }
     let o = verify(&["--check-certificates", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
-    assert_eq!(text(&o.stdout).lines().count(), 2, "{}", text(&o.stdout));
+    // The closed-loop rows, obligation 5 and obligation 3 (the clockwise A_C's direct test).
+    assert_eq!(text(&o.stdout).lines().count(), 3, "{}", text(&o.stdout));
+    assert!(
+        text(&o.stdout).contains("clockwise / phase1: decomposable (19 triples)"),
+        "{}",
+        text(&o.stdout)
+    );
     // Another pair supervisor in place of the clockwise one (one that never stops the other
     // follower): the closed loop differs.
     let mut header = c.header.clone();

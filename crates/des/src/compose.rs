@@ -33,19 +33,39 @@ pub fn sync(operands: &[&Automaton]) -> Automaton {
 
 /// The parallel composition of `operands`, with options.
 pub fn sync_with(operands: &[&Automaton], options: &ComposeOptions) -> Result<Automaton> {
+    let (alphabet, events) = sync_events(operands);
+    explore(operands, alphabet, &events, options, "sync")
+}
+
+/// The parallel composition of `operands`, with options, and the tuple of every state: state
+/// `q`'s components are `tuples[q * n .. (q + 1) * n]` for `n` operands, each a state of its
+/// operand. For callers that read a product's states back as their components' (the
+/// decomposition's certificate does).
+pub fn sync_tuples(
+    operands: &[&Automaton],
+    options: &ComposeOptions,
+) -> Result<(Automaton, Vec<StateId>)> {
+    let (alphabet, events) = sync_events(operands);
+    let (a, tuples) = explore_general(operands, alphabet, &events, options, "sync")?;
+    Ok((a, tuples.into_iter().map(StateId::from_u32).collect()))
+}
+
+/// The union alphabet of `operands` and, for every union event, the operands that take part
+/// and their local id of the event.
+#[allow(clippy::type_complexity)]
+fn sync_events(operands: &[&Automaton]) -> (Alphabet, Vec<(EventId, Vec<(usize, EventId)>)>) {
     let (alphabet, maps) = Alphabet::union(operands.iter().map(|a| a.alphabet()));
-    // For every union event: the operands that take part and their local id of the event.
     let mut participants: Vec<Vec<(usize, EventId)>> = vec![Vec::new(); alphabet.len()];
     for (i, map) in maps.iter().enumerate() {
         for (local, global) in map.iter().enumerate() {
             participants[global.index()].push((i, EventId::new(local)));
         }
     }
-    let events: Vec<(EventId, Vec<(usize, EventId)>)> = alphabet
+    let events = alphabet
         .ids()
         .map(|e| (e, std::mem::take(&mut participants[e.index()])))
         .collect();
-    explore(operands, alphabet, &events, options, "sync")
+    (alphabet, events)
 }
 
 /// The product (meet) of two automata: only events of both alphabets occur, and they
@@ -249,7 +269,7 @@ fn explore(
     if let Some(fast) = Packed::new(operands, events, options) {
         return fast.explore(alphabet, what);
     }
-    explore_general(operands, alphabet, events, options, what)
+    explore_general(operands, alphabet, events, options, what).map(|(a, _)| a)
 }
 
 /// For every operand state, the union events it takes part in but cannot do there, as bitsets
@@ -501,7 +521,7 @@ fn explore_general(
     events: &[(EventId, Vec<(usize, EventId)>)],
     options: &ComposeOptions,
     what: &str,
-) -> Result<Automaton> {
+) -> Result<(Automaton, Vec<u32>)> {
     let n = operands.len();
     let sizes: Vec<usize> = operands.iter().map(|a| a.num_states()).collect();
     let (visited, radix) = Visited::new(&sizes);
@@ -647,13 +667,17 @@ fn explore_general(
         .collect::<Vec<_>>()
         .join(if what == "sync" { "||" } else { "x" });
     let States {
-        mut names, marked, ..
+        mut names,
+        marked,
+        tuples,
+        ..
     } = states;
     if !options.name_states {
         names = vec![None; marked.len()];
     }
-    Ok(Automaton::from_rows(
-        name, alphabet, names, initial, marked, offsets, edges,
+    Ok((
+        Automaton::from_rows(name, alphabet, names, initial, marked, offsets, edges),
+        tuples,
     ))
 }
 
@@ -671,6 +695,26 @@ mod tests {
             (4, 8, 1)
         );
         assert_eq!(p.alphabet().len(), 4);
+    }
+
+    #[test]
+    fn tuples_are_the_components_states() {
+        let ops = [&machine(1), &buffer(1), &machine(2)];
+        let (p, tuples) = sync_tuples(&ops, &ComposeOptions::default()).unwrap();
+        assert_eq!(p, sync(&ops));
+        assert_eq!(tuples.len(), 3 * p.num_states());
+        let tuple = |q: StateId| &tuples[q.index() * 3..q.index() * 3 + 3];
+        assert_eq!(tuple(p.initial()[0]), [StateId::new(0); 3]);
+        for (q, e, r) in p.transitions() {
+            let name = p.alphabet().name(e);
+            for (i, a) in ops.iter().enumerate() {
+                let want = match a.alphabet().get(name) {
+                    Some(ea) => a.successor(tuple(q)[i], ea).unwrap(),
+                    None => tuple(q)[i],
+                };
+                assert_eq!(tuple(r)[i], want, "{name} from {q:?} in operand {i}");
+            }
+        }
     }
 
     #[test]

@@ -997,7 +997,19 @@ struct Disagreement {
 /// deterministic `a` (docs/decompose.md: every reachable pair of a bisimulation is in it, and the
 /// reachable pairs with equal enabled sets form one).
 fn compare(a: &Automaton, b: &Automaton, inclusion_only: bool) -> Option<Disagreement> {
-    let q0 = a.initial_state()?;
+    relate(a, b, inclusion_only).err()
+}
+
+/// The search of [`compare`], which, when the automata agree, returns the pairs it visited: the
+/// pairs `(q, t)` reachable together, `t` a state of `b` (none when `a` has no initial state).
+fn relate(
+    a: &Automaton,
+    b: &Automaton,
+    inclusion_only: bool,
+) -> std::result::Result<Vec<(StateId, StateId)>, Disagreement> {
+    let Some(q0) = a.initial_state() else {
+        return Ok(Vec::new());
+    };
     // For every event of `a`, its id in `b` (events are matched by name).
     let to_b: Vec<Option<EventId>> = a.alphabet().names().map(|n| b.alphabet().get(n)).collect();
     let mut index: HashSet<(StateId, StateId)> = HashSet::new();
@@ -1022,7 +1034,7 @@ fn compare(a: &Automaton, b: &Automaton, inclusion_only: bool) -> Option<Disagre
         let found = |nodes: &[(StateId, StateId, usize, EventId)], e: EventId, direction| {
             let mut trace = path(nodes, i);
             trace.push(e);
-            Some(Disagreement {
+            Err(Disagreement {
                 trace,
                 direction,
                 state: q,
@@ -1051,7 +1063,7 @@ fn compare(a: &Automaton, b: &Automaton, inclusion_only: bool) -> Option<Disagre
         }
         i += 1;
     }
-    None
+    Ok(nodes.into_iter().map(|(q, t, _, _)| (q, t)).collect())
 }
 
 /// The team `P_1(A) || ... || P_n(A)` with named tuple states, or the reason it was not built.
@@ -1251,7 +1263,12 @@ pub fn local_automata(
         let local = match form {
             Projection::Observer => {
                 let o = project_observer_ids(&acc, &keep, options.max_states)?;
-                let labels = observer_labels(&acc, agents.mask(i), &o);
+                let labels: Vec<String> = observer_sets(&acc, agents.mask(i), &o)
+                    .iter()
+                    .map(|set| {
+                        set_label(&set.iter().map(|&q| acc.state_label(q)).collect::<Vec<_>>())
+                    })
+                    .collect();
                 relabel(&o, name, &labels)
             }
             Projection::Quotient => {
@@ -1276,8 +1293,8 @@ fn set_label(members: &[String]) -> String {
 
 /// For every state of the observer `o` of `acc` (kept events `mask`), the set of states of
 /// `acc` it stands for: the states reachable by strings whose projection is a string leading to
-/// it (in the order of `acc`'s states).
-fn observer_labels(acc: &Automaton, mask: &[bool], o: &Automaton) -> Vec<String> {
+/// it (in increasing order).
+fn observer_sets(acc: &Automaton, mask: &[bool], o: &Automaton) -> Vec<Vec<StateId>> {
     // The events of `o` in `acc`'s ids (same names, kept order).
     let to_acc: Vec<EventId> = o
         .alphabet()
@@ -1299,7 +1316,7 @@ fn observer_labels(acc: &Automaton, mask: &[bool], o: &Automaton) -> Vec<String>
     // its parent's (the observer's own construction, replayed once per state).
     let tree = Tree::new(o);
     let mut sets: Vec<Vec<bool>> = vec![Vec::new(); o.num_states()];
-    let mut labels = vec![String::new(); o.num_states()];
+    let mut out = vec![Vec::new(); o.num_states()];
     for &x in &tree.order {
         let mut set = vec![false; acc.num_states()];
         match tree.parent[x.index()] {
@@ -1318,15 +1335,76 @@ fn observer_labels(acc: &Automaton, mask: &[bool], o: &Automaton) -> Vec<String>
             }
         }
         closure(&mut set);
-        let members: Vec<String> = acc
-            .states()
-            .filter(|q| set[q.index()])
-            .map(|q| acc.state_label(q))
-            .collect();
-        labels[x.index()] = set_label(&members);
+        out[x.index()] = acc.states().filter(|q| set[q.index()]).collect();
         sets[x.index()] = set;
     }
-    labels
+    out
+}
+
+/// The evidence of a direct test that holds in the observer form ([`direct_relation`]): the
+/// pairs it visited, each as a state of `A` and, per agent, the states of `A` its local state
+/// stands for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DirectRelation {
+    /// Per agent, the sets of states of `A` that its observer's states stand for (each sorted),
+    /// in the observer's state order.
+    pub sets: Vec<Vec<Vec<StateId>>>,
+    /// The pairs reachable together: a state of `A` and, per agent, the index of its set in
+    /// that agent's `sets`, in the search's order (breadth first).
+    pub pairs: Vec<(StateId, Vec<usize>)>,
+}
+
+/// The direct test `A ≅ P_1(A) || ... || P_n(A)` in the observer form ([`direct`]'s search), with
+/// its evidence when it holds: every pair of a state of `A` and a team state reachable together,
+/// the team state as the sets of states of `A` its agents' observer states stand for. `None`
+/// when the test does not hold or the team was not built within `options.max_states` (call
+/// [`direct`] for the verdict and its witness). Errors: those of [`local_automata`].
+///
+/// On such a relation the test can be checked again without the projections: every set holds
+/// its pair's state and is closed under the events its agent does not observe, an event every
+/// observing agent finds enabled in its set is enabled at the pair's state, and the relation is
+/// closed under the steps of `A` (`certify` checks these).
+pub fn direct_relation(
+    a: &Automaton,
+    agents: &Agents,
+    options: &Options,
+) -> Result<Option<DirectRelation>> {
+    require_deterministic(a)?;
+    check_agents(a, agents)?;
+    let acc = named_accessible(a);
+    // `acc`'s states are `a`'s reachable ones in increasing order.
+    let mut reachable = Tree::new(a).order;
+    reachable.sort_unstable();
+    let locals = local_automata(a, agents, Projection::Observer, options)?;
+    let sets: Vec<Vec<Vec<StateId>>> = locals
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            observer_sets(&acc, agents.mask(i), o)
+                .into_iter()
+                .map(|set| set.into_iter().map(|q| reachable[q.index()]).collect())
+                .collect()
+        })
+        .collect();
+    let refs: Vec<&Automaton> = locals.iter().collect();
+    let compose = ComposeOptions {
+        name_states: false,
+        max_states: options.max_states,
+    };
+    let Ok((team, tuples)) = crate::compose::sync_tuples(&refs, &compose) else {
+        return Ok(None);
+    };
+    let n = locals.len();
+    Ok(relate(a, &team, false).ok().map(|visited| DirectRelation {
+        sets,
+        pairs: visited
+            .into_iter()
+            .map(|(q, t)| {
+                let tuple = &tuples[t.index() * n..(t.index() + 1) * n];
+                (q, tuple.iter().map(|x| x.index()).collect())
+            })
+            .collect(),
+    }))
 }
 
 /// `a` renamed, with state `q` named `labels[q]`.

@@ -223,3 +223,92 @@ fn three_agents_laws() {
         })
         .unwrap();
 }
+
+/// The conditions a checker reads on [`des::decompose::DirectRelation`] (what `certify` checks
+/// on obligation 3's certificates): every pair's sets hold its state and are closed under the
+/// events their agent does not observe, an event every observing agent finds enabled in its set
+/// is enabled at the state (and only then), and every step of `A` from a pair leads to a pair of
+/// the successor whose sets hold the observing agents' sets moved by the step (the others' sets
+/// unchanged).
+fn relation_laws(
+    a: &Automaton,
+    agents: &Agents,
+    rel: &des::decompose::DirectRelation,
+) -> Result<(), TestCaseError> {
+    let n = agents.len();
+    let set = |i: usize, j: usize| &rel.sets[i][j];
+    let moved = |i: usize, j: usize, e: des::EventId| -> Vec<des::StateId> {
+        let mut out: Vec<_> = set(i, j)
+            .iter()
+            .filter_map(|&p| a.successor(p, e))
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    };
+    prop_assert_eq!(rel.pairs[0].0, a.initial_state().unwrap());
+    for (q, js) in &rel.pairs {
+        prop_assert_eq!(js.len(), n);
+        for (i, &j) in js.iter().enumerate() {
+            prop_assert!(set(i, j).binary_search(q).is_ok());
+            for &p in set(i, j) {
+                for e in a.alphabet().ids().filter(|&e| !agents.contains(i, e)) {
+                    if let Some(p2) = a.successor(p, e) {
+                        prop_assert!(set(i, j).binary_search(&p2).is_ok());
+                    }
+                }
+            }
+        }
+        for e in a.alphabet().ids() {
+            let joint = (0..n)
+                .filter(|&i| agents.contains(i, e))
+                .all(|i| set(i, js[i]).iter().any(|&p| a.successor(p, e).is_some()));
+            prop_assert_eq!(joint, a.successor(*q, e).is_some());
+            if let Some(q2) = a.successor(*q, e) {
+                let follows = rel.pairs.iter().any(|(u, ks)| {
+                    *u == q2
+                        && (0..n).all(|i| {
+                            if agents.contains(i, e) {
+                                moved(i, js[i], e)
+                                    .iter()
+                                    .all(|p| set(i, ks[i]).binary_search(p).is_ok())
+                            } else {
+                                ks[i] == js[i]
+                            }
+                        })
+                });
+                prop_assert!(follows);
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn the_direct_relation_is_the_observer_direct_test_with_its_evidence() {
+    for n in [2usize, 3] {
+        let held = std::cell::Cell::new(0);
+        runner(1_000)
+            .run(&case(n as u8), |(a, split)| {
+                let sets = agents_of(&a, &split, n);
+                let agents = Agents::new(&a, &sets).expect("every event is in a set");
+                let o = Options::default();
+                let r = check(&a, &agents, &o).expect("deterministic");
+                let rel = des::decompose::direct_relation(&a, &agents, &o).expect("deterministic");
+                prop_assert_eq!(rel.is_some(), r.observer.direct.holds());
+                if let Some(rel) = rel {
+                    relation_laws(&a, &agents, &rel)?;
+                    held.set(held.get() + 1);
+                }
+                Ok(())
+            })
+            .unwrap();
+        // Both outcomes occur on this fixed seed.
+        assert!(
+            (100..900).contains(&held.get()),
+            "{} agents: {} of 1,000 hold",
+            n,
+            held.get()
+        );
+    }
+}

@@ -25,6 +25,8 @@ use checker::lockstep::lockstep_relation;
 use serde::{Deserialize, Serialize};
 use sha2::Digest as _;
 
+use des::Automaton;
+
 use crate::closedloop::{ClosedLoop, Decentralized};
 use crate::corrected::Plan;
 use crate::design::file::{FileDesign, Kind, Template};
@@ -64,7 +66,7 @@ pub struct Header {
     /// supervisors' word), 4 for obligation 3's triples. Written only when it is not 1.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub width: u64,
-    /// For obligation 3 (width 4): the number of sets of `K_C'` states in the table that
+    /// For obligation 3 (width 4): the number of sets of supervisor states in the table that
     /// follows the entries. Written only when it is not 0.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub sets: u64,
@@ -200,8 +202,9 @@ fn is_one(x: &u64) -> bool {
 /// of obligation 3 ([`SPLIT`]).
 pub const RELATION: Obligation = Obligation::Bisimilar;
 
-/// Obligation 3 of the corrected design, certified alone by the triples of the direct test
-/// (width 4).
+/// Obligation 3, certified alone by the triples of the direct test (width 4): the corrected
+/// design's ([`write_decomposable`]), the paper's and a file design's
+/// ([`write_decomposable_automata`]).
 pub const SPLIT: Obligation = Obligation::Decomposable;
 
 impl Header {
@@ -511,6 +514,70 @@ pub fn write_decomposable(
         }
         found.extend(triples.into_iter().map(|t| (i, t)));
     }
+    Ok(encode_triples(
+        Header::of(
+            (scenario, bytes),
+            "corrected",
+            formation,
+            vec![SPLIT.name().to_string()],
+        ),
+        &found,
+    ))
+}
+
+/// The certificate of obligation 3 for a design whose pair supervisors are automata (the
+/// paper's design `A_C`, or a design from files; `design` its name), on `formation` (geometry
+/// `g`): for every pair `(k, l)`, in pair order, the pairs of the direct test
+/// `A_C ≅ P_k(A_C) || P_l(A_C)` in the observer form (`des::decompose::direct_relation`, the
+/// search of the row's direct test), each as the state of `A_C` and the two observer states'
+/// sets of `A_C` states: the format of [`write_decomposable`]. DC1-DC4 and the quotient form,
+/// which the row decides too, are not in it. `pairs` gives each pair's `A_C` and its two
+/// agents (`crate::design::paper::pair_agents`). An error when the test does not hold.
+pub fn write_decomposable_automata(
+    (scenario, bytes): (&str, &[u8]),
+    design: &str,
+    formation: &str,
+    pairs: &[(Automaton, des::decompose::Agents)],
+) -> Result<Vec<u8>, FormationError> {
+    let mut found: Vec<(usize, split::Triple)> = Vec::new();
+    for (i, (kc, agents)) in pairs.iter().enumerate() {
+        let relation = des::decompose::direct_relation(
+            kc,
+            agents,
+            &des::decompose::Options::default(),
+        )?
+        .ok_or_else(|| {
+            FormationError::Parameter(format!(
+                "no certificate for {design} / {formation} {}: the direct test of {} does not \
+                 hold in the observer form",
+                SPLIT.name(),
+                kc.name()
+            ))
+        })?;
+        let set = |side: usize, j: usize| -> Vec<u32> {
+            relation.sets[side][j].iter().map(|q| q.as_u32()).collect()
+        };
+        found.extend(
+            relation
+                .pairs
+                .iter()
+                .map(|(q, js)| (i, (q.as_u32(), set(0, js[0]), set(1, js[1])))),
+        );
+    }
+    Ok(encode_triples(
+        Header::of(
+            (scenario, bytes),
+            design,
+            formation,
+            vec![SPLIT.name().to_string()],
+        ),
+        &found,
+    ))
+}
+
+/// Obligation 3's certificate of the triples `found` (each with its pair's index) under
+/// `header`: the entries, then the table of sets.
+fn encode_triples(mut header: Header, found: &[(usize, split::Triple)]) -> Vec<u8> {
     // The table of sets, sorted, and each triple by the indices of its sets.
     let mut sets: Vec<&[u32]> = found
         .iter()
@@ -542,21 +609,8 @@ pub fn write_decomposable(
             last = x;
         }
     }
-    let mut header = Header::of(
-        (scenario, bytes),
-        "corrected",
-        formation,
-        vec![SPLIT.name().to_string()],
-    );
     header.sets = sets.len() as u64;
-    Ok(encode_entries(
-        header,
-        4,
-        entries.as_flattened(),
-        None,
-        None,
-        &tail,
-    ))
+    encode_entries(header, 4, entries.as_flattened(), None, None, &tail)
 }
 
 /// The certificate of `states` (which should be strictly increasing) with the given lists,

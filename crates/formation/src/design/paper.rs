@@ -149,6 +149,31 @@ impl Design for Paper {
         Some(self.supervisors(geometry))
     }
 
+    /// The direct test of every pair's `A_C` in the observer form (the part of obligation 3
+    /// that is certified: not DC1-DC4 and not the quotient form).
+    fn decomposable_certificate(
+        &self,
+        geometry: &Geometry,
+        source: (&str, &[u8]),
+        formation: &str,
+        _config: &checker::Config,
+    ) -> Option<Result<Vec<u8>, FormationError>> {
+        let (p, names) = (geometry.partition(), Names::new(geometry.followers()));
+        let pairs = || -> Result<Vec<(Automaton, Agents)>, FormationError> {
+            pairs(geometry.followers())
+                .into_iter()
+                .map(|(k, l)| {
+                    let kc = self.kc(&names, k, l, p);
+                    let agents = pair_agents(&names, p, (k, l), &kc)?;
+                    Ok((kc, agents))
+                })
+                .collect()
+        };
+        Some(pairs().and_then(|pairs| {
+            crate::certificate::write_decomposable_automata(source, self.name(), formation, &pairs)
+        }))
+    }
+
     /// The file's module for every follower; `None` for the paper's `K_Fk`.
     fn follower_modules(&self, names: &Names, p: &Partition) -> Option<Vec<FollowerModule>> {
         self.files.as_ref()?.module.as_ref()?;
@@ -367,8 +392,9 @@ fn decompositions(input: &Input, models: &Abstract) -> Result<Decompositions, Fo
 }
 
 /// The two followers of pair `(k, l)` as the agents of its `kc`: each observes its own events
-/// that `kc` has (the paper's `E_k ∩ E_C`).
-fn pair_agents(
+/// that `kc` has (the paper's `E_k ∩ E_C`). Obligation 3's row and its certificate
+/// (`certify`) read the observations from here.
+pub fn pair_agents(
     names: &Names,
     p: &Partition,
     (k, l): (usize, usize),

@@ -521,6 +521,61 @@ impl<'a> AutomatonPair<'a> {
     pub fn new(kc: &'a Automaton, agents: &'a Agents) -> Self {
         Self { kc, agents }
     }
+
+    /// The automaton.
+    pub fn automaton(&self) -> &'a Automaton {
+        self.kc
+    }
+}
+
+/// The classes of the quotient form (the paper's projection) of a pair's `A_C`: per side, the
+/// smallest equivalence on `A_C`'s states holding every move on an event that side does not
+/// observe, each state named by its class's representative (a union-find over `A_C`'s
+/// transitions, with the class sizes).
+pub struct Classes {
+    root: [Vec<u32>; 2],
+    size: [Vec<u32>; 2],
+}
+
+impl Classes {
+    /// The classes of both sides of `pair`.
+    pub fn new(pair: &AutomatonPair) -> Self {
+        let a = pair.automaton();
+        let side = |side: usize| {
+            let mut parent: Vec<u32> = (0..a.num_states() as u32).collect();
+            fn find(parent: &mut [u32], mut x: u32) -> u32 {
+                while parent[x as usize] != x {
+                    parent[x as usize] = parent[parent[x as usize] as usize];
+                    x = parent[x as usize];
+                }
+                x
+            }
+            for (q, e, t) in a.transitions() {
+                if !pair.observes(side, e.index()) {
+                    let (x, y) = (find(&mut parent, q.as_u32()), find(&mut parent, t.as_u32()));
+                    parent[x.max(y) as usize] = x.min(y);
+                }
+            }
+            let root: Vec<u32> = (0..a.num_states() as u32)
+                .map(|x| find(&mut parent, x))
+                .collect();
+            let mut size = vec![0u32; a.num_states()];
+            for &r in &root {
+                size[r as usize] += 1;
+            }
+            (root, size)
+        };
+        let ((r0, s0), (r1, s1)) = (side(0), side(1));
+        Self {
+            root: [r0, r1],
+            size: [s0, s1],
+        }
+    }
+
+    /// The class of state `q` on `side` (its representative), `None` for a state `A_C` lacks.
+    fn of(&self, side: usize, q: u32) -> Option<u32> {
+        self.root[side].get(q as usize).copied()
+    }
 }
 
 impl Decomposed for AutomatonPair<'_> {
@@ -764,6 +819,136 @@ pub fn closed_under_projected_steps<D: Decomposed>(s: &Split<D>) -> Result<(), F
                     t.1,
                     format!("no listed triple follows it under {}", s.kc.event_name(e)),
                 ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Obligation 3, quotient form: every set of every triple is exactly one class of its side
+/// ([`Classes`]): the triples' sets are then the quotient's states, which the quotient form's
+/// conditions read as the team `P_k(A_C) || P_l(A_C)` of the quotients.
+pub fn sets_are_the_quotient_classes(s: &Split<AutomatonPair>, c: &Classes) -> Result<(), Failure> {
+    for t in s.triples {
+        for (side, set) in s.sets_of(t).into_iter().enumerate() {
+            let class = set.first().and_then(|&p| c.of(side, p));
+            let exact = class.is_some_and(|r| {
+                set.iter().all(|&p| c.of(side, p) == Some(r))
+                    && set.len() == c.size[side][r as usize] as usize
+            });
+            if !exact {
+                return Err(s.failure(
+                    "sets_are_the_quotient_classes",
+                    t.1,
+                    format!("the set of side {side} is not a class of the quotient"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Obligation 3, quotient form: a triple at `A_C`'s initial state whose two sets hold it (the
+/// team's initial state: the class of the initial state for each follower). Other triples'
+/// sets need not hold their state: the quotients may step nondeterministically into classes
+/// that do not, and bisimilarity asks only that the enabled events agree.
+pub fn contains_the_quotient_root(s: &Split<AutomatonPair>, root: u32) -> Result<(), Failure> {
+    let holds = |set: &[u32]| set.binary_search(&root).is_ok();
+    if s.at(u64::from(root)).iter().any(|t| {
+        let [a, b] = s.sets_of(t);
+        holds(a) && holds(b)
+    }) {
+        Ok(())
+    } else {
+        Err(s.failure(
+            "contains_the_quotient_root",
+            u64::from(root),
+            "no triple at the initial state has both sets holding it".into(),
+        ))
+    }
+}
+
+/// Obligation 3, quotient form: in every triple `(q, A, B)`, an event that `A_C` enables in `q`
+/// is enabled by some state of the set of every follower observing it (what `A_C` allows, the
+/// team of the quotients allows; with [`joint_implies_global`], they enable the same events).
+pub fn global_implies_joint(s: &Split<AutomatonPair>) -> Result<(), Failure> {
+    let mut enabled = Vec::new();
+    for t in s.triples {
+        let sets = s.sets_of(t);
+        enabled.clear();
+        s.kc.candidates(t.1 as u32, &mut enabled);
+        for &e in &enabled {
+            if let Some(side) =
+                (0..2).find(|&side| s.kc.observes(side, e) && !s.enables(sets[side], e))
+            {
+                return Err(s.failure(
+                    "global_implies_joint",
+                    t.1,
+                    format!(
+                        "{} allows {}, the quotient of side {side} does not",
+                        s.kc.name(),
+                        s.kc.event_name(e)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Obligation 3, quotient form: for every triple `(q, A, B)`, every event `e` that `A_C`
+/// enables in `q`, and every choice, for each side observing `e`, of the class of a successor
+/// under `e` of a state of its set (for a side that does not observe `e`, its set itself), a
+/// triple of `q`'s successor with those classes is listed. With the other conditions the
+/// triples are a bisimulation between `A_C` and the team of its quotients, which may be
+/// nondeterministic: every successor the team may take is related to `A_C`'s.
+pub fn closed_under_quotient_steps(s: &Split<AutomatonPair>, c: &Classes) -> Result<(), Failure> {
+    let mut enabled = Vec::new();
+    let mut choices: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+    for t in s.triples {
+        let sets = s.sets_of(t);
+        enabled.clear();
+        s.kc.candidates(t.1 as u32, &mut enabled);
+        for &e in &enabled {
+            let Some(q2) = s.kc.step(t.1 as u32, e) else {
+                continue;
+            };
+            for side in 0..2 {
+                choices[side].clear();
+                if s.kc.observes(side, e) {
+                    choices[side].extend(
+                        sets[side]
+                            .iter()
+                            .filter_map(|&p| s.kc.step(p, e))
+                            .filter_map(|p2| c.of(side, p2)),
+                    );
+                } else {
+                    choices[side].extend(sets[side].first().and_then(|&p| c.of(side, p)));
+                }
+                choices[side].sort_unstable();
+                choices[side].dedup();
+            }
+            let listed = s.at(u64::from(q2));
+            for &c0 in &choices[0] {
+                for &c1 in &choices[1] {
+                    let found = listed.iter().any(|u| {
+                        let [a, b] = s.sets_of(u);
+                        a.first().and_then(|&p| c.of(0, p)) == Some(c0)
+                            && b.first().and_then(|&p| c.of(1, p)) == Some(c1)
+                    });
+                    if !found {
+                        return Err(s.failure(
+                            "closed_under_quotient_steps",
+                            t.1,
+                            format!(
+                                "no listed triple follows it under {} to the classes of {} and {}",
+                                s.kc.event_name(e),
+                                s.kc.describe(c0),
+                                s.kc.describe(c1)
+                            ),
+                        ));
+                    }
+                }
             }
         }
     }

@@ -29,8 +29,9 @@
 //!   successors under each event form a listed pair;
 //! - `decomposable` (obligation 3, a certificate of its own: the triples of the direct test with
 //!   their table of sets, for every pair's `K_C'` of the corrected design or `A_C` of the paper's
-//!   or a file design, read through [`conditions::Decomposed`]): the conditions of
-//!   [`check_decomposable`];
+//!   or a file design, read through [`conditions::Decomposed`]; for an `A_C` in both projection
+//!   forms, the quotient's classes computed here by a union-find, [`conditions::Classes`]): the
+//!   conditions of [`check_decomposable`];
 //! - the synthesized design: every initial state its certificate excludes is an initial state
 //!   of the plant, and the rows' conditions above hold for the plant under the certificate's
 //!   supervisor.
@@ -470,11 +471,21 @@ pub enum PairSupervisors {
 pub fn pair_supervisors(cert: &Certificate, scenario: &[u8]) -> Result<PairSupervisors, String> {
     let (s, g) = scenario_geometry(cert, scenario)?;
     match DesignName::from_word(&cert.header.design) {
+        DesignName::Corrected if cert.header.quotient => {
+            return Err("the corrected design's K_C' has no quotient form to certify".into());
+        }
         DesignName::Corrected => return Ok(PairSupervisors::Corrected(g)),
         DesignName::Synthesized => {
             return Err("obligation 3 is not certified for the synthesized design".into());
         }
         _ => {}
+    }
+    if !cert.header.quotient {
+        return Err(format!(
+            "a certificate of design '{}''s obligation 3 carries both projection forms \
+             (header 'quotient')",
+            cert.header.design
+        ));
     }
     let d = design(cert, s, &g)?;
     let none = || {
@@ -511,7 +522,8 @@ pub fn check_decomposable(
     };
     let count = match supervisors {
         PairSupervisors::Corrected(g) => formation::design::pairs(g.followers()).len(),
-        PairSupervisors::Automata(v) => v.len(),
+        // The observer form's part of each pair, then the quotient form's.
+        PairSupervisors::Automata(v) => 2 * v.len(),
     };
     if let Some(t) = cert.triples.iter().find(|t| t.0 >= count as u64) {
         return Err(Invalid {
@@ -555,11 +567,35 @@ pub fn check_decomposable(
                 let pair = conditions::AutomatonPair::new(kc, agents);
                 let roots: Vec<u32> = kc.initial().iter().map(|q| q.as_u32()).collect();
                 check_pair(&pair, triples(i), &cert.sets, &roots)
-                    .map_err(|c| c.at(row(&pair.name())))?;
+                    .map_err(|c| c.at(row(&format!("{} (observer)", pair.name()))))?;
+                check_quotient(&pair, triples(v.len() + i), &cert.sets, &roots)
+                    .map_err(|c| c.at(row(&format!("{} (quotient)", pair.name()))))?;
             }
         }
     }
     Ok(())
+}
+
+/// Obligation 3's conditions for one pair's `A_C` in the quotient form, from its `roots`, in
+/// order: a bisimulation between `A_C` and the team of its quotients, whose states the sets
+/// are (its classes), and which may step nondeterministically.
+fn check_quotient(
+    kc: &conditions::AutomatonPair,
+    triples: &[conditions::Triple],
+    sets: &Sets,
+    roots: &[u32],
+) -> Result<(), Failure> {
+    use conditions::*;
+    let split = Split::new(kc, triples, sets);
+    let classes = Classes::new(kc);
+    every_event_observed(&split)?;
+    for &root in roots {
+        contains_the_quotient_root(&split, root)?;
+    }
+    sets_are_the_quotient_classes(&split, &classes)?;
+    joint_implies_global(&split)?;
+    global_implies_joint(&split)?;
+    closed_under_quotient_steps(&split, &classes)
 }
 
 /// Obligation 3's conditions for one pair's supervisor `kc` from its `roots`, in order.

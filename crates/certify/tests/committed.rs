@@ -99,11 +99,12 @@ fn the_committed_certificates_are_valid_and_describe_the_proofs() {
             );
         } else if c.header.obligations == ["decomposable"] && c.header.design != "corrected" {
             // The paper design's row counts the states of every pair's A_C: each is the state
-            // of some triple.
+            // of some triple, in each of the two projection forms.
+            assert!(c.header.quotient, "{}", f.display());
             let mut states: Vec<(u64, u64)> = c.triples.iter().map(|t| (t.0, t.1)).collect();
             states.dedup();
             assert_eq!(
-                row("decomposable")["states"].as_u64(),
+                row("decomposable")["states"].as_u64().map(|n| 2 * n),
                 Some(states.len() as u64),
                 "{}",
                 f.display()

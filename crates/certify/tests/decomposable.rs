@@ -8,7 +8,10 @@
 mod common;
 use common::{data, encode, outcome, scenario_bytes, scenario_path};
 
-use certify::conditions::{AutomatonPair, CorrectedPair, Split, joint_implies_global};
+use certify::conditions::{
+    AutomatonPair, Classes, CorrectedPair, Decomposed, Split, closed_under_quotient_steps,
+    global_implies_joint, joint_implies_global, sets_are_the_quotient_classes,
+};
 use certify::{Certificate, Outcome, PairSupervisors, read};
 use formation::corrected::Plan;
 use formation::design::DesignName;
@@ -143,14 +146,22 @@ fn projections_that_allow_more_than_k_c_are_caught() {
     assert!(joint_implies_global(&Split::new(&pair, &c.triples, &c.sets)).is_ok());
 }
 
-/// The corrected design's triples read as the paper design's: they are triples of `K_C'`, not
-/// of the paper's `A_C`. The synthesized design has no obligation 3 to certify.
+/// The corrected design's triples read as the paper design's: without the quotient form they
+/// are bad input, with the flag they are triples of `K_C'`, not of the paper's `A_C`; `K_C'`
+/// has no quotient form; the synthesized design has no obligation 3 to certify.
 #[test]
 fn a_certificate_is_read_for_its_own_design() {
     let bytes = written();
     let mut c = read(&bytes).unwrap();
     c.header.design = "paper".into();
+    let e = outcome(&encode(&c)).unwrap_err();
+    assert!(e.contains("both projection forms"), "{e}");
+    c.header.quotient = true;
     assert!(matches!(outcome(&encode(&c)), Ok(Outcome::Invalid(_))));
+    c.header.design = "corrected".into();
+    let e = outcome(&encode(&c)).unwrap_err();
+    assert!(e.contains("no quotient form"), "{e}");
+    c.header.quotient = false;
     c.header.design = "synthesized".into();
     let e = outcome(&encode(&c)).unwrap_err();
     assert!(
@@ -200,10 +211,12 @@ fn the_paper_designs_triples_are_valid() {
     match outcome(&bytes).unwrap() {
         Outcome::Valid(h) => {
             assert_eq!(h.obligations, ["decomposable"]);
-            // Every state of A_C is in a triple, some in two (their sets differ).
-            let mut states: Vec<u64> = c.triples.iter().map(|t| t.1).collect();
+            // Both forms: every state of A_C is in a triple of each, some in two (their sets
+            // differ).
+            assert!(h.quotient);
+            let mut states: Vec<(u64, u64)> = c.triples.iter().map(|t| (t.0, t.1)).collect();
             states.dedup();
-            assert_eq!(states.len(), kc.num_states(), "{h:?}");
+            assert_eq!(states.len(), 2 * kc.num_states(), "{h:?}");
             assert!(h.states > states.len() as u64, "{h:?}");
         }
         Outcome::Invalid(i) => panic!("{i}"),
@@ -264,4 +277,125 @@ fn a_corrupted_paper_certificate_is_caught() {
     bad.triples
         .push((0, kc.num_states() as u64 + 5, last.2, last.3));
     assert!(failing(&bad).is_some());
+}
+
+/// The quotient form's part (the triples of pair index 1): a class widened, a successor's
+/// triple removed, and the part missing are each caught.
+#[test]
+fn a_corrupted_quotient_form_is_caught() {
+    let c = read(&paper_written()).unwrap();
+    let (kc, agents) = paper_pair(&c);
+    let quotient = |c: &Certificate| -> Vec<usize> {
+        (0..c.triples.len())
+            .filter(|&i| c.triples[i].0 == 1)
+            .collect()
+    };
+    let part = quotient(&c);
+    assert!(!part.is_empty());
+    // Side 0's class of a triple widened by a state of another class (still closed under what
+    // side 0 does not observe: the union of two classes).
+    let i = part[0];
+    let t = c.triples[i];
+    let other = c
+        .triples
+        .iter()
+        .filter(|u| u.0 == 1)
+        .find(|u| c.sets[u.2 as usize] != c.sets[t.2 as usize])
+        .expect("side 0 tells two states apart");
+    let mut union = [&c.sets[t.2 as usize], &c.sets[other.2 as usize]].concat();
+    union.sort_unstable();
+    union.dedup();
+    let mut bad = c.clone();
+    bad.sets.push(&union);
+    bad.header.sets += 1;
+    bad.triples[i].2 = (bad.sets.len() - 1) as u64;
+    bad.triples.sort_unstable();
+    assert_eq!(failing(&bad), Some("sets_are_the_quotient_classes"));
+    let pair = AutomatonPair::new(&kc, &agents);
+    let classes = Classes::new(&pair);
+    assert!(
+        sets_are_the_quotient_classes(&Split::new(&pair, &c.triples[part[0]..], &c.sets), &classes)
+            .is_ok()
+    );
+    // A quotient triple other than the root's removed: some triple steps to it.
+    let root = u64::from(kc.initial()[0].as_u32());
+    let j = *part.iter().find(|&&j| c.triples[j].1 != root).unwrap();
+    let mut bad = c.clone();
+    bad.triples.remove(j);
+    assert!(
+        matches!(
+            failing(&bad),
+            Some("closed_under_quotient_steps" | "contains_every_root")
+        ),
+        "{:?}",
+        failing(&bad)
+    );
+    // The quotient form's triples gone, and the header saying so: bad input.
+    let mut bad = c.clone();
+    bad.triples.retain(|t| t.0 == 0);
+    assert_eq!(failing(&bad), Some("contains_the_quotient_root"));
+    bad.header.quotient = false;
+    let e = outcome(&encode(&bad)).unwrap_err();
+    assert!(e.contains("both projection forms"), "{e}");
+}
+
+/// The quotient form's own conditions, on its part alone: a triple whose class of side 0 lacks
+/// an event `A_C` enables, and the part without one of its triples.
+#[test]
+fn the_quotient_forms_conditions_catch_what_they_state() {
+    let c = read(&paper_written()).unwrap();
+    let (kc, agents) = paper_pair(&c);
+    let pair = AutomatonPair::new(&kc, &agents);
+    let classes = Classes::new(&pair);
+    let from = c.triples.partition_point(|t| t.0 < 1);
+    let part = &c.triples[from..];
+    assert!(global_implies_joint(&Split::new(&pair, part, &c.sets)).is_ok());
+    assert!(closed_under_quotient_steps(&Split::new(&pair, part, &c.sets), &classes).is_ok());
+    // A class of side 0 that enables none of an event side 0 observes and the state enables.
+    let enables = |set: &[u32], e: usize| set.iter().any(|&p| pair.step(p, e).is_some());
+    let (t, c0) = part
+        .iter()
+        .find_map(|t| {
+            let mut on = Vec::new();
+            pair.candidates(t.1 as u32, &mut on);
+            on.into_iter()
+                .filter(|&e| pair.observes(0, e))
+                .find_map(|e| {
+                    part.iter()
+                        .map(|u| u.2)
+                        .find(|&j| !enables(&c.sets[j as usize], e))
+                })
+                .map(|j| (t, j))
+        })
+        .expect("a class of side 0 refuses an event some state enables");
+    let bogus = [(t.0, t.1, c0, t.3)];
+    let f = global_implies_joint(&Split::new(&pair, &bogus, &c.sets)).unwrap_err();
+    assert_eq!(f.condition, "global_implies_joint");
+    // In a certificate: a triple of a state with another class of side 0, one that allows
+    // nothing `A_C` refuses there but refuses something it allows.
+    let candidates = part.iter().flat_map(|t| part.iter().map(move |u| (t.0, t.1, u.2, t.3)));
+    let bogus = candidates
+        .filter(|b| !part.contains(b))
+        .find(|b| {
+            let one = [*b];
+            let split = Split::new(&pair, &one, &c.sets);
+            joint_implies_global(&split).is_ok() && global_implies_joint(&split).is_err()
+        })
+        .expect("a class of side 0 that refuses more than the state");
+    let mut bad = c.clone();
+    bad.triples.push(bogus);
+    bad.triples.sort_unstable();
+    assert_eq!(failing(&bad), Some("global_implies_joint"));
+    // One triple fewer (not the root's): a triple steps to it.
+    let root = u64::from(kc.initial()[0].as_u32());
+    let keep: Vec<_> = {
+        let drop = part.iter().rposition(|t| t.1 != root).unwrap();
+        part.iter()
+            .enumerate()
+            .filter(|&(i, _)| i != drop)
+            .map(|(_, t)| *t)
+            .collect()
+    };
+    let f = closed_under_quotient_steps(&Split::new(&pair, &keep, &c.sets), &classes).unwrap_err();
+    assert_eq!(f.condition, "closed_under_quotient_steps");
 }

@@ -444,10 +444,11 @@ fn a_file_designs_certificates_carry_its_templates() {
     }
     let o = verify(&["--check-certificates", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
-    // The closed-loop rows, obligation 5 and obligation 3 (the clockwise A_C's direct test).
+    // The closed-loop rows, obligation 5 and obligation 3 (the clockwise A_C's direct test,
+    // both projection forms).
     assert_eq!(text(&o.stdout).lines().count(), 3, "{}", text(&o.stdout));
     assert!(
-        text(&o.stdout).contains("clockwise / phase1: decomposable (19 triples)"),
+        text(&o.stdout).contains("clockwise / phase1: decomposable (36 triples)"),
         "{}",
         text(&o.stdout)
     );

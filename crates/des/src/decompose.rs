@@ -1341,32 +1341,35 @@ fn observer_sets(acc: &Automaton, mask: &[bool], o: &Automaton) -> Vec<Vec<State
     out
 }
 
-/// The evidence of a direct test that holds in the observer form ([`direct_relation`]): the
-/// pairs it visited, each as a state of `A` and, per agent, the states of `A` its local state
-/// stands for.
+/// The evidence of a direct test that holds ([`direct_relation`]): the pairs it visited, each
+/// as a state of `A` and, per agent, the states of `A` its local state stands for.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DirectRelation {
-    /// Per agent, the sets of states of `A` that its observer's states stand for (each sorted),
-    /// in the observer's state order.
+    /// Per agent, the sets of states of `A` that its local automaton's states stand for (each
+    /// sorted), in the local automaton's state order: the observer's subsets, or the quotient's
+    /// classes.
     pub sets: Vec<Vec<Vec<StateId>>>,
     /// The pairs reachable together: a state of `A` and, per agent, the index of its set in
     /// that agent's `sets`, in the search's order (breadth first).
     pub pairs: Vec<(StateId, Vec<usize>)>,
 }
 
-/// The direct test `A ≅ P_1(A) || ... || P_n(A)` in the observer form ([`direct`]'s search), with
-/// its evidence when it holds: every pair of a state of `A` and a team state reachable together,
-/// the team state as the sets of states of `A` its agents' observer states stand for. `None`
-/// when the test does not hold or the team was not built within `options.max_states` (call
-/// [`direct`] for the verdict and its witness). Errors: those of [`local_automata`].
+/// The direct test `A ≅ P_1(A) || ... || P_n(A)` in projection form `form` ([`direct`]'s
+/// search), with its evidence when it holds: every pair of a state of `A` and a team state
+/// reachable together, the team state as the sets of states of `A` its agents' local states
+/// stand for (observer: the subsets; quotient: the classes). `None` when the test does not
+/// hold or the team was not built within `options.max_states` (call [`direct`] for the verdict
+/// and its witness). Errors: those of [`local_automata`].
 ///
 /// On such a relation the test can be checked again without the projections: every set holds
 /// its pair's state and is closed under the events its agent does not observe, an event every
 /// observing agent finds enabled in its set is enabled at the pair's state, and the relation is
-/// closed under the steps of `A` (`certify` checks these).
+/// closed under the steps of `A` (observer: one pair holds the moved sets; quotient: a pair for
+/// every choice of the moved states' classes). `certify` checks these.
 pub fn direct_relation(
     a: &Automaton,
     agents: &Agents,
+    form: Projection,
     options: &Options,
 ) -> Result<Option<DirectRelation>> {
     require_deterministic(a)?;
@@ -1375,17 +1378,31 @@ pub fn direct_relation(
     // `acc`'s states are `a`'s reachable ones in increasing order.
     let mut reachable = Tree::new(a).order;
     reachable.sort_unstable();
-    let locals = local_automata(a, agents, Projection::Observer, options)?;
-    let sets: Vec<Vec<Vec<StateId>>> = locals
-        .iter()
-        .enumerate()
-        .map(|(i, o)| {
-            observer_sets(&acc, agents.mask(i), o)
+    let locals = local_automata(a, agents, form, options)?;
+    let mut sets: Vec<Vec<Vec<StateId>>> = Vec::with_capacity(locals.len());
+    for (i, local) in locals.iter().enumerate() {
+        let of_acc = match form {
+            Projection::Observer => observer_sets(&acc, agents.mask(i), local),
+            Projection::Quotient => {
+                let keep: Vec<EventId> = acc
+                    .alphabet()
+                    .ids()
+                    .filter(|&e| agents.contains(i, e))
+                    .collect();
+                let mut members = vec![Vec::new(); local.num_states()];
+                for (q, c) in epsilon_classes(&acc, &keep)?.into_iter().enumerate() {
+                    members[c.index()].push(StateId::new(q));
+                }
+                members
+            }
+        };
+        sets.push(
+            of_acc
                 .into_iter()
                 .map(|set| set.into_iter().map(|q| reachable[q.index()]).collect())
-                .collect()
-        })
-        .collect();
+                .collect(),
+        );
+    }
     let refs: Vec<&Automaton> = locals.iter().collect();
     let compose = ComposeOptions {
         name_states: false,

@@ -225,15 +225,17 @@ fn three_agents_laws() {
 }
 
 /// The conditions a checker reads on [`des::decompose::DirectRelation`] (what `certify` checks
-/// on obligation 3's certificates): every pair's sets hold its state and are closed under the
-/// events their agent does not observe, an event every observing agent finds enabled in its set
-/// is enabled at the state (and only then), and every step of `A` from a pair leads to a pair of
-/// the successor whose sets hold the observing agents' sets moved by the step (the others' sets
-/// unchanged).
+/// on obligation 3's certificates): every pair's sets are closed under the events their agent
+/// does not observe and hold its state (for the quotient: the root's; an agent's classes are
+/// disjoint), an event every observing agent finds enabled in its set is enabled at the
+/// state (and only then), and every step of `A` from a pair leads to a pair of the successor:
+/// observer, one whose sets hold the observing agents' sets moved by the step; quotient, one for
+/// every choice of a class of a moved state per observing agent (the others' sets unchanged).
 fn relation_laws(
     a: &Automaton,
     agents: &Agents,
     rel: &des::decompose::DirectRelation,
+    form: Projection,
 ) -> Result<(), TestCaseError> {
     let n = agents.len();
     let set = |i: usize, j: usize| &rel.sets[i][j];
@@ -246,11 +248,34 @@ fn relation_laws(
         out.dedup();
         out
     };
+    // The quotient's class of `p` for agent `i`.
+    let class = |i: usize, p: des::StateId| rel.sets[i].iter().position(|c| c.contains(&p));
+    if form == Projection::Quotient {
+        for i in 0..n {
+            let mut all: Vec<_> = rel.sets[i].iter().flatten().copied().collect();
+            let count = all.len();
+            all.sort_unstable();
+            all.dedup();
+            prop_assert_eq!(all.len(), count, "agent {}'s classes are disjoint", i);
+            // The classes are of the reachable states (those with a class): a move between
+            // two of them on an event the agent does not observe stays in a class.
+            for (p, _, p2) in a.transitions().filter(|&(_, e, _)| !agents.contains(i, e)) {
+                if let Some(c) = class(i, p) {
+                    prop_assert_eq!(class(i, p2), Some(c));
+                }
+            }
+        }
+    }
     prop_assert_eq!(rel.pairs[0].0, a.initial_state().unwrap());
-    for (q, js) in &rel.pairs {
+    for (k, (q, js)) in rel.pairs.iter().enumerate() {
         prop_assert_eq!(js.len(), n);
         for (i, &j) in js.iter().enumerate() {
-            prop_assert!(set(i, j).binary_search(q).is_ok());
+            // An observer state holds every state the string may have led to; a quotient's
+            // class need not (its nondeterministic steps may guess wrong, and bisimilarity only
+            // asks that the enabled events agree).
+            if form == Projection::Observer || k == 0 {
+                prop_assert!(set(i, j).binary_search(q).is_ok());
+            }
             for &p in set(i, j) {
                 for e in a.alphabet().ids().filter(|&e| !agents.contains(i, e)) {
                     if let Some(p2) = a.successor(p, e) {
@@ -264,7 +289,26 @@ fn relation_laws(
                 .filter(|&i| agents.contains(i, e))
                 .all(|i| set(i, js[i]).iter().any(|&p| a.successor(p, e).is_some()));
             prop_assert_eq!(joint, a.successor(*q, e).is_some());
-            if let Some(q2) = a.successor(*q, e) {
+            let Some(q2) = a.successor(*q, e) else {
+                continue;
+            };
+            // Per agent, the index sets a successor pair may take.
+            let choices: Vec<Vec<usize>> = (0..n)
+                .map(|i| match (agents.contains(i, e), form) {
+                    (false, _) => vec![js[i]],
+                    (true, Projection::Observer) => Vec::new(),
+                    (true, Projection::Quotient) => {
+                        let mut c: Vec<usize> = moved(i, js[i], e)
+                            .iter()
+                            .filter_map(|&p| class(i, p))
+                            .collect();
+                        c.sort_unstable();
+                        c.dedup();
+                        c
+                    }
+                })
+                .collect();
+            if form == Projection::Observer {
                 let follows = rel.pairs.iter().any(|(u, ks)| {
                     *u == q2
                         && (0..n).all(|i| {
@@ -278,6 +322,25 @@ fn relation_laws(
                         })
                 });
                 prop_assert!(follows);
+            } else {
+                // Every combination of the choices is a listed pair.
+                let mut combo = vec![0usize; n];
+                loop {
+                    let ks: Vec<usize> = (0..n).map(|i| choices[i][combo[i]]).collect();
+                    prop_assert!(rel.pairs.iter().any(|(u, v)| *u == q2 && *v == ks));
+                    let mut i = 0;
+                    while i < n {
+                        combo[i] += 1;
+                        if combo[i] < choices[i].len() {
+                            break;
+                        }
+                        combo[i] = 0;
+                        i += 1;
+                    }
+                    if i == n {
+                        break;
+                    }
+                }
             }
         }
     }
@@ -285,30 +348,33 @@ fn relation_laws(
 }
 
 #[test]
-fn the_direct_relation_is_the_observer_direct_test_with_its_evidence() {
-    for n in [2usize, 3] {
-        let held = std::cell::Cell::new(0);
-        runner(1_000)
-            .run(&case(n as u8), |(a, split)| {
-                let sets = agents_of(&a, &split, n);
-                let agents = Agents::new(&a, &sets).expect("every event is in a set");
-                let o = Options::default();
-                let r = check(&a, &agents, &o).expect("deterministic");
-                let rel = des::decompose::direct_relation(&a, &agents, &o).expect("deterministic");
-                prop_assert_eq!(rel.is_some(), r.observer.direct.holds());
-                if let Some(rel) = rel {
-                    relation_laws(&a, &agents, &rel)?;
-                    held.set(held.get() + 1);
-                }
-                Ok(())
-            })
-            .unwrap();
-        // Both outcomes occur on this fixed seed.
-        assert!(
-            (100..900).contains(&held.get()),
-            "{} agents: {} of 1,000 hold",
-            n,
-            held.get()
-        );
+fn the_direct_relation_is_the_direct_test_with_its_evidence() {
+    for form in [Projection::Observer, Projection::Quotient] {
+        for n in [2usize, 3] {
+            let held = std::cell::Cell::new(0);
+            runner(1_000)
+                .run(&case(n as u8), |(a, split)| {
+                    let sets = agents_of(&a, &split, n);
+                    let agents = Agents::new(&a, &sets).expect("every event is in a set");
+                    let o = Options::default();
+                    let r = check(&a, &agents, &o).expect("deterministic");
+                    let rel = des::decompose::direct_relation(&a, &agents, form, &o)
+                        .expect("deterministic");
+                    prop_assert_eq!(rel.is_some(), r.form(form).direct.holds());
+                    if let Some(rel) = rel {
+                        relation_laws(&a, &agents, &rel, form)?;
+                        held.set(held.get() + 1);
+                    }
+                    Ok(())
+                })
+                .unwrap();
+            // Both outcomes occur on this fixed seed.
+            assert!(
+                (100..900).contains(&held.get()),
+                "{} form, {n} agents: {} of 1,000 hold",
+                form.word(),
+                held.get()
+            );
+        }
     }
 }

@@ -79,6 +79,11 @@ pub struct Header {
     /// which no supervisor exists, the `synthesis` row says). Written only when it is not 0.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub excluded: u64,
+    /// For obligation 3 of a design whose pair supervisors are automata: the triples of the
+    /// quotient form follow those of the observer form, each with its pair's index plus the
+    /// number of pairs. Written only when it is set.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub quotient: bool,
     /// For a design from files (issue 17): the sizes in bytes of its templates, which end the
     /// body, so that the certificate is checked against them. Written only for such a design.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -230,6 +235,7 @@ impl Header {
             sets: 0,
             supervisor: false,
             excluded: 0,
+            quotient: false,
             design_files: None,
         }
     }
@@ -526,53 +532,78 @@ pub fn write_decomposable(
 }
 
 /// The certificate of obligation 3 for a design whose pair supervisors are automata (the
-/// paper's design `A_C`, or a design from files; `design` its name), on `formation` (geometry
-/// `g`): for every pair `(k, l)`, in pair order, the pairs of the direct test
-/// `A_C ≅ P_k(A_C) || P_l(A_C)` in the observer form (`des::decompose::direct_relation`, the
-/// search of the row's direct test), each as the state of `A_C` and the two observer states'
-/// sets of `A_C` states: the format of [`write_decomposable`]. DC1-DC4 and the quotient form,
-/// which the row decides too, are not in it. `pairs` gives each pair's `A_C` and its two
-/// agents (`crate::design::paper::pair_agents`). An error when the test does not hold.
+/// paper's design `A_C`, or a design from files; `design` its name), on `formation`: for every
+/// pair `(k, l)`, in pair order, the pairs of the direct test `A_C ≅ P_k(A_C) || P_l(A_C)`
+/// (`des::decompose::direct_relation`, the search of the row's direct test) in the observer
+/// form, each as the state of `A_C` and the two observer states' sets of `A_C` states, then
+/// in the quotient form, each local state as its class of `A_C` states, with the pair's index
+/// plus the number of pairs (`header.quotient`): the format of [`write_decomposable`].
+/// DC1-DC4, which the row decides too, are not in it. `pairs` gives each pair's `A_C` and its
+/// two agents (`crate::design::paper::pair_agents`). An error when a test does not hold, or
+/// when an `A_C` has unreachable states (`certify` takes the quotient's classes over all of its
+/// states, the row over the reachable ones).
 pub fn write_decomposable_automata(
     (scenario, bytes): (&str, &[u8]),
     design: &str,
     formation: &str,
     pairs: &[(Automaton, des::decompose::Agents)],
 ) -> Result<Vec<u8>, FormationError> {
+    use des::decompose::Projection;
     let mut found: Vec<(usize, split::Triple)> = Vec::new();
-    for (i, (kc, agents)) in pairs.iter().enumerate() {
-        let relation = des::decompose::direct_relation(
-            kc,
-            agents,
-            &des::decompose::Options::default(),
-        )?
-        .ok_or_else(|| {
-            FormationError::Parameter(format!(
-                "no certificate for {design} / {formation} {}: the direct test of {} does not \
-                 hold in the observer form",
-                SPLIT.name(),
-                kc.name()
-            ))
-        })?;
-        let set = |side: usize, j: usize| -> Vec<u32> {
-            relation.sets[side][j].iter().map(|q| q.as_u32()).collect()
-        };
-        found.extend(
-            relation
-                .pairs
-                .iter()
-                .map(|(q, js)| (i, (q.as_u32(), set(0, js[0]), set(1, js[1])))),
-        );
+    for (f, form) in [Projection::Observer, Projection::Quotient]
+        .into_iter()
+        .enumerate()
+    {
+        for (i, (kc, agents)) in pairs.iter().enumerate() {
+            let relation = des::decompose::direct_relation(
+                kc,
+                agents,
+                form,
+                &des::decompose::Options::default(),
+            )?
+            .ok_or_else(|| {
+                FormationError::Parameter(format!(
+                    "no certificate for {design} / {formation} {}: the direct test of {} does \
+                     not hold in the {} form",
+                    SPLIT.name(),
+                    kc.name(),
+                    form.word()
+                ))
+            })?;
+            // certify takes the quotient's classes over every state of A_C, des over its
+            // reachable ones: they agree when every state is reachable (in a pair).
+            let mut reached: Vec<u32> = relation.pairs.iter().map(|p| p.0.as_u32()).collect();
+            reached.sort_unstable();
+            reached.dedup();
+            if reached.len() != kc.num_states() {
+                return Err(FormationError::Parameter(format!(
+                    "no certificate for {design} / {formation} {}: {} has {} unreachable \
+                     state(s), whose quotient classes certify does not take apart",
+                    SPLIT.name(),
+                    kc.name(),
+                    kc.num_states() - reached.len()
+                )));
+            }
+            let set = |side: usize, j: usize| -> Vec<u32> {
+                relation.sets[side][j].iter().map(|q| q.as_u32()).collect()
+            };
+            let part = f * pairs.len() + i;
+            found.extend(
+                relation
+                    .pairs
+                    .iter()
+                    .map(|(q, js)| (part, (q.as_u32(), set(0, js[0]), set(1, js[1])))),
+            );
+        }
     }
-    Ok(encode_triples(
-        Header::of(
-            (scenario, bytes),
-            design,
-            formation,
-            vec![SPLIT.name().to_string()],
-        ),
-        &found,
-    ))
+    let mut header = Header::of(
+        (scenario, bytes),
+        design,
+        formation,
+        vec![SPLIT.name().to_string()],
+    );
+    header.quotient = true;
+    Ok(encode_triples(header, &found))
 }
 
 /// Obligation 3's certificate of the triples `found` (each with its pair's index) under

@@ -395,11 +395,15 @@ fn certificates(
             let initial = formation::closedloop::all_safe_tuples(&g);
             let d = scenario.design(design)?;
             let name = format!("{stem}-{design}-{}", f.name);
-            if let Some(bytes) = decomposable
+            match decomposable
                 .then(|| d.decomposable_certificate(&g, (&source.0, &source.1), &f.name, &config))
                 .flatten()
             {
-                out.push((dir.join(format!("{name}-decomposable.cert")), embed(bytes?)));
+                None => {}
+                Some(Err(e)) => eprintln!("verify: {e}"),
+                Some(Ok(bytes)) => {
+                    out.push((dir.join(format!("{name}-decomposable.cert")), embed(bytes)))
+                }
             }
             let any = d.closed_loop(g, &initial)?;
             if !holds.is_empty() {

@@ -149,8 +149,8 @@ impl Design for Paper {
         Some(self.supervisors(geometry))
     }
 
-    /// The direct test of every pair's `A_C` in the observer form (the part of obligation 3
-    /// that is certified: not DC1-DC4 and not the quotient form).
+    /// The direct test of every pair's `A_C` in both projection forms (the part of obligation
+    /// 3 that is certified: not DC1-DC4).
     fn decomposable_certificate(
         &self,
         geometry: &Geometry,

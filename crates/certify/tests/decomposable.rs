@@ -373,7 +373,9 @@ fn the_quotient_forms_conditions_catch_what_they_state() {
     assert_eq!(f.condition, "global_implies_joint");
     // In a certificate: a triple of a state with another class of side 0, one that allows
     // nothing `A_C` refuses there but refuses something it allows.
-    let candidates = part.iter().flat_map(|t| part.iter().map(move |u| (t.0, t.1, u.2, t.3)));
+    let candidates = part
+        .iter()
+        .flat_map(|t| part.iter().map(move |u| (t.0, t.1, u.2, t.3)));
     let bogus = candidates
         .filter(|b| !part.contains(b))
         .find(|b| {

@@ -47,7 +47,7 @@ use formation::closedloop::{
     AnyClosedLoop, AnyDecentralized, ClosedLoop, Decentralized, Packed, all_safe_tuples,
 };
 use formation::corrected::Plan;
-use formation::{with_closed_loop, with_decentralized};
+use formation::with_width;
 use std::sync::Arc;
 
 use conditions::Decomposed as _;
@@ -844,11 +844,11 @@ pub fn check_bytes(
         let AnyClosedLoop::Narrow(cl) = &any else {
             return Err("obligation 5 is certified on closed loops of 64-bit states only".into());
         };
-        with_decentralized!(&decentralized(&cert, cl, &scenario)?, d => {
+        with_width!(&decentralized(&cert, cl, &scenario)?, d => {
             check_bisimilar(&cert, &pairs(&cert)?, cl, d)
         })
     } else {
-        with_closed_loop!(&any, cl => {
+        with_width!(&any, cl => {
             if cert.header.width != closed_loop_words(cl) {
                 return Err(format!(
                     "the certificate's states have {} words, the closed loop's {}",

@@ -25,7 +25,7 @@ use formation::closedloop::all_safe_tuples;
 use formation::design::DesignName as Design;
 use formation::obligations::check_closed_loop;
 use formation::scenario::Scenario;
-use formation::with_closed_loop;
+use formation::with_width;
 use formation::{FormationError, Partition};
 use plotters::prelude::*;
 
@@ -146,7 +146,7 @@ fn measure(
             .expect("a built-in design")
             .closed_loop(g, &initial)?;
         // What the table needs of the report, whatever the closed loop's state type.
-        let r = with_closed_loop!(&any, cl => {
+        let r = with_width!(&any, cl => {
             let r = check_closed_loop(cl, threads, None, None)?;
             let word = |v: Option<&checker::PropertyVerdict<_>>| v.map_or("-", |v| v.word());
             let verdicts = format!(

@@ -173,77 +173,77 @@ impl ClosedLoop {
     }
 }
 
-/// The closed loop over the narrowest packed state that holds its tuple: `u64` wherever it
-/// fits (so every count, verdict and witness is the one of [`ClosedLoop::new`]), else 2, 3 or
-/// 4 words ([`CheckError::StateTooWide`] beyond).
+/// One value per packed-state width: the narrowest of `u64`, [`Wide<2>`], [`Wide<3>`] and
+/// [`Wide<4>`] that holds a model's tuple picks the variant. The closed loop, its decentralized
+/// twin and the synthesized supervisor are each one of these ([`AnyClosedLoop`],
+/// [`AnyDecentralized`], `synthesis::AnySynthesized`); [`with_width!`](crate::with_width) runs
+/// code on the value inside, [`map_width!`](crate::map_width) maps it to the same width.
 #[derive(Debug)]
-pub enum AnyClosedLoop {
+pub enum ByWidth<N, W2, W3, W4> {
     /// One word.
-    Narrow(ClosedLoop<u64>),
+    Narrow(N),
     /// Two words.
-    Wide2(ClosedLoop<Wide<2>>),
+    Wide2(W2),
     /// Three words.
-    Wide3(ClosedLoop<Wide<3>>),
+    Wide3(W3),
     /// Four words.
-    Wide4(ClosedLoop<Wide<4>>),
+    Wide4(W4),
 }
 
-/// Runs `$body` with `$cl` bound to the [`ClosedLoop`] inside an [`AnyClosedLoop`], whatever
-/// its state type (the body is monomorphized for each).
+/// Runs `$body` with `$x` bound to the value inside a [`ByWidth`], whatever its width (the body
+/// is monomorphized for each).
 #[macro_export]
-macro_rules! with_closed_loop {
-    ($any:expr, $cl:ident => $body:expr) => {
+macro_rules! with_width {
+    ($any:expr, $x:ident => $body:expr) => {
         match $any {
-            $crate::closedloop::AnyClosedLoop::Narrow($cl) => $body,
-            $crate::closedloop::AnyClosedLoop::Wide2($cl) => $body,
-            $crate::closedloop::AnyClosedLoop::Wide3($cl) => $body,
-            $crate::closedloop::AnyClosedLoop::Wide4($cl) => $body,
+            $crate::closedloop::ByWidth::Narrow($x) => $body,
+            $crate::closedloop::ByWidth::Wide2($x) => $body,
+            $crate::closedloop::ByWidth::Wide3($x) => $body,
+            $crate::closedloop::ByWidth::Wide4($x) => $body,
         }
     };
 }
+
+/// The [`ByWidth`] of the same width holding `$body`, with `$x` bound to the value inside
+/// `$any` (a `?` in the body returns from the enclosing function).
+#[macro_export]
+macro_rules! map_width {
+    ($any:expr, $x:ident => $body:expr) => {
+        match $any {
+            $crate::closedloop::ByWidth::Narrow($x) => $crate::closedloop::ByWidth::Narrow($body),
+            $crate::closedloop::ByWidth::Wide2($x) => $crate::closedloop::ByWidth::Wide2($body),
+            $crate::closedloop::ByWidth::Wide3($x) => $crate::closedloop::ByWidth::Wide3($body),
+            $crate::closedloop::ByWidth::Wide4($x) => $crate::closedloop::ByWidth::Wide4($body),
+        }
+    };
+}
+
+/// The closed loop over the narrowest packed state that holds its tuple: `u64` wherever it
+/// fits (so every count, verdict and witness is the one of [`ClosedLoop::new`]), else 2, 3 or
+/// 4 words ([`CheckError::StateTooWide`] beyond).
+pub type AnyClosedLoop =
+    ByWidth<ClosedLoop<u64>, ClosedLoop<Wide<2>>, ClosedLoop<Wide<3>>, ClosedLoop<Wide<4>>>;
 
 /// [`Decentralized`] over the narrowest packed state of its closed loop (the paper design's
 /// observer projections make the flown closed loop wider than the centralized one: 14-state
 /// local supervisors for three followers).
-pub enum AnyDecentralized {
-    /// One word.
-    Narrow(Decentralized<u64>),
-    /// Two words.
-    Wide2(Decentralized<Wide<2>>),
-    /// Three words.
-    Wide3(Decentralized<Wide<3>>),
-    /// Four words.
-    Wide4(Decentralized<Wide<4>>),
-}
-
-/// Runs `$body` with `$d` bound to the [`Decentralized`] inside an [`AnyDecentralized`].
-#[macro_export]
-macro_rules! with_decentralized {
-    ($any:expr, $d:ident => $body:expr) => {
-        match $any {
-            $crate::closedloop::AnyDecentralized::Narrow($d) => $body,
-            $crate::closedloop::AnyDecentralized::Wide2($d) => $body,
-            $crate::closedloop::AnyDecentralized::Wide3($d) => $body,
-            $crate::closedloop::AnyDecentralized::Wide4($d) => $body,
-        }
-    };
-}
+pub type AnyDecentralized = ByWidth<
+    Decentralized<u64>,
+    Decentralized<Wide<2>>,
+    Decentralized<Wide<3>>,
+    Decentralized<Wide<4>>,
+>;
 
 impl AnyDecentralized {
     /// The closed loop `any`, whose collision supervisors are already the local ones, flown as
     /// it is ([`Decentralized::of_closed_loop`]).
     pub fn of_closed_loop(any: AnyClosedLoop) -> Self {
-        match any {
-            AnyClosedLoop::Narrow(c) => Self::Narrow(Decentralized::of_closed_loop(c)),
-            AnyClosedLoop::Wide2(c) => Self::Wide2(Decentralized::of_closed_loop(c)),
-            AnyClosedLoop::Wide3(c) => Self::Wide3(Decentralized::of_closed_loop(c)),
-            AnyClosedLoop::Wide4(c) => Self::Wide4(Decentralized::of_closed_loop(c)),
-        }
+        map_width!(any, c => Decentralized::of_closed_loop(c))
     }
 
     /// The 64-bit words of its closed loop's packed state.
     pub fn words(&self) -> usize {
-        with_decentralized!(self, d => d.closed_loop().composition.words())
+        with_width!(self, d => d.closed_loop().composition.words())
     }
 }
 
@@ -283,12 +283,12 @@ impl AnyClosedLoop {
 
     /// The 64-bit words of its packed state.
     pub fn words(&self) -> usize {
-        with_closed_loop!(self, cl => cl.composition.words())
+        with_width!(self, cl => cl.composition.words())
     }
 
     /// The number of initial states.
     pub fn initial_count(&self) -> usize {
-        with_closed_loop!(self, cl => cl.initial_states().len())
+        with_width!(self, cl => cl.initial_states().len())
     }
 }
 

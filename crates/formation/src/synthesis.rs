@@ -48,30 +48,12 @@ impl<S: Packed> std::fmt::Debug for Synthesized<S> {
 }
 
 /// [`Synthesized`] over the narrowest packed state of its plant.
-#[derive(Debug)]
-pub enum AnySynthesized {
-    /// One word.
-    Narrow(Synthesized<u64>),
-    /// Two words.
-    Wide2(Synthesized<Wide<2>>),
-    /// Three words.
-    Wide3(Synthesized<Wide<3>>),
-    /// Four words.
-    Wide4(Synthesized<Wide<4>>),
-}
-
-/// Runs `$body` with `$s` bound to the [`Synthesized`] inside an [`AnySynthesized`].
-#[macro_export]
-macro_rules! with_synthesized {
-    ($any:expr, $s:ident => $body:expr) => {
-        match $any {
-            $crate::synthesis::AnySynthesized::Narrow($s) => $body,
-            $crate::synthesis::AnySynthesized::Wide2($s) => $body,
-            $crate::synthesis::AnySynthesized::Wide3($s) => $body,
-            $crate::synthesis::AnySynthesized::Wide4($s) => $body,
-        }
-    };
-}
+pub type AnySynthesized = crate::closedloop::ByWidth<
+    Synthesized<u64>,
+    Synthesized<Wide<2>>,
+    Synthesized<Wide<3>>,
+    Synthesized<Wide<4>>,
+>;
 
 /// The classes of the plant's events: stops urgent, detections preempted, the other events by
 /// their controllable flag.
@@ -151,12 +133,7 @@ pub fn synthesize_on(
         let synthesis = synthesize(&plant, c, |s| plant.collision(s).is_some(), config)?;
         Ok(Synthesized { plant, synthesis })
     }
-    Ok(match AnyClosedLoop::plant(g, initial)? {
-        AnyClosedLoop::Narrow(p) => AnySynthesized::Narrow(run(p, config)?),
-        AnyClosedLoop::Wide2(p) => AnySynthesized::Wide2(run(p, config)?),
-        AnyClosedLoop::Wide3(p) => AnySynthesized::Wide3(run(p, config)?),
-        AnyClosedLoop::Wide4(p) => AnySynthesized::Wide4(run(p, config)?),
-    })
+    Ok(crate::map_width!(AnyClosedLoop::plant(g, initial)?, p => run(p, config)?))
 }
 
 impl<S: Packed> Synthesized<S> {

@@ -11,7 +11,7 @@ use des::Verdict;
 use formation::closedloop::{AnyClosedLoop, ClosedLoop, PairSupervisor, all_safe_tuples};
 use formation::design::DesignName as Design;
 use formation::obligations::check_closed_loop;
-use formation::{Geometry, Partition, Point, with_closed_loop};
+use formation::{Geometry, Partition, Point, with_width};
 
 /// `n` followers on a line, 40 m apart, each with 2 rings of 10 m and 3 sectors (6 regions):
 /// the largest region is 34.6 m across, so d_alarm = 37 m and d_safe = 1 m are valid; the
@@ -140,7 +140,7 @@ fn results() -> &'static [(usize, Design, String)] {
         .into_iter()
         .map(|(n, design)| {
             let cl = any(n, design.clone());
-            (n, design, with_closed_loop!(&cl, cl => run(cl).1))
+            (n, design, with_width!(&cl, cl => run(cl).1))
         })
         .collect()
     })

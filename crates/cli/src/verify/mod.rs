@@ -407,7 +407,7 @@ fn certificates(
             }
             let any = d.closed_loop(g, &initial)?;
             if !holds.is_empty() {
-                let bytes = formation::with_closed_loop!(&any, cl => formation::certificate::write(
+                let bytes = formation::with_width!(&any, cl => formation::certificate::write(
                     cl,
                     (&source.0, &source.1),
                     design.word(),
@@ -435,7 +435,7 @@ fn certificates(
                     f.name
                 ),
                 Some(Ok(decentral)) => {
-                    let bytes = formation::with_decentralized!(&decentral, d => {
+                    let bytes = formation::with_width!(&decentral, d => {
                         formation::certificate::write_bisimilar(
                             cl,
                             d,
@@ -503,7 +503,7 @@ fn synthesized_certificates(
         let g = scenario.geometry(f)?;
         let initial = formation::closedloop::all_safe_tuples(&g);
         let team = formation::synthesis::synthesize_on(g, &initial, config)?;
-        let bytes = formation::with_synthesized!(&team, s => {
+        let bytes = formation::with_width!(&team, s => {
             formation::certificate::write_synthesized(
                 s,
                 (&source.0, &source.1),

@@ -23,7 +23,7 @@ use crate::geometry::Geometry;
 use crate::models::{Names, abstract_plant, paper_collision_avoidance, reach_keep, refined_plant};
 use crate::obligation::Obligation;
 use crate::partition::{Partition, Region};
-use crate::with_closed_loop;
+use crate::with_width;
 use crate::witness::{Conditions, Witness, controllability_witness};
 
 /// The paper's design, or a design of its shape from files.
@@ -623,8 +623,8 @@ fn refined_lockstep(
         Err(e) => return not_flown(e),
     };
     let max = input.max_states;
-    let (v, pairs) = with_closed_loop!(&central, a => {
-        with_closed_loop!(&decentral, b => crate::closedloop::lockstep(a, b, max))
+    let (v, pairs) = with_width!(&central, a => {
+        with_width!(&decentral, b => crate::closedloop::lockstep(a, b, max))
     });
     let line = match &v {
         Verdict::Unknown(r) => format!("{name}: {} unknown ({r})", form.word()),

@@ -31,8 +31,8 @@ use crate::partition::Region;
 use crate::synthesis::{
     Permissiveness, Synthesized as Team, dropped_uncontrollable, permissiveness, synthesize_on,
 };
+use crate::with_width;
 use crate::witness::Witness;
-use crate::{with_closed_loop, with_synthesized};
 
 /// The synthesized design.
 #[derive(Clone, Copy, Debug)]
@@ -101,7 +101,7 @@ impl Design for Synthesized {
                 ..Config::default()
             };
             let team = synthesize_on(g.clone(), &initial, &config)?;
-            with_synthesized!(&team, s => formation_rows(input, name, g, s, &config, t, &mut out))?;
+            with_width!(&team, s => formation_rows(input, name, g, s, &config, t, &mut out))?;
         }
         Ok(out)
     }
@@ -277,7 +277,7 @@ fn synthesis_row<S: Packed>(
         })
     } else {
         let corrected = super::corrected::Corrected.closed_loop(g.clone(), &kept)?;
-        with_closed_loop!(&corrected, c => containment(s, c, ours, &names, config, &mut note))?
+        with_width!(&corrected, c => containment(s, c, ours, &names, config, &mut note))?
     };
     Ok(Finding::new(
         Obligation::Synthesis,

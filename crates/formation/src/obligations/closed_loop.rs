@@ -15,7 +15,7 @@ use crate::design::{DesignName, Finding};
 use crate::error::FormationError;
 use crate::obligation::Obligation;
 use crate::scenario::{Formation, Scenario};
-use crate::with_closed_loop;
+use crate::with_width;
 use crate::witness::{Witness, WitnessStep};
 
 /// Converts a checker counterexample of the closed loop into a witness.
@@ -192,7 +192,7 @@ pub fn closed_loop_counterexamples(
     let g = scenario.geometry(f)?;
     let initial = all_safe_tuples(&g);
     let any = scenario.design(design)?.closed_loop(g, &initial)?;
-    with_closed_loop!(&any, cl => counterexamples_of(cl, threads, max_states))
+    with_width!(&any, cl => counterexamples_of(cl, threads, max_states))
 }
 
 /// [`closed_loop_counterexamples`] on one closed loop.
@@ -311,7 +311,7 @@ pub(super) fn rows(cx: &mut Ctx, design: &DesignName, f: &Formation) -> Result<(
         .clone();
     let initial = all_safe_tuples(&g);
     let any = cx.scenario.design(design)?.closed_loop(g, &initial)?;
-    with_closed_loop!(&any, cl => rows_of(cx, design, f, cl, t))
+    with_width!(&any, cl => rows_of(cx, design, f, cl, t))
 }
 
 /// The index of formation `f` in the scenario.

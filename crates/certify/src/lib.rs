@@ -907,6 +907,8 @@ pub fn run_dir(dir: &std::path::Path, out: &mut dyn std::io::Write) -> Result<bo
                          excluded",
                         h.excluded
                     )
+                } else if h.quotient {
+                    ", observer and quotient projections".to_string()
                 } else {
                     String::new()
                 }

@@ -448,7 +448,9 @@ fn a_file_designs_certificates_carry_its_templates() {
     // both projection forms).
     assert_eq!(text(&o.stdout).lines().count(), 3, "{}", text(&o.stdout));
     assert!(
-        text(&o.stdout).contains("clockwise / phase1: decomposable (36 triples)"),
+        text(&o.stdout).contains(
+            "clockwise / phase1: decomposable (36 triples, observer and quotient projections)"
+        ),
         "{}",
         text(&o.stdout)
     );

@@ -23,6 +23,8 @@ use sim::design::FormationDesign;
     version,
     about = "Proves the obligations of DESIGN.md section 5 for a formation scenario (default: the paper's)"
 )]
+// The field docs are `verify --help`'s texts, where `<file stem>` is a placeholder, not HTML.
+#[allow(rustdoc::invalid_html_tags)]
 struct Args {
     /// Scenario files (TOML); the built-in paper scenario when none is given.
     models: Vec<PathBuf>,

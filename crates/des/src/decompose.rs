@@ -1249,9 +1249,26 @@ pub fn local_automata(
     form: Projection,
     options: &Options,
 ) -> Result<Vec<Automaton>> {
+    Ok(locals_with_sets(a, agents, form, options)?
+        .into_iter()
+        .map(|(local, _)| local)
+        .collect())
+}
+
+/// The local automata of [`local_automata`], each with the set of states of `A` every one of
+/// its states stands for (the observer's subset or the quotient's class, sorted, in `A`'s ids:
+/// those of the accessible part are `A`'s reachable states in increasing order).
+fn locals_with_sets(
+    a: &Automaton,
+    agents: &Agents,
+    form: Projection,
+    options: &Options,
+) -> Result<Vec<(Automaton, Vec<Vec<StateId>>)>> {
     require_deterministic(a)?;
     check_agents(a, agents)?;
     let acc = named_accessible(a);
+    let mut reachable = Tree::new(a).order;
+    reachable.sort_unstable();
     let mut out = Vec::with_capacity(agents.len());
     for i in 0..agents.len() {
         let keep: Vec<EventId> = acc
@@ -1260,29 +1277,30 @@ pub fn local_automata(
             .filter(|&e| agents.contains(i, e))
             .collect();
         let name = format!("P{}({})", i + 1, a.name());
-        let local = match form {
+        let (local, sets) = match form {
             Projection::Observer => {
                 let o = project_observer_ids(&acc, &keep, options.max_states)?;
-                let labels: Vec<String> = observer_sets(&acc, agents.mask(i), &o)
-                    .iter()
-                    .map(|set| {
-                        set_label(&set.iter().map(|&q| acc.state_label(q)).collect::<Vec<_>>())
-                    })
-                    .collect();
-                relabel(&o, name, &labels)
+                let sets = observer_sets(&acc, agents.mask(i), &o);
+                (o, sets)
             }
             Projection::Quotient => {
                 let q = project_quotient_ids(&acc, &keep)?;
-                let class = epsilon_classes(&acc, &keep)?;
                 let mut members = vec![Vec::new(); q.num_states()];
-                for s in acc.states() {
-                    members[class[s.index()].index()].push(acc.state_label(s));
+                for (s, c) in epsilon_classes(&acc, &keep)?.into_iter().enumerate() {
+                    members[c.index()].push(StateId::new(s));
                 }
-                let labels: Vec<String> = members.iter().map(|m| set_label(m)).collect();
-                relabel(&q, name, &labels)
+                (q, members)
             }
         };
-        out.push(local);
+        let labels: Vec<String> = sets
+            .iter()
+            .map(|set| set_label(&set.iter().map(|&q| acc.state_label(q)).collect::<Vec<_>>()))
+            .collect();
+        let sets = sets
+            .into_iter()
+            .map(|set| set.into_iter().map(|q| reachable[q.index()]).collect())
+            .collect();
+        out.push((relabel(&local, name, &labels), sets));
     }
     Ok(out)
 }
@@ -1361,48 +1379,23 @@ pub struct DirectRelation {
 /// hold or the team was not built within `options.max_states` (call [`direct`] for the verdict
 /// and its witness). Errors: those of [`local_automata`].
 ///
-/// On such a relation the test can be checked again without the projections: every set holds
-/// its pair's state and is closed under the events its agent does not observe, an event every
-/// observing agent finds enabled in its set is enabled at the pair's state, and the relation is
-/// closed under the steps of `A` (observer: one pair holds the moved sets; quotient: a pair for
-/// every choice of the moved states' classes). `certify` checks these.
+/// On such a relation the test can be checked again without the projections: every set is
+/// closed under the events its agent does not observe and holds its pair's state (quotient:
+/// only the initial pair's, since the quotients may step nondeterministically into classes
+/// that do not), the events every observing agent finds enabled in its set are those enabled
+/// at the pair's state, and the relation is closed under the steps of `A` (observer: one pair
+/// holds the moved sets; quotient: a pair for every choice of the moved states' classes).
+/// `certify` checks these.
 pub fn direct_relation(
     a: &Automaton,
     agents: &Agents,
     form: Projection,
     options: &Options,
 ) -> Result<Option<DirectRelation>> {
-    require_deterministic(a)?;
-    check_agents(a, agents)?;
-    let acc = named_accessible(a);
-    // `acc`'s states are `a`'s reachable ones in increasing order.
-    let mut reachable = Tree::new(a).order;
-    reachable.sort_unstable();
-    let locals = local_automata(a, agents, form, options)?;
-    let mut sets: Vec<Vec<Vec<StateId>>> = Vec::with_capacity(locals.len());
-    for (i, local) in locals.iter().enumerate() {
-        let of_acc = match form {
-            Projection::Observer => observer_sets(&acc, agents.mask(i), local),
-            Projection::Quotient => {
-                let keep: Vec<EventId> = acc
-                    .alphabet()
-                    .ids()
-                    .filter(|&e| agents.contains(i, e))
-                    .collect();
-                let mut members = vec![Vec::new(); local.num_states()];
-                for (q, c) in epsilon_classes(&acc, &keep)?.into_iter().enumerate() {
-                    members[c.index()].push(StateId::new(q));
-                }
-                members
-            }
-        };
-        sets.push(
-            of_acc
-                .into_iter()
-                .map(|set| set.into_iter().map(|q| reachable[q.index()]).collect())
-                .collect(),
-        );
-    }
+    let (locals, sets): (Vec<Automaton>, Vec<Vec<Vec<StateId>>>) =
+        locals_with_sets(a, agents, form, options)?
+            .into_iter()
+            .unzip();
     let refs: Vec<&Automaton> = locals.iter().collect();
     let compose = ComposeOptions {
         name_states: false,

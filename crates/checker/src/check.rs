@@ -23,6 +23,7 @@ use crate::error::CheckError;
 use crate::explore::{Config, Exploration, Invariant, Progress, Stats, explore};
 use crate::graph::Graph;
 use crate::implicit;
+use crate::memory::Meter;
 use crate::model::{Model, Packed};
 
 /// A replayable counterexample over packed states `S`: the events of a path and the states it
@@ -256,11 +257,15 @@ impl<'a, M: Model> Checker<'a, M> {
         // Without convergence, nonblocking needs no graph when the model inverts its
         // transitions: a backward search over its predecessors into its own bitmap.
         let mut backward_done = false;
+        // The budget holds against what the process holds after the exploration (`memory`).
+        let meter = Meter::new(self.config.memory_budget);
         if self.nonblocking
             && !self.config.stored_graph
             && backward::applies(model, &x)
-            && backward::estimate_bytes(&x)
-                <= self.config.memory_budget.saturating_sub(stats.peak_bytes)
+            && !meter.exceeds(
+                stats.peak_bytes + backward::estimate_bytes(&x),
+                backward::estimate_bytes(&x),
+            )
         {
             let t0 = std::time::Instant::now();
             let (co, bytes) = backward::coreachable(model, &x);
@@ -279,7 +284,12 @@ impl<'a, M: Model> Checker<'a, M> {
         if wanted_implicit
             && !self.config.stored_graph
             && implicit::applies(&x)
-            && implicit::estimate_bytes(&x) <= self.config.memory_budget
+            && !meter.exceeds(
+                implicit::estimate_bytes(&x),
+                // The states are resident already, and move into the index.
+                implicit::estimate_bytes(&x)
+                    .saturating_sub(std::mem::size_of::<M::State>() as u64 * x.stats.states),
+            )
         {
             let t0 = std::time::Instant::now();
             let exempt = self.convergence.clone().unwrap_or_default();
@@ -329,11 +339,13 @@ impl<'a, M: Model> Checker<'a, M> {
                 Err("the exploration is incomplete".to_string())
             } else {
                 let need = Graph::estimate_bytes(&x);
-                let have = self.config.memory_budget.saturating_sub(stats.peak_bytes);
-                if need > have {
+                meter.read();
+                if meter.exceeds(stats.peak_bytes + need, need) {
                     Err(format!(
-                        "the transition graph needs about {need} bytes, more than the {have} \
-                         left in the memory budget"
+                        "the transition graph needs about {need} bytes, more than the memory \
+                         budget of {} bytes leaves ({} MiB resident)",
+                        self.config.memory_budget,
+                        meter.last() >> 20
                     ))
                 } else {
                     let exempt = self.convergence.clone().unwrap_or_default();

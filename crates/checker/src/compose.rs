@@ -1423,10 +1423,10 @@ impl<S: Packed> Composition<S> {
     /// Closed-loop controllability as an invariant named `controllability`: no reachable state
     /// where the plant enables an uncontrollable event that a supervisor disables.
     pub fn controllability(&self) -> Invariant<'_, S> {
-        Invariant {
-            name: "controllability".into(),
-            bad: Box::new(move |s| self.uncontrollable_disabled(s).is_some()),
-            explain: Some(Box::new(move |s| match self.uncontrollable_disabled(s) {
+        Invariant::explained(
+            "controllability",
+            move |s| self.uncontrollable_disabled(s).is_some(),
+            move |s| match self.uncontrollable_disabled(s) {
                 Some((e, c)) => format!(
                     "the plant enables the uncontrollable event '{}' but supervisor '{}' \
                      disables it",
@@ -1434,8 +1434,8 @@ impl<S: Packed> Composition<S> {
                     self.parts[c].name
                 ),
                 None => String::new(),
-            })),
-        }
+            },
+        )
     }
 
     /// Successors of event `g` at the tuple `t` (packed `s`).

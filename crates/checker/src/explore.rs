@@ -18,6 +18,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::memory::Meter;
 use crate::model::{Model, Packed};
 use crate::visited::{AtomicBitmap, ShardedSet, Visited};
 
@@ -53,8 +54,9 @@ pub struct Config {
     pub threads: usize,
     /// Stop with verdict unknown when the model has more reachable states than this.
     pub max_states: Option<u64>,
-    /// Stop with verdict unknown (never allocate) when the estimated memory exceeds this many
-    /// bytes.
+    /// Stop with verdict unknown when the process's resident memory would exceed this many
+    /// bytes: measured where it can be read, else estimated (`crate::memory`). The default is
+    /// the process-wide [`crate::memory::budget`].
     pub memory_budget: u64,
     /// The largest dense visited set (both bitmaps together) chosen automatically, in bytes.
     pub dense_limit: u64,
@@ -68,6 +70,9 @@ pub struct Config {
     /// explored), as a faulty engine would. Never set it otherwise.
     #[doc(hidden)]
     pub drop_one_in: Option<u64>,
+    /// End the search after the first level in which an invariant is violated (its
+    /// counterexample is still a shortest one; the other properties are then unknown).
+    pub stop_at_violation: bool,
 }
 
 impl Default for Config {
@@ -75,11 +80,12 @@ impl Default for Config {
         Self {
             threads: 0,
             max_states: None,
-            memory_budget: 4 << 30,
+            memory_budget: crate::memory::budget(),
             dense_limit: 512 << 20,
             visited: VisitedMode::Auto,
             stored_graph: false,
             drop_one_in: None,
+            stop_at_violation: false,
         }
     }
 }
@@ -137,6 +143,10 @@ pub struct Invariant<'a, S = u64> {
     pub bad: Box<dyn Fn(S) -> bool + Send + Sync + 'a>,
     /// An optional explanation of why a bad state is bad (shown with the counterexample).
     pub explain: Option<Box<dyn Fn(S) -> String + Send + Sync + 'a>>,
+    /// Labels no reachable state may enable: a state is bad too when one of its transitions
+    /// carries one (decided on the successors the search computes anyway, so only where states
+    /// are expanded; the lockstep's differences, `crate::lockstep`).
+    pub(crate) enables: Vec<u32>,
 }
 
 impl<'a, S> Invariant<'a, S> {
@@ -146,7 +156,36 @@ impl<'a, S> Invariant<'a, S> {
             name: name.into(),
             bad: Box::new(bad),
             explain: None,
+            enables: Vec::new(),
         }
+    }
+
+    /// [`Invariant::new`] with an explanation of why a bad state is bad.
+    pub fn explained(
+        name: impl Into<String>,
+        bad: impl Fn(S) -> bool + Send + Sync + 'a,
+        explain: impl Fn(S) -> String + Send + Sync + 'a,
+    ) -> Self {
+        Self {
+            explain: Some(Box::new(explain)),
+            ..Self::new(name, bad)
+        }
+    }
+
+    /// The invariant "no reachable state enables a transition labelled with one of `labels`".
+    pub(crate) fn never_enables(name: impl Into<String>, labels: Vec<u32>) -> Self {
+        Self {
+            enables: labels,
+            ..Self::new(name, |_| false)
+        }
+    }
+
+    /// Whether the state `s`, whose transitions are `successors`, is bad.
+    #[inline]
+    fn hit<T>(&self, s: S, successors: &[(u32, T)]) -> bool {
+        (self.bad)(s)
+            || (!self.enables.is_empty()
+                && successors.iter().any(|(l, _)| self.enables.contains(l)))
     }
 }
 
@@ -320,12 +359,16 @@ pub(crate) fn explore<M: Model>(
     init.dedup();
 
     let space = model.index_space();
+    // What the process already holds (the model, its initial states) is measured, so the room
+    // left is what the budget allows beyond it.
+    let meter = Meter::new(config.memory_budget);
+    let room = config.memory_budget.saturating_sub(meter.last());
     let bitmap_bytes = space.map(|n| 2 * AtomicBitmap::bytes_for(n));
     let dense = match (config.visited, bitmap_bytes) {
         (VisitedMode::Sparse, _) | (_, None) => false,
-        (VisitedMode::Dense, Some(b)) => b <= config.memory_budget,
+        (VisitedMode::Dense, Some(b)) => b <= room,
         (VisitedMode::Auto, Some(b)) => {
-            b <= config.dense_limit.min(config.memory_budget)
+            b <= config.dense_limit.min(room)
                 && (b <= SMALL_BITMAP || b <= BITMAP_BYTES_PER_INITIAL_STATE * init.len() as u64)
         }
     };
@@ -349,6 +392,21 @@ pub(crate) fn explore<M: Model>(
     };
 
     let mut incomplete = None;
+    let over_budget = |states: u64| {
+        format!(
+            "memory budget of {} bytes exceeded after {states} states ({} MiB resident)",
+            config.memory_budget,
+            meter.last() >> 20
+        )
+    };
+    if meter.exceeds(
+        fixed_bytes + init.len() as u64 * per_state,
+        init.len() as u64 * per_state,
+    ) {
+        // Not even the initial states fit: nothing is allocated for them.
+        incomplete = Some(over_budget(0));
+        init.clear();
+    }
     if let Some(k) = space.and_then(|n| init.par_iter().position_first(|s| s.index() >= n)) {
         incomplete = Some(format!(
             "the model's initial state {:?} lies outside its index space",
@@ -447,13 +505,16 @@ pub(crate) fn explore<M: Model>(
                     }
                 };
                 for (i, inv) in invariants.iter().enumerate() {
-                    if acc.hits[i].is_none() && (inv.bad)(s) {
+                    if acc.hits[i].is_none() && inv.hit(s, &acc.buf) {
                         acc.hits[i] = Some(pos);
                     }
                 }
             }
             let total = discovered.fetch_add(fresh, Ordering::Relaxed) + fresh;
-            if total > max_states || fixed_bytes + total * per_state > config.memory_budget {
+            meter.count(chunk.len() as u64);
+            // Still to come this level: the state table's share of the new states.
+            let pending = total.saturating_sub(hi as u64) * key;
+            if total > max_states || meter.exceeds(fixed_bytes + total * per_state, pending) {
                 stop.store(true, Ordering::Relaxed);
             }
             acc
@@ -483,10 +544,7 @@ pub(crate) fn explore<M: Model>(
             incomplete = Some(if total > max_states {
                 format!("state budget exceeded: more than {max_states} states")
             } else {
-                format!(
-                    "memory budget of {} bytes exceeded after {total} states",
-                    config.memory_budget
-                )
+                over_budget(total)
             });
         }
         if incomplete.is_some() {
@@ -504,6 +562,9 @@ pub(crate) fn explore<M: Model>(
             Visited::Dense { seen, known } if scan => read_new(seen, known, &mut states),
             v => {
                 let start = states.len();
+                // Exactly the room the level needs: a table grown by doubling holds up to twice
+                // the states it has.
+                states.reserve_exact(accs.iter().map(|a| a.new.len()).sum());
                 for a in accs {
                     states.extend_from_slice(&a.new);
                 }
@@ -518,6 +579,10 @@ pub(crate) fn explore<M: Model>(
         }
         level_starts.push(states.len());
         peak = peak.max(visited.bytes() + states.capacity() as u64 * key);
+        meter.read();
+        if config.stop_at_violation && hits.iter().any(Option::is_some) {
+            incomplete = Some("stopped at the first violation".into());
+        }
     }
     if incomplete.is_some() {
         // Invariants of the discovered but unexpanded level are still decided exactly.

@@ -38,6 +38,7 @@ pub mod families;
 mod graph;
 mod implicit;
 pub mod lockstep;
+pub mod memory;
 mod model;
 pub mod promela;
 pub mod synthesis;

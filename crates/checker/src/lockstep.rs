@@ -5,15 +5,15 @@
 //! obligation 5 (the decentralized closed loop against the centralized one, DESIGN.md
 //! section 5).
 //!
-//! The first pair that differs, in breadth-first order, is returned with a shortest path to it.
-//! The pairs of each breadth-first round are expanded in parallel and merged in order, so the
-//! answer is the sequential search's for any number of threads.
+//! The pairs are a model of their own (`Pairs`), explored by the engine's parallel
+//! breadth-first search with its visited set and budgets, not by a search of this module's own.
+//! The first pair that differs, the least of the shallowest level that has one, is returned
+//! with a shortest path to it; the answer is the same for any number of threads.
 
 use des::Verdict;
-use rayon::prelude::*;
-use rustc_hash::FxHashMap;
 
-use crate::model::Model;
+use crate::explore::{Config, Invariant, explore};
+use crate::model::{Model, Packed};
 
 /// A difference found by [`lockstep`]: the events from an initial pair to a pair of states
 /// that enable different labels or disagree on marking.
@@ -42,8 +42,8 @@ pub struct Lockstep {
 /// whose states are not packed (a pair of states of two models, for example) implements it
 /// directly.
 pub trait Stepped {
-    /// A state.
-    type State: Copy + Eq + Ord + std::hash::Hash;
+    /// A state (a pair of packed states is packed too).
+    type State: Packed;
     /// Appends the initial states to `out`, in a fixed order.
     fn initial(&self, out: &mut Vec<Self::State>);
     /// Appends the transitions `(label, successor)` leaving `s` to `out`.
@@ -70,35 +70,120 @@ impl<M: Model> Stepped for M {
     }
 }
 
-/// Pairs expanded per parallel round, and per task of a round.
-const ROUND: usize = 1 << 14;
-const TASK: usize = 256;
+/// The label of the pair model's transition from a pair that differs to itself.
+const DIFFERS: u32 = u32::MAX;
+/// The label of the pair model's transition from a pair where a model is nondeterministic.
+const NONDETERMINISTIC: u32 = u32::MAX - 1;
 
-/// What a task of a round found: the successor pairs `(label, x, y)` of its pairs, one after
-/// the other, and what each pair found.
-type Task<X, Y> = (Vec<(u32, X, Y)>, Vec<Found>);
+/// The pairs of states of `a` and `b` as one model, which the engine explores like any other
+/// (one search, not a twin: its parallel levels, its visited set, its budgets, its shortest
+/// paths). A pair that agrees has the pairs of its successors under the same labels, in label
+/// order; a pair that differs, or where a model is nondeterministic, has one transition to
+/// itself under a label no model uses, which the invariant of [`search`] forbids. The initial
+/// pairs are the `i`-th initial states of both models (not stored: millions for the closed
+/// loop).
+struct Pairs<'m, A: Stepped, B: Stepped> {
+    a: &'m A,
+    b: &'m B,
+    translate: &'m (dyn Fn(u32) -> Option<u32> + Sync),
+}
+
+/// A pair of states of `A` and `B`.
+type PairOf<A, B> = (<A as Stepped>::State, <B as Stepped>::State);
 
 /// What the expansion of one pair found.
 enum Found {
-    /// The pair agrees: its successor pairs with their labels (of the first model), in label
-    /// order, are in the task's list up to this end.
-    Agrees(usize),
+    /// The pair agrees: its successor pairs are appended.
+    Agrees,
     /// A model is nondeterministic here.
     Nondeterministic,
     /// The pair differs (the detail of the difference).
     Differs(String),
 }
 
+impl<A: Stepped, B: Stepped> Pairs<'_, A, B> {
+    /// Expands the pair `(x, y)`, appending its successor pairs to `out` when it agrees.
+    /// `detail`: whether to describe a difference (only once, for the counterexample).
+    fn expand(
+        &self,
+        (x, y): (A::State, B::State),
+        out: &mut Vec<(u32, PairOf<A, B>)>,
+        detail: bool,
+    ) -> Found {
+        let (a, b) = (self.a, self.b);
+        let (mut sa, mut sb) = (Vec::with_capacity(8), Vec::with_capacity(8));
+        a.step(x, &mut sa);
+        b.step(y, &mut sb);
+        let mut nb: Vec<(Option<u32>, B::State)> =
+            sb.iter().map(|&(l, t)| ((self.translate)(l), t)).collect();
+        sa.sort_unstable();
+        nb.sort_unstable();
+        if sa.windows(2).any(|w| w[0].0 == w[1].0) || nb.windows(2).any(|w| w[0].0 == w[1].0) {
+            return Found::Nondeterministic;
+        }
+        let same = sa.len() == nb.len() && sa.iter().zip(nb.iter()).all(|(p, q)| Some(p.0) == q.0);
+        if !same || a.marked(x) != b.marked(y) {
+            if !detail {
+                return Found::Differs(String::new());
+            }
+            let only_a: Vec<String> = sa
+                .iter()
+                .filter(|p| !nb.iter().any(|q| q.0 == Some(p.0)))
+                .map(|p| a.label(p.0))
+                .collect();
+            let in_a: std::collections::HashSet<u32> = sa.iter().map(|p| p.0).collect();
+            let only_b: Vec<String> = sb
+                .iter()
+                .filter(|q| (self.translate)(q.0).is_none_or(|l| !in_a.contains(&l)))
+                .map(|q| b.label(q.0))
+                .collect();
+            return Found::Differs(format!(
+                "only the first enables {only_a:?}, only the second {only_b:?} (marked: {} / {})",
+                a.marked(x),
+                b.marked(y)
+            ));
+        }
+        out.extend(sa.iter().zip(nb.iter()).map(|(p, q)| (p.0, (p.1, q.1))));
+        Found::Agrees
+    }
+}
+
+impl<A, B> Model for Pairs<'_, A, B>
+where
+    A: Stepped + Sync,
+    B: Stepped + Sync,
+{
+    type State = (A::State, B::State);
+
+    fn init_states(&self, out: &mut Vec<Self::State>) {
+        let (mut ia, mut ib) = (Vec::new(), Vec::new());
+        self.a.initial(&mut ia);
+        self.b.initial(&mut ib);
+        out.extend(ia.into_iter().zip(ib));
+    }
+
+    fn successors(&self, s: Self::State, out: &mut Vec<(u32, Self::State)>) {
+        match self.expand(s, out, false) {
+            Found::Agrees => {}
+            Found::Nondeterministic => out.push((NONDETERMINISTIC, s)),
+            Found::Differs(_) => out.push((DIFFERS, s)),
+        }
+    }
+
+    fn label_name(&self, label: u32) -> String {
+        self.a.label(label)
+    }
+}
+
 /// Explores `a` and `b` in lockstep. `translate` maps a label of `b` to the same event's
 /// label in `a` (`None`: `a` has no such event, which is a difference as soon as `b` enables
 /// it). At most `max_pairs` pairs are explored.
 ///
-/// The pairs are met in breadth-first order; rounds of `ROUND` consecutive pairs of that order
-/// are expanded in parallel on the current rayon pool, then merged into the visited set one pair
-/// after the other, in order. So the result (pairs, transitions, the first difference and its
-/// shortest path, where a budget stops the search) is that of a sequential breadth-first
-/// search, whatever the number of threads. Only the merge is sequential: one hash-table probe
-/// per successor.
+/// The pairs are explored by the engine's parallel breadth-first search on the current rayon
+/// pool (`search`), so the result (pairs, transitions, the first difference and its shortest
+/// path) does not depend on the number of threads. The search is bounded by `max_pairs` and by
+/// the engine's default memory budget ([`Config::memory_budget`]); beyond either, the verdict is
+/// unknown.
 pub fn lockstep<A, B>(
     a: &A,
     b: &B,
@@ -119,7 +204,8 @@ pub type Relation<A, B> = Vec<(<A as Stepped>::State, <B as Stepped>::State)>;
 
 /// [`lockstep`], with the pairs it explored: when the verdict holds, they are every reachable
 /// pair, a relation that contains the initial pairs and is closed under the lockstep (the
-/// certificate of obligation 5, issue 15). The pairs are in the order met.
+/// certificate of obligation 5, issue 15). The pairs are in breadth-first order, each level
+/// in increasing order.
 pub fn lockstep_relation<A, B>(
     a: &A,
     b: &B,
@@ -135,7 +221,12 @@ where
     search(a, b, translate, max_pairs)
 }
 
-/// The search of [`lockstep`] and [`lockstep_relation`].
+/// The search of [`lockstep`] and [`lockstep_relation`]: the engine's breadth-first
+/// exploration (`crate::explore`) of the pair model [`Pairs`] on the current rayon pool, with
+/// one invariant, "no pair differs", and an end at the first level that has a difference.
+/// The first difference is the least differing pair of the shallowest level that has one, with
+/// the engine's shortest path to it; the counts of a search that holds are those of every
+/// reachable pair.
 fn search<A, B>(
     a: &A,
     b: &B,
@@ -145,8 +236,6 @@ fn search<A, B>(
 where
     A: Stepped + Sync,
     B: Stepped + Sync,
-    A::State: Send + Sync,
-    B::State: Send + Sync,
 {
     let unknown = |why: String, pairs: u64, transitions: u64| {
         (
@@ -172,141 +261,52 @@ where
             0,
         );
     }
-    // Pairs in the order met, the index of each, and the parent link of each.
-    let mut pairs: Vec<(A::State, B::State)> = Vec::new();
-    let mut index: FxHashMap<(A::State, B::State), u32> = FxHashMap::default();
-    let mut parent: Vec<(u32, u32)> = Vec::new();
-    const ROOT: u32 = u32::MAX;
-    for (&x, &y) in ia.iter().zip(&ib) {
-        if let std::collections::hash_map::Entry::Vacant(v) = index.entry((x, y)) {
-            v.insert(pairs.len() as u32);
-            pairs.push((x, y));
-            parent.push((ROOT, 0));
-        }
-    }
-    let path_to = |parent: &[(u32, u32)], mut at: usize| {
-        let mut events = Vec::new();
-        while parent[at].0 != ROOT {
-            events.push(a.label(parent[at].1));
-            at = parent[at].0 as usize;
-        }
-        events.reverse();
-        events
+    drop((ia, ib));
+    let model = Pairs { a, b, translate };
+    let config = Config {
+        max_states: max_pairs,
+        stop_at_violation: true,
+        ..Config::default()
     };
-    let mut transitions = 0u64;
-    let mut at = 0usize;
-    while at < pairs.len() {
-        let end = pairs.len().min(at + ROUND);
-        let rounds: Vec<Task<A::State, B::State>> = pairs[at..end]
-            .par_chunks(TASK)
-            .map_init(
-                || (Vec::new(), Vec::new(), Vec::new()),
-                |(sa, sb, nb), chunk| {
-                    let mut succ = Vec::new();
-                    let mut found = Vec::with_capacity(chunk.len());
-                    for &(x, y) in chunk {
-                        found.push(expand(a, b, translate, x, y, sa, sb, nb, &mut succ));
-                    }
-                    (succ, found)
-                },
-            )
-            .collect();
-        for (succ, found) in rounds {
-            let mut from = 0;
-            for f in found {
-                let explored = index.len() as u64;
-                if let Some(m) = max_pairs.filter(|&m| explored > m) {
-                    return unknown(format!("more than {m} state pairs"), explored, transitions);
-                }
-                let end = match f {
-                    Found::Agrees(end) => end,
-                    Found::Nondeterministic => {
-                        return unknown(
-                            "a model is nondeterministic".into(),
-                            explored,
-                            transitions,
-                        );
-                    }
-                    Found::Differs(detail) => {
-                        let found = Lockstep {
-                            verdict: Verdict::Violated(Difference {
-                                events: path_to(&parent, at),
-                                detail,
-                            }),
-                            pairs: explored,
-                            transitions,
-                        };
-                        return (found, Vec::new());
-                    }
+    let differs = [Invariant::never_enables(
+        "the pairs agree",
+        vec![DIFFERS, NONDETERMINISTIC],
+    )];
+    let x = explore(
+        &model,
+        &config,
+        &differs,
+        None,
+        rayon::current_num_threads(),
+    );
+    let (pairs, transitions) = (x.stats.states, x.stats.transitions);
+    if let Some(pos) = x.hits[0] {
+        let at = x.states[pos];
+        return match model.expand(at, &mut Vec::new(), true) {
+            Found::Differs(detail) => {
+                let (_, labels) = x.path_to(&model, pos);
+                let found = Lockstep {
+                    verdict: Verdict::Violated(Difference {
+                        events: labels.iter().map(|&l| a.label(l)).collect(),
+                        detail,
+                    }),
+                    pairs,
+                    transitions,
                 };
-                transitions += (end - from) as u64;
-                for &(label, x, y) in &succ[from..end] {
-                    if let std::collections::hash_map::Entry::Vacant(v) = index.entry((x, y)) {
-                        v.insert(pairs.len() as u32);
-                        pairs.push((x, y));
-                        parent.push((at as u32, label));
-                    }
-                }
-                from = end;
-                at += 1;
+                (found, Vec::new())
             }
-        }
+            _ => unknown("a model is nondeterministic".into(), pairs, transitions),
+        };
     }
-    drop(index);
+    if let Some(why) = x.incomplete {
+        return unknown(why, pairs, transitions);
+    }
     let found = Lockstep {
         verdict: Verdict::Holds,
-        pairs: pairs.len() as u64,
+        pairs,
         transitions,
     };
-    (found, pairs)
-}
-
-/// The expansion of pair `(x, y)` (the body of the sequential search's loop), its successors
-/// appended to `succ`.
-#[allow(clippy::too_many_arguments)]
-fn expand<A: Stepped, B: Stepped>(
-    a: &A,
-    b: &B,
-    translate: &(dyn Fn(u32) -> Option<u32> + Sync),
-    x: A::State,
-    y: B::State,
-    sa: &mut Vec<(u32, A::State)>,
-    sb: &mut Vec<(u32, B::State)>,
-    nb: &mut Vec<(Option<u32>, B::State)>,
-    succ: &mut Vec<(u32, A::State, B::State)>,
-) -> Found {
-    sa.clear();
-    sb.clear();
-    a.step(x, sa);
-    b.step(y, sb);
-    nb.clear();
-    nb.extend(sb.iter().map(|&(l, t)| (translate(l), t)));
-    sa.sort_unstable();
-    nb.sort_unstable();
-    if sa.windows(2).any(|w| w[0].0 == w[1].0) || nb.windows(2).any(|w| w[0].0 == w[1].0) {
-        return Found::Nondeterministic;
-    }
-    let same = sa.len() == nb.len() && sa.iter().zip(nb.iter()).all(|(p, q)| Some(p.0) == q.0);
-    if !same || a.marked(x) != b.marked(y) {
-        let only_a: Vec<String> = sa
-            .iter()
-            .filter(|p| !nb.iter().any(|q| q.0 == Some(p.0)))
-            .map(|p| a.label(p.0))
-            .collect();
-        let in_a: std::collections::HashSet<u32> = sa.iter().map(|p| p.0).collect();
-        let only_b: Vec<String> = sb
-            .iter()
-            .filter(|q| translate(q.0).is_none_or(|l| !in_a.contains(&l)))
-            .map(|q| b.label(q.0))
-            .collect();
-        return Found::Differs(format!(
-            "only the first enables {only_a:?}, only the second {only_b:?} (marked: {} / {})",
-            a.marked(x),
-            b.marked(y)
-        ));
-    }
-    succ.extend(sa.iter().zip(nb.iter()).map(|(p, q)| (p.0, p.1, q.1)));
-    Found::Agrees(succ.len())
+    (found, x.states)
 }
 
 #[cfg(test)]

@@ -170,3 +170,39 @@ impl<const N: usize> Packed for Wide<N> {
         })
     }
 }
+
+/// A pair of packed states is a packed state: the words of the first, then those of the
+/// second. It is the state of a search over pairs of states of two models (the lockstep of
+/// [`crate::lockstep`]), which the engine explores like any other model. Pairs have no index
+/// space: their visited set is the hash set, which stores both states whole.
+impl<A: Packed, B: Packed> Packed for (A, B) {
+    const WORDS: usize = A::WORDS + B::WORDS;
+    #[inline(always)]
+    fn word(self, i: usize) -> u64 {
+        if i < A::WORDS {
+            self.0.word(i)
+        } else {
+            self.1.word(i - A::WORDS)
+        }
+    }
+    #[inline(always)]
+    fn add(&mut self, i: usize, delta: u64) {
+        if i < A::WORDS {
+            self.0.add(i, delta);
+        } else {
+            self.1.add(i - A::WORDS, delta);
+        }
+    }
+    #[inline(always)]
+    fn from_index(i: u64) -> Self {
+        (A::from_index(i), B::default())
+    }
+    #[inline(always)]
+    fn index(self) -> u64 {
+        self.0.index()
+    }
+    #[inline]
+    fn hash64(self) -> u64 {
+        (self.0.hash64().rotate_left(23) ^ self.1.hash64()).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+    }
+}

@@ -284,16 +284,20 @@ where
     let n = x.states.len() as u64;
     // Index and adjacency (as `implicit`), ranks and two bit sets.
     let needed = (key + 4 + 4 + 4 + 4 + 1) * n + 4 * x.stats.transitions;
+    // The states are resident already and move into the index (`crate::memory`).
+    let meter = crate::memory::Meter::new(config.memory_budget);
     let incomplete = x.incomplete.clone().or_else(|| {
         (n >= u32::MAX as u64 || x.stats.transitions >= u32::MAX as u64)
             .then(|| "the plant has 2^32 states or transitions or more".to_string())
             .or_else(|| {
-                (needed > config.memory_budget).then(|| {
+                meter.exceeds(needed, needed.saturating_sub(key * n)).then(|| {
                     format!(
-                        "synthesis needs about {} MiB for {} states, over the memory budget of {} MiB",
+                        "synthesis needs about {} MiB for {} states, over the memory budget of {} \
+                         MiB ({} MiB resident)",
                         needed >> 20,
                         n,
-                        config.memory_budget >> 20
+                        config.memory_budget >> 20,
+                        meter.last() >> 20
                     )
                 })
             })
@@ -315,7 +319,9 @@ where
     let mut index = Index::build(std::mem::take(&mut x.states));
     drop(x);
     // A dense rank table when it takes at most 32 bytes per reachable state and fits.
-    let spare = config.memory_budget.saturating_sub(needed);
+    let spare = config
+        .memory_budget
+        .saturating_sub(needed.max(meter.last() + needed.saturating_sub(key * n)));
     index.densify(plant.index_space(), spare.min(32 * n));
     let rev = Reverse::build(plant, &index, &[]);
     let n = index.len();

@@ -330,7 +330,8 @@ fn a_budget_ends_with_unknown_and_partial_statistics() {
 #[test]
 fn a_memory_budget_ends_with_unknown_before_allocating() {
     // The reference grid's bitmaps (2 MB) exceed a 64 KB budget: the run falls back to the hash
-    // set and stops when the estimate passes the budget, with verdict unknown.
+    // set. The budget holds against the process's resident memory (`checker::memory`), which
+    // is already more than 64 KB: the run stops before it stores a state, with verdict unknown.
     let grid = checker::families::Grid::reference();
     let r = Checker::new(&grid)
         .config(Config {
@@ -342,6 +343,11 @@ fn a_memory_budget_ends_with_unknown_before_allocating() {
         .unwrap();
     assert!(!r.stats.complete);
     assert!(!r.stats.dense);
-    assert!(r.stats.states > 0 && r.stats.states < 64 << 10);
-    assert!(matches!(r.deadlock, Verdict::Unknown(ref m) if m.contains("memory budget")));
+    assert_eq!(r.stats.states, 0);
+    assert!(
+        matches!(r.deadlock, Verdict::Unknown(ref m) if m.contains("memory budget of 65536 bytes")
+            && m.contains("MiB resident")),
+        "{:?}",
+        r.deadlock
+    );
 }

@@ -6,6 +6,7 @@
 //! Exit codes (DESIGN.md section 8): 0 the command ran, 1 an expectation was not met (`verify`,
 //! `simulate`), 2 bad input or a usage error.
 
+pub mod budget;
 pub mod cluster;
 pub mod commands;
 pub mod designs;

@@ -106,6 +106,34 @@ fn a_state_budget_gives_unknown_and_partial_counts() {
     assert!(v["states"].as_u64().unwrap() <= 50);
 }
 
+/// The memory budget holds against the process's resident memory, measured: a budget below
+/// what the binary itself holds ends the run before the first state, with unknown verdicts
+/// that say so; a budget that is not a size is a usage error.
+#[test]
+fn a_memory_budget_below_the_resident_set_gives_unknown() {
+    let inputs = files("memory", &transfer_line(6));
+    let v = check_json(&inputs, &["--memory", "1M"]);
+    assert_eq!(v["complete"], false);
+    assert_eq!(v["states"], 0);
+    let reason = v["deadlock"]["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("memory budget of 1048576 bytes") && reason.contains("MiB resident"),
+        "{reason}"
+    );
+    let roomy = check_json(&inputs, &["--memory", "2G"]);
+    assert_eq!(roomy["complete"], true);
+    assert_eq!(roomy["states"], 2048);
+
+    let mut args = vec!["check".to_string()];
+    args.extend_from_slice(&inputs);
+    args.extend(["--memory".into(), "12X".into()]);
+    let o = des(&args);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("unknown unit 'X' in '12X'"), "{err}");
+}
+
 #[test]
 fn bad_input_is_one_line_and_exit_2() {
     let inputs = files("bad", &transfer_line(2));

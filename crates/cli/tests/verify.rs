@@ -394,3 +394,37 @@ fn check_certificates_runs_the_independent_checker() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// The models too large for every CI run (`models/large/`, run by hand with their own budget)
+/// are outside the `models/*.toml` glob and still valid scenarios: a row that needs no
+/// exploration runs on each.
+#[test]
+fn the_large_models_are_valid_and_outside_the_ci_glob() {
+    let large: Vec<PathBuf> = std::fs::read_dir(root().join("models/large"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    assert!(
+        large.iter().any(|p| p.ends_with("paper3.toml")),
+        "{large:?}"
+    );
+    assert!(
+        models()
+            .iter()
+            .all(|m| !m.starts_with(root().join("models/large")))
+    );
+    for m in large {
+        let out = verify()
+            .args(["--only", "vertex-conditions"])
+            .arg(&m)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(0), "{}: {text}", m.display());
+        assert!(
+            text.contains("vertex-conditions") && text.contains("holds"),
+            "{text}"
+        );
+    }
+}

@@ -27,6 +27,7 @@
 mod corrected;
 mod local;
 pub(crate) mod monitor;
+mod tuples;
 
 use std::sync::Arc;
 
@@ -47,6 +48,7 @@ pub use checker::lockstep::Difference;
 /// reads closed loops' states without depending on crate `checker` (crate `certify`).
 pub use checker::{Packed, Wide};
 pub use local::Decentralized;
+pub use tuples::Tuples;
 
 /// The collision-avoidance supervision of one pair.
 #[derive(Clone, Debug)]
@@ -116,8 +118,8 @@ pub struct ClosedLoop<S: Packed = u64> {
     pairs: Vec<((usize, usize), usize, PairKind)>,
     /// What the closed loop was built from (for [`lockstep_locals`]).
     supervisors: Vec<PairSupervisor>,
-    /// The initial tuples of regions, flat (one region per follower, tuple after tuple).
-    initial: Vec<Region>,
+    /// The initial tuples of regions (shared with the tuples it was built from).
+    initial: Tuples,
     hover: Vec<u32>,
     /// Whether the modules `K_Fk` are components (all but the plant of synthesis).
     modules: bool,
@@ -143,7 +145,7 @@ impl ClosedLoop {
     pub fn new(
         geometry: Geometry,
         pair_supervisors: Vec<PairSupervisor>,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
     ) -> Result<Self, FormationError> {
         Self::with_modules(geometry, None, pair_supervisors, initial)
     }
@@ -154,7 +156,7 @@ impl ClosedLoop {
         geometry: Geometry,
         modules: Option<Vec<FollowerModule>>,
         pair_supervisors: Vec<PairSupervisor>,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
     ) -> Result<Self, FormationError> {
         Self::build(Arc::new(geometry), modules, pair_supervisors, initial, true)
     }
@@ -166,7 +168,7 @@ impl ClosedLoop {
         geometry: Arc<Geometry>,
         modules: Option<Vec<FollowerModule>>,
         supervisors: Vec<PairSupervisor>,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
         decides: bool,
     ) -> Result<Self, FormationError> {
         Assembly::new(geometry, modules, supervisors, initial, decides)?.finish()
@@ -252,7 +254,7 @@ impl AnyClosedLoop {
     pub fn new(
         geometry: Geometry,
         pair_supervisors: Vec<PairSupervisor>,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
     ) -> Result<Self, FormationError> {
         Self::with_modules(geometry, None, pair_supervisors, initial)
     }
@@ -263,7 +265,7 @@ impl AnyClosedLoop {
         geometry: Geometry,
         modules: Option<Vec<FollowerModule>>,
         pair_supervisors: Vec<PairSupervisor>,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
     ) -> Result<Self, FormationError> {
         let a = Assembly::new(Arc::new(geometry), modules, pair_supervisors, initial, true)?;
         Ok(match a.builder.words()? {
@@ -276,7 +278,7 @@ impl AnyClosedLoop {
 
     /// The plant of synthesis (the closed loop of [`PairSupervisor::Team`] for every pair) over
     /// the narrowest state type.
-    pub fn plant(geometry: Geometry, initial: &[Vec<Region>]) -> Result<Self, FormationError> {
+    pub fn plant(geometry: Geometry, initial: &Tuples) -> Result<Self, FormationError> {
         let pairs = crate::design::pairs(geometry.followers()).len();
         Self::new(geometry, vec![PairSupervisor::Team; pairs], initial)
     }
@@ -301,7 +303,7 @@ struct Assembly {
     builder: CompositionBuilder,
     pairs: Vec<((usize, usize), usize, PairKind)>,
     supervisors: Vec<PairSupervisor>,
-    initial: Vec<Region>,
+    initial: Tuples,
     modules: bool,
     module_starts: Vec<[u32; 2]>,
 }
@@ -311,7 +313,7 @@ impl Assembly {
         geometry: Arc<Geometry>,
         given: Option<Vec<FollowerModule>>,
         supervisors: Vec<PairSupervisor>,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
         decides: bool,
     ) -> Result<Self, FormationError> {
         let p = *geometry.partition();
@@ -436,7 +438,6 @@ impl Assembly {
         if modules {
             b = b.priority(stops, detections);
         }
-        let mut flat = Vec::with_capacity(initial.len() * n);
         let width = if modules { 2 * n } else { n }
             + supervisors
                 .iter()
@@ -449,7 +450,6 @@ impl Assembly {
                     "an initial tuple needs {n} regions of the partition"
                 )));
             }
-            flat.extend_from_slice(regions);
             initial_tuple(
                 &geometry,
                 &layouts,
@@ -467,7 +467,7 @@ impl Assembly {
             builder: b.initial_flat(tuples),
             pairs,
             supervisors,
-            initial: flat,
+            initial: initial.clone(),
             modules,
             module_starts,
         })
@@ -501,7 +501,7 @@ impl<S: Packed> ClosedLoop<S> {
     pub fn new_packed(
         geometry: Geometry,
         pair_supervisors: Vec<PairSupervisor>,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
     ) -> Result<Self, FormationError> {
         Assembly::new(Arc::new(geometry), None, pair_supervisors, initial, true)?.finish()
     }
@@ -555,12 +555,10 @@ impl<S: Packed> ClosedLoop<S> {
         self.hover.clone()
     }
 
-    /// The initial tuples of regions, one per initial state, in their order.
-    pub fn initial_tuples(&self) -> Vec<Vec<Region>> {
-        self.initial
-            .chunks(self.geometry.followers())
-            .map(<[Region]>::to_vec)
-            .collect()
+    /// The initial tuples of regions, one per initial state, in their order (shared, not
+    /// copied).
+    pub fn initial_tuples(&self) -> Tuples {
+        self.initial.clone()
     }
 
     /// The packed initial states.
@@ -795,7 +793,7 @@ impl<S: Packed> ClosedLoop<S> {
 }
 
 /// The regions of the partition as all tuples of `n` regions that are not collision pairs.
-pub fn all_safe_tuples(g: &Geometry) -> Vec<Vec<Region>> {
+pub fn all_safe_tuples(g: &Geometry) -> Tuples {
     let p: &Partition = g.partition();
     let n = g.followers();
     let regions: Vec<Region> = p.regions().collect();
@@ -806,10 +804,10 @@ pub fn all_safe_tuples(g: &Geometry) -> Vec<Vec<Region>> {
         regions: &[Region],
         n: usize,
         cur: &mut Vec<Region>,
-        out: &mut Vec<Vec<Region>>,
+        out: &mut Vec<Region>,
     ) {
         if cur.len() == n {
-            out.push(cur.clone());
+            out.extend_from_slice(cur);
             return;
         }
         let l = cur.len();
@@ -822,7 +820,7 @@ pub fn all_safe_tuples(g: &Geometry) -> Vec<Vec<Region>> {
         }
     }
     rec(g, &regions, n, &mut cur, &mut out);
-    out
+    Tuples::from_flat(n, out)
 }
 
 /// Maps the labels of `b` to the labels of `a` with the same event names.

@@ -27,6 +27,7 @@ pub use checker::synthesis::{Class, Controls, NO_RANK, convergent_rule};
 use checker::synthesis::{Supervised, Supervisor, Synthesis, synthesize};
 use checker::{Config, Packed, Wide};
 
+use crate::closedloop::Tuples;
 use crate::closedloop::{AnyClosedLoop, ClosedLoop};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
@@ -122,7 +123,7 @@ pub fn dropped_uncontrollable<S: PartialEq>(
 /// [`checker::synthesis::Synthesis::incomplete`] set).
 pub fn synthesize_on(
     g: Geometry,
-    initial: &[Vec<Region>],
+    initial: &Tuples,
     config: &Config,
 ) -> Result<AnySynthesized, FormationError> {
     fn run<S: Packed>(

@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use checker::Model;
-use formation::closedloop::ClosedLoop;
+use formation::closedloop::{ClosedLoop, Tuples};
 use formation::design::{DesignName, LocalRule};
 use formation::scenario::Scenario;
 use formation::{FormationError, Geometry, Region};
@@ -83,7 +83,7 @@ impl Design for FormationDesign {
     ) -> Result<Box<dyn Replay>, DesignError> {
         let model = self
             .0
-            .narrow_closed_loop(geometry.clone(), &[initial.to_vec()])
+            .narrow_closed_loop(geometry.clone(), &Tuples::from(vec![initial.to_vec()]))
             .map_err(DesignError::ClosedLoop)?;
         let state = *model
             .initial_states()

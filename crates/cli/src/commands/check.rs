@@ -29,6 +29,9 @@ pub struct Args {
     /// Stop with verdict unknown beyond this many reachable states.
     #[arg(long)]
     pub max_states: Option<u64>,
+    /// The memory budget.
+    #[command(flatten)]
+    pub memory: crate::budget::MemoryArgs,
     /// A distributed run (`docs/distributed.md`).
     #[command(flatten)]
     pub cluster: crate::cluster::ClusterArgs,
@@ -53,6 +56,7 @@ fn verdict_text(name: &str, v: &PropertyVerdict) -> String {
 
 /// Loads the files, explores, prints.
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
+    args.memory.apply();
     let automata = files::load_operands(&args.inputs)?;
     let model = Composition::of(&automata.iter().collect::<Vec<_>>())
         .context("cannot compose the inputs")?;

@@ -60,6 +60,9 @@ struct Args {
     /// and verify nothing: exit code 0 when all are valid, 1 when one is not, 2 for bad input.
     #[arg(long, value_name = "DIR")]
     check_certificates: Option<PathBuf>,
+    /// The memory budget.
+    #[command(flatten)]
+    memory: cli::budget::MemoryArgs,
     /// A distributed run of the closed-loop explorations (`docs/distributed.md`).
     #[command(flatten)]
     cluster: cli::cluster::ClusterArgs,
@@ -194,6 +197,7 @@ fn vertex_check(s: &Scenario) -> (des::Verdict<Witness>, u64) {
 }
 
 fn run(args: &Args) -> Result<bool> {
+    args.memory.apply();
     if let Some(dir) = &args.check_certificates {
         return certify::run_dir(dir, &mut std::io::stdout()).map_err(|e| anyhow!(BadInput(e)));
     }

@@ -102,7 +102,7 @@ impl<S: Packed> Decentralized<S> {
         me.initial = me
             .inner
             .initial
-            .chunks(me.inner.geometry.followers())
+            .iter()
             .zip(me.inner.initial_states())
             .map(|(regions, &x)| {
                 // Each tracks the other's region (times 2: no alarm seen).

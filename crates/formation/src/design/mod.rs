@@ -32,6 +32,7 @@ use std::sync::Arc;
 use des::{Automaton, Verdict};
 use serde::{Deserialize, Serialize};
 
+use crate::closedloop::Tuples;
 use crate::closedloop::{
     AnyClosedLoop, AnyDecentralized, ClosedLoop, FollowerModule, PairSupervisor,
 };
@@ -60,7 +61,7 @@ pub trait Design: Sync {
     fn closed_loop(
         &self,
         geometry: Geometry,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
     ) -> Result<AnyClosedLoop, FormationError> {
         let (modules, sups) = self.pairwise(&geometry)?;
         AnyClosedLoop::with_modules(geometry, modules, sups, initial)
@@ -71,7 +72,7 @@ pub trait Design: Sync {
     fn narrow_closed_loop(
         &self,
         geometry: Geometry,
-        initial: &[Vec<Region>],
+        initial: &Tuples,
     ) -> Result<ClosedLoop, FormationError> {
         let (modules, sups) = self.pairwise(&geometry)?;
         ClosedLoop::with_modules(geometry, modules, sups, initial)

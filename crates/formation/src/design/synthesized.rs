@@ -22,6 +22,7 @@ use checker::{Checker, Config, Invariant, Model, Packed};
 use des::Verdict;
 
 use super::{Design, Finding, Input, Local};
+use crate::closedloop::Tuples;
 use crate::closedloop::{AnyClosedLoop, ClosedLoop, all_safe_tuples};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
@@ -60,7 +61,7 @@ impl Design for Synthesized {
     fn closed_loop(
         &self,
         _geometry: Geometry,
-        _initial: &[Vec<Region>],
+        _initial: &Tuples,
     ) -> Result<AnyClosedLoop, FormationError> {
         Err(no_closed_loop())
     }
@@ -68,7 +69,7 @@ impl Design for Synthesized {
     fn narrow_closed_loop(
         &self,
         _geometry: Geometry,
-        _initial: &[Vec<Region>],
+        _initial: &Tuples,
     ) -> Result<ClosedLoop, FormationError> {
         Err(no_closed_loop())
     }
@@ -210,17 +211,17 @@ fn controllability<S: Packed>(s: &Team<S>) -> Invariant<'_, S> {
         dropped_uncontrollable(controls, &offered, &kept).map(|l| plant.label_name(l))
     };
     let explain = disabled;
-    Invariant {
-        name: Obligation::ClosedLoopControllable.name().into(),
-        bad: Box::new(move |x| disabled(x).is_some()),
-        explain: Some(Box::new(move |x| {
+    Invariant::explained(
+        Obligation::ClosedLoopControllable.name(),
+        move |x| disabled(x).is_some(),
+        move |x| {
             format!(
                 "the synthesized supervisor disables the uncontrollable {}, which the plant \
                  offers",
                 explain(x).expect("bad state")
             )
-        })),
-    }
+        },
+    )
 }
 
 /// The `synthesis` row of one formation: the supervisor exists for some initial tuple, and the
@@ -260,10 +261,9 @@ fn synthesis_row<S: Packed>(
     let names = *s.plant().names();
     let ours = permissiveness(&s.closed_loop(), s.plant().alphabet(), &names, config)?;
     // The corrected design from the tuples the synthesized one keeps.
-    let kept: Vec<Vec<Region>> = all_safe_tuples(g)
-        .into_iter()
-        .filter(|t| !excluded.contains(t))
-        .collect();
+    let excluded_set: std::collections::HashSet<&[Region]> =
+        excluded.iter().map(Vec::as_slice).collect();
+    let kept = all_safe_tuples(g).filter(|t| !excluded_set.contains(t));
     let verdict = if all == excluded.len() {
         Verdict::Violated(Witness {
             summary: "no initial tuple admits a collision-free supervisor that forces the \

@@ -75,10 +75,10 @@ pub(crate) fn check_model<'a, S: Packed, M: Model<State = S>>(
     max_states: Option<u64>,
     progress: Option<&'a (dyn Fn(&checker::Progress) + Sync)>,
 ) -> Result<checker::Report<S>, FormationError> {
-    let collision = Invariant {
-        name: Obligation::CollisionFree.name().into(),
-        bad: Box::new(|s| cl.collision(s).is_some()),
-        explain: Some(Box::new(|s| {
+    let collision = Invariant::explained(
+        Obligation::CollisionFree.name(),
+        |s| cl.collision(s).is_some(),
+        |s| {
             let (k, l) = cl.collision(s).expect("bad state");
             let pos = cl.positions(s);
             format!(
@@ -90,15 +90,17 @@ pub(crate) fn check_model<'a, S: Packed, M: Model<State = S>>(
                 cl.geometry().dmin(k, pos[k].0, l, pos[l].0),
                 cl.geometry().d_safe()
             )
-        })),
-    };
-    let control = control.unwrap_or_else(|| Invariant {
-        name: Obligation::ClosedLoopControllable.name().into(),
-        bad: Box::new(|s| cl.disabled_uncontrollable(s).is_some()),
-        explain: Some(Box::new(|s| {
-            let (e, who) = cl.disabled_uncontrollable(s).expect("bad state");
-            format!("{who} disables the uncontrollable {e}, which the plant offers")
-        })),
+        },
+    );
+    let control = control.unwrap_or_else(|| {
+        Invariant::explained(
+            Obligation::ClosedLoopControllable.name(),
+            |s| cl.disabled_uncontrollable(s).is_some(),
+            |s| {
+                let (e, who) = cl.disabled_uncontrollable(s).expect("bad state");
+                format!("{who} disables the uncontrollable {e}, which the plant offers")
+            },
+        )
     });
     let config = Config {
         threads,

@@ -49,11 +49,6 @@ impl Tuples {
         self.regions.is_empty()
     }
 
-    /// Tuple `i`.
-    pub fn get(&self, i: usize) -> &[Region] {
-        &self.regions[i * self.width..(i + 1) * self.width]
-    }
-
     /// The tuples in order.
     pub fn iter(&self) -> std::slice::ChunksExact<'_, Region> {
         self.regions.chunks_exact(self.width.max(1))
@@ -99,12 +94,6 @@ impl From<Vec<Vec<Region>>> for Tuples {
     }
 }
 
-impl From<&[Vec<Region>]> for Tuples {
-    fn from(tuples: &[Vec<Region>]) -> Self {
-        tuples.to_vec().into()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,7 +104,7 @@ mod tests {
         let list = vec![vec![r(1, 1), r(2, 3)], vec![r(4, 5), r(1, 2)]];
         let t = Tuples::from(list.clone());
         assert_eq!((t.width(), t.len(), t.is_empty()), (2, 2, false));
-        assert_eq!(t.get(1), &list[1][..]);
+        assert_eq!(t.iter().nth(1), Some(&list[1][..]));
         assert_eq!(t.to_vecs(), list);
         assert_eq!(t.iter().count(), 2);
         let kept = t.filter(|x| x[0].ring == 4);

@@ -20,6 +20,7 @@
 
 use std::cell::RefCell;
 
+use bitvec::vec::BitVec;
 use des::{Alphabet, Automaton, Event, EventId, StateId};
 
 use crate::check::Checker;
@@ -75,6 +76,14 @@ pub trait Component: Send + Sync {
     /// `true` wherever `step` can have a target. The default: always.
     fn may_enable(&self, _own: u32, _event: usize) -> bool {
         true
+    }
+
+    /// Whether [`Component::step`] has a target under `event` from `own` whatever the other
+    /// components' states: `true` lets closed-loop controllability skip the event at `own` for
+    /// a supervisor (it cannot disable it there). Must be `false` wherever `step` can have no
+    /// target. The default: never claimed.
+    fn always_enables(&self, _own: u32, _event: usize) -> bool {
+        false
     }
 
     /// Whether every [`Component::step`] has at most one target. The composition then takes
@@ -935,6 +944,68 @@ impl CompositionBuilder {
                     && !masks[c].is_empty()
             })
             .collect();
+        // The supervisors whose masks say what they disable, and the candidate events of the
+        // others (Rust supervisors: their step decides).
+        let supervisor_automata: Vec<usize> = (0..n)
+            .filter(|&c| {
+                parts[c].role == Role::Supervisor
+                    && matches!(parts[c].kind, Kind::Automaton(_))
+                    && !masks[c].is_empty()
+            })
+            .collect();
+        let mut opaque_supervised = vec![0u64; control_candidates.len()];
+        for (g, ps) in participants.iter().enumerate() {
+            if ps.iter().any(|&(c, _)| {
+                parts[c as usize].role == Role::Supervisor
+                    && !supervisor_automata.contains(&(c as usize))
+            }) {
+                opaque_supervised[g / 64] |= 1 << (g % 64);
+            }
+        }
+        // Per supervisor and state: whether it may disable a candidate event there (an
+        // automaton: one it has and does not enable; a small Rust component: one it does not
+        // claim always to enable). Where none may and no other supervisor takes part in a
+        // candidate, the state cannot violate controllability.
+        let is_candidate = |g: usize| control_candidates[g / 64] & (1 << (g % 64)) != 0;
+        let mut may_disable: Vec<(usize, BitVec)> = supervisor_automata
+            .iter()
+            .map(|&c| {
+                let rows = masks[c].chunks(words.max(1));
+                let bits = rows
+                    .map(|row| {
+                        row.iter()
+                            .zip(&outside[c])
+                            .zip(&control_candidates)
+                            .any(|((&r, &o), &k)| k & !(r | o) != 0)
+                    })
+                    .collect();
+                (c, bits)
+            })
+            .collect();
+        let mut opaque_candidates = false;
+        for (c, p) in parts.iter().enumerate() {
+            let own: Vec<(usize, usize)> = maps[c]
+                .iter()
+                .enumerate()
+                .map(|(le, g)| (le, g.index()))
+                .filter(|&(_, g)| is_candidate(g))
+                .collect();
+            if p.role != Role::Supervisor || own.is_empty() || supervisor_automata.contains(&c) {
+                continue;
+            }
+            let r = match &p.kind {
+                Kind::Rust(r) if r.num_states() <= RUST_MASK_STATES => r,
+                // A supervisor whose disablements are not tabulated: every state in full.
+                _ => {
+                    opaque_candidates = true;
+                    continue;
+                }
+            };
+            let bits = (0..r.num_states())
+                .map(|q| own.iter().any(|&(le, _)| !r.always_enables(q, le)))
+                .collect();
+            may_disable.push((c, bits));
+        }
         let exact_inverse =
             priority.is_none() && parts.iter().all(|p| matches!(p.kind, Kind::Automaton(_)));
         let mut comp = Composition {
@@ -976,6 +1047,10 @@ impl CompositionBuilder {
             predicates: self.predicates,
             control_candidates,
             plant_automata,
+            supervisor_automata,
+            opaque_supervised,
+            may_disable,
+            opaque_candidates,
         };
         let tuples: Vec<u32> = match self.initial {
             Some(t) => {
@@ -1194,6 +1269,15 @@ pub struct Composition<S: Packed = u64> {
     control_candidates: Vec<u64>,
     /// The plant components that are automata (their masks filter the candidates).
     plant_automata: Vec<usize>,
+    /// The supervisor components that are automata (their masks say which candidates they
+    /// disable), and the union events with another supervisor taking part, as a mask.
+    supervisor_automata: Vec<usize>,
+    opaque_supervised: Vec<u64>,
+    /// Per supervisor taking part in a candidate event (automata and small Rust components)
+    /// and per state of its own: whether it may disable a candidate there; and whether a
+    /// larger Rust supervisor takes part in one (then every state is checked in full).
+    may_disable: Vec<(usize, BitVec)>,
+    opaque_candidates: bool,
 }
 
 impl Composition {
@@ -1305,6 +1389,18 @@ impl<S: Packed> Composition<S> {
         }
     }
 
+    /// The state of component `c` in the packed state `s` (one digit of
+    /// [`Composition::decode_into`], read alone).
+    #[inline]
+    pub fn digit(&self, s: S, c: usize) -> u32 {
+        let p = &self.parts[c];
+        if self.pow2 {
+            ((s.word(p.word) >> p.shift) & (p.size - 1)) as u32
+        } else {
+            ((s.word(p.word) / p.mul) % p.size) as u32
+        }
+    }
+
     /// Unpacks a state into a tuple.
     pub fn decode(&self, s: S) -> Vec<u32> {
         let mut t = vec![0; self.parts.len()];
@@ -1372,6 +1468,17 @@ impl<S: Packed> Composition<S> {
     /// every plant component taking part in it enables and some supervisor component disables.
     /// Returns the event and the supervisor.
     fn uncontrollable_disabled(&self, s: S) -> Option<(EventId, usize)> {
+        if self.words > 0
+            && !self.opaque_candidates
+            && self
+                .may_disable
+                .iter()
+                .all(|(c, d)| !d[self.digit(s, *c) as usize])
+        {
+            // No supervisor disables a candidate event here (the common case, decided on the
+            // supervisors' digits alone).
+            return None;
+        }
         let mut t = [0u32; MAX_COMPONENTS];
         let t = &mut t[..self.parts.len()];
         self.decode_into(s, t);
@@ -1406,6 +1513,20 @@ impl<S: Packed> Composition<S> {
             for ((b, &r), &o) in bits.iter_mut().zip(row).zip(&self.outside[c]) {
                 *b &= r | o;
             }
+        }
+        // Only those some supervisor may disable: an automaton that has the event and does not
+        // enable it, or a supervisor without masks taking part.
+        let mut disabled = [0u64; MAX_MASK_WORDS];
+        let disabled = &mut disabled[..self.words];
+        disabled.copy_from_slice(&self.opaque_supervised);
+        for &c in &self.supervisor_automata {
+            let row = &self.masks[c][t[c] as usize * self.words..(t[c] as usize + 1) * self.words];
+            for ((d, &r), &o) in disabled.iter_mut().zip(row).zip(&self.outside[c]) {
+                *d |= !(r | o);
+            }
+        }
+        for (b, &d) in bits.iter_mut().zip(disabled.iter()) {
+            *b &= d;
         }
         for (w, &word) in bits.iter().enumerate() {
             let mut word = word;

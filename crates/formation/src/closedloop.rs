@@ -125,6 +125,9 @@ pub struct ClosedLoop<S: Packed = u64> {
     modules: bool,
     /// Each module's start outside ring 1 and in ring 1 (empty without modules).
     module_starts: Vec<[u32; 2]>,
+    /// Per pair of `pairs`, in its order: the collision pairs of regions, one bit at
+    /// `ik * regions + il` (the invariant reads them instead of the distance tables).
+    collides: Vec<bitvec::vec::BitVec>,
 }
 
 impl<S: Packed> std::fmt::Debug for ClosedLoop<S> {
@@ -480,7 +483,24 @@ impl Assembly {
         let hover = (0..n)
             .map(|k| composition.event_ids(&[&self.names.hover(k)]).map(|v| v[0]))
             .collect::<Result<Vec<_>, CheckError>>()?;
+        let p = self.geometry.partition();
+        let collides = self
+            .pairs
+            .iter()
+            .map(|&((k, l), _, _)| {
+                let mut bits = bitvec::vec::BitVec::repeat(false, p.num_regions().pow(2));
+                for rk in p.regions() {
+                    for rl in p.regions() {
+                        if self.geometry.is_collision(k, rk, l, rl) {
+                            bits.set(p.index(rk) * p.num_regions() + p.index(rl), true);
+                        }
+                    }
+                }
+                bits
+            })
+            .collect();
         Ok(ClosedLoop {
+            collides,
             geometry: self.geometry,
             names: self.names,
             layouts: self.layouts,
@@ -603,15 +623,19 @@ impl<S: Packed> ClosedLoop<S> {
 
     /// The first pair of followers in a collision pair in state `s`, if any.
     pub fn collision(&self, s: S) -> Option<(usize, usize)> {
-        let mut t = [0u32; checker::MAX_COMPONENTS];
-        let t = &mut t[..self.composition.len()];
-        self.composition.decode_into(s, t);
-        let p = self.geometry.partition();
+        // The plants are components 0..n; a plant's state is its region's index times the
+        // modes per region, plus the mode.
         let n = self.geometry.followers();
-        let region = |k: usize| self.layouts[k].decode(p, t[k] as usize).0;
-        crate::design::pairs(n)
-            .into_iter()
-            .find(|&(k, l)| self.geometry.is_collision(k, region(k), l, region(l)))
+        let regions = self.geometry.partition().num_regions();
+        let mut at = [0usize; checker::MAX_COMPONENTS];
+        for (k, a) in at.iter_mut().enumerate().take(n) {
+            *a = self.composition.digit(s, k) as usize / self.layouts[k].modes();
+        }
+        self.pairs
+            .iter()
+            .zip(&self.collides)
+            .find(|(((k, l), _, _), bits)| bits[at[*k] * regions + at[*l]])
+            .map(|(&(kl, _, _), _)| kl)
     }
 
     /// Whether some supervisor disables an uncontrollable event that the plants and the monitor

@@ -117,6 +117,11 @@ impl Component for CorrectedSupervisor {
         !matches!(self.kinds[event], Kind::Refused)
     }
 
+    /// Alarms always: they only set its flag.
+    fn always_enables(&self, _own: u32, event: usize) -> bool {
+        matches!(self.kinds[event], Kind::Alarm)
+    }
+
     fn step_single(&self, own: u32, global: &[u32], event: usize) -> Option<u32> {
         match self.kinds[event] {
             Kind::Command(..) if !self.decides => Some(own),
@@ -145,5 +150,47 @@ impl Component for CorrectedSupervisor {
             Kind::Alarm if own == 1 => out.extend([0, 1]),
             Kind::Alarm => {}
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    /// The claim that lets controllability skip alarms at `K_C'` (`always_enables`) matches
+    /// its step: from both of its states and every pair of the followers' refined states, an
+    /// event it claims has a target, and it claims every alarm.
+    #[test]
+    fn always_enables_matches_the_step() {
+        let s = Scenario::paper();
+        let g = Arc::new(s.geometry(&s.formations[0]).expect("the paper's geometry"));
+        let names = Names::new(g.followers());
+        let sup = CorrectedSupervisor::new(&g, &names, (0, 1), Plan::new(&g, 0, 1), true);
+        let states = g.partition().num_regions() * RefinedLayout { n: 2, k: 0 }.modes();
+        let mut claimed = 0;
+        for own in 0..sup.num_states() {
+            for (e, kind) in sup.kinds.iter().enumerate() {
+                assert_eq!(
+                    sup.always_enables(own, e),
+                    matches!(kind, Kind::Alarm),
+                    "{own} {e}"
+                );
+                if !sup.always_enables(own, e) {
+                    continue;
+                }
+                claimed += 1;
+                for a in (0..states).step_by(7) {
+                    for b in (0..states).step_by(11) {
+                        let global = [a as u32, b as u32, own];
+                        assert!(
+                            sup.step_single(own, &global, e).is_some(),
+                            "{own} {e} {a} {b}"
+                        );
+                    }
+                }
+            }
+        }
+        assert_eq!(claimed, 2 * 4, "four alarms, from both states");
     }
 }

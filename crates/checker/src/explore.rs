@@ -20,7 +20,7 @@ use serde::Serialize;
 
 use crate::memory::Meter;
 use crate::model::{Model, Packed};
-use crate::visited::{AtomicBitmap, ShardedSet, Visited};
+use crate::visited::{AtomicBitmap, SHARDS, ShardedSet, Visited};
 
 /// How the visited set is chosen.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -260,6 +260,9 @@ struct Acc<S> {
     hits: Vec<Option<usize>>,
     outside: Option<u64>,
     buf: Vec<(u32, S)>,
+    /// The successors bound for the hash set, by shard, inserted once per chunk (one lock per
+    /// shard and chunk instead of one per successor).
+    pending: Vec<Vec<S>>,
 }
 
 fn min_opt(a: Option<usize>, b: Option<usize>) -> Option<usize> {
@@ -472,6 +475,7 @@ pub(crate) fn explore<M: Model>(
             hits: vec![None; n_inv],
             outside: None,
             buf: Vec::new(),
+            pending: Vec::new(),
         };
         // Expands the states `chunk`, the first of which is at position `base`.
         let expand = |mut acc: Acc<M::State>, base: usize, chunk: &[M::State]| {
@@ -489,24 +493,31 @@ pub(crate) fn explore<M: Model>(
                 acc.transitions += acc.buf.len() as u64;
                 fresh += match &visited {
                     Visited::Dense { seen, .. } => insert_dense(seen, scan, space_end, &mut acc),
-                    Visited::Sparse(set) => {
-                        let mut fresh = 0;
+                    Visited::Sparse(_) => {
+                        if acc.pending.is_empty() {
+                            acc.pending = vec![Vec::new(); SHARDS];
+                        }
                         for &(_, t) in &acc.buf {
                             let mixed = t.hash64().wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32;
                             if config.drop_one_in.is_some_and(|d| mixed % d == 0) {
                                 continue;
                             }
-                            if set.insert(t) {
-                                acc.new.push(t);
-                                fresh += 1;
-                            }
+                            acc.pending[ShardedSet::<M::State>::shard_of(t)].push(t);
                         }
-                        fresh
+                        0
                     }
                 };
                 for (i, inv) in invariants.iter().enumerate() {
                     if acc.hits[i].is_none() && inv.hit(s, &acc.buf) {
                         acc.hits[i] = Some(pos);
+                    }
+                }
+            }
+            if let Visited::Sparse(set) = &visited {
+                for (shard, xs) in acc.pending.iter_mut().enumerate() {
+                    if !xs.is_empty() {
+                        fresh += set.insert_shard(shard, xs, &mut acc.new);
+                        xs.clear();
                     }
                 }
             }

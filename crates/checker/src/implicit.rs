@@ -32,16 +32,19 @@ use crate::explore::{CHUNK, Exploration};
 use crate::model::{Model, Packed};
 use crate::visited::AtomicBitmap;
 
-/// States per block of the index's sample: a rank is found by a search of the sample (small
-/// enough to stay in cache) and then of one block.
-const BLOCK: usize = 64;
+/// States per bucket of the index's directory, on average: a rank is found by one load of
+/// the directory and a binary search of one bucket (a cache line or two of states).
+const BUCKET: usize = 8;
 
 /// The reachable states in increasing order, and the exploration position of each.
 pub(crate) struct Index<S> {
     pub(crate) sorted: Vec<S>,
     position: Vec<u32>,
-    /// Every [`BLOCK`]-th state of `sorted`.
-    sample: Vec<S>,
+    /// The directory: the states whose [`Packed::order_key`] minus `min`, shifted right by
+    /// `shift`, is `j` are `sorted[dir[j]..dir[j + 1]]`.
+    dir: Vec<u32>,
+    min: u128,
+    shift: u32,
     /// The rank of every state of the model's index space ([`u32::MAX`] for an unreached
     /// one), when [`Index::densify`] found it small enough: a lookup is then one load.
     dense: Option<Vec<u32>>,
@@ -54,11 +57,30 @@ impl<S: Packed> Index<S> {
         position.par_sort_unstable_by_key(|&p| states[p as usize]);
         let sorted: Vec<S> = position.par_iter().map(|&p| states[p as usize]).collect();
         drop(states);
-        let sample = sorted.iter().step_by(BLOCK).copied().collect();
+        let (min, max) = match (sorted.first(), sorted.last()) {
+            (Some(a), Some(b)) => (a.order_key(), b.order_key()),
+            _ => (0, 0),
+        };
+        // About one bucket per BUCKET states: the span's top bits, as many as that takes.
+        let span_bits = 128 - (max - min).leading_zeros();
+        let want_bits = (sorted.len() / BUCKET).max(1).ilog2();
+        let shift = span_bits.saturating_sub(want_bits).min(127);
+        let buckets = ((max - min) >> shift) as usize + 1;
+        let mut dir = Vec::with_capacity(buckets + 1);
+        dir.push(0u32);
+        let mut at = 0usize;
+        for j in 1..=buckets {
+            while at < sorted.len() && (((sorted[at].order_key() - min) >> shift) as usize) < j {
+                at += 1;
+            }
+            dir.push(at as u32);
+        }
         Self {
             sorted,
             position,
-            sample,
+            dir,
+            min,
+            shift,
             dense: None,
         }
     }
@@ -93,7 +115,7 @@ impl<S: Packed> Index<S> {
     pub(crate) fn bytes(&self) -> u64 {
         let key = std::mem::size_of::<S>() as u64;
         (key + 4) * self.sorted.len() as u64
-            + key * self.sample.len() as u64
+            + 4 * self.dir.len() as u64
             + self.dense.as_ref().map_or(0, |d| 4 * d.len() as u64)
     }
 
@@ -106,12 +128,11 @@ impl<S: Packed> Index<S> {
                 .filter(|&&r| r != u32::MAX)
                 .map(|&r| r as usize);
         }
-        let b = self.sample.partition_point(|&x| x <= s);
-        if b == 0 {
-            return None;
-        }
-        let lo = (b - 1) * BLOCK;
-        let hi = (lo + BLOCK).min(self.sorted.len());
+        let j = s.order_key().checked_sub(self.min)? >> self.shift;
+        let j = usize::try_from(j)
+            .ok()
+            .filter(|&j| j + 1 < self.dir.len())?;
+        let (lo, hi) = (self.dir[j] as usize, self.dir[j + 1] as usize);
         self.sorted[lo..hi].binary_search(&s).ok().map(|i| lo + i)
     }
 
@@ -328,17 +349,24 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
         });
     }
     let count = |q: usize| counters[q].load(Ordering::Relaxed);
-    let mut stack: Vec<usize> = live
-        .iter()
+    let frontier: Vec<usize> = live
+        .par_iter()
         .copied()
         .filter(|&q| count(q) == 0 && !bad_loop[q])
         .collect();
-    while let Some(q) = stack.pop() {
-        alive.set(q, false);
+    // A state's counter reaches zero once, when the last of its successors inside the set
+    // is peeled: each state enters a round once, and the rounds peel what the sequential
+    // elimination peels (its result is the unique fixpoint), in parallel.
+    let peeled = peel(n, frontier, |q, next| {
         for p in rev.sources(q) {
             if alive[p] && counters[p].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[p] {
-                stack.push(p);
+                next.push(p);
             }
+        }
+    });
+    for (r, mut a) in alive.iter_mut().enumerate() {
+        if peeled.get(r as u64) {
+            *a = false;
         }
     }
     rev.clear_counters();
@@ -354,18 +382,16 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
             }
         });
     }
-    let mut stack: Vec<usize> = live
-        .iter()
+    let frontier: Vec<usize> = live
+        .par_iter()
         .copied()
         .filter(|&q| count(q) == 0 && !bad_loop[q])
         .collect();
-    let mut buf = Vec::new();
-    while let Some(q) = stack.pop() {
-        alive.set(q, false);
+    let peeled = peel_with_buffer(n, frontier, |q, buf: &mut Vec<(u32, M::State)>, next| {
         let s = index.sorted[q];
         buf.clear();
-        model.successors(s, &mut buf);
-        for &(_, t) in &buf {
+        model.successors(s, buf);
+        for &(_, t) in buf.iter() {
             if t == s {
                 continue;
             }
@@ -373,8 +399,13 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
                 .rank(t)
                 .expect("a complete exploration reached every successor");
             if alive[r] && counters[r].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[r] {
-                stack.push(r);
+                next.push(r);
             }
+        }
+    });
+    for (r, mut a) in alive.iter_mut().enumerate() {
+        if peeled.get(r as u64) {
+            *a = false;
         }
     }
     rev.clear_counters();
@@ -382,6 +413,39 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
         alive,
         bad_loop: bad_loop.clone(),
     }
+}
+
+/// The states peeled by rounds from `frontier`, as a bitmap over the `n` ranks: each round's
+/// states in parallel chunks, `step(q, next)` pushing the states that `q`'s removal frees.
+fn peel(
+    n: usize,
+    frontier: Vec<usize>,
+    step: impl Fn(usize, &mut Vec<usize>) + Sync,
+) -> AtomicBitmap {
+    peel_with_buffer(n, frontier, |q, _: &mut Vec<()>, next| step(q, next))
+}
+
+/// [`peel`] with a scratch buffer per chunk for `step`.
+fn peel_with_buffer<B: Default + Send>(
+    n: usize,
+    mut frontier: Vec<usize>,
+    step: impl Fn(usize, &mut B, &mut Vec<usize>) + Sync,
+) -> AtomicBitmap {
+    let peeled = AtomicBitmap::new(n as u64);
+    while !frontier.is_empty() {
+        frontier = frontier
+            .par_chunks(CHUNK)
+            .flat_map_iter(|chunk| {
+                let (mut buf, mut next) = (B::default(), Vec::new());
+                for &q in chunk {
+                    peeled.test_and_set(q as u64);
+                    step(q, &mut buf, &mut next);
+                }
+                next
+            })
+            .collect();
+    }
+    peeled
 }
 
 /// The successors of `s` other than itself, as ranks, with multiplicity.

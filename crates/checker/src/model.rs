@@ -31,6 +31,9 @@ pub trait Packed: Copy + Eq + Ord + Hash + Send + Sync + Debug + Default + 'stat
     /// A well-spread 64-bit hash of all words (for the hash sets; the sets store the state
     /// itself, never only this).
     fn hash64(self) -> u64;
+    /// The state's most significant bits in its order: `a <= b` implies
+    /// `a.order_key() <= b.order_key()` (the rank index's directory buckets states by it).
+    fn order_key(self) -> u128;
 }
 
 impl Packed for u64 {
@@ -54,6 +57,10 @@ impl Packed for u64 {
     #[inline(always)]
     fn hash64(self) -> u64 {
         self
+    }
+    #[inline(always)]
+    fn order_key(self) -> u128 {
+        self as u128
     }
 }
 
@@ -169,6 +176,15 @@ impl<const N: usize> Packed for Wide<N> {
             (h.rotate_left(23) ^ w).wrapping_mul(0x9E37_79B9_7F4A_7C15)
         })
     }
+    /// The two most significant words (the last two).
+    #[inline(always)]
+    fn order_key(self) -> u128 {
+        match N {
+            0 => 0,
+            1 => self.0[0] as u128,
+            _ => (self.0[N - 1] as u128) << 64 | self.0[N - 2] as u128,
+        }
+    }
 }
 
 /// A pair of packed states is a packed state: the words of the first, then those of the
@@ -204,5 +220,10 @@ impl<A: Packed, B: Packed> Packed for (A, B) {
     #[inline]
     fn hash64(self) -> u64 {
         (self.0.hash64().rotate_left(23) ^ self.1.hash64()).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+    }
+    /// The first state's (pairs are ordered by it first).
+    #[inline(always)]
+    fn order_key(self) -> u128 {
+        self.0.order_key()
     }
 }

@@ -80,7 +80,8 @@ impl Hasher for MixHasher {
 /// The hasher builder of the hash sets and maps of this crate.
 pub(crate) type Mix = BuildHasherDefault<MixHasher>;
 
-const SHARDS: usize = 64;
+/// The number of shards of [`ShardedSet`].
+pub(crate) const SHARDS: usize = 64;
 
 /// A hash set key: the packed state, hashed through [`Packed::hash64`] (one `write_u64`, as
 /// the `u64` keys always were, instead of the byte-wise hashing of arrays).
@@ -126,19 +127,39 @@ impl<S: Packed> ShardedSet<S> {
         });
     }
 
+    /// The shard of `x`: bits 40..46 of its hash. The tables take their bucket from the low
+    /// bits and their control byte from the top 7, which must stay spread within a shard (a
+    /// shard chosen by the top bits left the control bytes two values, and every probe
+    /// compared half a group of keys).
+    #[inline]
+    pub(crate) fn shard_of(x: S) -> usize {
+        let mut h = MixHasher::default();
+        h.write_u64(x.hash64());
+        (h.finish() >> 40) as usize % SHARDS
+    }
+
     /// Inserts `x`; returns whether it was new.
     #[inline]
     pub(crate) fn insert(&self, x: S) -> bool {
-        let mut h = MixHasher::default();
-        h.write_u64(x.hash64());
-        // The shard from bits 40..46 of the hash: the tables take their bucket from the low
-        // bits and their control byte from the top 7, which must stay spread within a shard
-        // (a shard chosen by the top bits left the control bytes two values, and every probe
-        // compared half a group of keys).
-        let shard = (h.finish() >> 40) as usize % SHARDS;
         // A poisoned shard only means another worker panicked; the set itself is intact.
-        let mut set = self.shards[shard].lock().unwrap_or_else(|p| p.into_inner());
+        let mut set = self.shards[Self::shard_of(x)]
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
         set.insert(Key(x))
+    }
+
+    /// Inserts the states `xs`, all of shard `shard` ([`ShardedSet::shard_of`]), under one
+    /// lock, appending the new ones to `new`; returns how many were new.
+    pub(crate) fn insert_shard(&self, shard: usize, xs: &[S], new: &mut Vec<S>) -> u64 {
+        let mut set = self.shards[shard].lock().unwrap_or_else(|p| p.into_inner());
+        let before = new.len();
+        for &x in xs {
+            debug_assert_eq!(Self::shard_of(x), shard);
+            if set.insert(Key(x)) {
+                new.push(x);
+            }
+        }
+        (new.len() - before) as u64
     }
 
     /// The bytes per slot of the tables: the key and one control byte.

@@ -8,7 +8,8 @@
 //!   `Model::predecessors` is not needed, and where it confirms every candidate by a forward
 //!   step, as for the closed loop, tabulating is several times cheaper).
 //! - [`cyclic_core`]: the unmarked states that lie on, or between, cycles of unmarked states,
-//!   by peeling (the Kahn elimination of `crate::graph`'s `cyclic_core`, with the same result):
+//!   by peeling in parallel rounds (the Kahn elimination of `crate::graph`'s `cyclic_core`, with
+//!   the same result, its unique fixpoint):
 //!   first the states that lead to no cycle (out-degree zero, over the reverse adjacency), then
 //!   the states no cycle leads to (in-degree zero, over the model's successors of the states
 //!   peeled). What remains is empty exactly when the unmarked part is acyclic, self-loops of
@@ -18,7 +19,8 @@
 //! order in which the parallel passes fill the adjacency: the same for every thread count.
 //!
 //! Memory per reachable state, at the peak (`docs/checker.md` gives the totals): the sorted
-//! index (`8 N` bytes for `N`-word states) and its map back to exploration positions (4), the
+//! index (`8 N` bytes for `N`-word states), its map back to exploration positions (4) and its
+//! directory (4 bytes per bucket of 8 to 32 states on average), the
 //! adjacency's offsets (4) and one 32-bit counter (4), 4 bytes per transition other than a
 //! self-loop, and a few bits. The states in exploration order are moved into the index while
 //! it lives and rebuilt from it afterwards, so they are not held twice.
@@ -32,8 +34,10 @@ use crate::explore::{CHUNK, Exploration};
 use crate::model::{Model, Packed};
 use crate::visited::AtomicBitmap;
 
-/// States per bucket of the index's directory, on average: a rank is found by one load of
-/// the directory and a binary search of one bucket (a cache line or two of states).
+/// The fewest states per bucket of the index's directory, on average: the directory takes as
+/// many of the order keys' top bits as make at most `len / BUCKET` buckets, so a bucket holds 8
+/// to 32 states on average, and a rank is found by one load of the directory and a binary
+/// search of one bucket (a cache line or two of states when the keys spread evenly).
 const BUCKET: usize = 8;
 
 /// The reachable states in increasing order, and the exploration position of each.

@@ -516,3 +516,70 @@ impl Core {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Wide;
+    use proptest::prelude::*;
+
+    /// Every member of `states` has its rank in the sorted, deduplicated set, and the states
+    /// next to members that are not members have none.
+    fn ranks_agree<S: Packed>(states: Vec<S>, neighbours: impl Fn(S) -> Vec<S>) {
+        let mut set = states.clone();
+        set.sort_unstable();
+        set.dedup();
+        let mut order = set.clone();
+        // Exploration order other than sorted order, so positions and ranks differ.
+        order.reverse();
+        let index = Index::build(order);
+        assert_eq!(index.len(), set.len());
+        for (r, &s) in set.iter().enumerate() {
+            assert_eq!(index.rank(s), Some(r), "{s:?}");
+            for t in neighbours(s) {
+                if set.binary_search(&t).is_err() {
+                    assert_eq!(index.rank(t), None, "{t:?}");
+                }
+            }
+        }
+        assert_eq!(index.into_states().len(), set.len());
+    }
+
+    fn u64_neighbours(s: u64) -> Vec<u64> {
+        vec![s.wrapping_add(1), s.wrapping_sub(1), 0, u64::MAX]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Spread keys, keys clustered in a narrow range at a high offset (most buckets
+        /// empty, a few full), and a few keys far from the rest.
+        #[test]
+        fn rank_is_exact_for_u64(
+            spread in proptest::collection::vec(any::<u64>(), 0..300),
+            base in any::<u64>(),
+            cluster in proptest::collection::vec(0u64..64, 0..300),
+            outliers in proptest::collection::vec(any::<u64>(), 0..3),
+        ) {
+            ranks_agree(spread, u64_neighbours);
+            let mut skewed: Vec<u64> = cluster.iter().map(|&c| base.wrapping_add(c)).collect();
+            skewed.extend(outliers);
+            ranks_agree(skewed, u64_neighbours);
+        }
+
+        /// Wide states compare by their last word first; the directory keys on the top two.
+        #[test]
+        fn rank_is_exact_for_wide_states(
+            words in proptest::collection::vec((0u64..4, 0u64..4, any::<u64>()), 0..300),
+        ) {
+            let w3: Vec<Wide<3>> = words.iter().map(|&(a, b, c)| Wide([c, a, b])).collect();
+            ranks_agree(w3, |Wide([c, a, b])| {
+                vec![Wide([c.wrapping_add(1), a, b]), Wide([c, a + 1, b]), Wide([c, a, b + 1])]
+            });
+            let w2: Vec<Wide<2>> = words.iter().map(|&(a, _, c)| Wide([c, a])).collect();
+            ranks_agree(w2, |Wide([c, a])| vec![Wide([c.wrapping_add(1), a]), Wide([c, a + 1])]);
+            let pairs: Vec<(u64, u64)> = words.iter().map(|&(a, _, c)| (a, c)).collect();
+            ranks_agree(pairs, |(a, c)| vec![(a, c.wrapping_add(1)), (a + 1, c)]);
+        }
+    }
+}

@@ -937,22 +937,19 @@ impl CompositionBuilder {
                 control_candidates[g / 64] |= 1 << (g % 64);
             }
         }
-        let plant_automata: Vec<usize> = (0..n)
-            .filter(|&c| {
-                parts[c].role == Role::Plant
-                    && matches!(parts[c].kind, Kind::Automaton(_))
-                    && !masks[c].is_empty()
-            })
-            .collect();
-        // The supervisors whose masks say what they disable, and the candidate events of the
-        // others (Rust supervisors: their step decides).
-        let supervisor_automata: Vec<usize> = (0..n)
-            .filter(|&c| {
-                parts[c].role == Role::Supervisor
-                    && matches!(parts[c].kind, Kind::Automaton(_))
-                    && !masks[c].is_empty()
-            })
-            .collect();
+        // The automata of a role with masks: the plants' filter the candidates, the
+        // supervisors' say what they disable (Rust supervisors: their step decides).
+        let automata_of = |role: Role| -> Vec<usize> {
+            (0..n)
+                .filter(|&c| {
+                    parts[c].role == role
+                        && matches!(parts[c].kind, Kind::Automaton(_))
+                        && !masks[c].is_empty()
+                })
+                .collect()
+        };
+        let plant_automata = automata_of(Role::Plant);
+        let supervisor_automata = automata_of(Role::Supervisor);
         let mut opaque_supervised = vec![0u64; control_candidates.len()];
         for (g, ps) in participants.iter().enumerate() {
             if ps.iter().any(|&(c, _)| {

@@ -368,11 +368,7 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
             }
         }
     });
-    for (r, mut a) in alive.iter_mut().enumerate() {
-        if peeled.get(r as u64) {
-            *a = false;
-        }
-    }
+    clear_peeled(&mut alive, &peeled);
     rev.clear_counters();
     // In-degrees inside what is left, then peel the states no cycle leads to (over the model's
     // successors of each state peeled).
@@ -407,11 +403,7 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
             }
         }
     });
-    for (r, mut a) in alive.iter_mut().enumerate() {
-        if peeled.get(r as u64) {
-            *a = false;
-        }
-    }
+    clear_peeled(&mut alive, &peeled);
     rev.clear_counters();
     Core {
         alive,
@@ -427,6 +419,15 @@ fn peel(
     step: impl Fn(usize, &mut Vec<usize>) + Sync,
 ) -> AtomicBitmap {
     peel_with_buffer(n, frontier, |q, _: &mut Vec<()>, next| step(q, next))
+}
+
+/// Clears in `alive` the states of `peeled`.
+fn clear_peeled(alive: &mut BitVec, peeled: &AtomicBitmap) {
+    for (r, mut a) in alive.iter_mut().enumerate() {
+        if peeled.get(r as u64) {
+            *a = false;
+        }
+    }
 }
 
 /// [`peel`] with a scratch buffer per chunk for `step`.

@@ -623,13 +623,12 @@ impl<S: Packed> ClosedLoop<S> {
 
     /// The first pair of followers in a collision pair in state `s`, if any.
     pub fn collision(&self, s: S) -> Option<(usize, usize)> {
-        // The plants are components 0..n; a plant's state is its region's index times the
-        // modes per region, plus the mode.
+        // The plants are components 0..n; only their regions are read.
         let n = self.geometry.followers();
         let regions = self.geometry.partition().num_regions();
         let mut at = [0usize; checker::MAX_COMPONENTS];
         for (k, a) in at.iter_mut().enumerate().take(n) {
-            *a = self.composition.digit(s, k) as usize / self.layouts[k].modes();
+            *a = self.layouts[k].region_index(self.composition.digit(s, k) as usize);
         }
         self.pairs
             .iter()

@@ -216,7 +216,12 @@ impl RefinedLayout {
 
     /// The region and mode of state number `s`.
     pub fn decode(&self, p: &Partition, s: usize) -> (Region, Mode) {
-        (p.region(s / self.modes()), self.mode(s % self.modes()))
+        (p.region(self.region_index(s)), self.mode(s % self.modes()))
+    }
+
+    /// The partition index of state `s`'s region ([`Partition::index`]), without the mode.
+    pub fn region_index(&self, s: usize) -> usize {
+        s / self.modes()
     }
 }
 

@@ -421,7 +421,7 @@ pub(crate) fn blocking_verdict<M: Model>(
 
 /// The lasso of a shortest path to the core (`states`, `labels`) and a walk in it that closes
 /// a cycle at `cycle_at`.
-fn lasso<M: Model>(
+pub(crate) fn lasso<M: Model>(
     model: &M,
     mut states: Vec<M::State>,
     mut labels: Vec<u32>,

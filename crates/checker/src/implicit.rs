@@ -143,6 +143,13 @@ impl<S: Packed> Index<S> {
     pub(crate) fn len(&self) -> usize {
         self.sorted.len()
     }
+
+    /// The exploration position of rank `r` (its place in the states the index was built
+    /// from).
+    #[inline]
+    pub(crate) fn position(&self, r: usize) -> usize {
+        self.position[r] as usize
+    }
 }
 
 /// The bytes the searches of this module take at most for `x`: the index with the states

@@ -4,7 +4,7 @@
 
 use checker::distributed::{Cluster, last_run, run_on};
 use checker::families::{Grid, philosophers, transfer_line};
-use checker::{Checker, Composition, Invariant, Model, Report};
+use checker::{Checker, Composition, Config, Invariant, Model, Report, VisitedMode};
 use des::automaton::from_lists;
 
 fn composition(automata: &[des::Automaton]) -> Composition {
@@ -182,4 +182,133 @@ fn a_state_budget_stops_every_cluster_at_the_same_level_and_the_trap_blocks() {
     let phil = leak(composition(&philosophers(5)));
     let s = agree(|| phil.checker().nonblocking());
     assert!(s.contains("nonblocking Some(Violated"), "{s}");
+}
+
+/// The transfer line of 8 machines with a trap (`T` leaves its marked state on a finish of the
+/// last machine and never returns): every state after the trap is unmarked, and the line
+/// cycles there.
+fn trapped_line() -> Composition {
+    let mut automata = transfer_line(8);
+    automata.push(from_lists(
+        "T",
+        &[("ok", "f8", "ok"), ("ok", "f8", "dead")],
+        &["ok"],
+        &["ok"],
+        &[],
+    ));
+    composition(&automata)
+}
+
+/// Whether every process of a 2 x 1 cluster ran `make()` without gathering the states.
+fn gathers<M, F>(make: F) -> Vec<bool>
+where
+    M: Model + 'static,
+    F: Fn() -> Checker<'static, M> + Sync,
+{
+    let addresses = loopback(2);
+    std::thread::scope(|sc| {
+        let h: Vec<_> = (0..2)
+            .map(|p| {
+                let c = Cluster::new(addresses.clone(), p, 1).expect("a cluster");
+                let make = &make;
+                sc.spawn(move || {
+                    run_on(make(), &c).expect("runs");
+                    last_run().expect("a distributed run").gathered
+                })
+            })
+            .collect();
+        h.into_iter().map(|h| h.join().expect("joins")).collect()
+    })
+}
+
+#[test]
+fn convergence_is_peeled_across_the_workers_with_the_shared_engines_lasso() {
+    let model = leak(trapped_line());
+    for visited in [VisitedMode::Dense, VisitedMode::Sparse] {
+        let config = move || Config {
+            visited,
+            ..Config::default()
+        };
+        let s = agree(|| {
+            model
+                .checker()
+                .config(config())
+                .nonblocking()
+                .convergence(Vec::new())
+        });
+        assert!(s.contains("nonblocking Some(Violated"), "{s}");
+        assert!(s.contains("convergence Some(Violated"), "{s}");
+        assert!(s.contains("loop_start: Some("), "{s}");
+        assert_eq!(
+            gathers(|| model.checker().config(config()).convergence(Vec::new())),
+            [false, false],
+            "{visited:?}"
+        );
+    }
+    // Without the trap the unmarked part of the line still cycles (a machine may start again
+    // before the line is empty): the same lasso everywhere, or convergence everywhere.
+    let line = leak(composition(&transfer_line(6)));
+    let s = agree(|| line.checker().convergence(Vec::new()));
+    assert!(s.contains("convergence Some("), "{s}");
+}
+
+#[test]
+fn exempt_self_loops_are_not_cycles_across_the_workers() {
+    // `wait` loops at `b`, unmarked; `go` leads on to the marked `a`. A second automaton, a
+    // counter that stops, multiplies the states so that every worker owns some.
+    let hover = from_lists(
+        "H",
+        &[("a", "leave", "b"), ("b", "wait", "b"), ("b", "go", "a")],
+        &["a"],
+        &["a"],
+        &[],
+    );
+    let counter = from_lists(
+        "N",
+        &[("0", "tick", "1"), ("1", "tick", "2"), ("2", "tick", "3")],
+        &["0"],
+        &["0", "1", "2", "3"],
+        &[],
+    );
+    let model = leak(composition(&[hover, counter]));
+    let wait = model.event_ids(&["wait"]).expect("declared");
+    let strict = agree(|| model.checker().convergence(Vec::new()));
+    assert!(strict.contains("convergence Some(Violated"), "{strict}");
+    let wait = leak(wait);
+    let lenient = agree(|| model.checker().convergence(wait.clone()));
+    assert!(lenient.contains("convergence Some(Holds)"), "{lenient}");
+}
+
+#[test]
+fn a_lead_in_to_a_cycle_is_not_part_of_the_core() {
+    // `p` leads to the cycle `c1 c2` but lies on none, and comes before `c1` in its level: the
+    // second peel removes it, so the lasso is the direct path into the cycle, not the walk
+    // through `p` and `q`.
+    let lead_in = from_lists(
+        "L",
+        &[
+            ("a", "x", "p"),
+            ("p", "y", "q"),
+            ("q", "y", "c1"),
+            ("a", "w", "c1"),
+            ("c1", "z", "c2"),
+            ("c2", "z", "c1"),
+        ],
+        &["a"],
+        &["a"],
+        &[],
+    );
+    let spread = from_lists(
+        "N",
+        &[("0", "tick", "1"), ("1", "tick", "2"), ("2", "tick", "3")],
+        &["0"],
+        &["0", "1", "2", "3"],
+        &[],
+    );
+    let model = leak(composition(&[lead_in, spread]));
+    let s = agree(|| model.checker().convergence(Vec::new()));
+    assert!(
+        s.contains(r#"convergence Some(Violated(Counterexample { events: ["w", "z", "z"]"#),
+        "{s}"
+    );
 }

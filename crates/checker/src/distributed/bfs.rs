@@ -33,7 +33,9 @@ use timely::dataflow::operators::{Input, Probe};
 use timely::dataflow::{InputHandle, ProbeHandle};
 use timely::worker::Worker;
 
+use super::converge::{Lasso, first_lasso};
 use crate::explore::{Config, Invariant, Progress};
+use crate::memory;
 use crate::model::{Model, Packed};
 use crate::visited::{Key, Mix, ShardedSet};
 
@@ -173,7 +175,7 @@ pub(crate) fn decode<S: Packed>(w: &[u64]) -> S {
 
 /// One exchange channel used in rounds: records sent during a round are all received, by
 /// their target workers, when [`Rounds::finish`] returns.
-struct Rounds {
+pub(super) struct Rounds {
     input: InputHandle<u64, CapacityContainerBuilder<Vec<Rec>>>,
     probe: ProbeHandle<u64>,
     inbox: Inbox,
@@ -222,7 +224,7 @@ impl Rounds {
         }
     }
 
-    fn send(&mut self, to: usize, words: Vec<u64>) {
+    pub(super) fn send(&mut self, to: usize, words: Vec<u64>) {
         if to / self.per_process != self.process {
             self.remote_bytes += RECORD_OVERHEAD + 8 * words.len() as u64;
         }
@@ -230,7 +232,7 @@ impl Rounds {
     }
 
     /// Ends the round: the words of every record sent to this worker during it.
-    fn finish(&mut self, worker: &mut Worker) -> Vec<Vec<u64>> {
+    pub(super) fn finish(&mut self, worker: &mut Worker) -> Vec<Vec<u64>> {
         let t = self.time;
         self.time += 1;
         self.input.advance_to(self.time);
@@ -277,6 +279,9 @@ pub(crate) struct Job<'a, 'b, M: Model> {
     /// Decide nonblocking here, by a backward search over the model's predecessors across
     /// the workers (when the search is complete).
     pub(crate) backward: bool,
+    /// Decide convergence here, with these exempt self-loop labels, by peeling the cyclic
+    /// core across the workers (`converge`; when the search is complete).
+    pub(crate) convergence: Option<&'a [u32]>,
     /// Whether the shared-memory engine would use a bitmap (its index space check and its
     /// memory budget formula are applied as it does).
     pub(crate) dense: bool,
@@ -315,6 +320,8 @@ pub(crate) struct Outcome<S> {
     pub(crate) paths: Option<Vec<Vec<S>>>,
     /// The first blocking state and its level, when nonblocking was decided here.
     pub(crate) blocking: Option<Option<(usize, S)>>,
+    /// The first lasso of the cyclic core, when convergence was decided here.
+    pub(crate) lasso: Option<Option<Lasso<S>>>,
 }
 
 /// A level's summary as sent to every worker: counters, then each optional state as a flag
@@ -338,7 +345,7 @@ fn summary<S: Packed>(counters: &[u64], states: &[Option<S>]) -> Vec<u64> {
 
 /// Sends `counters` and `states` to every worker; returns the sums of the counters and the
 /// least of each state over every worker.
-fn all_reduce<S: Packed>(
+pub(super) fn all_reduce<S: Packed>(
     net: &mut Rounds,
     worker: &mut Worker,
     counters: &[u64],
@@ -495,6 +502,10 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
             }
         }
         next.sort_unstable();
+        // The budget holds against each process's resident set, the level just found
+        // included (`crate::memory`); where it cannot be read, against the estimate.
+        let resident = memory::resident();
+        let over = resident.is_some_and(|r| r > job.config.memory_budget);
         let mut states = vec![level_deadlock];
         states.extend(&level_hits);
         let (sums, mins) = all_reduce(
@@ -504,9 +515,17 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
                 next.len() as u64,
                 level_transitions,
                 u64::from(outside.is_some()),
+                u64::from(over),
             ],
             &states,
         );
+        // The largest resident set of the cluster, for the reason (a minimum of complements).
+        let largest = if sums[3] > 0 {
+            let (_, m) = all_reduce::<u64>(&mut net, worker, &[], &[resident.map(|r| !r)]);
+            m[0].map_or(0, |r| !r)
+        } else {
+            0
+        };
         let outside_min = if sums[2] > 0 {
             let (_, m) = all_reduce::<u64>(&mut net, worker, &[], &[outside]);
             m[0]
@@ -521,10 +540,18 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
                 space.unwrap_or(0)
             ));
         } else if now > max_states
-            || job.fixed_bytes + now * job.per_state > job.config.memory_budget
+            || sums[3] > 0
+            || (resident.is_none()
+                && job.fixed_bytes + now * job.per_state > job.config.memory_budget)
         {
             incomplete = Some(if now > max_states {
                 format!("state budget exceeded: more than {max_states} states")
+            } else if sums[3] > 0 {
+                format!(
+                    "memory budget of {} bytes exceeded after {now} states ({} MiB resident)",
+                    job.config.memory_budget,
+                    largest >> 20
+                )
             } else {
                 format!(
                     "memory budget of {} bytes exceeded after {now} states",
@@ -580,12 +607,18 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
     );
     let blocking = (job.backward && incomplete.is_none())
         .then(|| first_blocking(&mut net, worker, job, &levels, &visited));
+    let lasso = job
+        .convergence
+        .filter(|_| incomplete.is_none())
+        .map(|exempt| first_lasso(&mut net, worker, model, &mut levels, &visited, exempt));
     // Without nonblocking and convergence, only the violations' paths are needed: rebuilt
     // across the workers, level by level, by the shared engine's rule.
     let paths = (!job.gather).then(|| {
         let mut chosen: Vec<Vec<M::State>> = vec![Vec::new(); sizes.len()];
-        let violations = deadlock.iter().chain(hits.iter().flatten());
-        for &(l, s) in violations.chain(blocking.iter().flatten()) {
+        let starts = lasso.iter().flatten().map(|l| (l.level, l.start));
+        let violations = deadlock.iter().chain(hits.iter().flatten()).copied();
+        let blocked = blocking.iter().flatten().copied();
+        for (l, s) in violations.chain(blocked).chain(starts) {
             for (k, p) in rebuild(&mut net, worker, job, &levels, l, s)
                 .into_iter()
                 .enumerate()
@@ -643,6 +676,7 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         gathered,
         paths,
         blocking,
+        lasso,
     }
 }
 

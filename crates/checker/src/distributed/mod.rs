@@ -13,18 +13,24 @@
 //! - The counts, the deadlock and invariant verdicts, the budgets and the positions of the
 //!   violations are reduced on every worker from the per-level summaries, by the rules of the
 //!   shared-memory engine, so they are the same as its own.
-//! - Nonblocking (without convergence, for a model that inverts its transitions) is a backward
-//!   search across the workers; the counterexamples of deadlocks, invariants and nonblocking
-//!   are rebuilt across the workers, and the verdicts made by the shared-memory engine's own
-//!   code (`Checker::decide`) on the paths' states.
-//! - Convergence (and nonblocking over a model that cannot invert its transitions) is decided by
+//! - For a model that inverts its transitions, nonblocking is a backward search across the
+//!   workers (`bfs`) and convergence peels the cyclic core across the workers (`converge`);
+//!   the counterexamples of deadlocks, invariants, nonblocking and convergence are rebuilt
+//!   across the workers, and the verdicts made by the shared-memory engine's own code
+//!   (`Checker::decide`, `check::lasso`) on the paths' states.
+//! - For a model that cannot invert its transitions, nonblocking and convergence are decided by
 //!   the same code on every state: every worker sends its levels to the first worker of each
 //!   process. This step holds every state in one process; `docs/distributed.md` says what that
 //!   costs.
+//! - The memory budget is each process's: every worker reads its process's resident set after
+//!   every level, and the run stops with unknown, on every worker alike, when one process is
+//!   over it (`crate::memory`; where the resident set cannot be read, the shared-memory
+//!   engine's estimate for the whole cluster).
 //!
 //! The [`crate::Report`] is the same on every process; the binaries print it on process 0 only.
 
 mod bfs;
+mod converge;
 mod net;
 
 use std::path::Path;
@@ -257,19 +263,19 @@ pub fn run_on<M: Model>(
         (b.into_iter().map(Builder::Tcp).collect(), Some(Box::new(g)))
     };
     let (dense, fixed_bytes, per_state) = shared_choice(checker.model, &checker.config);
-    // Nonblocking without convergence, for a model that inverts its transitions, is decided
-    // across the workers; otherwise by the verdict code on every state gathered.
-    let backward = checker.nonblocking
-        && checker.convergence.is_none()
-        && !checker.config.stored_graph
-        && inverts(checker.model);
+    // Nonblocking and convergence, for a model that inverts its transitions, are decided across
+    // the workers; otherwise by the verdict code on every state gathered.
+    let across = !checker.config.stored_graph && inverts(checker.model);
+    let backward = checker.nonblocking && across;
+    let convergence = checker.convergence.as_deref().filter(|_| across);
     let job = bfs::Job {
         model: checker.model,
         config: &checker.config,
         invariants: &checker.invariants,
         progress: checker.progress,
-        gather: checker.convergence.is_some() || (checker.nonblocking && !backward),
+        gather: (checker.convergence.is_some() && !across) || (checker.nonblocking && !backward),
         backward,
+        convergence,
         dense,
         fixed_bytes,
         per_state,
@@ -317,6 +323,7 @@ pub fn run_on<M: Model>(
         gathered,
         paths,
         blocking,
+        lasso,
     } = first;
     *LAST.lock().unwrap_or_else(|p| p.into_inner()) = Some(NetStats {
         workers: cluster.workers(),
@@ -372,6 +379,7 @@ pub fn run_on<M: Model>(
                 .expect("the violating state is in its level")
     };
     let blocking = blocking.map(|b| b.map(position));
+    let lasso = lasso.map(|l| l.map(|l| (position((l.level, l.start)), l)));
     let x = Exploration {
         deadlock: deadlock.map(position),
         hits: hits.into_iter().map(|h| h.map(position)).collect(),
@@ -387,6 +395,19 @@ pub fn run_on<M: Model>(
     if nonblocking.is_some() {
         checker.nonblocking = false;
     }
+    // Convergence found across the workers: the lasso of the path to the core's first state
+    // and the walk, by the verdict code.
+    let convergence = lasso.map(|l| match l {
+        None => des::Verdict::Holds,
+        Some((at, l)) => {
+            let (states, labels) = x.path_to(checker.model, at);
+            let exempt = checker.convergence.as_deref().unwrap_or_default();
+            crate::check::lasso(checker.model, states, labels, &l.walk, l.cycle_at, exempt)
+        }
+    });
+    if convergence.is_some() {
+        checker.convergence = None;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(per_process)
         .build()
@@ -394,6 +415,9 @@ pub fn run_on<M: Model>(
     let mut report = pool.install(|| checker.decide(x));
     if nonblocking.is_some() {
         report.nonblocking = nonblocking;
+    }
+    if convergence.is_some() {
+        report.convergence = convergence;
     }
     report.stats.seconds = t0.elapsed().as_secs_f64();
     Ok(report)

@@ -265,3 +265,28 @@ fn cluster_flags_go_together() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("go together"), "{err}");
 }
+
+/// The memory budget is each process's, held against its resident set: below what the binary
+/// holds, every process of the cluster stops before the first state, as the shared engine does.
+#[test]
+fn a_memory_budget_below_the_resident_set_stops_the_cluster_before_the_first_state() {
+    let inputs = files("memory", &transfer_line(6));
+    for cluster in [
+        ["--threads", "2", "--local-processes", "1"],
+        ["--threads", "1", "--local-processes", "2"],
+    ] {
+        let o = run(
+            env!("CARGO_BIN_EXE_des"),
+            &check_args(&inputs, &[&["--memory", "1M"][..], &cluster[..]].concat()),
+        );
+        let v = json_of(&o);
+        assert_eq!(v["complete"], false, "{cluster:?}");
+        assert_eq!(v["states"], 0, "{cluster:?}");
+        let reason = v["deadlock"]["reason"].as_str().unwrap();
+        assert!(
+            reason.contains("memory budget of 1048576 bytes exceeded after 0 states")
+                && reason.contains("MiB resident"),
+            "{cluster:?}: {reason}"
+        );
+    }
+}

@@ -401,6 +401,25 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         ));
         init.truncate(k);
     }
+    // As in shared memory: when not even the initial states fit beside what every process
+    // holds already, nothing is allocated for them.
+    let budget = job.config.memory_budget;
+    let resident = memory::resident();
+    let over =
+        resident.is_some_and(|r| r.saturating_add(init.len() as u64 * job.per_state) > budget);
+    let (sums, largest) = all_reduce::<u64>(
+        &mut net,
+        worker,
+        &[u64::from(over)],
+        &[resident.map(|r| !r)],
+    );
+    if sums[0] > 0 {
+        incomplete = Some(format!(
+            "memory budget of {budget} bytes exceeded after 0 states ({} MiB resident)",
+            largest[0].map_or(0, |r| !r) >> 20
+        ));
+        init.clear();
+    }
     let mut visited: Local<M::State> = Local::new(space.filter(|_| job.dense), peers);
     let mine: Vec<M::State> = init
         .iter()

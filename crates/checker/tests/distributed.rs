@@ -312,3 +312,38 @@ fn a_lead_in_to_a_cycle_is_not_part_of_the_core() {
         "{s}"
     );
 }
+
+#[test]
+fn records_taken_in_while_a_level_is_expanded_are_the_shared_engines() {
+    // Levels of thousands of states, so that full records of 4,096 states cross mid-level and
+    // are taken in before the level ends, forwards and backwards.
+    let grid = leak(Grid::new(3, 3, 10, 2));
+    for visited in [VisitedMode::Dense, VisitedMode::Sparse] {
+        let s = agree(move || {
+            Checker::new(grid).config(Config {
+                visited,
+                ..Config::default()
+            })
+        });
+        assert!(s.starts_with("states 205320 "), "{s}");
+    }
+    let mut automata = transfer_line(9);
+    automata.push(from_lists(
+        "T",
+        &[("ok", "f9", "ok"), ("ok", "f9", "dead")],
+        &["ok"],
+        &["ok"],
+        &[],
+    ));
+    let line = leak(composition(&automata));
+    let s = agree(|| {
+        line.checker()
+            .config(Config {
+                visited: VisitedMode::Sparse,
+                ..Config::default()
+            })
+            .nonblocking()
+            .convergence(Vec::new())
+    });
+    assert!(s.contains("nonblocking Some(Violated"), "{s}");
+}

@@ -231,6 +231,26 @@ impl Rounds {
         self.input.send((to as u32, words));
     }
 
+    /// The words of the records of the current round that have arrived so far (taken: the
+    /// round's [`Rounds::finish`] returns only the rest).
+    pub(super) fn arrived(&mut self) -> Vec<Vec<u64>> {
+        let t = self.time;
+        let mut inbox = self.inbox.borrow_mut();
+        if inbox.iter().all(|(rt, _)| *rt != t) {
+            return Vec::new();
+        }
+        let mut now = Vec::new();
+        inbox.retain_mut(|(rt, c)| {
+            if *rt == t {
+                now.extend(std::mem::take(c).into_iter().map(|(_, w)| w));
+                false
+            } else {
+                true
+            }
+        });
+        now
+    }
+
     /// Ends the round: the words of every record sent to this worker during it.
     pub(super) fn finish(&mut self, worker: &mut Worker) -> Vec<Vec<u64>> {
         let t = self.time;
@@ -499,6 +519,17 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
                             remote_states += BATCH as u64;
                         }
                         net.send(o, std::mem::take(b));
+                        // Let the records flow while the level is expanded, and take in
+                        // what the others sent so far (the exchange overlaps the work).
+                        worker.step();
+                        for words in net.arrived() {
+                            for c in words.chunks_exact(w) {
+                                let t: M::State = decode(c);
+                                if visited.insert(t) {
+                                    next.push(t);
+                                }
+                            }
+                        }
                     }
                 }
             }
@@ -749,6 +780,12 @@ fn first_blocking<M: Model>(
                     encode(p, &mut out[o]);
                     if out[o].len() >= BATCH * w {
                         net.send(o, std::mem::take(&mut out[o]));
+                        worker.step();
+                        for words in net.arrived() {
+                            for c in words.chunks_exact(w) {
+                                keep(decode(c), &mut co, &mut next);
+                            }
+                        }
                     }
                 }
             }

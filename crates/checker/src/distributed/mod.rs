@@ -252,6 +252,9 @@ pub fn run_on<M: Model>(
         (b, None)
     } else {
         let sockets = net::connect(cluster).map_err(CheckError::Distributed)?;
+        if std::env::var("AVIARY_TRACE").is_ok() {
+            eprintln!("connected after {:.3} s", t0.elapsed().as_secs_f64());
+        }
         let local = ProcessBuilder::new_typed_vector(
             per_process,
             hooks.refill.clone(),

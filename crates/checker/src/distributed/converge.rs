@@ -104,12 +104,27 @@ impl Outbox {
         }
     }
 
-    fn push<S: Packed>(&mut self, net: &mut Rounds, to: usize, s: S) {
+    /// Queues `s` for worker `to`. When that fills a record, sends it, steps the worker so
+    /// that records flow meanwhile, and returns the states of the round that have arrived here
+    /// so far (else nothing).
+    fn push<S: Packed>(
+        &mut self,
+        net: &mut Rounds,
+        worker: &mut Worker,
+        to: usize,
+        s: S,
+    ) -> Vec<S> {
         let b = &mut self.bufs[to];
         encode(s, b);
-        if b.len() >= BATCH * self.words {
-            net.send(to, std::mem::take(b));
+        if b.len() < BATCH * self.words {
+            return Vec::new();
         }
+        net.send(to, std::mem::take(b));
+        worker.step();
+        net.arrived()
+            .iter()
+            .flat_map(|w| w.chunks_exact(self.words).map(decode::<S>))
+            .collect()
     }
 
     /// Sends what is left and ends the round: the states sent to this worker.
@@ -184,7 +199,9 @@ impl<S: Packed> Peel<'_, S> {
                     if o == me {
                         self.decrement(t, &mut next);
                     } else {
-                        out.push(net, o, t);
+                        for a in out.push(net, worker, o, t) {
+                            self.decrement(a, &mut next);
+                        }
                     }
                 }
             }
@@ -274,7 +291,8 @@ fn lasso_of<M: Model>(
             if o == me {
                 incoming.push(t);
             } else {
-                out.push(net, o, t);
+                let arrived = out.push(net, worker, o, t);
+                incoming.extend(arrived);
             }
         }
     }

@@ -192,7 +192,11 @@ impl Oracle {
 
     /// Runs every job of `batch` in one Python process and returns the outcomes in job order
     /// (result generators parsed back into automata).
+    ///
+    /// On success the working directory is removed with the batch unless [`Batch::keep`] was
+    /// called before; on any failure it stays for inspection.
     pub fn run(&self, batch: &mut Batch) -> Result<Vec<Outcome>, OracleError> {
+        let asked = batch.keep;
         let jobs_path = batch.dir.join("jobs.json");
         let results_path = batch.dir.join("results.json");
         let jobs = serde_json::to_string_pretty(&batch.jobs).expect("jobs are plain JSON");
@@ -241,7 +245,7 @@ impl Oracle {
                 o.output = Some(a);
             }
         }
-        batch.keep = false;
+        batch.keep = asked;
         Ok(outcomes)
     }
 }

@@ -209,3 +209,25 @@ fn comparison_detects_a_wrong_result() {
         (Some(false), Some(false))
     );
 }
+
+/// A batch kept before a successful run keeps its files; one not kept loses them when dropped.
+#[test]
+fn a_successful_run_keeps_the_files_of_a_kept_batch_only() {
+    let Some(faudes) = Oracle::for_tests() else {
+        return;
+    };
+    let a = machine(1);
+    let mut dirs = Vec::new();
+    for keep in [true, false] {
+        let mut batch = Batch::new("keep").unwrap();
+        batch.push(Op::ParallelStats, &[&a]).unwrap();
+        if keep {
+            batch.keep();
+        }
+        run(&faudes, &mut batch);
+        dirs.push(batch.dir().to_path_buf());
+    }
+    assert!(dirs[0].exists(), "the kept batch's files are gone");
+    assert!(!dirs[1].exists(), "the other batch's files stayed");
+    std::fs::remove_dir_all(&dirs[0]).unwrap();
+}

@@ -4,7 +4,9 @@
 //! (two real processes on loopback: this binary starts itself again as process 1).
 //!
 //! `cargo bench -p checker --features distributed --bench distributed`. Prints one line per
-//! configuration with the median of the runs; `docs/distributed.md` quotes them.
+//! configuration: the median rate, and the median of its ratios to a shared-memory run made
+//! just before each of its runs (the shared engine's own rate moves by up to 2x between runs
+//! on this machine); `docs/distributed.md` quotes them.
 
 use std::process::{Command, Stdio};
 use std::time::Instant;
@@ -69,38 +71,22 @@ fn main() {
             "every run finds the same states"
         );
     };
-    let shared: Vec<f64> = (0..RUNS)
-        .map(|_| {
-            let r = Checker::new(&grid).threads(2).run().expect("runs");
-            check(&r);
-            r.stats.states_per_second
-        })
-        .collect();
-    let base = median(shared);
-    println!(
-        "grid: {states} states, {transitions} transitions; shared memory, 2 threads: {:.2} M states/s",
-        base / 1e6
-    );
-    for threads in [1, 2] {
-        let mut rates = Vec::new();
-        for _ in 0..RUNS {
-            let r = run_on(Checker::new(&grid), &Cluster::single(threads)).expect("runs");
-            check(&r);
-            rates.push(r.stats.states_per_second);
-        }
-        let m = median(rates);
-        println!(
-            "1 process x {threads} worker(s): {:.2} M states/s, {:.0}% of shared memory on 2 threads",
-            m / 1e6,
-            100.0 * m / base
-        );
-    }
+    // The shared engine's own rate moves by a factor of up to 1.6 between runs on this
+    // machine: every distributed run is paired with a shared-memory run just before it, and
+    // each ratio is taken within its pair (a round runs shared, 1 x 1, shared, 1 x 2, shared,
+    // 2 x 1).
+    let shared_run = || {
+        let r = Checker::new(&grid).threads(2).run().expect("runs");
+        check(&r);
+        r.stats.states_per_second
+    };
     let ports: Vec<String> = (0..2)
         .map(|_| std::net::TcpListener::bind("127.0.0.1:0").expect("a port"))
         .collect::<Vec<_>>()
         .iter()
         .map(|l| l.local_addr().expect("bound").to_string())
         .collect();
+    // Process 1 waits for each run's connection in 20 ms sleeps, taking no core meanwhile.
     let mut child = Command::new(std::env::current_exe().expect("this binary"))
         .env("AVIARY_BENCH_PROCESS", "1")
         .env("AVIARY_BENCH_HOSTS", ports.join(","))
@@ -108,16 +94,56 @@ fn main() {
         .spawn()
         .expect("starts process 1");
     let cluster = Cluster::new(ports, 0, 1).expect("a cluster");
-    let mut rates = Vec::new();
+    let single = [Cluster::single(1), Cluster::single(2)];
+    let clusters = [&single[0], &single[1], &cluster];
+    let names = [
+        "1 process x 1 worker",
+        "1 process x 2 workers",
+        "2 processes x 1 worker",
+    ];
+    let mut shared: Vec<f64> = Vec::new();
+    let mut rates: Vec<Vec<f64>> = vec![Vec::new(); 3];
+    let mut ratios: Vec<Vec<f64>> = vec![Vec::new(); 3];
     let mut walls = Vec::new();
     let mut net = None;
     for _ in 0..RUNS {
-        let t = Instant::now();
-        let r = run_on(Checker::new(&grid), &cluster).expect("runs");
-        walls.push(t.elapsed().as_secs_f64());
-        check(&r);
-        rates.push(r.stats.states_per_second);
-        net = last_run();
+        for (k, c) in clusters.iter().enumerate() {
+            let base = shared_run();
+            shared.push(base);
+            let t = Instant::now();
+            let r = run_on(Checker::new(&grid), c).expect("runs");
+            let wall = t.elapsed().as_secs_f64();
+            check(&r);
+            rates[k].push(r.stats.states_per_second);
+            ratios[k].push(r.stats.states_per_second / base);
+            if k == 2 {
+                walls.push(wall);
+                net = last_run();
+            }
+        }
+    }
+    let base = median(shared.clone());
+    println!(
+        "grid: {states} states, {transitions} transitions; shared memory, 2 threads: {:.2} M states/s \
+         (median of {} runs, {:.2} to {:.2})",
+        base / 1e6,
+        shared.len(),
+        shared.iter().copied().fold(f64::INFINITY, f64::min) / 1e6,
+        shared.iter().copied().fold(0.0, f64::max) / 1e6,
+    );
+    for k in 0..3 {
+        let each: Vec<String> = ratios[k]
+            .iter()
+            .map(|r| format!("{:.0}%", 100.0 * r))
+            .collect();
+        println!(
+            "{}: {:.2} M states/s; of the shared-memory run on 2 threads just before each: \
+             median {:.0}% (runs: {})",
+            names[k],
+            median(rates[k].clone()) / 1e6,
+            100.0 * median(ratios[k].clone()),
+            each.join(", "),
+        );
     }
     let hashed = run_on(Checker::new(&grid).config(sparse()), &cluster).expect("runs");
     check(&hashed);
@@ -125,13 +151,9 @@ fn main() {
     assert!(child.wait().expect("process 1 ends").success());
     let shared_hashed = Checker::new(&grid).config(sparse()).run().expect("runs");
     check(&shared_hashed);
-    let m = median(rates);
     let net = net.expect("a distributed run");
     println!(
-        "2 processes x 1 worker: {:.2} M states/s, {:.0}% of shared memory on 2 threads \
-         (median wall {:.2} s with connection)",
-        m / 1e6,
-        100.0 * m / base,
+        "2 processes x 1 worker: median wall {:.2} s with connection",
         median(walls)
     );
     println!(

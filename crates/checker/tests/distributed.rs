@@ -93,24 +93,66 @@ fn the_transfer_line_is_explored_alike() {
     assert!(s.starts_with("states 32768 transitions 147456 "), "{s}");
     // Two processes of one worker: some successors cross, most stay (blocks of consecutive
     // indices keep the low digits' changes at home).
+    let net = two_processes(|| model.checker());
+    assert!(!net.gathered);
+    assert!(net.remote_bytes >= 8 * net.remote_states);
+    let crossing = net.remote_states as f64 / 147_456.0;
+    assert!((0.01..0.7).contains(&crossing), "{crossing}");
+}
+
+/// Process 0's figures of a run on 2 processes x 1 worker.
+fn two_processes<M, F>(make: F) -> checker::distributed::NetStats
+where
+    M: Model + 'static,
+    F: Fn() -> Checker<'static, M> + Sync,
+{
     let addresses = loopback(2);
+    let make = &make;
     let stats: Vec<_> = std::thread::scope(|s| {
         let h: Vec<_> = (0..2)
             .map(|p| {
                 let c = Cluster::new(addresses.clone(), p, 1).expect("a cluster");
                 s.spawn(move || {
-                    run_on(model.checker(), &c).expect("runs");
+                    run_on(make(), &c).expect("runs");
                     last_run().expect("a distributed run")
                 })
             })
             .collect();
         h.into_iter().map(|h| h.join().expect("joins")).collect()
     });
-    let net = stats[0];
-    assert!(!net.gathered);
-    assert!(net.remote_bytes >= 8 * net.remote_states);
-    let crossing = net.remote_states as f64 / 147_456.0;
-    assert!((0.01..0.7).contains(&crossing), "{crossing}");
+    stats[0]
+}
+
+#[test]
+fn a_state_crosses_to_its_owner_once_however_many_predecessors_it_has() {
+    // The grid's states have about 13 predecessors each, and without the sent filter
+    // (`bfs::Sent`) 3 of them per state cross on 2 processes. With it, each of the two workers
+    // sends a state of the other's at most once.
+    let grid = leak(Grid::new(3, 3, 6, 2));
+    let states = grid.placements();
+    let net = two_processes(|| Checker::new(grid));
+    assert!(net.remote_states > states / 10, "{}", net.remote_states);
+    assert!(
+        net.remote_states <= states,
+        "{} of {states}",
+        net.remote_states
+    );
+    // Hash ownership (a cache of recent sends): fewer than one per transition still.
+    let sparse = Config {
+        visited: VisitedMode::Sparse,
+        ..Config::default()
+    };
+    let hashed = two_processes(|| Checker::new(grid).config(sparse.clone()));
+    let r = Checker::new(grid)
+        .config(sparse.clone())
+        .run()
+        .expect("runs");
+    assert!(
+        hashed.remote_states < r.stats.transitions / 3,
+        "{} of {} transitions",
+        hashed.remote_states,
+        r.stats.transitions
+    );
 }
 
 #[test]

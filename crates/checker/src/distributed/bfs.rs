@@ -4,9 +4,11 @@
 //! level and each level in increasing order, with its own exact hash set of every state it has
 //! seen; or, when the shared-memory engine would use a bitmap, the states of the blocks of
 //! 2^[`block_bits`] consecutive indices dealt to it in turn, with its slice of the bitmap
-//! ([`Local`]: 1 bit per potential state over all workers together). A level is expanded by the owners of its states; each successor goes to its owner in
-//! batches of [`BATCH`] states (a record `(worker, words)` routed by timely's `Exchange`),
-//! and the owner keeps the new ones as its share of the next level.
+//! ([`Local`]: 1 bit per potential state over all workers together). A level is expanded by
+//! the owners of its states; each successor goes to its owner in batches of [`BATCH`] states
+//! (a record `(worker, words)` routed by timely's `Exchange`), unless this worker sent it
+//! before ([`Sent`]), and the owner keeps the new ones as its share of the next level (read
+//! back from its slice in order, as the shared engine reads its bitmap, or sorted).
 //!
 //! The levels are synchronous: each exchange is one timestamp of one dataflow, closed by
 //! advancing the input and stepping the worker until the probe has passed it (timely's
@@ -78,16 +80,60 @@ pub(crate) fn block_bits(n: u64, peers: usize) -> u32 {
     (63 - per.leading_zeros()).clamp(6, MAX_BLOCK_BITS)
 }
 
+/// How the blocks of `2^shift` consecutive indices are dealt to `peers` workers in turn:
+/// block `b` goes to worker `b % peers`, as its block number `b / peers` of its own.
+#[derive(Clone, Copy)]
+pub(crate) struct Deal {
+    peers: u64,
+    shift: u32,
+    /// `log2(peers)` when `peers` is a power of two: the division is then a shift (a
+    /// division per successor was a tenth of a worker's time on the reference grid).
+    pow: Option<u32>,
+}
+
+impl Deal {
+    fn new(shift: u32, peers: usize) -> Self {
+        Self {
+            peers: peers as u64,
+            shift,
+            pow: peers.is_power_of_two().then(|| peers.trailing_zeros()),
+        }
+    }
+
+    /// The owner of index `i`.
+    #[inline]
+    fn owner(self, i: u64) -> usize {
+        let b = i >> self.shift;
+        match self.pow {
+            Some(p) => (b & ((1 << p) - 1)) as usize,
+            None => (b % self.peers) as usize,
+        }
+    }
+
+    /// The position of index `i` in its owner's slice.
+    #[inline]
+    fn local(self, i: u64) -> u64 {
+        let b = i >> self.shift;
+        let own = match self.pow {
+            Some(p) => b >> p,
+            None => b / self.peers,
+        };
+        own << self.shift | (i & ((1 << self.shift) - 1))
+    }
+
+    /// The index at position `l` of worker `me`'s slice.
+    #[inline]
+    fn global(self, l: u64, me: usize) -> u64 {
+        (((l >> self.shift) * self.peers + me as u64) << self.shift) | (l & ((1 << self.shift) - 1))
+    }
+}
+
 /// The visited set of one worker: its slice of the bitmap over the index space (the blocks
 /// of [`block_bits`] bits it owns, back to back) when the shared-memory engine would use a
 /// bitmap, else an exact hash set of the states it owns.
 pub(crate) enum Local<S: Packed> {
-    /// Bits of the owned blocks of `2^shift` states.
-    Dense {
-        bits: Vec<u64>,
-        peers: u64,
-        shift: u32,
-    },
+    /// Bits of the owned blocks.
+    Dense { bits: Vec<u64>, deal: Deal },
     /// The owned states.
     Sparse(HashSet<Key<S>, Mix>),
 }
@@ -100,8 +146,7 @@ impl<S: Packed> Local<S> {
                 let blocks = (n >> shift) / peers as u64 + 1;
                 Local::Dense {
                     bits: vec![0; (blocks << shift) as usize / 64],
-                    peers: peers as u64,
-                    shift,
+                    deal: Deal::new(shift, peers),
                 }
             }
             None => Local::Sparse(HashSet::default()),
@@ -112,7 +157,7 @@ impl<S: Packed> Local<S> {
     #[inline]
     pub(crate) fn owner(&self, s: S, peers: usize) -> usize {
         match self {
-            Local::Dense { peers, shift, .. } => ((s.index() >> *shift) % peers) as usize,
+            Local::Dense { deal, .. } => deal.owner(s.index()),
             Local::Sparse(_) => owner(s, peers),
         }
     }
@@ -121,9 +166,8 @@ impl<S: Packed> Local<S> {
     #[inline]
     pub(crate) fn insert(&mut self, s: S) -> bool {
         match self {
-            Local::Dense { bits, peers, shift } => {
-                let i = s.index();
-                let local = ((i >> *shift) / *peers) << *shift | (i & ((1 << *shift) - 1));
+            Local::Dense { bits, deal } => {
+                let local = deal.local(s.index());
                 let (w, b) = ((local >> 6) as usize, 1u64 << (local & 63));
                 let new = bits[w] & b == 0;
                 bits[w] |= b;
@@ -137,9 +181,8 @@ impl<S: Packed> Local<S> {
     #[inline]
     pub(crate) fn contains(&self, s: S) -> bool {
         match self {
-            Local::Dense { bits, peers, shift } => {
-                let i = s.index();
-                let local = ((i >> *shift) / *peers) << *shift | (i & ((1 << *shift) - 1));
+            Local::Dense { bits, deal } => {
+                let local = deal.local(s.index());
                 bits.get((local >> 6) as usize)
                     .is_some_and(|w| w & (1u64 << (local & 63)) != 0)
             }
@@ -147,10 +190,151 @@ impl<S: Packed> Local<S> {
         }
     }
 
+    /// The words of the dense slice (0 for a hash set).
+    pub(crate) fn words(&self) -> usize {
+        match self {
+            Local::Dense { bits, .. } => bits.len(),
+            Local::Sparse(_) => 0,
+        }
+    }
+
+    /// Appends to `out`, in increasing order, the states of the dense slice of worker `me`
+    /// that are not in `known` (a plain copy of the slice as of the last read, or with
+    /// [`Local::know`]'s states), and brings `known` up to date: the shared engine's
+    /// `read_new`, over the owned blocks. Nothing for a hash set.
+    pub(crate) fn read_new(&self, known: &mut [u64], me: usize, out: &mut Vec<S>) {
+        let Local::Dense { bits, deal } = self else {
+            return;
+        };
+        for (k, (&now, old)) in bits.iter().zip(known.iter_mut()).enumerate() {
+            let mut fresh = now & !*old;
+            if fresh == 0 {
+                continue;
+            }
+            *old = now;
+            while fresh != 0 {
+                let l = ((k as u64) << 6) + u64::from(fresh.trailing_zeros());
+                out.push(S::from_index(deal.global(l, me)));
+                fresh &= fresh - 1;
+            }
+        }
+    }
+
+    /// Records `s`, which this worker owns, in `known` (see [`Local::read_new`]).
+    #[inline]
+    pub(crate) fn know(&self, known: &mut [u64], s: S) {
+        if let Local::Dense { deal, .. } = self {
+            let l = deal.local(s.index());
+            known[(l >> 6) as usize] |= 1 << (l & 63);
+        }
+    }
+
     pub(crate) fn bytes(&self) -> u64 {
         match self {
             Local::Dense { bits, .. } => 8 * bits.len() as u64,
             Local::Sparse(set) => set.capacity() as u64 * ShardedSet::<S>::SLOT_BYTES,
+        }
+    }
+}
+
+/// What a worker has sent to the other workers, so that a state crosses to its owner once
+/// instead of once per predecessor (on the reference grid a state is the successor of 13.7
+/// others). A state found here was sent before, in this round or an earlier one, so its owner
+/// has it and it need not cross again. Repeats are dropped, never a first send: the search is
+/// unchanged, only fewer states cross.
+pub(crate) enum Sent<S> {
+    /// Every state is sent.
+    Off,
+    /// The last state sent from each slot of a mixed hash (hash ownership: a state's copies
+    /// come from predecessors anywhere, and a small cache of recent sends catches most).
+    Cache { slots: Vec<Option<S>>, shift: u32 },
+    /// One bit per state of every other worker's blocks, exact (dense ownership, while the
+    /// visited sets with these bits stay within twice the shared engine's: see
+    /// [`Sent::for_slices`]).
+    Slices { bits: Vec<Vec<u64>>, deal: Deal },
+}
+
+impl<S: Packed> Sent<S> {
+    /// The most slots of a cache: 2^[`Sent::MAX_BITS`] (1 MiB for one-word states).
+    pub(crate) const MAX_BITS: u32 = 16;
+
+    /// A cache of 2^10 slots, grown by [`Sent::fit`].
+    pub(crate) fn cache() -> Self {
+        Sent::Cache {
+            slots: vec![None; 1 << 10],
+            shift: 64 - 10,
+        }
+    }
+
+    /// What suits `local`: a cache for a hash set; for a slice, the other workers' bits when
+    /// there are at most 3 workers, else nothing. The shared engine keeps 2 bits per potential
+    /// state (its bitmap and its copy); the workers keep 1 together for their slices and 1
+    /// for their copies, and these bits add `peers - 1`: 2x the shared engine's at 3 workers.
+    /// (A cache in front of a slice cost more in misses than it saved: on the reference grid it
+    /// took a third of a worker's time and saved a quarter of the states sent.)
+    pub(crate) fn for_slices(local: &Local<S>, peers: usize, me: usize) -> Self {
+        match local {
+            Local::Sparse(_) => Self::cache(),
+            Local::Dense { bits, deal } if peers <= 3 => Sent::Slices {
+                bits: (0..peers)
+                    .map(|o| {
+                        if o == me {
+                            Vec::new()
+                        } else {
+                            vec![0; bits.len()]
+                        }
+                    })
+                    .collect(),
+                deal: *deal,
+            },
+            Local::Dense { .. } => Sent::Off,
+        }
+    }
+
+    /// Grows a cache to the power of two at or above `frontier` (2^10 to
+    /// 2^[`Sent::MAX_BITS`] slots), forgetting what was sent: a small model keeps a small
+    /// cache.
+    pub(crate) fn fit(&mut self, frontier: usize) {
+        if let Sent::Cache { slots, shift } = self {
+            let bits =
+                (frontier.max(1).next_power_of_two().trailing_zeros()).clamp(10, Self::MAX_BITS);
+            if 1usize << bits > slots.len() {
+                *slots = vec![None; 1 << bits];
+                *shift = 64 - bits;
+            }
+        }
+    }
+
+    /// Whether `s`, owned by worker `to`, must be sent (and from now on counts as sent).
+    #[inline]
+    pub(crate) fn first(&mut self, s: S, to: usize) -> bool {
+        match self {
+            Sent::Off => true,
+            Sent::Cache { slots, shift } => {
+                let h = s.hash64().wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                let slot = &mut slots[(h >> *shift) as usize];
+                if *slot == Some(s) {
+                    return false;
+                }
+                *slot = Some(s);
+                true
+            }
+            Sent::Slices { bits, deal } => {
+                let l = deal.local(s.index());
+                let (w, b) = ((l >> 6) as usize, 1u64 << (l & 63));
+                let word = &mut bits[to][w];
+                let new = *word & b == 0;
+                *word |= b;
+                new
+            }
+        }
+    }
+
+    pub(crate) fn bytes(&self) -> u64 {
+        match self {
+            Sent::Off => 0,
+            Sent::Cache { slots, .. } => (slots.len() * std::mem::size_of::<Option<S>>()) as u64,
+            Sent::Slices { bits, .. } => bits.iter().map(|b| 8 * b.len() as u64).sum(),
         }
     }
 }
@@ -184,6 +368,9 @@ pub(super) struct Rounds {
     per_process: usize,
     /// Bytes of records sent to workers of other processes.
     remote_bytes: u64,
+    /// Received records' buffers, for the next full records sent (no allocation, no page
+    /// fault, no growth by doubling per record).
+    spare: Vec<Vec<u64>>,
 }
 
 impl Rounds {
@@ -221,6 +408,29 @@ impl Rounds {
             process,
             per_process,
             remote_bytes: 0,
+            spare: Vec::new(),
+        }
+    }
+
+    /// Sends the full record `buf` to `to` and leaves in `buf` an empty buffer of at least the
+    /// same capacity: a received record's when one is spare.
+    pub(super) fn send_full(&mut self, to: usize, buf: &mut Vec<u64>) {
+        let cap = buf.capacity();
+        let fresh = match self.spare.pop() {
+            Some(mut v) if v.capacity() >= cap => {
+                v.clear();
+                v
+            }
+            _ => Vec::with_capacity(cap),
+        };
+        let full = std::mem::replace(buf, fresh);
+        self.send(to, full);
+    }
+
+    /// Keeps a received record's buffer for [`Rounds::send_full`].
+    pub(super) fn recycle(&mut self, v: Vec<u64>) {
+        if self.spare.len() < 64 && v.capacity() >= BATCH {
+            self.spare.push(v);
         }
     }
 
@@ -446,8 +656,12 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         .copied()
         .filter(|&s| visited.owner(s, peers) == me)
         .collect();
+    // A plain copy of the dense slice as of the last level read (the shared engine's `known`).
+    let mut known = vec![0u64; visited.words()];
+    let mut sent = Sent::for_slices(&visited, peers, me);
     for &s in &mine {
         visited.insert(s);
+        visited.know(&mut known, s);
     }
     let mut levels: Vec<Vec<M::State>> = vec![mine];
     let mut sizes: Vec<u64> = vec![init.len() as u64];
@@ -490,10 +704,15 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         }
         let mut out: Vec<Vec<u64>> = vec![Vec::new(); peers];
         let mut next: Vec<M::State> = Vec::new();
+        let frontier = &levels[d];
+        // As in shared memory: read the next level back from the slice when scanning its
+        // words costs less than sorting, judged by this worker's share of the level.
+        let scan = visited.words() > 0 && visited.words() <= 8 * frontier.len();
+        let mut fresh = 0u64;
+        sent.fit(frontier.len());
         let mut level_transitions = 0u64;
         let mut level_deadlock = None;
         let mut outside = None;
-        let frontier = &levels[d];
         for &s in frontier {
             buf.clear();
             model.successors(s, &mut buf);
@@ -509,16 +728,19 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
                 let o = visited.owner(t, peers);
                 if o == me {
                     if visited.insert(t) {
-                        next.push(t);
+                        fresh += 1;
+                        if !scan {
+                            next.push(t);
+                        }
                     }
-                } else {
+                } else if sent.first(t, o) {
                     let b = &mut out[o];
                     encode(t, b);
                     if b.len() >= BATCH * w {
                         if o / job.per_process != me / job.per_process {
                             remote_states += BATCH as u64;
                         }
-                        net.send(o, std::mem::take(b));
+                        net.send_full(o, b);
                         // Let the records flow while the level is expanded, and take in
                         // what the others sent so far (the exchange overlaps the work).
                         worker.step();
@@ -526,9 +748,13 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
                             for c in words.chunks_exact(w) {
                                 let t: M::State = decode(c);
                                 if visited.insert(t) {
-                                    next.push(t);
+                                    fresh += 1;
+                                    if !scan {
+                                        next.push(t);
+                                    }
                                 }
                             }
+                            net.recycle(words);
                         }
                     }
                 }
@@ -547,11 +773,24 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
             for c in words.chunks_exact(w) {
                 let t: M::State = decode(c);
                 if visited.insert(t) {
-                    next.push(t);
+                    fresh += 1;
+                    if !scan {
+                        next.push(t);
+                    }
                 }
             }
+            net.recycle(words);
         }
-        next.sort_unstable();
+        if scan {
+            next.reserve_exact(fresh as usize);
+            visited.read_new(&mut known, me, &mut next);
+        } else {
+            next.sort_unstable();
+            for &t in &next {
+                visited.know(&mut known, t);
+            }
+        }
+        debug_assert_eq!(next.len() as u64, fresh);
         // The budget holds against each process's resident set, the level just found
         // included (`crate::memory`); where it cannot be read, against the estimate.
         let resident = memory::resident();
@@ -643,7 +882,10 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
         }
     }
     let seconds = job.t0.elapsed().as_secs_f64();
-    let visited_bytes = visited.bytes();
+    // The copy of the slice counts as the shared engine counts its own.
+    let visited_bytes = visited.bytes() + 8 * known.len() as u64 + sent.bytes();
+    drop(known);
+    drop(sent);
     let table_bytes: u64 = levels
         .iter()
         .map(|l| (l.capacity() * std::mem::size_of::<M::State>()) as u64)
@@ -758,9 +1000,11 @@ fn first_blocking<M: Model>(
         co.insert(s);
     }
     let mut buf = Vec::new();
+    let mut sent = Sent::for_slices(&co, peers, me);
     loop {
         let mut out: Vec<Vec<u64>> = vec![Vec::new(); peers];
         let mut next = Vec::new();
+        sent.fit(frontier.len());
         let keep = |p: M::State, co: &mut Local<M::State>, next: &mut Vec<M::State>| {
             if reach.contains(p) && co.insert(p) {
                 next.push(p);
@@ -776,15 +1020,16 @@ fn first_blocking<M: Model>(
                 let o = reach.owner(p, peers);
                 if o == me {
                     keep(p, &mut co, &mut next);
-                } else {
+                } else if sent.first(p, o) {
                     encode(p, &mut out[o]);
                     if out[o].len() >= BATCH * w {
-                        net.send(o, std::mem::take(&mut out[o]));
+                        net.send_full(o, &mut out[o]);
                         worker.step();
                         for words in net.arrived() {
                             for c in words.chunks_exact(w) {
                                 keep(decode(c), &mut co, &mut next);
                             }
+                            net.recycle(words);
                         }
                     }
                 }

@@ -119,12 +119,14 @@ impl Outbox {
         if b.len() < BATCH * self.words {
             return Vec::new();
         }
-        net.send(to, std::mem::take(b));
+        net.send_full(to, b);
         worker.step();
-        net.arrived()
-            .iter()
-            .flat_map(|w| w.chunks_exact(self.words).map(decode::<S>))
-            .collect()
+        let mut got = Vec::new();
+        for w in net.arrived() {
+            got.extend(w.chunks_exact(self.words).map(decode::<S>));
+            net.recycle(w);
+        }
+        got
     }
 
     /// Sends what is left and ends the round: the states sent to this worker.

@@ -328,7 +328,7 @@ pub fn run_on<M: Model>(
         blocking,
         lasso,
     } = first;
-    *LAST.lock().unwrap_or_else(|p| p.into_inner()) = Some(NetStats {
+    let net = NetStats {
         workers: cluster.workers(),
         remote_states,
         remote_bytes,
@@ -336,7 +336,21 @@ pub fn run_on<M: Model>(
         table_bytes,
         seconds,
         gathered: gathered.is_some(),
-    });
+    };
+    *LAST.lock().unwrap_or_else(|p| p.into_inner()) = Some(net);
+    if cluster.process == 0 && std::env::var("AVIARY_TRACE").is_ok() {
+        let n = levels.iter().sum::<u64>().max(1) as f64;
+        eprintln!(
+            "forward search: {:.3} s; {} states sent between processes ({:.2} per state), \
+             {:.2} bytes per state; visited sets {:.2} bytes per state, state tables {:.2}",
+            seconds,
+            remote_states,
+            remote_states as f64 / n,
+            remote_bytes as f64 / n,
+            visited_bytes as f64 / n,
+            table_bytes as f64 / n,
+        );
+    }
     // The levels the verdict code reads: every state, or the violations' paths only (the
     // predecessor it then chooses at each level is the same: the least of the level).
     let gathered = gathered.or(paths.filter(|p| p.iter().any(|l| !l.is_empty())));
@@ -478,6 +492,65 @@ mod tests {
                 "{bytes}"
             );
         }
+    }
+
+    #[test]
+    fn a_slice_reads_back_its_new_states_in_order() {
+        for (n, peers) in [(1_000u64, 2usize), (300_000, 3), (300_000, 4), (5 << 20, 2)] {
+            for me in 0..peers {
+                let mut slice: bfs::Local<u64> = bfs::Local::new(Some(n), peers);
+                let mut known = vec![0u64; slice.words()];
+                let deal: bfs::Local<u64> = bfs::Local::new(Some(n), peers);
+                let mine = |i: u64| deal.owner(i, peers) == me;
+                // Two levels: every third owned index, then every seventh not yet in;
+                // the first level recorded by `know`, the second read back.
+                let first: Vec<u64> = (0..n).step_by(3).filter(|&i| mine(i)).collect();
+                for &i in &first {
+                    assert!(slice.insert(i));
+                    slice.know(&mut known, i);
+                }
+                let mut second: Vec<u64> = (0..n)
+                    .step_by(7)
+                    .filter(|&i| mine(i) && i % 3 != 0)
+                    .collect();
+                second.reverse();
+                for &i in &second {
+                    assert!(slice.insert(i));
+                }
+                second.reverse();
+                let mut read = Vec::new();
+                slice.read_new(&mut known, me, &mut read);
+                assert_eq!(read, second, "{n} states, worker {me} of {peers}");
+                read.clear();
+                slice.read_new(&mut known, me, &mut read);
+                assert!(read.is_empty());
+            }
+        }
+    }
+
+    #[test]
+    fn the_sent_cache_drops_repeats_and_never_a_first_send() {
+        let mut sent: bfs::Sent<u64> = bfs::Sent::cache();
+        sent.fit(0);
+        let mut seen = std::collections::HashSet::new();
+        let (mut kept, mut dropped) = (0, 0);
+        // Each state three times in a row, then in a window of 64 states, over many more
+        // states than the cache's slots.
+        for k in 0..200_000u64 {
+            let s = if k < 100_000 {
+                k / 3 * 7_919
+            } else {
+                (k % 64 + (k / 192) * 64) * 7_919
+            };
+            if sent.first(s, 1) {
+                kept += 1;
+                seen.insert(s);
+            } else {
+                dropped += 1;
+                assert!(seen.contains(&s), "{s} dropped before it was ever sent");
+            }
+        }
+        assert!(dropped > 100_000, "{kept} kept, {dropped} dropped");
     }
 
     #[test]

@@ -206,15 +206,7 @@ fn the_grid_is_explored_alike_with_and_without_a_violation() {
 
 #[test]
 fn a_state_budget_stops_every_cluster_at_the_same_level_and_the_trap_blocks() {
-    let mut automata = transfer_line(8);
-    automata.push(from_lists(
-        "T",
-        &[("ok", "f8", "ok"), ("ok", "f8", "dead")],
-        &["ok"],
-        &["ok"],
-        &[],
-    ));
-    let model = leak(composition(&automata));
+    let model = leak(trapped_line());
     let s = agree(|| model.checker().max_states(Some(10_000)).nonblocking());
     assert!(s.contains("complete false"), "{s}");
     assert!(s.contains("state budget exceeded"), "{s}");
@@ -224,6 +216,18 @@ fn a_state_budget_stops_every_cluster_at_the_same_level_and_the_trap_blocks() {
     let phil = leak(composition(&philosophers(5)));
     let s = agree(|| phil.checker().nonblocking());
     assert!(s.contains("nonblocking Some(Violated"), "{s}");
+}
+
+/// A counter that stops after 3 ticks, every state marked: composed with a small automaton, it
+/// multiplies the states so that every worker owns some.
+fn spread() -> des::Automaton {
+    from_lists(
+        "N",
+        &[("0", "tick", "1"), ("1", "tick", "2"), ("2", "tick", "3")],
+        &["0"],
+        &["0", "1", "2", "3"],
+        &[],
+    )
 }
 
 /// The transfer line of 8 machines with a trap (`T` leaves its marked state on a finish of the
@@ -305,13 +309,7 @@ fn exempt_self_loops_are_not_cycles_across_the_workers() {
         &["a"],
         &[],
     );
-    let counter = from_lists(
-        "N",
-        &[("0", "tick", "1"), ("1", "tick", "2"), ("2", "tick", "3")],
-        &["0"],
-        &["0", "1", "2", "3"],
-        &[],
-    );
+    let counter = spread();
     let model = leak(composition(&[hover, counter]));
     let wait = model.event_ids(&["wait"]).expect("declared");
     let strict = agree(|| model.checker().convergence(Vec::new()));
@@ -340,13 +338,7 @@ fn a_lead_in_to_a_cycle_is_not_part_of_the_core() {
         &["a"],
         &[],
     );
-    let spread = from_lists(
-        "N",
-        &[("0", "tick", "1"), ("1", "tick", "2"), ("2", "tick", "3")],
-        &["0"],
-        &["0", "1", "2", "3"],
-        &[],
-    );
+    let spread = spread();
     let model = leak(composition(&[lead_in, spread]));
     let s = agree(|| model.checker().convergence(Vec::new()));
     assert!(

@@ -603,6 +603,22 @@ pub(super) fn all_reduce<S: Packed>(
     (sums, mins)
 }
 
+/// Inserts the states of a received record into `visited`; returns how many were new, and
+/// pushes them onto `next` unless the level is read back from the slice (`scan`).
+fn take_in<S: Packed>(words: &[u64], visited: &mut Local<S>, scan: bool, next: &mut Vec<S>) -> u64 {
+    let mut fresh = 0;
+    for c in words.chunks_exact(S::WORDS) {
+        let t: S = decode(c);
+        if visited.insert(t) {
+            fresh += 1;
+            if !scan {
+                next.push(t);
+            }
+        }
+    }
+    fresh
+}
+
 fn first_hits<M: Model>(job: &Job<'_, '_, M>, level: &[M::State]) -> Vec<Option<M::State>> {
     job.invariants
         .iter()
@@ -745,15 +761,7 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
                         // what the others sent so far (the exchange overlaps the work).
                         worker.step();
                         for words in net.arrived() {
-                            for c in words.chunks_exact(w) {
-                                let t: M::State = decode(c);
-                                if visited.insert(t) {
-                                    fresh += 1;
-                                    if !scan {
-                                        next.push(t);
-                                    }
-                                }
-                            }
+                            fresh += take_in(&words, &mut visited, scan, &mut next);
                             net.recycle(words);
                         }
                     }
@@ -770,15 +778,7 @@ pub(crate) fn work<M: Model>(worker: &mut Worker, job: &Job<'_, '_, M>) -> Outco
             }
         }
         for words in net.finish(worker) {
-            for c in words.chunks_exact(w) {
-                let t: M::State = decode(c);
-                if visited.insert(t) {
-                    fresh += 1;
-                    if !scan {
-                        next.push(t);
-                    }
-                }
-            }
+            fresh += take_in(&words, &mut visited, scan, &mut next);
             net.recycle(words);
         }
         if scan {

@@ -144,6 +144,14 @@ impl Outbox {
 }
 
 /// The distinct states of `buf` other than `s`, into `out`.
+/// The peel's first frontier: the ranks alive with a zero counter and no bad self-loop.
+fn at_zero(alive: &BitVec, counters: &[u32], bad_loop: &BitVec) -> Vec<usize> {
+    alive
+        .iter_ones()
+        .filter(|&r| counters[r] == 0 && !bad_loop[r])
+        .collect()
+}
+
 fn distinct_others<S: Packed>(s: S, buf: impl Iterator<Item = S>, out: &mut Vec<S>) {
     out.clear();
     out.extend(buf.filter(|&t| t != s));
@@ -260,10 +268,7 @@ fn lasso_of<M: Model>(
         distinct_others(s, buf.iter().map(|&(_, t)| t), &mut ts);
         counters[r] = ts.iter().filter(|&&t| !model.is_marked(t)).count() as u32;
     }
-    let frontier: Vec<usize> = alive
-        .iter_ones()
-        .filter(|&r| counters[r] == 0 && !bad_loop[r])
-        .collect();
+    let frontier = at_zero(&alive, &counters, &bad_loop);
     let mut preds = Vec::new();
     let mut peel = Peel {
         owned,
@@ -304,10 +309,7 @@ fn lasso_of<M: Model>(
             counters[r] += 1;
         }
     }
-    let frontier: Vec<usize> = alive
-        .iter_ones()
-        .filter(|&r| counters[r] == 0 && !bad_loop[r])
-        .collect();
+    let frontier = at_zero(&alive, &counters, &bad_loop);
     let mut peel = Peel {
         owned,
         reach,

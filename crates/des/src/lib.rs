@@ -12,6 +12,8 @@
 //! - [`reach`], [`determinize`], [`minimize`], [`project`] (both natural projections),
 //!   [`language`], [`bisim`] (Definition 4), [`control`] (controllability and `supcon`,
 //!   Lemma 1), [`nonblocking`] (Lemma 2), [`decompose`] (Lemma 5, DC1-DC4).
+//! - [`lockstep`]: the breadth-first search over product nodes with shortest traces that every
+//!   lockstep comparison of the workspace shares.
 //! - [`Module`]: named components with their kinds (plant, spec, supervisor, property), as
 //!   Supremica and CIF files hold them.
 //! - [`mod@format`]: libFAUDES `.gen`, JSON, DOT, DESUMA `.fsm`, Waters `.wmod`, CIF.
@@ -42,6 +44,7 @@ pub mod families;
 pub mod format;
 pub mod id;
 pub mod language;
+pub mod lockstep;
 pub mod minimize;
 pub mod module;
 pub mod nonblocking;

@@ -147,6 +147,7 @@ impl<S: Packed> Index<S> {
     /// The exploration position of rank `r` (its place in the states the index was built
     /// from).
     #[inline]
+    #[cfg(feature = "distributed")]
     pub(crate) fn position(&self, r: usize) -> usize {
         self.position[r] as usize
     }

@@ -15,6 +15,8 @@
 //! - [`closedloop`]: the refined closed loop with the geometry monitor, a `checker::Model`;
 //! - [`synthesis`]: the synthesized design, a team supervisor synthesized on the closed loop's
 //!   plant by the engine;
+//! - [`decentralize`]: the synthesized supervisor split into local supervisors, with the
+//!   observations each needs (obligations 3 and 5);
 //! - [`design`]: the designs as a trait, one file per design (`paper`, `corrected`);
 //! - [`witness`]: the witnesses of the obligations' verdicts (counterexamples, conditions);
 //! - [`obligations`]: the proof obligations of DESIGN.md section 5 run for every design, as a
@@ -28,6 +30,7 @@
 pub mod certificate;
 pub mod closedloop;
 pub mod corrected;
+pub mod decentralize;
 pub mod design;
 pub mod error;
 pub mod geometry;

@@ -24,6 +24,7 @@ use des::Verdict;
 use super::{Design, Finding, Input, Local};
 use crate::closedloop::Tuples;
 use crate::closedloop::{AnyClosedLoop, ClosedLoop, all_safe_tuples};
+use crate::decentralize::{Decentralized, decentralize};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
 use crate::obligation::Obligation;
@@ -76,6 +77,8 @@ impl Design for Synthesized {
 
     fn own_rows(&self) -> &'static [Obligation] {
         &[
+            Obligation::Decomposable,
+            Obligation::Bisimilar,
             Obligation::Synthesis,
             Obligation::CollisionFree,
             Obligation::DeadlockFree,
@@ -188,6 +191,16 @@ fn formation_rows<S: Packed>(
                 secs,
                 kept_note.clone(),
             ));
+        }
+    }
+    if input.wanted(Obligation::Decomposable) || input.wanted(Obligation::Bisimilar) {
+        let t3 = Instant::now();
+        let d = decentralize(s, input.max_states)?;
+        let secs = synthesis_time + t3.elapsed().as_secs_f64();
+        for finding in decentral_rows(formation, d, secs) {
+            if input.wanted(finding.obligation) {
+                out.push(finding);
+            }
         }
     }
     if input.wanted(Obligation::Synthesis) {
@@ -336,4 +349,106 @@ fn containment<S: Packed, T: Packed>(
                 .into(),
         )),
     })
+}
+
+/// The rows of obligations 3 and 5 of one formation from its decentralization `d` (or the
+/// reason it did not run), `secs` since synthesis began.
+fn decentral_rows(formation: &str, d: Result<Decentralized, String>, secs: f64) -> Vec<Finding> {
+    let d = match d {
+        Ok(d) => d,
+        Err(why) => {
+            return [Obligation::Decomposable, Obligation::Bisimilar]
+                .into_iter()
+                .map(|o| {
+                    Finding::new(
+                        o,
+                        Some(formation),
+                        Verdict::Unknown(why.clone()),
+                        (0, 0),
+                        secs,
+                        "the supervised closed loop was not built".into(),
+                    )
+                })
+                .collect();
+        }
+    };
+    let (states, transitions, roots) = d.k;
+    let locals: Vec<String> = d
+        .locals
+        .iter()
+        .enumerate()
+        .map(|(f, l)| {
+            format!(
+                "P_{}(K) {} states, {} transitions",
+                f + 1,
+                l.states,
+                l.transitions
+            )
+        })
+        .collect();
+    let kept: Vec<String> = d
+        .needed
+        .iter()
+        .map(|x| {
+            let why = match &x.without {
+                Verdict::Violated(w) => format!(
+                    "without it, after [{}]: {}",
+                    w.steps
+                        .iter()
+                        .map(|s| s.event.as_str())
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                    w.summary
+                ),
+                Verdict::Unknown(r) => format!("undecided without it ({r})"),
+                Verdict::Holds => "kept".into(),
+            };
+            format!("UAV{} needs {} ({why})", x.follower + 1, x.observed)
+        })
+        .collect();
+    let (direct, dn, de) = d.direct;
+    let decomposable = Finding::new(
+        Obligation::Decomposable,
+        Some(formation),
+        direct.clone(),
+        (dn, de),
+        secs,
+        format!(
+            "K, the plant under the synthesized team supervisor ({states} states, {transitions} \
+             transitions, {roots} roots: the initial tuples kept), = P_1(K) || .. || P_N(K) from \
+             every root, by lockstep subset construction (crate::decentralize; observing an \
+             event is taking part in it); observations: {}; {} of the {} broadcast \
+             observations dropped, {} kept: {}; local supervisors: {}",
+            d.observations.summary(),
+            d.dropped.len(),
+            d.dropped.len() + d.needed.len(),
+            d.needed.len(),
+            if kept.is_empty() {
+                "none".to_string()
+            } else {
+                kept.join("; ")
+            },
+            locals.join(", ")
+        ),
+    );
+    let (flown, bn, be) = d.bisimilar;
+    let flown = if !direct.holds() && flown.holds() {
+        Verdict::Unknown("obligation 3 fails: the local supervisors are not the projections".into())
+    } else {
+        flown
+    };
+    let bisimilar = Finding::new(
+        Obligation::Bisimilar,
+        Some(formation),
+        flown,
+        (bn, be),
+        secs,
+        format!(
+            "the plant G_k || monitor with the local supervisors P_k(K) of obligation 3 and the \
+             priority rule, in lockstep with the plant under the team supervisor, from all \
+             {roots} initial tuples kept; both deterministic with the plant's marking, so equal \
+             behaviour is bisimulation"
+        ),
+    );
+    vec![decomposable, bisimilar]
 }

@@ -1,0 +1,255 @@
+//! The synthesized design split into one local supervisor per follower (issue 11,
+//! "Decentralization"; the paper's Theorem 1 and obligations 3 and 5 of DESIGN.md section 5).
+//!
+//! `K` is the plant under the synthesized team supervisor, explicit ([`explicit`]). Follower
+//! `k`'s local supervisor is the projection `P_k(K)` on what it observes ([`observe`]): its own
+//! events and its pairs' events, plus the observations it is given. Which observations it
+//! needs is a result ([`decentralize`]): starting from a broadcast of everything, each
+//! observation is dropped in turn, for good when the direct test `K ≅ P_1(K) || ... || P_N(K)`
+//! ([`direct`]) still holds without it, and kept, with the string that tells why, when it does
+//! not. What remains is minimal: no single observation of it can be dropped (not necessarily
+//! the fewest: the drops are tried round robin over the followers, each follower's in the order
+//! of [`Observed`]).
+//!
+//! Observing an event means taking part in it, as in the paper's parallel composition
+//! (Definition 2) and the corrected design's local supervisors: the team enables an event when
+//! every follower that observes it enables it, so a follower that observes another's command
+//! may refuse it.
+//!
+//! Obligation 3 is the direct test with those observations; obligation 5 flies the
+//! decentralized closed loop (the plant with the local supervisors and the priority rule) in
+//! lockstep with `K` ([`direct::Team::flown`]). The local supervisors are explored in full for
+//! their size and their `.gen` files ([`locals`]), and the simulator flies them
+//! ([`locals::ProjectionRule`]).
+
+pub mod direct;
+pub mod explicit;
+pub mod locals;
+pub mod observe;
+pub mod projection;
+
+use checker::Packed;
+use des::Verdict;
+use des::lockstep::{End, Search};
+
+use crate::error::FormationError;
+use crate::synthesis::{Synthesized, controls};
+use crate::witness::{Witness, WitnessStep};
+use direct::{MAX_FOLLOWERS, Node, Part, Team};
+use explicit::Explicit;
+use locals::{LocalSize, materialize};
+pub use observe::{Events, Observations, Observed};
+
+/// One observation the drops kept: who needs it, and the string that fails without it.
+#[derive(Clone, Debug)]
+pub struct Needed {
+    /// The observer (0-based).
+    pub follower: usize,
+    /// The observation.
+    pub observed: Observed,
+    /// Without it: the verdict of the direct test (violated with the string; unknown when the
+    /// budget ran out, and the observation is kept).
+    pub without: Verdict<Witness>,
+}
+
+/// What [`decentralize`] found for one formation.
+#[derive(Clone, Debug)]
+pub struct Decentralized {
+    /// States and transitions of `K`, and its roots (the initial tuples kept).
+    pub k: (u64, u64, usize),
+    /// The observations each follower needs.
+    pub observations: Observations,
+    /// The direct test with them (obligation 3), and the nodes and edges it explored.
+    pub direct: (Verdict<Witness>, u64, u64),
+    /// The observations kept, each with its reason.
+    pub needed: Vec<Needed>,
+    /// The observations dropped, in the order they were.
+    pub dropped: Vec<(usize, Observed)>,
+    /// Each follower's local supervisor `P_k(K)`, explored from every root.
+    pub locals: Vec<LocalSize>,
+    /// The decentralized closed loop against `K` (obligation 5), with its nodes and edges.
+    pub bisimilar: (Verdict<Witness>, u64, u64),
+}
+
+/// The outcome of one search of a [`Team`].
+type Run = des::lockstep::Outcome<Node, u32, Part>;
+
+/// Decentralizes the synthesized supervisor of `team`: `K` explored, the observations found,
+/// obligations 3 and 5 decided, the local supervisors explored. `max_states` bounds `K` and
+/// every search (unknown beyond). Errors: more followers than a node holds.
+pub fn decentralize<S: Packed>(
+    team: &Synthesized<S>,
+    max_states: Option<u64>,
+) -> Result<Result<Decentralized, String>, FormationError> {
+    let plant = team.plant();
+    let n = plant.geometry().followers();
+    if n > MAX_FOLLOWERS {
+        return Err(FormationError::Parameter(format!(
+            "the synthesized design is decentralized for at most {MAX_FOLLOWERS} followers, not {n}"
+        )));
+    }
+    let k = match Explicit::explore(&team.closed_loop(), max_states) {
+        Ok(k) => k,
+        Err(explicit::TooLarge(m)) => {
+            return Ok(Err(format!(
+                "the supervised closed loop has more than {m} states (--max-states)"
+            )));
+        }
+    };
+    let events = Events::new(
+        plant.alphabet(),
+        plant.names(),
+        plant.geometry().partition(),
+    )?;
+    let show = Show { team, k: &k };
+    let run = |obs: &Observations, flown: bool| -> Run {
+        let controls = controls(plant);
+        let mut t = Team::new(&k, obs.mask(&events));
+        if flown {
+            t = t.flown(plant, &controls);
+        }
+        let roots: Vec<Node> = k.roots().iter().map(|&q| t.root(q)).collect();
+        Search::default().max_nodes(max_states).run(&mut t, roots)
+    };
+    let mut obs = Observations::broadcast(n);
+    let mut last: Option<Run> = None;
+    let (mut needed, mut dropped) = (Vec::new(), Vec::new());
+    // Round robin over the followers (each one's first observation, then each one's second...),
+    // so that no follower is stripped of everything before the others are tried.
+    let lists: Vec<Vec<Observed>> = (0..n).map(|f| obs.given(f).collect()).collect();
+    let longest = lists.iter().map(Vec::len).max().unwrap_or(0);
+    let lists = &lists;
+    let candidates: Vec<(usize, Observed)> = (0..longest)
+        .flat_map(|i| (0..n).filter_map(move |f| Some(f).zip(lists[f].get(i).copied())))
+        .collect();
+    for (f, o) in candidates {
+        let trial = obs.without(f, o);
+        let r = run(&trial, false);
+        match &r.end {
+            End::Agrees => {
+                obs = trial;
+                dropped.push((f, o));
+                last = Some(r);
+            }
+            _ => needed.push(Needed {
+                follower: f,
+                observed: o,
+                without: show.verdict(&r, "team"),
+            }),
+        }
+    }
+    let last = last.unwrap_or_else(|| run(&obs, false));
+    let masks = obs.mask(&events);
+    let locals = masks
+        .into_iter()
+        .map(|m| materialize(&k, m, None).0)
+        .collect();
+    let flown = run(&obs, true);
+    Ok(Ok(Decentralized {
+        k: (k.len() as u64, k.transitions() as u64, k.roots().len()),
+        direct: (show.verdict(&last, "team"), last.nodes, last.edges),
+        bisimilar: (
+            show.verdict(&flown, "decentralized closed loop"),
+            flown.nodes,
+            flown.edges,
+        ),
+        observations: obs,
+        needed,
+        dropped,
+        locals,
+    }))
+}
+
+/// The local supervisors of `team` under `obs` as automata `P<k>(K)`, one initial state per
+/// root (what `verify --export` writes), with `K`'s budget.
+pub fn local_automata<S: Packed>(
+    team: &Synthesized<S>,
+    obs: &Observations,
+    max_states: Option<u64>,
+) -> Result<Vec<des::Automaton>, FormationError> {
+    let plant = team.plant();
+    let k = Explicit::explore(&team.closed_loop(), max_states).map_err(|e| {
+        FormationError::Parameter(format!(
+            "the supervised closed loop has more than {} states",
+            e.0
+        ))
+    })?;
+    let events = Events::new(
+        plant.alphabet(),
+        plant.names(),
+        plant.geometry().partition(),
+    )?;
+    Ok(obs
+        .mask(&events)
+        .into_iter()
+        .enumerate()
+        .filter_map(|(f, m)| {
+            materialize(&k, m, Some((plant.alphabet(), format!("P{}(K)", f + 1)))).1
+        })
+        .collect())
+}
+
+/// Witnesses in the paper's vocabulary: regions from `K`'s states.
+struct Show<'a, S: Packed> {
+    team: &'a Synthesized<S>,
+    k: &'a Explicit<S>,
+}
+
+impl<S: Packed> Show<'_, S> {
+    fn regions(&self, q: u32) -> String {
+        self.team
+            .plant()
+            .positions(self.k.state(q))
+            .iter()
+            .map(|(r, _)| r.to_string())
+            .collect::<Vec<_>>()
+            .join(" / ")
+    }
+
+    /// The verdict of a search: holds, violated with the string, unknown past the budget.
+    fn verdict(&self, r: &Run, side: &str) -> Verdict<Witness> {
+        match &r.end {
+            End::Agrees => Verdict::Holds,
+            End::Budget(m) => Verdict::Unknown(format!("more than {m} nodes (--max-states)")),
+            End::Differs {
+                trace,
+                root,
+                node,
+                found,
+            } => {
+                let plant = self.team.plant();
+                let path = self.k.walk(root[0], trace);
+                let event = plant.label_name_of(found.label);
+                let summary = if found.team {
+                    format!("the {side} allows {event} here, K does not")
+                } else {
+                    format!("K allows {event} here, the {side} does not")
+                };
+                Verdict::Violated(Witness {
+                    summary,
+                    initial: Some(self.regions(root[0])),
+                    steps: trace
+                        .iter()
+                        .zip(&path[1..])
+                        .map(|(&l, &q)| WitnessStep {
+                            event: plant.label_name_of(l),
+                            regions: Some(self.regions(q)),
+                        })
+                        .collect(),
+                    loop_start: None,
+                    last_state: Some(plant.describe(self.k.state(node[0]))),
+                    path: path
+                        .iter()
+                        .map(|&q| {
+                            plant
+                                .positions(self.k.state(q))
+                                .into_iter()
+                                .map(|(r, _)| r)
+                                .collect()
+                        })
+                        .collect(),
+                })
+            }
+        }
+    }
+}

@@ -1,0 +1,140 @@
+//! The synthesized design decentralized (issue 11, "Decentralization"): on the small geometry
+//! of `tests/synthesis.rs`, the observations each follower needs, obligations 3 and 5, the
+//! local supervisors' sizes (pinned), and laws of the direct test: the broadcast always holds,
+//! the paper's sharing does not, and every kept observation's witness is a string of the
+//! supervised closed loop replayed by the engine's own successor function.
+
+use checker::{Config, Model, Packed};
+use des::Verdict;
+use formation::closedloop::all_safe_tuples;
+use formation::decentralize::direct::{Node, Team};
+use formation::decentralize::explicit::Explicit;
+use formation::decentralize::locals::materialize;
+use formation::decentralize::{Events, Observations, Observed, decentralize};
+use formation::synthesis::{Synthesized, synthesize_on};
+use formation::witness::Witness;
+use formation::{Direction, Geometry, Partition, Point};
+
+fn small() -> Geometry {
+    let p = Partition::new(20.0, 4, 9).unwrap();
+    Geometry::new(
+        p,
+        vec![Point::new(0.0, 0.0), Point::new(36.0, 0.0)],
+        1.0,
+        17.0,
+    )
+}
+
+/// The string of `w` replayed on `team`'s supervised closed loop by its successor function
+/// (not `Explicit`): every event taken from the initial state of the witness's regions.
+fn replays<S: Packed>(team: &Synthesized<S>, w: &Witness) -> bool {
+    let cl = team.closed_loop();
+    let plant = team.plant();
+    let mut init = Vec::new();
+    cl.init_states(&mut init);
+    let Some(mut s) = init.into_iter().find(|&s| {
+        let regions: Vec<String> = plant
+            .positions(s)
+            .iter()
+            .map(|(r, _)| r.to_string())
+            .collect();
+        Some(regions.join(" / ")) == w.initial
+    }) else {
+        return false;
+    };
+    for step in &w.steps {
+        let mut out = Vec::new();
+        cl.successors(s, &mut out);
+        match out
+            .iter()
+            .find(|&&(l, _)| plant.label_name_of(l) == step.event)
+        {
+            Some(&(_, t)) => s = t,
+            None => return false,
+        }
+    }
+    true
+}
+
+fn check<S: Packed>(team: &Synthesized<S>) {
+    let d = decentralize(team, None).unwrap().unwrap();
+    assert_eq!(d.k, (2168, 4268, 572));
+    assert!(d.direct.0.holds());
+    assert!(d.bisimilar.0.holds());
+    assert_eq!((d.direct.1, d.direct.2), (3300, 6224));
+    assert_eq!(
+        d.observations.summary(),
+        "UAV1 observes nothing of the others; UAV2 observes d_1(*), C0_1, Cr-_1"
+    );
+    assert_eq!(d.dropped.len(), 9);
+    let needed: Vec<(usize, Observed)> =
+        d.needed.iter().map(|x| (x.follower, x.observed)).collect();
+    assert_eq!(
+        needed,
+        vec![
+            (1, Observed::Detections(0)),
+            (1, Observed::Hover(0)),
+            (1, Observed::Move(0, Direction::RadialIn)),
+        ]
+    );
+    for x in &d.needed {
+        let Verdict::Violated(w) = &x.without else {
+            panic!("{} kept without a witness", x.observed)
+        };
+        assert!(replays(team, w), "{}: {w:?}", x.observed);
+        assert!(w.summary.starts_with("the team allows"), "{}", w.summary);
+    }
+    let sizes: Vec<(u64, u64)> = d.locals.iter().map(|l| (l.states, l.transitions)).collect();
+    assert_eq!(sizes, vec![(1366, 2320), (2168, 4268)]);
+}
+
+#[test]
+fn the_synthesized_supervisor_on_the_small_geometry_decentralizes() {
+    let g = small();
+    let team = synthesize_on(g.clone(), &all_safe_tuples(&g), &Config::default()).unwrap();
+    formation::with_width!(&team, s => check(s));
+}
+
+fn laws<S: Packed>(team: &Synthesized<S>) {
+    let plant = team.plant();
+    let k = Explicit::explore(&team.closed_loop(), None).unwrap();
+    let events = Events::new(
+        plant.alphabet(),
+        plant.names(),
+        plant.geometry().partition(),
+    )
+    .unwrap();
+    let run = |obs: &Observations| {
+        let mut t = Team::new(&k, obs.mask(&events));
+        let roots: Vec<Node> = k.roots().iter().map(|&q| t.root(q)).collect();
+        des::lockstep::Search::default().run(&mut t, roots)
+    };
+    // Everything broadcast: every projection is K itself, and the team is K.
+    let all = Observations::broadcast(2);
+    assert_eq!(all.count(), 12);
+    assert_eq!(run(&all).end, des::lockstep::End::Agrees);
+    for m in all.mask(&events) {
+        let (size, a) = materialize(&k, m, Some((plant.alphabet(), "P".into())));
+        assert_eq!((size.states, size.transitions), (2168, 4268));
+        assert_eq!(a.unwrap().num_states(), 2168);
+    }
+    // The paper's sharing (own events and the pair's): not decomposable, at once.
+    let native = run(&Observations::native(2));
+    let des::lockstep::End::Differs { trace, .. } = native.end else {
+        panic!("the paper's sharing decomposes the synthesized supervisor")
+    };
+    assert!(trace.len() <= 1, "{trace:?}");
+    // Flown with those local supervisors, the plant does what the team supervisor forbids.
+    let controls = formation::synthesis::controls(plant);
+    let mut t = Team::new(&k, Observations::native(2).mask(&events)).flown(plant, &controls);
+    let roots: Vec<Node> = k.roots().iter().map(|&q| t.root(q)).collect();
+    let flown = des::lockstep::Search::default().run(&mut t, roots);
+    assert!(matches!(flown.end, des::lockstep::End::Differs { .. }));
+}
+
+#[test]
+fn broadcast_decomposes_and_the_papers_sharing_does_not() {
+    let g = small();
+    let team = synthesize_on(g.clone(), &all_safe_tuples(&g), &Config::default()).unwrap();
+    formation::with_width!(&team, s => laws(s));
+}

@@ -87,9 +87,11 @@ fn has_token(line: &str, token: &str) -> bool {
 
 /// The files `verify --export DIR` writes for a scenario: the paper's `K_C` (pair template,
 /// `K_C.gen`), its module `K_Fk` (`K_F.gen`) and its local supervisors `A_C1`, `A_C2`
-/// (`A_C1.gen`, `A_C2.gen`), all in placeholder form over the scenario's partition; the
-/// corrected and synthesized designs have no local supervisors that are automata, and a design
-/// from files is its files. Rendered, not written: the caller writes them all or none.
+/// (`A_C1.gen`, `A_C2.gen`), all in placeholder form over the scenario's partition; when the
+/// scenario names the synthesized design, its local supervisors `P_k(K)` of every formation
+/// (`synthesized-<formation>-P<k>.gen`, over the scenario's own event names). The corrected
+/// design's local supervisors are rules, not automata, and a design from files is its files.
+/// Rendered, not written: the caller writes them all or none.
 pub fn export(scenario: &Scenario, dir: &Path) -> Result<Vec<(PathBuf, String)>, InputError> {
     let p = scenario
         .partition()
@@ -126,6 +128,9 @@ pub fn export(scenario: &Scenario, dir: &Path) -> Result<Vec<(PathBuf, String)>,
         automata.push((name, a.with_name(["A_C{k}", "A_C{l}"][k]), Kind::Pair));
     }
     let mut out = Vec::new();
+    if scenario.designs.contains(&DesignName::Synthesized) {
+        out.extend(synthesized_locals(scenario, dir)?);
+    }
     for (file, a, kind) in automata {
         let path = dir.join(format!("{file}.gen"));
         let t = placeholder_form(&a, kind, &p).ok_or_else(|| {
@@ -138,6 +143,28 @@ pub fn export(scenario: &Scenario, dir: &Path) -> Result<Vec<(PathBuf, String)>,
             )
         })?;
         out.push((path.clone(), files::render(&t, &path)?));
+    }
+    Ok(out)
+}
+
+/// The synthesized design's local supervisors of every formation, `synthesized-<formation>-
+/// P<k>.gen`: automata over the events each follower observes, one initial state per initial
+/// tuple (docs/synthesis.md, "Decentralization").
+fn synthesized_locals(
+    scenario: &Scenario,
+    dir: &Path,
+) -> Result<Vec<(PathBuf, String)>, InputError> {
+    let mut out = Vec::new();
+    for f in &scenario.formations {
+        let g = scenario
+            .geometry(f)
+            .map_err(|e| InputError::new(dir, e.to_string()))?;
+        let (_, automata) = formation::decentralize::export(&g, &checker::Config::default())
+            .map_err(|e| InputError::new(dir, format!("formation '{}': {e}", f.name)))?;
+        for (k, a) in automata.into_iter().enumerate() {
+            let path = dir.join(format!("synthesized-{}-P{}.gen", f.name, k + 1));
+            out.push((path.clone(), files::render(&a, &path)?));
+        }
     }
     Ok(out)
 }

@@ -71,6 +71,57 @@ fn essence(row: &Value) -> Value {
     r
 }
 
+/// The synthesized design's exported local supervisors (`synthesized-<formation>-P<k>.gen`)
+/// read back with `des`: deterministic from each of their initial states (one per root), all
+/// marked, with the sizes that the `decomposable` row
+/// of `proofs/<stem>.json` reports for them.
+fn synthesized_locals_read_back(stem: &str, files: &Path) {
+    let proofs: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join(format!("proofs/{stem}.json"))).unwrap(),
+    )
+    .unwrap();
+    let rows: Vec<&Value> = proofs["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["design"] == "synthesized" && r["obligation"] == "decomposable")
+        .collect();
+    assert!(
+        !rows.is_empty(),
+        "{stem}: no decomposable row of the synthesized design"
+    );
+    for row in rows {
+        let formation = row["formation"].as_str().unwrap();
+        let note = row["note"].as_str().unwrap();
+        for k in 1..=2 {
+            let path = files.join(format!("synthesized-{formation}-P{k}.gen"));
+            let text = std::fs::read_to_string(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let a = des::format::faudes::parse(&text).unwrap();
+            // One initial state per root; deterministic from each.
+            assert!(
+                note.contains(&format!("{} roots", a.initial().len())),
+                "{note}"
+            );
+            assert!(
+                a.with_initial(&a.initial()[..1]).is_deterministic(),
+                "{}",
+                path.display()
+            );
+            assert_eq!(a.num_marked(), a.num_states());
+            let size = format!(
+                "P_{k}(K) {} states, {} transitions",
+                a.num_states(),
+                a.num_transitions()
+            );
+            assert!(
+                note.contains(&size),
+                "{stem} {formation}: {size} not in {note}"
+            );
+        }
+    }
+}
+
 #[test]
 fn the_exported_paper_design_reads_back_with_the_builtin_rows_on_every_model() {
     let mut models: Vec<PathBuf> = std::fs::read_dir(root().join("models"))
@@ -94,6 +145,9 @@ fn the_exported_paper_design_reads_back_with_the_builtin_rows_on_every_model() {
         let files = dir.join(&stem);
         for f in ["K_C.gen", "K_F.gen", "A_C1.gen", "A_C2.gen"] {
             assert!(files.join(f).is_file(), "{stem}: {f} not exported");
+        }
+        if designs.iter().any(|d| d.as_str() == Some("synthesized")) {
+            synthesized_locals_read_back(&stem, &files);
         }
         // Both automata from files: the pair supervisor and the follower module.
         let rt = files.join("read-back.toml");

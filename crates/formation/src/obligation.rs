@@ -8,9 +8,9 @@
 //! |---|---|---|
 //! | 1 | `kf-controllable` | `K_Fk` controllable w.r.t. `L(A_k)` and `L(G_k)` (every initial region) |
 //! | 2 | `kc-controllable` | paper: `K_C` w.r.t. `L(A_k \|\| A_l)`; corrected: `K_C'` in the refined closed loop |
-//! | 3 | `decomposable` | paper: DC1-DC4 and `A_C ≅ P_1(A_C) \|\| P_2(A_C)`, both projection forms; corrected: `K_C' ≅ P_k(K_C') \|\| P_l(K_C')` from every initial pair ([`crate::split`]) |
+//! | 3 | `decomposable` | paper: DC1-DC4 and `A_C ≅ P_1(A_C) \|\| P_2(A_C)`, both projection forms; corrected: `K_C' ≅ P_k(K_C') \|\| P_l(K_C')` from every initial pair ([`crate::split`]); synthesized: `K ≅ P_1(K) \|\| .. \|\| P_N(K)` from every root, with the observations found ([`crate::decentralize`]) |
 //! | 4 | `nonconflicting` | `A_1 \|\| .. \|\| A_Fk .. \|\| A_C` nonblocking (Lemma 4); corrected: the refined closed loop nonblocking |
-//! | 5 | `bisimilar` | decentralized closed loop bisimilar to the centralized one (Theorem 1); corrected: the refined closed loops in lockstep ([`crate::closedloop::lockstep_locals`]) |
+//! | 5 | `bisimilar` | decentralized closed loop bisimilar to the centralized one (Theorem 1); corrected: the refined closed loops in lockstep ([`crate::closedloop::lockstep_locals`]); synthesized: the plant with the local supervisors in lockstep with `K` ([`crate::decentralize::direct`]) |
 //! | 6 | `synthesis` | synthesized design only: the team supervisor exists for some initial tuple (the fixpoints of [`crate::synthesis`], the excluded tuples), and every state the corrected design reaches lies in its domain |
 //! | 6 | `collision-free`, `deadlock-free`, `nonblocking`, `convergence`, `closed-loop-controllable` | the refined closed loop with the monitor, from every initial tuple that is not a collision (the synthesized design: that it does not exclude) |
 //! | 7 | `vertex-conditions` | region controllers' vertex conditions (from the simulator) |

@@ -1,14 +1,12 @@
 //! The designs of the formation models, flown: [`FormationDesign`] runs what a
 //! `formation::design::Design` gives for each follower (its automata in synchrony, and the rest
 //! of its local supervisor when that is not an automaton) and replays the trace on the design's
-//! verified closed loop (`Design::narrow_closed_loop`, the model `verify` explores for
-//! obligation 6), started from the phase's initial pair of regions.
+//! verified closed loop (`Design::replay`: the model `verify` explores for obligation 6),
+//! started from the phase's initial pair of regions.
 
 use std::sync::Arc;
 
-use checker::Model;
-use formation::closedloop::{ClosedLoop, Tuples};
-use formation::design::{DesignName, LocalRule};
+use formation::design::{DesignName, LocalRule, Replayed};
 use formation::scenario::Scenario;
 use formation::{FormationError, Geometry, Region};
 
@@ -81,15 +79,11 @@ impl Design for FormationDesign {
         geometry: &Geometry,
         initial: &[Region],
     ) -> Result<Box<dyn Replay>, DesignError> {
-        let model = self
+        let replayed = self
             .0
-            .narrow_closed_loop(geometry.clone(), &Tuples::from(vec![initial.to_vec()]))
+            .replay(geometry.clone(), initial)
             .map_err(DesignError::ClosedLoop)?;
-        let state = *model
-            .initial_states()
-            .first()
-            .ok_or(DesignError::NoClosedLoopState)?;
-        Ok(Box::new(ModelReplay { model, state }))
+        Ok(Box::new(Verified(replayed)))
     }
 }
 
@@ -129,34 +123,15 @@ impl LocalSupervisor for Ruled {
     }
 }
 
-/// The verified closed loop, replayed from one state.
-struct ModelReplay {
-    model: ClosedLoop,
-    state: u64,
-}
+/// The design's verified closed loop, replayed from one state (`Design::replay`).
+struct Verified(Box<dyn Replayed>);
 
-impl Replay for ModelReplay {
+impl Replay for Verified {
     fn step(&mut self, event: &str) -> bool {
-        let Some(label) = self.model.alphabet().get(event) else {
-            return false;
-        };
-        let mut out = Vec::new();
-        self.model.successors(self.state, &mut out);
-        match out.iter().find(|(l, _)| *l == label.as_u32()) {
-            Some(&(_, next)) => {
-                self.state = next;
-                true
-            }
-            None => false,
-        }
+        self.0.step(event)
     }
 
     fn enabled(&self) -> Vec<String> {
-        let mut out = Vec::new();
-        self.model.successors(self.state, &mut out);
-        let mut names: Vec<String> = out.iter().map(|&(l, _)| self.model.label_name(l)).collect();
-        names.sort();
-        names.dedup();
-        names
+        self.0.enabled()
     }
 }

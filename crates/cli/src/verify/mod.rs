@@ -49,7 +49,9 @@ struct Args {
     write_proofs: Option<PathBuf>,
     /// Write the paper design's automata in the placeholder form of a design from files
     /// (`K_C.gen`, `K_F.gen`, `A_C1.gen`, `A_C2.gen`, over each model's partition) to
-    /// DIR/<file stem>/, and verify nothing (`docs/verify.md`, "Your own design").
+    /// DIR/<file stem>/, and verify nothing (`docs/verify.md`, "Your own design"); for a model
+    /// naming the synthesized design also its local supervisors
+    /// (`synthesized-<formation>-P<k>.gen`, docs/synthesis.md).
     #[arg(long, value_name = "DIR")]
     export: Option<PathBuf>,
     /// Write a certificate of every design's closed-loop rows that hold, one per design and

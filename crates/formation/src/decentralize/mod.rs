@@ -189,6 +189,25 @@ pub fn local_automata<S: Packed>(
         .collect())
 }
 
+/// The synthesized design's local supervisors on geometry `g`, from every initial tuple that is
+/// not a collision: the observations [`decentralize`] finds and the automata `P1(K)`, ..,
+/// `PN(K)` over them (what `verify --export` writes), with `config`'s limits.
+pub fn export(
+    g: &crate::Geometry,
+    config: &checker::Config,
+) -> Result<(Observations, Vec<des::Automaton>), FormationError> {
+    let initial = crate::closedloop::all_safe_tuples(g);
+    let team = crate::synthesis::synthesize_on(g.clone(), &initial, config)?;
+    crate::with_width!(&team, s => {
+        if let Some(why) = &s.synthesis().incomplete {
+            return Err(FormationError::Parameter(format!("synthesis did not finish: {why}")));
+        }
+        let d = decentralize(s, config.max_states)?.map_err(FormationError::Parameter)?;
+        let automata = local_automata(s, &d.observations, config.max_states)?;
+        Ok((d.observations, automata))
+    })
+}
+
 /// Witnesses in the paper's vocabulary: regions from `K`'s states.
 struct Show<'a, S: Packed> {
     team: &'a Synthesized<S>,

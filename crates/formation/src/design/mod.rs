@@ -78,6 +78,21 @@ pub trait Design: Sync {
         ClosedLoop::with_modules(geometry, modules, sups, initial)
     }
 
+    /// The design's verified closed loop from the one tuple of regions `initial`, stepped by
+    /// event name: what the simulator replays a flight's trace on. By default
+    /// [`Design::narrow_closed_loop`] from that tuple.
+    fn replay(
+        &self,
+        geometry: Geometry,
+        initial: &[Region],
+    ) -> Result<Box<dyn Replayed>, FormationError> {
+        let model = self.narrow_closed_loop(geometry, &Tuples::from(vec![initial.to_vec()]))?;
+        let state = *model.initial_states().first().ok_or_else(|| {
+            FormationError::Parameter("the closed loop has no initial state".into())
+        })?;
+        Ok(Box::new(ModelReplay { model, state }))
+    }
+
     /// The decentralized closed loop that obligation 5 flies in lockstep with `central` (the
     /// design's [`Design::narrow_closed_loop`]), from the same initial tuples, when the
     /// design's obligation 5 flies one: the certificate of obligation 5 is a relation over the
@@ -371,6 +386,48 @@ pub trait LocalRule {
     fn step(&mut self, event: &str);
     /// The rule's name in messages (what refuses an event).
     fn name(&self) -> String;
+}
+
+/// A verified closed loop replayed event by event from one state (see [`Design::replay`]).
+pub trait Replayed {
+    /// Executes `event` if the closed loop allows it now; whether it did.
+    fn step(&mut self, event: &str) -> bool;
+    /// The events the closed loop allows now, by name, sorted.
+    fn enabled(&self) -> Vec<String>;
+}
+
+/// Any deterministic model over `u64` states with named labels, replayed from `state`.
+pub struct ModelReplay<M: checker::Model<State = u64>> {
+    /// The model.
+    pub model: M,
+    /// The current state.
+    pub state: u64,
+}
+
+impl<M: checker::Model<State = u64>> Replayed for ModelReplay<M> {
+    fn step(&mut self, event: &str) -> bool {
+        let mut out = Vec::new();
+        self.model.successors(self.state, &mut out);
+        match out
+            .iter()
+            .find(|&&(l, _)| self.model.label_name(l) == event)
+        {
+            Some(&(_, next)) => {
+                self.state = next;
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn enabled(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        self.model.successors(self.state, &mut out);
+        let mut names: Vec<String> = out.iter().map(|&(l, _)| self.model.label_name(l)).collect();
+        names.sort();
+        names.dedup();
+        names
+    }
 }
 
 /// The pairs `k < l` of `n` followers, in lexicographic order (the order of every per-pair

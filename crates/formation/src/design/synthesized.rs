@@ -11,9 +11,14 @@
 //!   that the supervisor disables no uncontrollable event, detections preempted by an enabled
 //!   stop aside.
 //!
-//! It has no modules `K_Fk`, so obligation 1 does not apply. It is not decentralized yet, so
-//! obligations 3 and 5 are not run for it. The simulator does not fly it yet: its supervisor is
-//! a table over the whole team's state.
+//! - obligations 3 and 5 on its decentralization ([`crate::decentralize`]): the observations
+//!   each follower's local supervisor `P_k(K)` needs, found by dropping broadcast ones while
+//!   `K ≅ P_1(K) || .. || P_N(K)` holds, and the plant flown with those local supervisors in
+//!   lockstep with the plant under the team supervisor.
+//!
+//! It has no modules `K_Fk`, so obligation 1 does not apply. The simulator flies its local
+//! supervisors (each follower's `G_k` and `P_k(K)`) and replays the trace on the plant under
+//! the team supervisor ([`Design::replay`]).
 
 use std::time::Instant;
 
@@ -21,12 +26,15 @@ use checker::synthesis::Supervisor;
 use checker::{Checker, Config, Invariant, Model, Packed};
 use des::Verdict;
 
-use super::{Design, Finding, Input, Local};
+use super::{Design, Finding, Input, Local, ModelReplay, Replayed};
 use crate::closedloop::Tuples;
 use crate::closedloop::{AnyClosedLoop, ClosedLoop, all_safe_tuples};
-use crate::decentralize::{Decentralized, decentralize};
+use crate::decentralize::explicit::Explicit;
+use crate::decentralize::locals::ProjectionRule;
+use crate::decentralize::{Decentralized, Events, decentralize};
 use crate::error::FormationError;
 use crate::geometry::Geometry;
+use crate::models::refined_plant;
 use crate::obligation::Obligation;
 use crate::obligations::{check_model, closed_loop_witness, property, witnessed};
 use crate::partition::Region;
@@ -44,8 +52,8 @@ pub struct Synthesized;
 fn no_closed_loop() -> FormationError {
     FormationError::Parameter(
         "the synthesized design's closed loop is its plant under a table supervisor over the \
-         whole team's state (formation::synthesis), not a composition: it is checked by \
-         verify, not yet replayed or flown"
+         whole team's state (formation::synthesis), not a composition of automata: verify \
+         checks it, and the simulator replays it through Design::replay"
             .into(),
     )
 }
@@ -110,16 +118,129 @@ impl Design for Synthesized {
         Ok(out)
     }
 
+    /// Follower `k` runs its plant `G_k` and its local supervisor `P_k(K)`
+    /// ([`crate::decentralize::locals::ProjectionRule`]) with the observations that obligation 3
+    /// found, from every initial tuple that is not a collision (what `verify` decided), started
+    /// at the root of `initial`.
     fn local_supervisors(
         &self,
-        _geometry: &Geometry,
-        _initial: &[Region],
+        geometry: &Geometry,
+        initial: &[Region],
     ) -> Result<Vec<Local>, FormationError> {
-        Err(FormationError::Parameter(
-            "the synthesized design is not decentralized yet (its supervisor reads the whole \
-             team's state): simulate flies the paper's and the corrected designs"
-                .into(),
-        ))
+        let team = synthesize_on(
+            geometry.clone(),
+            &all_safe_tuples(geometry),
+            &Config::default(),
+        )?;
+        with_width!(&team, s => flown_locals(s, initial))
+    }
+
+    /// The plant under the team supervisor, synthesized from `initial` alone: the ranks of a
+    /// state depend only on the states it reaches, so this is the closed loop `verify`
+    /// checked, from that tuple.
+    fn replay(
+        &self,
+        geometry: Geometry,
+        initial: &[Region],
+    ) -> Result<Box<dyn Replayed>, FormationError> {
+        let tuples = Tuples::from(vec![initial.to_vec()]);
+        let team = synthesize_on(geometry, &tuples, &Config::default())?;
+        match team {
+            crate::closedloop::ByWidth::Narrow(s) => {
+                let state = *s.plant().initial_states().first().ok_or_else(|| {
+                    FormationError::Parameter("the plant has no initial state".into())
+                })?;
+                if s.synthesis().rank(state) == checker::synthesis::NO_RANK {
+                    return Err(FormationError::Parameter(format!(
+                        "the synthesized supervisor excludes the initial regions {}",
+                        tuple_text(initial)
+                    )));
+                }
+                Ok(Box::new(TeamReplay { team: s, state }))
+            }
+            _ => Err(FormationError::Parameter(
+                "the plant of synthesis needs more than 64 bits: not replayed".into(),
+            )),
+        }
+    }
+}
+
+/// The initial regions `(i,j) / (i,j)`.
+fn tuple_text(t: &[Region]) -> String {
+    t.iter()
+        .map(|r| r.to_string())
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
+/// The local supervisors of `s` started at the root of `initial`.
+fn flown_locals<S: Packed>(s: &Team<S>, initial: &[Region]) -> Result<Vec<Local>, FormationError> {
+    let plant = s.plant();
+    let d = decentralize(s, None)?.map_err(FormationError::Parameter)?;
+    let k = std::sync::Arc::new(
+        Explicit::explore(&s.closed_loop(), None)
+            .map_err(|e| FormationError::Parameter(format!("K has more than {} states", e.0)))?,
+    );
+    let start = plant.initial_state_of(initial)?;
+    let root = *k
+        .roots()
+        .iter()
+        .find(|&&q| k.state(q) == start)
+        .ok_or_else(|| {
+            FormationError::Parameter(format!(
+                "the synthesized supervisor excludes the initial regions {}",
+                tuple_text(initial)
+            ))
+        })?;
+    let p = plant.geometry().partition();
+    let events = Events::new(plant.alphabet(), plant.names(), p)?;
+    let ids: std::sync::Arc<rustc_hash::FxHashMap<String, u32>> = std::sync::Arc::new(
+        plant
+            .alphabet()
+            .ids()
+            .map(|e| (plant.alphabet().name(e).to_string(), e.as_u32()))
+            .collect(),
+    );
+    Ok(d.observations
+        .mask(&events)
+        .into_iter()
+        .enumerate()
+        .map(|(f, mask)| Local {
+            automata: vec![refined_plant(plant.names(), f, p, &[initial[f]])],
+            rule: Some(Box::new(ProjectionRule::new(
+                k.clone(),
+                ids.clone(),
+                mask,
+                f,
+                root,
+            ))),
+        })
+        .collect())
+}
+
+/// The plant under the team supervisor, replayed.
+struct TeamReplay {
+    team: Team<u64>,
+    state: u64,
+}
+
+impl Replayed for TeamReplay {
+    fn step(&mut self, event: &str) -> bool {
+        let mut r = ModelReplay {
+            model: self.team.closed_loop(),
+            state: self.state,
+        };
+        let done = r.step(event);
+        self.state = r.state;
+        done
+    }
+
+    fn enabled(&self) -> Vec<String> {
+        ModelReplay {
+            model: self.team.closed_loop(),
+            state: self.state,
+        }
+        .enabled()
     }
 }
 

@@ -51,7 +51,7 @@ impl<'a, S: Packed> Supervised<'a, S> {
     /// Keeps of the plant's transitions `out[from..]` from `s` those the supervisor's rule
     /// allows.
     fn restrict_from(&self, s: S, out: &mut Vec<(u32, S)>, from: usize) {
-        convergent_rule(&self.controls, self.rank(s), |t| self.rank(t), out, from);
+        convergent_rule(&self.controls, s, self.rank(s), |t| self.rank(t), out, from);
     }
 }
 

@@ -571,7 +571,7 @@ impl<S: Packed> Synthesis<S> {
         let controls = &self.controls;
         match which {
             Supervisor::Convergent => {
-                convergent_rule(controls, self.rank(s), |t| self.rank(t), succ, from);
+                convergent_rule(controls, s, self.rank(s), |t| self.rank(t), succ, from);
             }
             Supervisor::Supremal => {
                 let must_preempt = succ[from..]
@@ -589,21 +589,29 @@ impl<S: Packed> Synthesis<S> {
 }
 
 /// The convergent supervisor's rule, the design it flies: of the plant's transitions
-/// `succ[from..]` leaving a state of rank `r`, it keeps the uncontrollable ones, and a
-/// controllable one when its target's rank (`rank_of`, [`NO_RANK`] for none) is below `r`, or
-/// both are 0 (a move inside the formation); then the priority rule ([`priority_rule`]).
+/// `succ[from..]` leaving state `s` of rank `r`, it keeps the uncontrollable ones, and a
+/// controllable one when its target's rank (`rank_of`, [`NO_RANK`] for none) is below `r`;
+/// at rank 0 (the formation), a controllable self-loop, and a controllable move to another
+/// state of rank 0 only where the state has no controllable self-loop. So where the team can
+/// hover in the formation it only hovers: a stop and its release, both from rank 0 to rank 0,
+/// would otherwise alternate forever in zero time. Then the priority rule ([`priority_rule`]).
 /// `succ[..from]` is left alone. Crate `certify` applies it to the ranks a certificate carries.
-pub fn convergent_rule<S: Copy>(
+pub fn convergent_rule<S: Copy + PartialEq>(
     controls: &Controls,
+    s: S,
     r: u32,
     rank_of: impl Fn(S) -> u32,
     succ: &mut Vec<(u32, S)>,
     from: usize,
 ) {
+    let hovers = r == 0
+        && succ[from..]
+            .iter()
+            .any(|&(l, t)| t == s && controls.class(l).controllable());
     retain_from(succ, from, |l, t| {
         !controls.class(l).controllable() || {
             let q = rank_of(t);
-            q != NO_RANK && (q < r || q == 0 && r == 0)
+            q != NO_RANK && (q < r || r == 0 && q == 0 && (t == s || !hovers))
         }
     });
     priority_rule(controls, succ, from);

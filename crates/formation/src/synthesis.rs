@@ -13,7 +13,9 @@
 //!   of the formation (every follower in ring 1 and not moving).
 //! - **Progress** is part of the problem through a rank (`checker::synthesis`, the attractor
 //!   of the formation): the supervisor enables exactly the controllable events that strictly
-//!   lower the rank, so every obligation-6 property holds by construction, and the engine
+//!   lower the rank, and in the formation only `C0` (the team hovers; see
+//!   `checker::synthesis::convergent_rule`), so every obligation-6 property holds by
+//!   construction, and the engine
 //!   checks them again on the supervised closed loop. The initial tuples without a rank are
 //!   those from which *no* supervisor over this plant avoids collisions and reaches the
 //!   formation: they are excluded, and reported.

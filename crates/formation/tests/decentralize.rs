@@ -58,10 +58,10 @@ fn replays<S: Packed>(team: &Synthesized<S>, w: &Witness) -> bool {
 
 fn check<S: Packed>(team: &Synthesized<S>) {
     let d = decentralize(team, None).unwrap().unwrap();
-    assert_eq!(d.k, (2168, 4268, 572));
+    assert_eq!(d.k, (1964, 3304, 572));
     assert!(d.direct.0.holds());
     assert!(d.bisimilar.0.holds());
-    assert_eq!((d.direct.1, d.direct.2), (3300, 6224));
+    assert_eq!((d.direct.1, d.direct.2), (3096, 5028));
     assert_eq!(
         d.observations.summary(),
         "UAV1 observes nothing of the others; UAV2 observes d_1(*), C0_1, Cr-_1"
@@ -85,7 +85,7 @@ fn check<S: Packed>(team: &Synthesized<S>) {
         assert!(w.summary.starts_with("the team allows"), "{}", w.summary);
     }
     let sizes: Vec<(u64, u64)> = d.locals.iter().map(|l| (l.states, l.transitions)).collect();
-    assert_eq!(sizes, vec![(1366, 2320), (2168, 4268)]);
+    assert_eq!(sizes, vec![(1162, 1328), (1964, 3304)]);
 }
 
 #[test]
@@ -115,8 +115,8 @@ fn laws<S: Packed>(team: &Synthesized<S>) {
     assert_eq!(run(&all).end, des::lockstep::End::Agrees);
     for m in all.mask(&events) {
         let (size, a) = materialize(&k, m, Some((plant.alphabet(), "P".into())));
-        assert_eq!((size.states, size.transitions), (2168, 4268));
-        assert_eq!(a.unwrap().num_states(), 2168);
+        assert_eq!((size.states, size.transitions), (1964, 3304));
+        assert_eq!(a.unwrap().num_states(), 1964);
     }
     // The paper's sharing (own events and the pair's): not decomposable, at once.
     let native = run(&Observations::native(2));

@@ -140,7 +140,7 @@ const PINNED: (u64, u64, u64, u64, u64, u32) = (30_930, 159_440, 200, 30_730, 30
 /// Initial tuples excluded by the convergent supervisor.
 const EXCLUDED: usize = 0;
 /// States and transitions of the supervised closed loop.
-const SUPERVISED: (u64, u64) = (2_168, 4_268);
+const SUPERVISED: (u64, u64) = (1_964, 3_304);
 
 /// Every state the corrected design reaches on the small geometry lies in the synthesized
 /// domain (the corrected design holds obligation 6 there); the two designs' permissiveness,
@@ -186,7 +186,7 @@ fn the_corrected_design_stays_inside_the_synthesized_domain() {
     let commands = |p: formation::synthesis::Permissiveness| {
         (p.commands_per_state * p.states as f64).round() as u64
     };
-    assert_eq!((commands(ours), commands(theirs)), (2_084, 2_202));
+    assert_eq!((commands(ours), commands(theirs)), (1_676, 2_202));
 }
 
 /// The paper's design leaves the synthesized domain on the small geometry (it reaches states

@@ -2,8 +2,8 @@
 //! carries (its rank of every state), checked by `certify` on its own rule.
 //!
 //! The model is `tests/data/small_synthesized.toml`: the synthesized design on the 54-region
-//! partition of `small.toml`, where every closed-loop row holds (6,976 states) and no initial
-//! tuple is excluded.
+//! partition of `small.toml`, where every closed-loop row holds (6,724 states; 6,976 before the
+//! rank-0 rule of 2026-12-24) and no initial tuple is excluded.
 
 mod common;
 use common::{data, encode, outcome};
@@ -66,10 +66,10 @@ fn the_engines_certificate_carries_its_supervisor_and_is_valid() {
     let c = read(&bytes).unwrap();
     assert!(c.header.supervisor);
     assert_eq!(c.header.excluded, 0);
-    assert_eq!(c.supervisor.as_ref().unwrap().len(), 6976);
+    assert_eq!(c.supervisor.as_ref().unwrap().len(), 6724);
     match outcome(&bytes).unwrap() {
         Outcome::Valid(h) => {
-            assert_eq!(h.states, 6976);
+            assert_eq!(h.states, 6724);
             assert_eq!(h.obligations.len(), 5);
         }
         Outcome::Invalid(i) => panic!("{i}"),

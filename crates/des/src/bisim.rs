@@ -23,7 +23,7 @@ use serde::Serialize;
 use crate::alphabet::Alphabet;
 use crate::automaton::Automaton;
 use crate::id::{EventId, StateId};
-use crate::language::PairIndex;
+use crate::lockstep::{End, PairSeen, Search, Step, from_fn};
 use crate::verdict::Verdict;
 
 /// Options of [`bisimilar_with`].
@@ -613,73 +613,70 @@ impl<'a> Union<'a> {
         out.get(i).filter(|x| x.0 == e).map(|x| x.1)
     }
 
-    /// Breadth-first search over pairs of states of two deterministic automata: a pair that
-    /// differs in its enabled events (or marking) ends a shortest witness.
+    /// Breadth-first search over pairs of states of two deterministic automata (the lockstep
+    /// search of [`crate::lockstep`]): a pair that differs in its enabled events (or marking)
+    /// ends a shortest witness.
     fn pair_search(&self, respect_marking: bool) -> Option<BisimWitness> {
         let (ia, ib) = self.initials();
         let base = self.lts.offsets[1] as u32;
-        let mut seen = PairIndex::new(base as usize, self.lts.len() - base as usize);
-        // Discovered pairs, with their BFS parent and the event that led there. A marking
-        // difference costs the depth of its pair and is checked on discovery, an event difference
-        // costs one more and is checked when the pair is expanded: so witnesses come in order of
-        // length.
-        let mut pairs: Vec<(u32, u32)> = vec![(ia[0], ib[0])];
-        let mut parent: Vec<(u32, u32)> = vec![(NONE, NONE)];
-        seen.insert(ia[0], ib[0] - base);
         let marking_differs = |(p, q): (u32, u32)| {
             let (mp, mq) = (self.lts.marked[p as usize], self.lts.marked[q as usize]);
             (respect_marking && mp != mq).then_some(BisimEnding::Marking {
                 side: if mp { Side::Left } else { Side::Right },
             })
         };
-        let witness =
-            |at: usize, ending: BisimEnding, pairs: &[(u32, u32)], parent: &[(u32, u32)]| {
-                let mut steps = Vec::new();
-                let mut at = at;
-                while parent[at].0 != NONE {
-                    let (p, q) = pairs[at];
-                    steps.push(BisimStep {
-                        side: Side::Left,
-                        event: self.event_name(parent[at].1),
-                        left: self.label(p),
-                        right: self.label(q),
-                    });
-                    at = parent[at].0 as usize;
+        // A node is a pair of union states, the right one less `base`; an edge is labelled with
+        // its event and the pair it leads to, which the witness names. A marking difference
+        // costs the depth of its pair and is found on the edge that meets the pair (at a root,
+        // at the root), an event difference costs one more and is found at the pair: so
+        // witnesses come in order of length.
+        type Label = (u32, (u32, u32));
+        let mut expand = from_fn(
+            |&(p, q): &(u32, u32), push: &mut dyn FnMut(Label, (u32, u32))| {
+                let q = q + base;
+                if let Some(ending) = marking_differs((p, q)) {
+                    return Step::Stop((ending, None));
                 }
-                steps.reverse();
-                Some(BisimWitness {
-                    start: Some((self.label(ia[0]), self.label(ib[0]))),
-                    steps,
-                    ending,
-                })
-            };
-        if let Some(ending) = marking_differs(pairs[0]) {
-            return witness(0, ending, &pairs, &parent);
-        }
-        let mut i = 0;
-        while i < pairs.len() {
-            let (p, q) = pairs[i];
-            if let Some((side, e)) = self.unmatched(p, q) {
-                let ending = BisimEnding::Event {
-                    side,
-                    event: self.event_name(e),
-                };
-                return witness(i, ending, &pairs, &parent);
-            }
-            for &(e, t) in self.lts.out(p) {
-                if let Some(u) = self.step(q, e)
-                    && seen.insert(t, u - base)
-                {
-                    pairs.push((t, u));
-                    parent.push((i as u32, e));
-                    if let Some(ending) = marking_differs((t, u)) {
-                        return witness(pairs.len() - 1, ending, &pairs, &parent);
+                if let Some((side, e)) = self.unmatched(p, q) {
+                    let event = self.event_name(e);
+                    return Step::Stop((BisimEnding::Event { side, event }, None));
+                }
+                for &(e, t) in self.lts.out(p) {
+                    if let Some(u) = self.step(q, e) {
+                        if let Some(ending) = marking_differs((t, u)) {
+                            return Step::Stop((ending, Some((e, (t, u)))));
+                        }
+                        push((e, (t, u)), (t, u - base));
                     }
                 }
-            }
-            i += 1;
-        }
-        None
+                Step::Go
+            },
+        );
+        let seen = PairSeen::of_states(base as usize, self.lts.len() - base as usize);
+        let out = Search::with_seen(seen).run(&mut expand, [(ia[0], ib[0] - base)]);
+        let End::Differs {
+            trace,
+            found: (ending, last),
+            ..
+        } = out.end
+        else {
+            return None;
+        };
+        let steps = trace
+            .into_iter()
+            .chain(last)
+            .map(|(e, (p, q))| BisimStep {
+                side: Side::Left,
+                event: self.event_name(e),
+                left: self.label(p),
+                right: self.label(q),
+            })
+            .collect();
+        Some(BisimWitness {
+            start: Some((self.label(ia[0]), self.label(ib[0]))),
+            steps,
+            ending,
+        })
     }
 
     /// An event enabled on one side of `(p, q)` and not the other, with the side enabling it.

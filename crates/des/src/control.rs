@@ -57,6 +57,7 @@ use crate::automaton::{Automaton, AutomatonBuilder, Edge};
 use crate::compose::ComposeOptions;
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
+use crate::lockstep::{End, PairSeen, Search, Step, from_fn};
 use crate::verdict::Verdict;
 
 /// How a specification fails to be controllable: after the string `string`, which both the plant
@@ -113,44 +114,39 @@ pub fn is_controllable(
     plant: &Automaton,
     spec: &Automaton,
 ) -> Result<Verdict<ControllabilityWitness>> {
-    let Some(mut lp) = ClosedLoop::new(plant, spec, None)? else {
+    let Some(lp) = ClosedLoop::new(plant, spec, None)? else {
         return Ok(Verdict::Holds);
     };
-    // parent[x] = (predecessor, event) on the breadth-first tree; the root has no event.
-    let mut parent: Vec<(u32, u32)> = vec![(0, NO_EVENT)];
-    let mut x = 0usize;
-    while x < lp.len() {
-        let (g, h) = lp.pair(x);
-        for edge in plant.edges(g) {
-            match lp.spec_step(h, edge.event) {
-                Some(h2) => {
-                    let before = lp.len();
-                    lp.add(edge.target, h2)?;
-                    if lp.len() > before {
-                        parent.push((x as u32, edge.event.as_u32()));
-                    }
+    // The lockstep search of `crate::lockstep` over the pairs (plant state, specification
+    // state), stopping on the first uncontrollable event the specification disables.
+    let mut expand = from_fn(
+        |&(g, h): &(StateId, StateId), push: &mut dyn FnMut(EventId, (StateId, StateId))| {
+            for edge in plant.edges(g) {
+                match lp.spec_step(h, edge.event) {
+                    Some(h2) => push(edge.event, (edge.target, h2)),
+                    None if lp.uc[edge.event.index()] => return Step::Stop(edge.event),
+                    None => {}
                 }
-                None if lp.uc[edge.event.index()] => {
-                    let mut string = Vec::new();
-                    let mut y = x;
-                    while let (p, e) = parent[y]
-                        && e != NO_EVENT
-                    {
-                        string.push(plant.alphabet().name(EventId::from_u32(e)).to_string());
-                        y = p as usize;
-                    }
-                    string.reverse();
-                    return Ok(Verdict::Violated(ControllabilityWitness {
-                        string,
-                        event: plant.alphabet().name(edge.event).to_string(),
-                        plant_state: plant.state_label(g),
-                        spec_state: spec.state_label(h),
-                    }));
-                }
-                None => {}
             }
-        }
-        x += 1;
+            Step::Go
+        },
+    );
+    let seen = PairSeen::of_states(plant.num_states(), spec.num_states());
+    let out = Search::with_seen(seen).run(&mut expand, [lp.pair(0)]);
+    if let End::Differs {
+        trace,
+        node: (g, h),
+        found: event,
+        ..
+    } = out.end
+    {
+        let name = |e: EventId| plant.alphabet().name(e).to_string();
+        return Ok(Verdict::Violated(ControllabilityWitness {
+            string: trace.into_iter().map(name).collect(),
+            event: name(event),
+            plant_state: plant.state_label(g),
+            spec_state: spec.state_label(h),
+        }));
     }
     Ok(Verdict::Holds)
 }
@@ -363,9 +359,6 @@ pub fn supcon_with(
         out_edges,
     ))
 }
-
-/// The marker for "no event" in parent links.
-const NO_EVENT: u32 = u32::MAX;
 
 /// The closed loop `plant || spec` of two deterministic automata, explored pair by pair: state
 /// `x` of the loop is the pair `(g, h)` of a plant and a specification state, numbered in order

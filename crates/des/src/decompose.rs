@@ -28,7 +28,7 @@
 //! "`∀ q ∈ Q`" is read as every *reachable* state (MATH.md 2.2). Marking is ignored throughout:
 //! supervisors are all-marked (MATH.md 2.4).
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 use std::fmt;
 
 use serde::Serialize;
@@ -37,6 +37,7 @@ use crate::automaton::{Automaton, AutomatonBuilder};
 use crate::compose::{ComposeOptions, sync_with};
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
+use crate::lockstep::{End, Outcome, PairSeen, Search, Step, from_fn};
 use crate::minimize::language_classes;
 use crate::project::{epsilon_classes, project_observer_ids, project_quotient_ids};
 use crate::verdict::Verdict;
@@ -897,38 +898,36 @@ pub fn dc2(a: &Automaton, agents: &Agents) -> Result<Verdict<OrderWitness>> {
 /// A shortest string defined from exactly one of the states `x`, `y` of a deterministic
 /// automaton, with whether it is defined from `x`; `None` when they are language-equivalent.
 fn separating_det(a: &Automaton, x: StateId, y: StateId) -> Option<(Vec<EventId>, bool)> {
-    let mut index: HashMap<(StateId, StateId), usize> = HashMap::new();
-    let mut nodes: Vec<(StateId, StateId, usize, EventId)> = Vec::new();
-    index.insert((x, y), 0);
-    nodes.push((x, y, usize::MAX, EventId::new(0)));
-    let path = |nodes: &[(StateId, StateId, usize, EventId)], mut i: usize, last: EventId| {
-        let mut out = vec![last];
-        while nodes[i].2 != usize::MAX {
-            out.push(nodes[i].3);
-            i = nodes[i].2;
-        }
-        out.reverse();
-        out
-    };
-    let mut i = 0;
-    while i < nodes.len() {
-        let (p, q, _, _) = nodes[i];
-        for e in a.alphabet().ids() {
-            match (a.successor(p, e), a.successor(q, e)) {
-                (None, None) => {}
-                (Some(_), None) => return Some((path(&nodes, i, e), true)),
-                (None, Some(_)) => return Some((path(&nodes, i, e), false)),
-                (Some(p2), Some(q2)) => {
-                    if let std::collections::hash_map::Entry::Vacant(v) = index.entry((p2, q2)) {
-                        v.insert(nodes.len());
-                        nodes.push((p2, q2, i, e));
-                    }
+    let mut expand = from_fn(
+        |&(p, q): &(StateId, StateId), push: &mut dyn FnMut(EventId, (StateId, StateId))| {
+            for e in a.alphabet().ids() {
+                match (a.successor(p, e), a.successor(q, e)) {
+                    (None, None) => {}
+                    (Some(_), None) => return Step::Stop((e, true)),
+                    (None, Some(_)) => return Step::Stop((e, false)),
+                    (Some(p2), Some(q2)) => push(e, (p2, q2)),
                 }
             }
+            Step::Go
+        },
+    );
+    separated(Search::default().run(&mut expand, [(x, y)]))
+}
+
+/// The separating string of a search stopped on its last event `e`, defined from the left
+/// state when `left`.
+fn separated<N>(out: Outcome<N, EventId, (EventId, bool)>) -> Option<(Vec<EventId>, bool)> {
+    match out.end {
+        End::Differs {
+            mut trace,
+            found: (e, left),
+            ..
+        } => {
+            trace.push(e);
+            Some((trace, left))
         }
-        i += 1;
+        End::Agrees | End::Budget(_) => None,
     }
-    None
 }
 
 /// A shortest string defined from exactly one of the states `x`, `y` of a possibly
@@ -946,38 +945,19 @@ fn separating_nfa(a: &Automaton, x: StateId, y: StateId) -> Option<(Vec<EventId>
         out.dedup();
         out
     };
-    let start: Pair = (vec![x], vec![y]);
-    let mut index: HashMap<Pair, usize> = HashMap::new();
-    let mut nodes: Vec<(Pair, usize, EventId)> = Vec::new();
-    index.insert(start.clone(), 0);
-    nodes.push((start, usize::MAX, EventId::new(0)));
-    let mut i = 0;
-    while i < nodes.len() {
+    let mut expand = from_fn(|(s, t): &Pair, push: &mut dyn FnMut(EventId, Pair)| {
         for e in a.alphabet().ids() {
-            let s1 = step(&nodes[i].0.0, e);
-            let s2 = step(&nodes[i].0.1, e);
+            let (s1, s2) = (step(s, e), step(t, e));
             if s1.is_empty() != s2.is_empty() {
-                let mut out = vec![e];
-                let mut j = i;
-                while nodes[j].1 != usize::MAX {
-                    out.push(nodes[j].2);
-                    j = nodes[j].1;
-                }
-                out.reverse();
-                return Some((out, !s1.is_empty()));
+                return Step::Stop((e, !s1.is_empty()));
             }
-            if s1.is_empty() {
-                continue;
-            }
-            let key = (s1, s2);
-            if !index.contains_key(&key) {
-                index.insert(key.clone(), nodes.len());
-                nodes.push((key, i, e));
+            if !s1.is_empty() {
+                push(e, (s1, s2));
             }
         }
-        i += 1;
-    }
-    None
+        Step::Go
+    });
+    separated(Search::default().run(&mut expand, [(vec![x], vec![y])]))
 }
 
 /// The result of comparing a deterministic automaton with a (possibly nondeterministic) one over
@@ -997,7 +977,7 @@ struct Disagreement {
 /// deterministic `a` (docs/decompose.md: every reachable pair of a bisimulation is in it, and the
 /// reachable pairs with equal enabled sets form one).
 fn compare(a: &Automaton, b: &Automaton, inclusion_only: bool) -> Option<Disagreement> {
-    relate(a, b, inclusion_only).err()
+    relate(a, b, inclusion_only, false).err()
 }
 
 /// The search of [`compare`], which, when the automata agree, returns the pairs it visited: the
@@ -1006,64 +986,53 @@ fn relate(
     a: &Automaton,
     b: &Automaton,
     inclusion_only: bool,
+    keep: bool,
 ) -> std::result::Result<Vec<(StateId, StateId)>, Disagreement> {
     let Some(q0) = a.initial_state() else {
         return Ok(Vec::new());
     };
     // For every event of `a`, its id in `b` (events are matched by name).
     let to_b: Vec<Option<EventId>> = a.alphabet().names().map(|n| b.alphabet().get(n)).collect();
-    let mut index: HashSet<(StateId, StateId)> = HashSet::new();
-    let mut nodes: Vec<(StateId, StateId, usize, EventId)> = Vec::new();
-    for &t0 in b.initial() {
-        if index.insert((q0, t0)) {
-            nodes.push((q0, t0, usize::MAX, EventId::new(0)));
-        }
+    let mut expand = from_fn(
+        |&(q, t): &(StateId, StateId), push: &mut dyn FnMut(EventId, (StateId, StateId))| {
+            for e in a.alphabet().ids() {
+                let qa = a.successor(q, e);
+                let tb = to_b[e.index()].map(|eb| b.edges_on(t, eb)).unwrap_or(&[]);
+                match (qa, tb.is_empty()) {
+                    (None, true) => {}
+                    (None, false) => return Step::Stop((e, Direction::TeamOnly)),
+                    (Some(_), true) if !inclusion_only => {
+                        return Step::Stop((e, Direction::AutomatonOnly));
+                    }
+                    (Some(_), true) => {}
+                    (Some(q2), false) => tb.iter().for_each(|x| push(e, (q2, x.target))),
+                }
+            }
+            Step::Go
+        },
+    );
+    let mut search = Search::with_seen(PairSeen::of_states(a.num_states(), b.num_states()));
+    if keep {
+        search = search.keep_nodes();
     }
-    let path = |nodes: &[(StateId, StateId, usize, EventId)], mut i: usize| {
-        let mut out = Vec::new();
-        while nodes[i].2 != usize::MAX {
-            out.push(nodes[i].3);
-            i = nodes[i].2;
-        }
-        out.reverse();
-        out
-    };
-    let mut i = 0;
-    while i < nodes.len() {
-        let (q, t, _, _) = nodes[i];
-        let found = |nodes: &[(StateId, StateId, usize, EventId)], e: EventId, direction| {
-            let mut trace = path(nodes, i);
+    let out = search.run(&mut expand, b.initial().iter().map(|&t0| (q0, t0)));
+    match out.end {
+        End::Differs {
+            mut trace,
+            node: (state, other_state),
+            found: (e, direction),
+            ..
+        } => {
             trace.push(e);
             Err(Disagreement {
                 trace,
                 direction,
-                state: q,
-                other_state: t,
+                state,
+                other_state,
             })
-        };
-        for e in a.alphabet().ids() {
-            let qa = a.successor(q, e);
-            let tb = to_b[e.index()].map(|eb| b.edges_on(t, eb)).unwrap_or(&[]);
-            match (qa, tb.is_empty()) {
-                (None, true) => {}
-                (None, false) => return found(&nodes, e, Direction::TeamOnly),
-                (Some(_), true) => {
-                    if !inclusion_only {
-                        return found(&nodes, e, Direction::AutomatonOnly);
-                    }
-                }
-                (Some(q2), false) => {
-                    for x in tb {
-                        if index.insert((q2, x.target)) {
-                            nodes.push((q2, x.target, i, e));
-                        }
-                    }
-                }
-            }
         }
-        i += 1;
+        End::Agrees | End::Budget(_) => Ok(out.kept),
     }
-    Ok(nodes.into_iter().map(|(q, t, _, _)| (q, t)).collect())
 }
 
 /// The team `P_1(A) || ... || P_n(A)` with named tuple states, or the reason it was not built.
@@ -1126,39 +1095,26 @@ pub fn dc3(
 /// A shortest string `s ∈ L(A)` whose projection onto the events of `mask` is `w`.
 fn lift(a: &Automaton, mask: &[bool], w: &[EventId]) -> Option<Vec<EventId>> {
     let q0 = a.initial_state()?;
-    let len = w.len();
-    let mut seen: HashSet<(StateId, usize)> = HashSet::new();
-    let mut nodes: Vec<(StateId, usize, usize, EventId)> =
-        vec![(q0, 0, usize::MAX, EventId::new(0))];
-    seen.insert((q0, 0));
-    let mut i = 0;
-    while i < nodes.len() {
-        let (q, pos, _, _) = nodes[i];
-        if pos == len {
-            let mut out = Vec::new();
-            let mut j = i;
-            while nodes[j].2 != usize::MAX {
-                out.push(nodes[j].3);
-                j = nodes[j].2;
+    // A node is a state of `A` and how much of `w` the string to it has projected to.
+    let mut expand = from_fn(
+        |&(q, pos): &(StateId, usize), push: &mut dyn FnMut(EventId, (StateId, usize))| {
+            if pos == w.len() {
+                return Step::Stop(());
             }
-            out.reverse();
-            return Some(out);
-        }
-        for x in a.edges(q) {
-            let next = if !mask[x.event.index()] {
-                pos
-            } else if w[pos] == x.event {
-                pos + 1
-            } else {
-                continue;
-            };
-            if seen.insert((x.target, next)) {
-                nodes.push((x.target, next, i, x.event));
+            for x in a.edges(q) {
+                if !mask[x.event.index()] {
+                    push(x.event, (x.target, pos));
+                } else if w[pos] == x.event {
+                    push(x.event, (x.target, pos + 1));
+                }
             }
-        }
-        i += 1;
+            Step::Go
+        },
+    );
+    match Search::default().run(&mut expand, [(q0, 0)]).end {
+        End::Differs { trace, .. } => Some(trace),
+        End::Agrees | End::Budget(_) => None,
     }
-    None
 }
 
 /// DC4: in every local automaton `P_i(A)`, any two successors `x1 ≠ x2` of one local state
@@ -1405,16 +1361,18 @@ pub fn direct_relation(
         return Ok(None);
     };
     let n = locals.len();
-    Ok(relate(a, &team, false).ok().map(|visited| DirectRelation {
-        sets,
-        pairs: visited
-            .into_iter()
-            .map(|(q, t)| {
-                let tuple = &tuples[t.index() * n..(t.index() + 1) * n];
-                (q, tuple.iter().map(|x| x.index()).collect())
-            })
-            .collect(),
-    }))
+    Ok(relate(a, &team, false, true)
+        .ok()
+        .map(|visited| DirectRelation {
+            sets,
+            pairs: visited
+                .into_iter()
+                .map(|(q, t)| {
+                    let tuple = &tuples[t.index() * n..(t.index() + 1) * n];
+                    (q, tuple.iter().map(|x| x.index()).collect())
+                })
+                .collect(),
+        }))
 }
 
 /// `a` renamed, with state `q` named `labels[q]`.

@@ -13,13 +13,12 @@
 //! left side is explored as it is) and searches the product breadth first, so the witness is a
 //! shortest string of `L(a) \ L(b)`.
 
-use std::collections::HashMap;
-
 use serde::Serialize;
 
 use crate::automaton::Automaton;
 use crate::determinize::determinize_with;
 use crate::id::{EventId, StateId};
+use crate::lockstep::{End, PairSeen, Search, Seen, Step, from_fn};
 use crate::verdict::Verdict;
 
 /// Which language of an automaton to compare.
@@ -140,8 +139,8 @@ fn deterministic_difference(a: &Automaton, b: &Automaton) -> Option<WordWitness>
     };
     let (to_b, to_a) = (map(a, b), map(b, a));
     let (a0, b0) = (a.initial_state()?, b.initial_state()?);
-    let mut seen = PairIndex::new(a.num_states(), b.num_states());
-    seen.insert(a0.as_u32(), b0.as_u32());
+    let mut seen = PairSeen::of_states(a.num_states(), b.num_states());
+    seen.insert(&(a0, b0));
     let mut pairs: Vec<(StateId, StateId)> = vec![(a0, b0)];
     let mut parent: Vec<(u32, EventId)> = vec![(u32::MAX, EventId::new(0))];
     let names = |word: Vec<EventId>, last: Option<String>| -> Vec<String> {
@@ -170,7 +169,7 @@ fn deterministic_difference(a: &Automaton, b: &Automaton) -> Option<WordWitness>
                     });
                 }
                 Some(t) => {
-                    if seen.insert(x.target.as_u32(), t.as_u32()) {
+                    if seen.insert(&(x.target, t)) {
                         pairs.push((x.target, t));
                         parent.push((i as u32, x.event));
                     }
@@ -209,58 +208,53 @@ fn deterministic_difference(a: &Automaton, b: &Automaton) -> Option<WordWitness>
     })
 }
 
-/// The dead state of the right side: the string has left `L(b)`.
-const DEAD: u32 = u32::MAX;
-
-/// A shortest string of `which(a)` not in `which(b)`, for deterministic `b`, as events of `a`.
+/// A shortest string of `which(a)` not in `which(b)`, for deterministic `b`, as events of `a`:
+/// the lockstep search ([`crate::lockstep`]) over pairs of a state of `a` and one of `b` or the
+/// dead state `b.num_states()` (the string has left `L(b)`).
 fn shortest_excess(a: &Automaton, b: &Automaton, which: Lang) -> Option<Vec<EventId>> {
     let to_b: Vec<Option<EventId>> = a.alphabet().names().map(|n| b.alphabet().get(n)).collect();
-    let b0 = b.initial_state().map_or(DEAD, |q| q.as_u32());
-    let mut seen = PairIndex::new(a.num_states(), b.num_states() + 1);
-    // Discovered pairs with their BFS parent and the event that led there.
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    let mut parent: Vec<(u32, EventId)> = Vec::new();
-    let root = (u32::MAX, EventId::new(0));
-    for &p in a.initial() {
-        if which == Lang::Generated && b0 == DEAD {
-            return Some(Vec::new());
-        }
-        if seen.insert(p.as_u32(), b0) {
-            pairs.push((p.as_u32(), b0));
-            parent.push(root);
-        }
-    }
-    let mut i = 0;
-    while i < pairs.len() {
-        let (p, r) = pairs[i];
-        let p = StateId::from_u32(p);
-        if which == Lang::Marked
-            && a.is_marked(p)
-            && (r == DEAD || !b.is_marked(StateId::from_u32(r)))
-        {
-            return Some(path_to(&parent, i));
-        }
-        for x in a.edges(p) {
-            let next = if r == DEAD {
-                DEAD
-            } else {
-                to_b[x.event.index()]
-                    .and_then(|e| b.successor(StateId::from_u32(r), e))
-                    .map_or(DEAD, |t| t.as_u32())
+    let dead = b.num_states() as u32;
+    let b0 = b.initial_state().map_or(dead, |q| q.as_u32());
+    // The disagreement found: the event of `a` on which the string leaves `L(b)`, or none when
+    // the string to the pair is the witness.
+    let mut expand = from_fn(
+        |&(p, r): &(u32, u32), push: &mut dyn FnMut(EventId, (u32, u32))| {
+            let p = StateId::from_u32(p);
+            let excess = match which {
+                // Only at a root: a string leaving `L(b)` stops on its last event.
+                Lang::Generated => r == dead,
+                Lang::Marked => a.is_marked(p) && (r == dead || !b.is_marked(StateId::from_u32(r))),
             };
-            if next == DEAD && which == Lang::Generated {
-                let mut word = path_to(&parent, i);
-                word.push(x.event);
-                return Some(word);
+            if excess {
+                return Step::Stop(None);
             }
-            if seen.insert(x.target.as_u32(), next) {
-                pairs.push((x.target.as_u32(), next));
-                parent.push((i as u32, x.event));
+            for x in a.edges(p) {
+                let next = if r == dead {
+                    dead
+                } else {
+                    to_b[x.event.index()]
+                        .and_then(|e| b.successor(StateId::from_u32(r), e))
+                        .map_or(dead, |t| t.as_u32())
+                };
+                if next == dead && which == Lang::Generated {
+                    return Step::Stop(Some(x.event));
+                }
+                push(x.event, (x.target.as_u32(), next));
             }
+            Step::Go
+        },
+    );
+    let roots = a.initial().iter().map(|p| (p.as_u32(), b0));
+    let seen = PairSeen::of_states(a.num_states(), b.num_states() + 1);
+    match Search::with_seen(seen).run(&mut expand, roots).end {
+        End::Differs {
+            mut trace, found, ..
+        } => {
+            trace.extend(found);
+            Some(trace)
         }
-        i += 1;
+        End::Agrees | End::Budget(_) => None,
     }
-    None
 }
 
 /// The events on the BFS tree path to discovered pair `i`.
@@ -272,44 +266,6 @@ fn path_to(parent: &[(u32, EventId)], mut i: usize) -> Vec<EventId> {
     }
     word.reverse();
     word
-}
-
-/// The set of visited pairs `(p, r)`, `r` possibly [`DEAD`]: a bit per pair when the product
-/// space is small, hashed otherwise.
-pub(crate) enum PairIndex {
-    Dense { width: u64, bits: Vec<u64> },
-    Hashed(HashMap<(u32, u32), ()>),
-}
-
-const DENSE_PAIRS: u64 = 1 << 27;
-
-impl PairIndex {
-    pub(crate) fn new(left: usize, right: usize) -> Self {
-        let width = right as u64;
-        match (left as u64).checked_mul(width) {
-            Some(total) if total <= DENSE_PAIRS => PairIndex::Dense {
-                width,
-                bits: vec![0; total.div_ceil(64) as usize],
-            },
-            _ => PairIndex::Hashed(HashMap::new()),
-        }
-    }
-
-    /// Adds the pair; `true` when it was new.
-    pub(crate) fn insert(&mut self, p: u32, r: u32) -> bool {
-        match self {
-            PairIndex::Dense { width, bits } => {
-                // The dead state takes the last column.
-                let col = if r == DEAD { *width - 1 } else { r as u64 };
-                let k = p as u64 * *width + col;
-                let (w, bit) = ((k / 64) as usize, 1u64 << (k % 64));
-                let new = bits[w] & bit == 0;
-                bits[w] |= bit;
-                new
-            }
-            PairIndex::Hashed(map) => map.insert((p, r), ()).is_none(),
-        }
-    }
 }
 
 #[cfg(test)]

@@ -11,10 +11,30 @@
 //!
 //! Nodes are expanded in the order they were met, so the first disagreement found is at a node of
 //! least depth, and among those the first met: the same witness on every run.
+//!
+//! [`Search::run`] expands the nodes one by one ([`Expand`]); [`Search::run_rounds`] expands
+//! rounds of consecutive nodes in parallel on the current rayon pool ([`ExpandShared`]) and
+//! merges their successors into the visited set one after the other in that order, so its
+//! outcome is the one-by-one search's for any thread count. The parallel runner lives here, not
+//! in `checker`, because it shares the visited set, the budget and the parent walk of the
+//! sequential one (a private `Tree`); `checker` is for explored models of packed states.
+//!
+//! The searches on it: `des`'s decomposition test (`decompose`: the direct test, its relation,
+//! the separating strings of DC4, the lift of DC3's witness), language inclusion
+//! (`language::is_included`), bisimulation of deterministic automata (`bisim`),
+//! controllability (`control::is_controllable`), and `formation::split`'s direct test of `K_C'`
+//! (in rounds). `language::languages_equal` keeps a loop of its own on [`PairSeen`]: it ends a
+//! level before it reports a difference, so that ties go to the left operand. `checker::lockstep`, the closed-loop
+//! lockstep of obligation 5, is not: it is a model explored by the engine's parallel search
+//! (its packed states, bitmap visited set, memory budget and distributed runs), whose parent
+//! walk is the engine's counterexample path.
 
 use std::hash::Hash;
+use std::marker::PhantomData;
 
 use rustc_hash::FxHashMap;
+
+use crate::id::StateId;
 
 /// A visited set over search nodes: [`Seen::insert`] says whether the node is new. The search
 /// numbers the nodes itself; a set only tells new from old.
@@ -73,6 +93,39 @@ pub trait Expand {
     ) -> Step<Self::Found>;
 }
 
+/// The types a [`FromFn`] expands over, held by none of its values.
+type Types<N, L, F> = fn() -> (N, L, F);
+
+/// An [`Expand`] written as a closure, made by [`from_fn`].
+pub struct FromFn<N, L, F, G> {
+    expand: G,
+    types: PhantomData<Types<N, L, F>>,
+}
+
+/// An [`Expand`] from a closure that takes the node and the sink of its successors and returns
+/// the step: for a search whose expansion needs no state of its own.
+pub fn from_fn<N, L, F, G>(expand: G) -> FromFn<N, L, F, G>
+where
+    G: FnMut(&N, &mut dyn FnMut(L, N)) -> Step<F>,
+{
+    FromFn {
+        expand,
+        types: PhantomData,
+    }
+}
+
+impl<N: Clone, L: Clone, F, G> Expand for FromFn<N, L, F, G>
+where
+    G: FnMut(&N, &mut dyn FnMut(L, N)) -> Step<F>,
+{
+    type Node = N;
+    type Label = L;
+    type Found = F;
+    fn expand(&mut self, node: &N, push: &mut dyn FnMut(L, N)) -> Step<F> {
+        (self.expand)(node, push)
+    }
+}
+
 /// How a search ended.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum End<N, L, F> {
@@ -107,12 +160,99 @@ pub struct Outcome<N, L, F> {
     pub kept: Vec<N>,
 }
 
+/// A visited set that keeps no nodes of its own: it finds them by index in the search's list of
+/// the nodes met (a caller's index by part of a node, for nodes too large to hold twice). The
+/// sets of [`Seen`] are ones too, looking at their own copy.
+pub trait SeenAmong<N> {
+    /// Records `node`, given `met`, the nodes met so far in the order met; whether it was not
+    /// among them. A node found new is then appended to `met` (at index `met.len()`).
+    fn insert(&mut self, met: &[N], node: &N) -> bool;
+}
+
+impl<N: Clone + Eq + Hash> SeenAmong<N> for Hashed<N> {
+    fn insert(&mut self, _: &[N], node: &N) -> bool {
+        Seen::insert(self, node)
+    }
+}
+
+/// The successors of a node for [`Search::run_rounds`], where nodes are expanded in parallel:
+/// [`Expand`] with the caller's state shared by the workers of a round (`&self`, so `Sync`),
+/// and a [`ExpandShared::settle`] that runs on one thread, in the search's order, between the
+/// rounds. A caller that meets new shared things while expanding (sets of states to intern)
+/// writes them in the task's notes and makes them its own in `settle`.
+pub trait ExpandShared: Sync {
+    /// A node of the search.
+    type Node: Clone + Send + Sync;
+    /// What labels an edge (an event).
+    type Label: Clone + Send;
+    /// What a disagreement reports.
+    type Found: Send;
+    /// A worker's buffers, made once per task of a round.
+    type Scratch;
+    /// What a task hands the merge besides the successors ([`Batch::notes`]).
+    type Notes: Default + Send;
+    /// Fresh buffers for a worker.
+    fn scratch(&self) -> Self::Scratch;
+    /// Expands `node`: every successor as [`Batch::push`], in a fixed order (edges to nodes
+    /// the caller knows were met may be counted with [`Batch::met`] instead), and
+    /// [`Step::Stop`] when the node is a disagreement.
+    fn expand(
+        &self,
+        node: &Self::Node,
+        scratch: &mut Self::Scratch,
+        out: &mut Batch<Self::Node, Self::Label, Self::Notes>,
+    ) -> Step<Self::Found>;
+    /// Makes a successor as a worker wrote it the node it stands for, before the search looks
+    /// it up; `notes` are those of the task that pushed it. By default the node as it is.
+    fn settle(&mut self, notes: &Self::Notes, node: &mut Self::Node) {
+        let _ = (notes, node);
+    }
+}
+
+/// What one task of a round of [`Search::run_rounds`] found: the successors of a run of
+/// consecutive nodes, in order, and the caller's notes.
+#[derive(Debug)]
+pub struct Batch<N, L, X> {
+    succ: Vec<(L, N)>,
+    met: u64,
+    /// The caller's notes on these successors, read back by [`ExpandShared::settle`].
+    pub notes: X,
+}
+
+impl<N, L, X> Batch<N, L, X> {
+    /// A successor of the node being expanded, on `label`.
+    pub fn push(&mut self, label: L, node: N) {
+        self.succ.push((label, node));
+    }
+
+    /// Counts `n` edges of the node being expanded to nodes met already (the node itself, a
+    /// successor pushed before) without pushing them: [`Outcome::edges`] counts them as if
+    /// pushed.
+    pub fn met(&mut self, n: u64) {
+        self.met += n;
+    }
+}
+
+/// A task's batch with, per node expanded, the end of its successors in the batch, its edges
+/// counted with [`Batch::met`], and its step (the task stops at a disagreement).
+struct Task<E: ExpandShared> {
+    batch: Batch<E::Node, E::Label, E::Notes>,
+    ends: Vec<(usize, u64, Step<E::Found>)>,
+}
+
+/// Nodes per round of [`Search::run_rounds`] and per task of a round, unless set with
+/// [`Search::rounds`].
+const ROUND: usize = 1 << 15;
+const TASK: usize = 512;
+
 /// A breadth-first search over the nodes [`Expand`] defines, from a set of roots.
 #[derive(Debug)]
 pub struct Search<S> {
     seen: S,
     max_nodes: Option<u64>,
     keep: bool,
+    round: usize,
+    task: usize,
 }
 
 impl<N: Clone + Eq + Hash> Default for Search<Hashed<N>> {
@@ -128,6 +268,8 @@ impl<S> Search<S> {
             seen,
             max_nodes: None,
             keep: false,
+            round: ROUND,
+            task: TASK,
         }
     }
 
@@ -143,6 +285,14 @@ impl<S> Search<S> {
         self
     }
 
+    /// For [`Search::run_rounds`]: `round` nodes expanded per round, in tasks of `task` nodes
+    /// (both at least 1; by default 2^15 and 512). The result does not depend on them.
+    pub fn rounds(mut self, round: usize, task: usize) -> Self {
+        self.round = round.max(1);
+        self.task = task.max(1);
+        self
+    }
+
     /// Runs the search from `roots` (repeats are met once).
     pub fn run<E>(
         mut self,
@@ -153,74 +303,186 @@ impl<S> Search<S> {
         E: Expand,
         S: Seen<E::Node>,
     {
-        // Node i's parent and the label from it (u32::MAX: a root).
-        let mut nodes: Vec<E::Node> = Vec::new();
-        let mut parent: Vec<(u32, Option<E::Label>)> = Vec::new();
-        let over = |n: usize, max: Option<u64>| max.is_some_and(|m| n as u64 > m);
+        let mut tree = Tree::new(self.max_nodes, self.keep);
         for r in roots {
-            if self.seen.insert(&r) {
-                nodes.push(r);
-                parent.push((u32::MAX, None));
-                if over(nodes.len(), self.max_nodes) {
-                    return self.finish(End::Budget(nodes.len() as u64), nodes, 0);
-                }
+            if self.seen.insert(&r) && tree.add(None, r) {
+                return tree.budget(0);
             }
         }
         let mut edges = 0u64;
         let mut next: Vec<(E::Label, E::Node)> = Vec::new();
         let mut i = 0;
-        while i < nodes.len() {
+        while i < tree.nodes.len() {
             next.clear();
-            let step = expand.expand(&nodes[i], &mut |l, n| next.push((l, n)));
+            let step = expand.expand(&tree.nodes[i], &mut |l, n| next.push((l, n)));
             edges += next.len() as u64;
             if let Step::Stop(found) = step {
-                let (trace, root) = walk(&nodes, &parent, i);
-                let node = nodes[i].clone();
-                return self.finish(
-                    End::Differs {
-                        trace,
-                        root,
-                        node,
-                        found,
-                    },
-                    nodes,
-                    edges,
-                );
+                return tree.differs(i, found, edges);
             }
             for (l, n) in next.drain(..) {
-                if self.seen.insert(&n) {
-                    nodes.push(n);
-                    parent.push((i as u32, Some(l)));
-                    if over(nodes.len(), self.max_nodes) {
-                        let met = nodes.len() as u64;
-                        return self.finish(End::Budget(met), nodes, edges);
-                    }
+                if self.seen.insert(&n) && tree.add(Some((i, l)), n) {
+                    return tree.budget(edges);
                 }
             }
             i += 1;
         }
-        self.finish(End::Agrees, nodes, edges)
+        tree.finish(End::Agrees, edges)
     }
 
-    fn finish<N, L, F>(self, end: End<N, L, F>, nodes: Vec<N>, edges: u64) -> Outcome<N, L, F> {
-        Outcome {
-            end,
-            nodes: nodes.len() as u64,
-            edges,
-            kept: if self.keep { nodes } else { Vec::new() },
+    /// [`Search::run`] for an expansion that runs in parallel on the current rayon pool: rounds
+    /// of consecutive nodes are expanded by tasks side by side, then their successors are
+    /// settled and merged into the visited set one after the other in the search's order. The
+    /// outcome (end, witness, counts, nodes kept) is the one of expanding the nodes one by one,
+    /// for any number of threads.
+    pub fn run_rounds<E>(
+        mut self,
+        expand: &mut E,
+        roots: impl IntoIterator<Item = E::Node>,
+    ) -> Outcome<E::Node, E::Label, E::Found>
+    where
+        E: ExpandShared,
+        S: SeenAmong<E::Node>,
+    {
+        let mut tree = Tree::new(self.max_nodes, self.keep);
+        for r in roots {
+            if self.seen.insert(&tree.nodes, &r) && tree.add(None, r) {
+                return tree.budget(0);
+            }
         }
+        let mut edges = 0u64;
+        let mut i = 0;
+        while i < tree.nodes.len() {
+            let end = tree.nodes.len().min(i + self.round);
+            for task in expand_round(&*expand, &tree.nodes[i..end], self.task) {
+                let Batch { succ, notes, .. } = task.batch;
+                let mut succ = succ.into_iter();
+                let mut from = 0;
+                for (to, met, step) in task.ends {
+                    edges += (to - from) as u64 + met;
+                    if let Step::Stop(found) = step {
+                        return tree.differs(i, found, edges);
+                    }
+                    for (l, mut n) in succ.by_ref().take(to - from) {
+                        expand.settle(&notes, &mut n);
+                        if self.seen.insert(&tree.nodes, &n) && tree.add(Some((i, l)), n) {
+                            return tree.budget(edges);
+                        }
+                    }
+                    from = to;
+                    i += 1;
+                }
+            }
+        }
+        tree.finish(End::Agrees, edges)
     }
 }
 
-/// The labels on the tree path from a root to node `i`, and that root.
-fn walk<N: Clone, L: Clone>(nodes: &[N], parent: &[(u32, Option<L>)], mut i: usize) -> (Vec<L>, N) {
-    let mut trace = Vec::new();
-    while let (p, Some(l)) = &parent[i] {
-        trace.push(l.clone());
-        i = *p as usize;
+/// One round of [`Search::run_rounds`]: `nodes` expanded in tasks of `task` nodes on the
+/// current rayon pool, the tasks in order. A task stops at its first disagreement: the merge
+/// stops there too.
+fn expand_round<E: ExpandShared>(expand: &E, nodes: &[E::Node], task: usize) -> Vec<Task<E>> {
+    use rayon::prelude::*;
+    nodes
+        .par_chunks(task)
+        .map_init(
+            || expand.scratch(),
+            |scratch, chunk| {
+                let mut out = Task {
+                    batch: Batch {
+                        succ: Vec::new(),
+                        met: 0,
+                        notes: E::Notes::default(),
+                    },
+                    ends: Vec::with_capacity(chunk.len()),
+                };
+                for node in chunk {
+                    let step = expand.expand(node, scratch, &mut out.batch);
+                    let stop = matches!(step, Step::Stop(_));
+                    let met = std::mem::take(&mut out.batch.met);
+                    out.ends.push((out.batch.succ.len(), met, step));
+                    if stop {
+                        break;
+                    }
+                }
+                out
+            },
+        )
+        .collect()
+}
+
+/// The nodes met so far, in the order met (the roots first), with their parent links and the
+/// budget on them: the part of a search that does not depend on how nodes are expanded.
+struct Tree<N, L> {
+    nodes: Vec<N>,
+    /// Nodes `0..roots` are roots; node `roots + j` was met from node `parent[j].0` on the
+    /// label `parent[j].1`.
+    roots: usize,
+    parent: Vec<(u32, L)>,
+    max_nodes: Option<u64>,
+    keep: bool,
+}
+
+impl<N: Clone, L: Clone> Tree<N, L> {
+    fn new(max_nodes: Option<u64>, keep: bool) -> Self {
+        Self {
+            nodes: Vec::new(),
+            roots: 0,
+            parent: Vec::new(),
+            max_nodes,
+            keep,
+        }
     }
-    trace.reverse();
-    (trace, nodes[i].clone())
+
+    /// Appends a new node, a root when `from` is `None` (roots come first), else met from
+    /// node `from.0` on `from.1`; whether the budget is now exceeded.
+    fn add(&mut self, from: Option<(usize, L)>, node: N) -> bool {
+        match from {
+            None => self.roots += 1,
+            Some((i, l)) => self.parent.push((i as u32, l)),
+        }
+        self.nodes.push(node);
+        self.max_nodes.is_some_and(|m| self.nodes.len() as u64 > m)
+    }
+
+    /// The labels on the tree path from a root to node `i`, and that root.
+    fn walk(&self, mut i: usize) -> (Vec<L>, N) {
+        let mut trace = Vec::new();
+        while i >= self.roots {
+            let (p, l) = &self.parent[i - self.roots];
+            trace.push(l.clone());
+            i = *p as usize;
+        }
+        trace.reverse();
+        (trace, self.nodes[i].clone())
+    }
+
+    /// The outcome of a disagreement `found` at node `i`.
+    fn differs<F>(self, i: usize, found: F, edges: u64) -> Outcome<N, L, F> {
+        let (trace, root) = self.walk(i);
+        let node = self.nodes[i].clone();
+        let end = End::Differs {
+            trace,
+            root,
+            node,
+            found,
+        };
+        self.finish(end, edges)
+    }
+
+    /// The outcome of a search stopped by its budget.
+    fn budget<F>(self, edges: u64) -> Outcome<N, L, F> {
+        let met = self.nodes.len() as u64;
+        self.finish(End::Budget(met), edges)
+    }
+
+    fn finish<F>(self, end: End<N, L, F>, edges: u64) -> Outcome<N, L, F> {
+        Outcome {
+            end,
+            nodes: self.nodes.len() as u64,
+            edges,
+            kept: if self.keep { self.nodes } else { Vec::new() },
+        }
+    }
 }
 
 /// A dense visited set over pairs `(a, b)` with `a < width_a` and `b < width_b`: a bit per pair
@@ -241,15 +503,19 @@ pub enum PairSeen {
 impl PairSeen {
     /// A set over `width_a x width_b` pairs, dense when that is at most `max_bits` bits.
     pub fn new(width_a: usize, width_b: usize, max_bits: u64) -> Self {
-        let total = width_a as u64 * width_b as u64;
-        if total <= max_bits {
-            PairSeen::Dense {
+        match (width_a as u64).checked_mul(width_b as u64) {
+            Some(total) if total <= max_bits => PairSeen::Dense {
                 width: width_b as u64,
                 bits: vec![0; total.div_ceil(64) as usize],
-            }
-        } else {
-            PairSeen::Sparse(Default::default())
+            },
+            _ => PairSeen::Sparse(Default::default()),
         }
+    }
+
+    /// A set over the pairs of states of automata with `width_a` and `width_b` states, as
+    /// `des`'s searches keep them: a bit per pair up to 2^27 pairs (16 MiB).
+    pub fn of_states(width_a: usize, width_b: usize) -> Self {
+        Self::new(width_a, width_b, 1 << 27)
     }
 }
 
@@ -265,6 +531,19 @@ impl Seen<(u32, u32)> for PairSeen {
             }
             PairSeen::Sparse(set) => set.insert((a, b)),
         }
+    }
+}
+
+impl SeenAmong<(u32, u32)> for PairSeen {
+    fn insert(&mut self, _: &[(u32, u32)], node: &(u32, u32)) -> bool {
+        Seen::insert(self, node)
+    }
+}
+
+/// Pairs of states of two automata, as their indices.
+impl Seen<(StateId, StateId)> for PairSeen {
+    fn insert(&mut self, &(a, b): &(StateId, StateId)) -> bool {
+        Seen::insert(self, &(a.as_u32(), b.as_u32()))
     }
 }
 
@@ -287,6 +566,11 @@ impl SetStore {
         self.sets.push(boxed.clone());
         self.ids.insert(boxed, id);
         id
+    }
+
+    /// The id of `set` (sorted, without duplicates) when it is interned already.
+    pub fn get(&self, set: &[u32]) -> Option<u32> {
+        self.ids.get(set).copied()
     }
 
     /// The members of set `id`.
@@ -374,6 +658,105 @@ mod tests {
             .max_nodes(Some(2))
             .run(&mut Mods(7, 7), [(0, 0)]);
         assert_eq!(out.end, End::Budget(3));
+    }
+
+    /// A graph whose node `i` has edges to `succ[i]` and disagrees when `stop[i]`; in rounds a
+    /// self-loop is counted without a push and a successor is pushed marked with bit 31, which
+    /// `settle` clears.
+    #[derive(Clone, Debug)]
+    struct Graph {
+        succ: Vec<Vec<u32>>,
+        stop: Vec<bool>,
+    }
+
+    const MARK: u32 = 1 << 31;
+
+    impl Expand for Graph {
+        type Node = u32;
+        type Label = usize;
+        type Found = u32;
+        fn expand(&mut self, &i: &u32, push: &mut dyn FnMut(usize, u32)) -> Step<u32> {
+            for (k, &t) in self.succ[i as usize].iter().enumerate() {
+                push(k, t);
+            }
+            if self.stop[i as usize] {
+                return Step::Stop(i);
+            }
+            Step::Go
+        }
+    }
+
+    impl ExpandShared for Graph {
+        type Node = u32;
+        type Label = usize;
+        type Found = u32;
+        type Scratch = ();
+        type Notes = ();
+        fn scratch(&self) {}
+        fn expand(&self, &i: &u32, _: &mut (), out: &mut Batch<u32, usize, ()>) -> Step<u32> {
+            for (k, &t) in self.succ[i as usize].iter().enumerate() {
+                if t == i {
+                    out.met(1);
+                } else {
+                    out.push(k, t | MARK);
+                }
+            }
+            if self.stop[i as usize] {
+                return Step::Stop(i);
+            }
+            Step::Go
+        }
+        fn settle(&mut self, _: &(), node: &mut u32) {
+            *node &= !MARK;
+        }
+    }
+
+    /// Graphs built size first: the number of nodes, then in-range edges and stops.
+    fn graphs() -> impl Strategy<Value = Graph> {
+        (1usize..40).prop_flat_map(|n| {
+            let succ = proptest::collection::vec(proptest::collection::vec(0..n as u32, 0..4), n);
+            let stop = proptest::collection::vec(proptest::bool::weighted(0.05), n);
+            (succ, stop).prop_map(|(succ, stop)| Graph { succ, stop })
+        })
+    }
+
+    fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn rounds_give_the_one_by_one_outcome(
+            g in graphs(),
+            roots in proptest::collection::vec(0u32..40, 1..4),
+            max in proptest::option::of(1u64..30),
+            (round, task) in (1usize..6, 1usize..4),
+        ) {
+            let roots: Vec<u32> = roots.into_iter().filter(|&r| (r as usize) < g.succ.len()).collect();
+            let one = Search::default()
+                .max_nodes(max)
+                .keep_nodes()
+                .run(&mut g.clone(), roots.clone());
+            for threads in [1, 3] {
+                let par = in_pool(threads, || {
+                    Search::default()
+                        .max_nodes(max)
+                        .keep_nodes()
+                        .rounds(round, task)
+                        .run_rounds(&mut g.clone(), roots.clone())
+                });
+                prop_assert_eq!(&par.end, &one.end);
+                prop_assert_eq!(par.nodes, one.nodes);
+                prop_assert_eq!(par.edges, one.edges);
+                prop_assert_eq!(&par.kept, &one.kept);
+            }
+        }
     }
 
     #[test]

@@ -17,7 +17,8 @@
 //! the other follower that a [`Sharing`] gives it. The projections `P_k(K_C')` are built on the
 //! fly by subset construction over the unobserved events and explored in lockstep with `K_C'`: a
 //! breadth-first search over triples (state of `K_C'`, state of `P_k`, state of `P_l`) from every
-//! root. `P_k || P_l` enables an event when every follower observing it enables it in its
+//! root, `des::lockstep`'s search in parallel rounds (this module writes only the expansion of a
+//! triple and its visited set, keyed by `K_C'`'s state). `P_k || P_l` enables an event when every follower observing it enables it in its
 //! projection; the search fails with a shortest string after which `P_k(K_C') || P_l(K_C')` and
 //! `K_C'` disagree. Both sides are deterministic, so language equality from every root is what
 //! holds when the search ends without a disagreement.
@@ -38,6 +39,7 @@
 use std::collections::HashSet;
 
 use des::Verdict;
+use des::lockstep::{Batch, End, ExpandShared, Search, SeenAmong, SetStore, Step};
 use rustc_hash::FxHashMap;
 
 use crate::corrected::Plan;
@@ -586,38 +588,18 @@ pub struct SplitOutcome {
 
 /// The states of one projection met so far: sets of states of `K_C'`, closed under the
 /// unobserved events. A set of one or two states is its own code (the common case under
-/// [`Sharing::moves`]); larger sets are interned and coded by id with the top bit set.
-struct SetStore {
-    ids: FxHashMap<Box<[u32]>, u64>,
-    sets: Vec<Box<[u32]>>,
-}
+/// [`Sharing::moves`]); larger sets are interned in a [`SetStore`] and coded by id with the top
+/// bit set.
+#[derive(Default)]
+struct Sets(SetStore);
 
 const LARGE: u64 = 1 << 63;
 
-impl SetStore {
-    fn new() -> Self {
-        Self {
-            ids: FxHashMap::default(),
-            sets: Vec::new(),
-        }
-    }
-
+impl Sets {
     /// The code of a nonempty `set` (sorted, without duplicates).
     fn encode(&mut self, set: &[u32]) -> u64 {
-        match *set {
-            [a] => u64::from(a),
-            [a, b] => u64::from(a) | (u64::from(b) + 1) << 32,
-            _ => {
-                if let Some(&id) = self.ids.get(set) {
-                    return id;
-                }
-                let id = LARGE | self.sets.len() as u64;
-                let boxed: Box<[u32]> = set.into();
-                self.sets.push(boxed.clone());
-                self.ids.insert(boxed, id);
-                id
-            }
-        }
+        self.code(set)
+            .unwrap_or_else(|| LARGE | u64::from(self.0.intern(set)))
     }
 
     /// The code of a nonempty `set` (sorted, without duplicates) when it is small or already
@@ -626,7 +608,7 @@ impl SetStore {
         match *set {
             [a] => Some(u64::from(a)),
             [a, b] => Some(u64::from(a) | (u64::from(b) + 1) << 32),
-            _ => self.ids.get(set).copied(),
+            _ => self.0.get(set).map(|id| LARGE | u64::from(id)),
         }
     }
 
@@ -634,7 +616,7 @@ impl SetStore {
     fn members(&self, code: u64, out: &mut Vec<u32>) {
         out.clear();
         if code & LARGE != 0 {
-            out.extend_from_slice(&self.sets[(code & !LARGE) as usize]);
+            out.extend_from_slice(self.0.members((code & !LARGE) as u32));
         } else {
             out.push(code as u32);
             let b = code >> 32;
@@ -681,18 +663,14 @@ fn closure(kc: &KcPrime, sharing: &Sharing, side: usize, set: &mut Vec<u32>, buf
 type Node = [u64; 4];
 
 /// A set code of a successor not interned yet (a set of three or more states met by a worker
-/// of [`direct_test`]): the index of the set in the worker's pending list. Bit 62 is free in
-/// both other forms of code (a state of `K_C'` has 27 bits).
+/// of [`direct_test`]): the index of the set in the task's notes. Bit 62 is free in both other
+/// forms of code (a state of `K_C'` has 27 bits).
 const PENDING: u64 = 1 << 62;
 
-/// Triples expanded per parallel round of [`direct_test`] (the round's successors are then
-/// merged in order), and per task of a round.
-const ROUND: usize = 1 << 15;
-const TASK: usize = 512;
-
-/// The triples met so far, in breadth-first order, found by `K_C'`'s state: a dense table of
-/// chain heads indexed by the state (or a hash map of them when the table would be large for
-/// the budget), chained through `next`.
+/// The triples met so far, found by `K_C'`'s state in the search's list of them: a dense table
+/// of chain heads indexed by the state (or a hash map of them when the table would be large for
+/// the budget), chained through `next`. The search's visited set ([`SeenAmong`]): a triple is
+/// held once, in the search's list.
 struct Visited {
     heads: Heads,
     next: Vec<u32>,
@@ -727,9 +705,10 @@ impl Visited {
         let j = Joint::unpack(q);
         (((j.r[0] * self.regions + j.r[1]) * 5 + j.mv[0]) * 5 + j.mv[1]) * 2 + usize::from(j.seen)
     }
+}
 
-    /// Appends `node` to `nodes` unless it is there already; whether it was new.
-    fn insert(&mut self, nodes: &mut Vec<Node>, node: Node) -> bool {
+impl SeenAmong<Node> for Visited {
+    fn insert(&mut self, met: &[Node], node: &Node) -> bool {
         let slot = self.slot(node[0] as u32);
         let head = match &mut self.heads {
             Heads::Dense(v) => &mut v[slot],
@@ -737,7 +716,7 @@ impl Visited {
         };
         let mut i = *head;
         while i != NIL {
-            let x = &nodes[i as usize];
+            let x = &met[i as usize];
             // Field by field: the first differs most often, and no call to `memcmp`.
             if x[0] == node[0] && x[1] == node[1] && x[2] == node[2] && x[3] == node[3] {
                 return false;
@@ -745,23 +724,9 @@ impl Visited {
             i = self.next[i as usize];
         }
         self.next.push(*head);
-        *head = nodes.len() as u32;
-        nodes.push(node);
+        *head = met.len() as u32;
         true
     }
-}
-
-/// What a worker of [`direct_test`] found for a run of consecutive triples.
-#[derive(Default)]
-struct Expanded {
-    /// The successors `(triple, event)` in event order, triple after triple; set codes with
-    /// [`PENDING`] index `pending`.
-    succ: Vec<(Node, u32)>,
-    /// Sets of three or more states to intern.
-    pending: Vec<Vec<u32>>,
-    /// Per triple: the end of its successors in `succ`, its transitions, and the
-    /// disagreement found at it (its successors before the disagreement are kept).
-    ends: Vec<(usize, u64, Option<String>)>,
 }
 
 /// The scratch buffers of a worker.
@@ -798,190 +763,279 @@ fn same(a: &[u32], b: &[u32]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y)
 }
 
-/// The code of the closed set `set`: its [`SetStore`] code when it is small or already
-/// interned, else a [`PENDING`] code of `out`.
-fn code_of(store: &SetStore, set: &[u32], out: &mut Expanded) -> u64 {
+/// The code of the closed set `set`: its [`Sets`] code when it is small or already interned,
+/// else a [`PENDING`] code of `pending`.
+fn code_of(store: &Sets, set: &[u32], pending: &mut Vec<Vec<u32>>) -> u64 {
     store.code(set).unwrap_or_else(|| {
-        out.pending.push(set.to_vec());
-        PENDING | (out.pending.len() - 1) as u64
+        pending.push(set.to_vec());
+        PENDING | (pending.len() - 1) as u64
     })
 }
 
-/// Expands one triple (the body of the sequential search of [`direct_test`]): its successors
-/// in event order into `out`, and the first disagreement at it.
-fn expand(
-    kc: &KcPrime,
-    sharing: &Sharing,
+/// The lockstep of [`direct_test`] as a search of [`des::lockstep`] (in rounds): a node is a
+/// triple of `K_C'`'s state, the projections' states and, with `check_locals`, the local
+/// supervisors' states; the projections' sets are interned in `store`.
+struct Lockstep<'a> {
+    kc: &'a KcPrime<'a>,
+    sharing: &'a Sharing,
     check_locals: bool,
-    store: &[SetStore; 2],
-    node: Node,
-    x: &mut Scratch,
-    out: &mut Expanded,
-) {
-    let a = &kc.alphabet;
-    let [qh, s0, s1, h1] = node;
-    let (q, h0, h1) = (qh as u32, (qh >> 32) as u32, h1 as u32);
-    let mut transitions = 0u64;
-    x.memo[0].clear();
-    x.memo[1].clear();
-    x.memo_keys.clear();
-    store[0].members(s0, &mut x.members[0]);
-    store[1].members(s1, &mut x.members[1]);
-    // Events enabled somewhere in either projection's state (the candidates of a state in
-    // both sets computed once).
-    x.events.clear();
-    let [m0, m1] = &x.members;
-    for (i, &p) in m0.iter().chain(m1.iter()).enumerate() {
-        let first = i < m0.len();
-        if !first && m0.contains(&p) {
-            continue;
+    store: [Sets; 2],
+}
+
+impl Lockstep<'_> {
+    /// The triple of the initial regions `(rk, rl)`.
+    fn root(&mut self, rk: Region, rl: Region) -> Node {
+        let q = self.kc.root(rk, rl);
+        let (mut set, mut buf) = (Vec::new(), Vec::new());
+        let mut s = [0u64; 2];
+        for (side, code) in s.iter_mut().enumerate() {
+            set.clear();
+            set.push(q);
+            closure(self.kc, self.sharing, side, &mut set, &mut buf);
+            *code = self.store[side].encode(&set);
         }
-        let sides = [first, !first || m1.contains(&p)];
-        x.buf.clear();
-        kc.candidates(p, &mut x.buf);
-        for &e in &x.buf {
-            if !x.mark[e] && (0..2).any(|side| sides[side] && sharing.observes(side, e)) {
-                x.mark[e] = true;
-                x.events.push(e);
-            }
-        }
-    }
-    x.events.sort_unstable();
-    for &e in &x.events {
-        x.mark[e] = false;
-    }
-    let mut violation = None;
-    // The first alarm's observers and whether it was a transition: every alarm does the same to
-    // K_C', the projections and the local supervisors (they read only that it is an alarm), so
-    // a later alarm seen by the same followers leads to the same triple, met already.
-    let mut alarm: Option<([bool; 2], bool)> = None;
-    for i in 0..x.events.len() {
-        let e = x.events[i];
-        let kind = a.kind(e);
-        if kind == PairEvent::Clear {
-            // A self-loop of every state of K_C' and of the local supervisors (see `step`
-            // and `local`), hence of every projection state: the triple itself.
-            transitions += 1;
-            continue;
-        }
-        if kind == PairEvent::Alarm {
-            let observers = [sharing.observes(0, e), sharing.observes(1, e)];
-            if let Some((first, counted)) = alarm
-                && first == observers
-            {
-                transitions += u64::from(counted);
-                continue;
-            }
-            alarm = Some((observers, false));
-        }
-        let global = kc.step(q, e);
-        let mut t = [Some(s0), Some(s1)];
-        let mut h = [h0, h1];
-        for side in 0..2 {
-            if !sharing.observes(side, e) {
-                continue;
-            }
-            x.next_set.clear();
-            // `q` is in both sets: its step is the global one.
-            x.next_set.extend(
-                x.members[side]
-                    .iter()
-                    .filter_map(|&p| if p == q { global } else { kc.step(p, e) }),
-            );
-            x.next_set.sort_unstable();
-            x.next_set.dedup();
-            t[side] = if x.next_set.is_empty() {
-                None
-            } else if same(&x.next_set, &x.members[side]) {
-                t[side] // a self-loop on every state of the (closed) set
-            } else if let Some(&(_, _, code)) = x.memo[side]
-                .iter()
-                .find(|&&(at, len, _)| same(&x.memo_keys[at..at + len], &x.next_set))
-            {
-                Some(code) // alarms: several events lead to the same set
-            } else {
-                let at = x.memo_keys.len();
-                x.memo_keys.extend_from_slice(&x.next_set);
-                closure(kc, sharing, side, &mut x.next_set, &mut x.buf);
-                let code = code_of(&store[side], &x.next_set, out);
-                x.memo[side].push((at, x.memo_keys.len() - at, code));
-                Some(code)
-            };
-            if check_locals {
-                let local = kc.local(side, h[side], e);
-                if local.is_some() != t[side].is_some() {
-                    violation = Some(format!(
-                        "the local supervisor of UAV{} {} {} but P_{}(K_C') {} it",
-                        [kc.k, kc.l][side] + 1,
-                        if local.is_some() { "allows" } else { "refuses" },
-                        a.name(e),
-                        [kc.k, kc.l][side] + 1,
-                        if t[side].is_some() {
-                            "allows"
-                        } else {
-                            "refuses"
-                        },
-                    ));
-                    break;
-                }
-                if let Some(l) = local {
-                    h[side] = l;
-                }
-            }
-        }
-        if violation.is_some() {
-            break;
-        }
-        let joint = t[0].is_some() && t[1].is_some();
-        if joint != global.is_some() {
-            violation = Some(if joint {
-                format!(
-                    "P_{}(K_C') || P_{}(K_C') allows {}, K_C' does not",
-                    kc.k + 1,
-                    kc.l + 1,
-                    a.name(e)
-                )
-            } else {
-                format!(
-                    "K_C' allows {}, P_{}(K_C') || P_{}(K_C') does not",
-                    a.name(e),
-                    kc.k + 1,
-                    kc.l + 1
-                )
-            });
-            break;
-        }
-        let (Some(g), Some(t0), Some(t1)) = (global, t[0], t[1]) else {
-            continue;
+        let h = if self.check_locals {
+            [self.kc.local_root(0, rk, rl), self.kc.local_root(1, rk, rl)]
+        } else {
+            [NIL, NIL]
         };
-        transitions += 1;
-        if let Some((_, counted)) = alarm.as_mut()
-            && kind == PairEvent::Alarm
-        {
-            *counted = true;
-        }
-        let next = [
-            u64::from(g) | u64::from(h[0]) << 32,
-            t0,
-            t1,
+        [
+            u64::from(q) | u64::from(h[0]) << 32,
+            s[0],
+            s[1],
             u64::from(h[1]),
-        ];
-        if next != node {
-            out.succ.push((next, e as u32));
+        ]
+    }
+
+    /// The events enabled somewhere in either projection's state (`x.members`) that its
+    /// follower observes, sorted, into `x.events` (the candidates of a state in both sets
+    /// computed once).
+    fn events(&self, x: &mut Scratch) {
+        x.events.clear();
+        let [m0, m1] = &x.members;
+        for (i, &p) in m0.iter().chain(m1.iter()).enumerate() {
+            let first = i < m0.len();
+            if !first && m0.contains(&p) {
+                continue;
+            }
+            let sides = [first, !first || m1.contains(&p)];
+            x.buf.clear();
+            self.kc.candidates(p, &mut x.buf);
+            for &e in &x.buf {
+                if !x.mark[e] && (0..2).any(|side| sides[side] && self.sharing.observes(side, e)) {
+                    x.mark[e] = true;
+                    x.events.push(e);
+                }
+            }
+        }
+        x.events.sort_unstable();
+        for &e in &x.events {
+            x.mark[e] = false;
         }
     }
-    out.ends.push((out.succ.len(), transitions, violation));
+
+    /// The step on `e` (which `side` observes) of that side's projection state `code`, whose
+    /// members are in `x.members[side]`: the code of the closed successor set, `None` when no
+    /// member has `e`. `q`, a member, steps to `global`.
+    fn project(
+        &self,
+        side: usize,
+        e: usize,
+        (q, global): (u32, Option<u32>),
+        code: u64,
+        x: &mut Scratch,
+        pending: &mut Vec<Vec<u32>>,
+    ) -> Option<u64> {
+        x.next_set.clear();
+        x.next_set.extend(
+            x.members[side]
+                .iter()
+                .filter_map(|&p| if p == q { global } else { self.kc.step(p, e) }),
+        );
+        x.next_set.sort_unstable();
+        x.next_set.dedup();
+        if x.next_set.is_empty() {
+            return None;
+        }
+        if same(&x.next_set, &x.members[side]) {
+            return Some(code); // a self-loop on every state of the (closed) set
+        }
+        if let Some(&(_, _, c)) = x.memo[side]
+            .iter()
+            .find(|&&(at, len, _)| same(&x.memo_keys[at..at + len], &x.next_set))
+        {
+            return Some(c); // alarms: several events lead to the same set
+        }
+        let at = x.memo_keys.len();
+        x.memo_keys.extend_from_slice(&x.next_set);
+        closure(self.kc, self.sharing, side, &mut x.next_set, &mut x.buf);
+        let c = code_of(&self.store[side], &x.next_set, pending);
+        x.memo[side].push((at, x.memo_keys.len() - at, c));
+        Some(c)
+    }
+
+    /// The disagreement of `side`'s local supervisor (allowing `e` when `local`) with its
+    /// projection.
+    fn local_differs(&self, side: usize, e: usize, local: bool) -> String {
+        let uav = [self.kc.k, self.kc.l][side] + 1;
+        let verb = |allows: bool| if allows { "allows" } else { "refuses" };
+        format!(
+            "the local supervisor of UAV{uav} {} {} but P_{uav}(K_C') {} it",
+            verb(local),
+            self.kc.alphabet.name(e),
+            verb(!local),
+        )
+    }
+
+    /// The disagreement of the team (allowing `e` when `joint`) with `K_C'`.
+    fn joint_differs(&self, e: usize, joint: bool) -> String {
+        let (k, l, name) = (self.kc.k + 1, self.kc.l + 1, self.kc.alphabet.name(e));
+        if joint {
+            format!("P_{k}(K_C') || P_{l}(K_C') allows {name}, K_C' does not")
+        } else {
+            format!("K_C' allows {name}, P_{k}(K_C') || P_{l}(K_C') does not")
+        }
+    }
+
+    /// The witness of a disagreement `detail` at `node`, reached from `root` on `trace`.
+    fn witness(&self, trace: &[u32], root: Node, node: Node, detail: String) -> SplitWitness {
+        let r = Joint::unpack(root[0] as u32);
+        SplitWitness {
+            initial: (self.kc.region(r.r[0]), self.kc.region(r.r[1])),
+            events: trace
+                .iter()
+                .map(|&e| self.kc.alphabet.name(e as usize).to_string())
+                .collect(),
+            regions: self.kc.describe(node[0] as u32),
+            detail,
+        }
+    }
+
+    /// `node` as a [`Triple`].
+    fn triple(&self, node: &Node, m: &mut [Vec<u32>; 2]) -> Triple {
+        self.store[0].members(node[1], &mut m[0]);
+        self.store[1].members(node[2], &mut m[1]);
+        (node[0] as u32, m[0].clone(), m[1].clone())
+    }
+}
+
+impl ExpandShared for Lockstep<'_> {
+    type Node = Node;
+    type Label = u32;
+    type Found = String;
+    type Scratch = Scratch;
+    /// Sets of three or more states met and not interned yet.
+    type Notes = Vec<Vec<u32>>;
+
+    fn scratch(&self) -> Scratch {
+        Scratch::new(self.kc.alphabet.len())
+    }
+
+    /// Expands one triple: its successors in event order, and the first disagreement at it.
+    fn expand(
+        &self,
+        &node: &Node,
+        x: &mut Scratch,
+        out: &mut Batch<Node, u32, Vec<Vec<u32>>>,
+    ) -> Step<String> {
+        let [qh, s0, s1, h1] = node;
+        let (q, h0) = (qh as u32, (qh >> 32) as u32);
+        x.memo[0].clear();
+        x.memo[1].clear();
+        x.memo_keys.clear();
+        self.store[0].members(s0, &mut x.members[0]);
+        self.store[1].members(s1, &mut x.members[1]);
+        self.events(x);
+        // The first alarm's observers and whether it was a transition: every alarm does the
+        // same to K_C', the projections and the local supervisors (they read only that it is
+        // an alarm), so a later alarm seen by the same followers leads to the same triple.
+        let mut alarm: Option<([bool; 2], bool)> = None;
+        for i in 0..x.events.len() {
+            let e = x.events[i];
+            let kind = self.kc.alphabet.kind(e);
+            if kind == PairEvent::Clear {
+                // A self-loop of every state of K_C' and of the local supervisors (see `step`
+                // and `local`), hence of every projection state: the triple itself.
+                out.met(1);
+                continue;
+            }
+            if kind == PairEvent::Alarm {
+                let observers = [self.sharing.observes(0, e), self.sharing.observes(1, e)];
+                if let Some((first, counted)) = alarm
+                    && first == observers
+                {
+                    out.met(u64::from(counted));
+                    continue;
+                }
+                alarm = Some((observers, false));
+            }
+            let global = self.kc.step(q, e);
+            let mut t = [Some(s0), Some(s1)];
+            let mut h = [h0, h1 as u32];
+            for side in 0..2 {
+                if !self.sharing.observes(side, e) {
+                    continue;
+                }
+                let code = [s0, s1][side];
+                t[side] = self.project(side, e, (q, global), code, x, &mut out.notes);
+                if self.check_locals {
+                    let local = self.kc.local(side, h[side], e);
+                    if local.is_some() != t[side].is_some() {
+                        return Step::Stop(self.local_differs(side, e, local.is_some()));
+                    }
+                    if let Some(l) = local {
+                        h[side] = l;
+                    }
+                }
+            }
+            let joint = t[0].is_some() && t[1].is_some();
+            if joint != global.is_some() {
+                return Step::Stop(self.joint_differs(e, joint));
+            }
+            let (Some(g), Some(t0), Some(t1)) = (global, t[0], t[1]) else {
+                continue;
+            };
+            if let Some((_, counted)) = alarm.as_mut()
+                && kind == PairEvent::Alarm
+            {
+                *counted = true;
+            }
+            let next = [
+                u64::from(g) | u64::from(h[0]) << 32,
+                t0,
+                t1,
+                u64::from(h[1]),
+            ];
+            if next == node {
+                out.met(1);
+            } else {
+                out.push(e as u32, next);
+            }
+        }
+        Step::Go
+    }
+
+    /// Interns the sets a worker left [`PENDING`], in the search's order.
+    fn settle(&mut self, pending: &Vec<Vec<u32>>, node: &mut Node) {
+        for side in 0..2 {
+            let code = node[1 + side];
+            if code & PENDING != 0 && code & LARGE == 0 {
+                node[1 + side] = self.store[side].encode(&pending[(code & !PENDING) as usize]);
+            }
+        }
+    }
 }
 
 /// Decides `K_C' ≅ P_k(K_C') || P_l(K_C')` under `sharing` from every root in `roots` (see the
 /// module docs); with `check_locals` also that [`LocalState::step`] is the projection (only for
 /// [`Sharing::moves`]). `max_states` bounds the triples (verdict unknown beyond).
 ///
-/// The search is breadth-first and its result (counts, the first disagreement and its
-/// shortest witness, where a budget stops it) is that of the sequential search that expands
-/// the triples one by one in the order they were met: rounds of `ROUND` consecutive triples
-/// are expanded in parallel on the current rayon pool, then their successors are merged into
-/// the visited set in that order, one triple after the other.
+/// The search is [`des::lockstep`]'s breadth-first search in rounds ([`Search::run_rounds`]):
+/// its result (counts, the first disagreement and its shortest witness, where a budget stops
+/// it) is that of the sequential search that expands the triples one by one in the order they
+/// were met. Rounds of 2^15 consecutive triples are expanded in parallel on the current rayon
+/// pool, then their successors are merged into the visited set in that order, one triple after
+/// the other.
 pub fn direct_test(
     kc: &KcPrime,
     sharing: &Sharing,
@@ -1014,129 +1068,46 @@ fn search(
     max_states: Option<u64>,
     keep: bool,
 ) -> (SplitOutcome, Vec<Triple>) {
-    use rayon::prelude::*;
-    let a = &kc.alphabet;
-    let mut store = [SetStore::new(), SetStore::new()];
-    let mut visited = Visited::new(a.regions, max_states);
-    let mut nodes: Vec<Node> = Vec::new();
-    let mut parent: Vec<(u32, u32)> = Vec::new();
-    let mut buf = Vec::new();
-    let none = u32::MAX;
-    let mut set = Vec::new();
-    for &(rk, rl) in roots {
-        let q = kc.root(rk, rl);
-        let mut s = [0u64; 2];
-        for side in 0..2 {
-            set.clear();
-            set.push(q);
-            closure(kc, sharing, side, &mut set, &mut buf);
-            s[side] = store[side].encode(&set);
-        }
-        let h = if check_locals {
-            [kc.local_root(0, rk, rl), kc.local_root(1, rk, rl)]
-        } else {
-            [none, none]
-        };
-        let node = [
-            u64::from(q) | u64::from(h[0]) << 32,
-            s[0],
-            s[1],
-            u64::from(h[1]),
-        ];
-        if visited.insert(&mut nodes, node) {
-            parent.push((none, none));
-        }
-    }
-    let witness = |nodes: &[Node], parent: &[(u32, u32)], at: usize, detail: String| {
-        let mut events = Vec::new();
-        let mut i = at;
-        while parent[i].0 != none {
-            events.push(a.name(parent[i].1 as usize).to_string());
-            i = parent[i].0 as usize;
-        }
-        events.reverse();
-        let root = Joint::unpack(nodes[i][0] as u32);
-        SplitWitness {
-            initial: (kc.region(root.r[0]), kc.region(root.r[1])),
-            events,
-            regions: kc.describe(nodes[at][0] as u32),
-            detail,
-        }
+    let mut lockstep = Lockstep {
+        kc,
+        sharing,
+        check_locals,
+        store: [Sets::default(), Sets::default()],
     };
-    let mut transitions = 0u64;
-    let mut at = 0;
-    while at < nodes.len() {
-        let end = nodes.len().min(at + ROUND);
-        let rounds: Vec<Expanded> = nodes[at..end]
-            .par_chunks(TASK)
-            .map_init(
-                || Scratch::new(a.len()),
-                |x, chunk| {
-                    let mut out = Expanded::default();
-                    for &node in chunk {
-                        expand(kc, sharing, check_locals, &store, node, x, &mut out);
-                    }
-                    out
-                },
-            )
-            .collect();
-        for out in rounds {
-            let mut from = 0;
-            for (end, delta, violation) in out.ends {
-                if max_states.is_some_and(|m| nodes.len() as u64 > m) {
-                    let found = SplitOutcome {
-                        verdict: Verdict::Unknown(format!(
-                            "more than {} triples",
-                            max_states.unwrap_or_default()
-                        )),
-                        states: nodes.len() as u64,
-                        transitions,
-                    };
-                    return (found, Vec::new());
-                }
-                for &(mut node, e) in &out.succ[from..end] {
-                    for side in 0..2 {
-                        let code = node[1 + side];
-                        if code & PENDING != 0 && code & LARGE == 0 {
-                            node[1 + side] =
-                                store[side].encode(&out.pending[(code & !PENDING) as usize]);
-                        }
-                    }
-                    if visited.insert(&mut nodes, node) {
-                        parent.push((at as u32, e));
-                    }
-                }
-                from = end;
-                transitions += delta;
-                if let Some(detail) = violation {
-                    let found = SplitOutcome {
-                        verdict: Verdict::Violated(witness(&nodes, &parent, at, detail)),
-                        states: nodes.len() as u64,
-                        transitions,
-                    };
-                    return (found, Vec::new());
-                }
-                at += 1;
-            }
-        }
+    let roots: Vec<Node> = roots.iter().map(|&(k, l)| lockstep.root(k, l)).collect();
+    let mut search = Search::with_seen(Visited::new(kc.alphabet.regions, max_states));
+    if keep {
+        search = search.keep_nodes();
     }
-    let found = SplitOutcome {
-        verdict: Verdict::Holds,
-        states: nodes.len() as u64,
-        transitions,
+    let out = search
+        .max_nodes(max_states)
+        .run_rounds(&mut lockstep, roots);
+    let verdict = match out.end {
+        End::Agrees => Verdict::Holds,
+        End::Differs {
+            trace,
+            root,
+            node,
+            found,
+        } => Verdict::Violated(lockstep.witness(&trace, root, node, found)),
+        End::Budget(_) => Verdict::Unknown(format!(
+            "more than {} triples",
+            max_states.unwrap_or_default()
+        )),
     };
-    let triples = if keep {
-        let mut m = [Vec::new(), Vec::new()];
-        nodes
+    let mut m = [Vec::new(), Vec::new()];
+    let triples = match verdict {
+        Verdict::Holds => out
+            .kept
             .iter()
-            .map(|n| {
-                store[0].members(n[1], &mut m[0]);
-                store[1].members(n[2], &mut m[1]);
-                (n[0] as u32, m[0].clone(), m[1].clone())
-            })
-            .collect()
-    } else {
-        Vec::new()
+            .map(|n| lockstep.triple(n, &mut m))
+            .collect(),
+        _ => Vec::new(),
+    };
+    let found = SplitOutcome {
+        verdict,
+        states: out.nodes,
+        transitions: out.edges,
     };
     (found, triples)
 }

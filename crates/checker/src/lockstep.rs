@@ -9,6 +9,15 @@
 //! breadth-first search with its visited set and budgets, not by a search of this module's own.
 //! The first pair that differs, the least of the shallowest level that has one, is returned
 //! with a shortest path to it; the answer is the same for any number of threads.
+//!
+//! It does not run on `des::lockstep`, the pair search that `des` and `formation::split` share
+//! (issue 11): the engine is the shared mechanism here, visited set, order and parent walk
+//! included (the path is the engine's counterexample path), and it is what makes this search
+//! fast: a bitmap or sharded visited set filled by every thread, where
+//! `des::lockstep` merges each round on one thread (this module's own search of that kind held
+//! 13.5 GB after 4.5 minutes on three followers, `docs/checker.md`), and the memory budget and
+//! distributed runs of every model. Only the rule for a difference (a self-loop on a label no
+//! model uses, forbidden by the one invariant) is this module's.
 
 use des::Verdict;
 

@@ -865,21 +865,44 @@ pub fn check_bytes(
     })
 }
 
-/// Checks every `*.cert` file of `dir` in name order, reading the scenario files they name
-/// relative to the current directory, and prints one line per certificate to `out`: `Ok(true)`
-/// when every one is valid, `Ok(false)` when one is not, `Err` (naming the file) for bad input
-/// (checked before anything is printed: no certificate, an unreadable one, a missing or
-/// different scenario file).
+/// Checks every `*.cert` file of `dir` in name order: [`run_paths`] of `dir` alone.
 pub fn run_dir(dir: &std::path::Path, out: &mut dyn std::io::Write) -> Result<bool, String> {
-    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| format!("{}: {e}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "cert"))
-        .collect();
-    files.sort();
-    if files.is_empty() {
-        return Err(format!("{}: no certificate (*.cert)", dir.display()));
+    run_paths(&[dir], out)
+}
+
+/// The certificates `paths` name: a directory names its `*.cert` files in name order, any other
+/// path names itself. Errors (naming the path): one that cannot be read, a directory without a
+/// certificate.
+fn certificates(paths: &[&std::path::Path]) -> Result<Vec<std::path::PathBuf>, String> {
+    let mut all = Vec::new();
+    for &path in paths {
+        let meta = std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        if !meta.is_dir() {
+            all.push(path.to_path_buf());
+            continue;
+        }
+        let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(path)
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "cert"))
+            .collect();
+        if files.is_empty() {
+            return Err(format!("{}: no certificate (*.cert)", path.display()));
+        }
+        files.sort();
+        all.extend(files);
     }
+    Ok(all)
+}
+
+/// Checks the certificates `paths` name (each a certificate file, or a directory standing for
+/// its `*.cert` files in name order), reading the scenario files they name relative to the
+/// current directory, and prints one line per certificate to `out`: `Ok(true)` when every one
+/// is valid, `Ok(false)` when one is not, `Err` (naming the file) for bad input (checked before
+/// anything is printed: no certificate, an unreadable one, a missing or different scenario
+/// file).
+pub fn run_paths(paths: &[&std::path::Path], out: &mut dyn std::io::Write) -> Result<bool, String> {
+    let files = certificates(paths)?;
     let mut lines = Vec::new();
     let mut all = true;
     for f in &files {

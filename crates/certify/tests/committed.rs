@@ -158,6 +158,39 @@ fn exit_codes_name_what_is_wrong() {
     // No certificate at all.
     let o = certify(&scratch("empty"));
     assert_eq!(o.status.code(), Some(2));
+    // A path that does not exist: bad input naming it.
+    let missing = scratch("missing").join("nothing.cert");
+    let o = certify(&missing);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing.cert"));
+}
+
+#[test]
+fn a_certificate_file_is_checked_by_itself_and_beside_a_directory() {
+    let small = root().join("proofs/certificates/four-corrected-square.cert");
+    let o = certify(&small);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(
+        out.starts_with("valid") && out.contains("four-corrected-square.cert"),
+        "{out}"
+    );
+    // A file and a directory in one call: the file's line first, then the directory's.
+    let dir = scratch("beside");
+    std::fs::copy(&small, dir.join("copy.cert")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_certify"))
+        .arg(&small)
+        .arg(&dir)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 2, "{out}");
+    assert!(lines[0].contains("four-corrected-square.cert"), "{out}");
+    assert!(lines[1].contains("copy.cert"), "{out}");
 }
 
 #[test]

@@ -38,6 +38,24 @@ pub fn resident() -> Option<u64> {
     Some(kib << 10)
 }
 
+/// The memory budget `budget` (bytes) as a [`des::lockstep::Limit`]: the resident set read
+/// every 65,536 nodes, the search stopped once it exceeds the budget. For the searches
+/// over products that run on `des::lockstep` rather than on the engine (crate `formation`'s
+/// direct tests and decentralization), which keep no estimate of their own: `None` where the
+/// resident set cannot be read.
+pub fn lockstep_limit(budget: u64) -> Option<des::lockstep::Limit> {
+    resident()?;
+    Some(des::lockstep::Limit::new(Meter::EVERY, move |nodes| {
+        let now = resident().unwrap_or(0);
+        (now > budget).then(|| {
+            format!(
+                "memory budget of {budget} bytes exceeded after {nodes} nodes ({} MiB resident)",
+                now >> 20
+            )
+        })
+    }))
+}
+
 /// Holds a budget against the resident memory during one search: the workers ask it, every
 /// [`Meter::EVERY`] states, whether the memory still allows the bytes they are about to add.
 pub(crate) struct Meter {
@@ -112,6 +130,42 @@ mod tests {
         // Other tests of this binary may free memory meanwhile: half of it is enough.
         assert!(after >= before + (32 << 20), "{before} -> {after}");
         drop(std::hint::black_box(big));
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn a_lockstep_search_stops_at_the_memory_budget() {
+        use des::lockstep::{End, Search, Step, from_fn};
+        // A chain of nodes, each holding a kibibyte: it never ends by itself.
+        let mut chain = from_fn(|n: &Vec<u8>, push: &mut dyn FnMut((), Vec<u8>)| {
+            let mut next = vec![0u8; 1024];
+            next[..8].copy_from_slice(
+                &(u64::from_le_bytes(n[..8].try_into().unwrap()) + 1).to_le_bytes(),
+            );
+            push((), next);
+            Step::<()>::Go
+        });
+        let budget = resident().unwrap() + (256 << 20);
+        // The node budget is only a backstop: were the limit never to stop it, the search
+        // ends with `End::Budget` after about 1 GiB, and the test fails instead of running on.
+        let out = Search::default()
+            .limit(lockstep_limit(budget))
+            .max_nodes(Some(8 * Meter::EVERY))
+            .run(&mut chain, [vec![0u8; 1024]]);
+        let End::Limit(why) = out.end else {
+            panic!("{:?}", out.end)
+        };
+        assert!(
+            why.starts_with(&format!("memory budget of {budget} bytes exceeded after")),
+            "{why}"
+        );
+        // Read every so many nodes, and twice at least: the first 65,536 nodes hold about
+        // 128 MiB (node and visited copy), less than the slack.
+        assert!(
+            out.nodes >= 2 * Meter::EVERY && out.nodes % Meter::EVERY == 0,
+            "{}",
+            out.nodes
+        );
     }
 
     #[test]

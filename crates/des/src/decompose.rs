@@ -926,7 +926,7 @@ fn separated<N>(out: Outcome<N, EventId, (EventId, bool)>) -> Option<(Vec<EventI
             trace.push(e);
             Some((trace, left))
         }
-        End::Agrees | End::Budget(_) => None,
+        End::Agrees | End::Budget(_) | End::Limit(_) => None,
     }
 }
 
@@ -1031,7 +1031,7 @@ fn relate(
                 other_state,
             })
         }
-        End::Agrees | End::Budget(_) => Ok(out.kept),
+        End::Agrees | End::Budget(_) | End::Limit(_) => Ok(out.kept),
     }
 }
 
@@ -1113,7 +1113,7 @@ fn lift(a: &Automaton, mask: &[bool], w: &[EventId]) -> Option<Vec<EventId>> {
     );
     match Search::default().run(&mut expand, [(q0, 0)]).end {
         End::Differs { trace, .. } => Some(trace),
-        End::Agrees | End::Budget(_) => None,
+        End::Agrees | End::Budget(_) | End::Limit(_) => None,
     }
 }
 

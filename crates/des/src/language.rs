@@ -253,7 +253,7 @@ fn shortest_excess(a: &Automaton, b: &Automaton, which: Lang) -> Option<Vec<Even
             trace.extend(found);
             Some(trace)
         }
-        End::Agrees | End::Budget(_) => None,
+        End::Agrees | End::Budget(_) | End::Limit(_) => None,
     }
 }
 

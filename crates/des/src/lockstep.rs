@@ -144,6 +144,33 @@ pub enum End<N, L, F> {
     },
     /// The node budget ran out before either: the number of nodes met.
     Budget(u64),
+    /// A [`Limit`] stopped the search before either: its reason.
+    Limit(String),
+}
+
+/// A bound a search holds besides its node budget, asked every `every` nodes met with the
+/// number met so far: a reason stops the search with [`End::Limit`]. Crate `checker` makes the
+/// one of a run's memory budget (`checker::memory::lockstep_limit`), which reads the process's
+/// resident set.
+pub struct Limit {
+    every: u64,
+    check: Box<dyn FnMut(u64) -> Option<String> + Send>,
+}
+
+impl Limit {
+    /// The limit that calls `check` every `every` nodes (at least 1).
+    pub fn new(every: u64, check: impl FnMut(u64) -> Option<String> + Send + 'static) -> Self {
+        Self {
+            every: every.max(1),
+            check: Box::new(check),
+        }
+    }
+}
+
+impl std::fmt::Debug for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Limit").field("every", &self.every).finish()
+    }
 }
 
 /// The result of a search: how it ended, and the nodes and edges it went through.
@@ -250,6 +277,7 @@ const TASK: usize = 512;
 pub struct Search<S> {
     seen: S,
     max_nodes: Option<u64>,
+    limit: Option<Limit>,
     keep: bool,
     round: usize,
     task: usize,
@@ -267,6 +295,7 @@ impl<S> Search<S> {
         Self {
             seen,
             max_nodes: None,
+            limit: None,
             keep: false,
             round: ROUND,
             task: TASK,
@@ -276,6 +305,12 @@ impl<S> Search<S> {
     /// Stops with [`End::Budget`] once more than `max` nodes are met (`None`: no bound).
     pub fn max_nodes(mut self, max: Option<u64>) -> Self {
         self.max_nodes = max;
+        self
+    }
+
+    /// Stops with [`End::Limit`] when `limit` gives a reason (`None`: no limit).
+    pub fn limit(mut self, limit: Option<Limit>) -> Self {
+        self.limit = limit;
         self
     }
 
@@ -303,7 +338,7 @@ impl<S> Search<S> {
         E: Expand,
         S: Seen<E::Node>,
     {
-        let mut tree = Tree::new(self.max_nodes, self.keep);
+        let mut tree = Tree::new(self.max_nodes, self.limit.take(), self.keep);
         for r in roots {
             if self.seen.insert(&r) && tree.add(None, r) {
                 return tree.budget(0);
@@ -343,7 +378,7 @@ impl<S> Search<S> {
         E: ExpandShared,
         S: SeenAmong<E::Node>,
     {
-        let mut tree = Tree::new(self.max_nodes, self.keep);
+        let mut tree = Tree::new(self.max_nodes, self.limit.take(), self.keep);
         for r in roots {
             if self.seen.insert(&tree.nodes, &r) && tree.add(None, r) {
                 return tree.budget(0);
@@ -419,29 +454,42 @@ struct Tree<N, L> {
     roots: usize,
     parent: Vec<(u32, L)>,
     max_nodes: Option<u64>,
+    limit: Option<Limit>,
+    /// The reason the limit gave, once it did.
+    stopped: Option<String>,
     keep: bool,
 }
 
 impl<N: Clone, L: Clone> Tree<N, L> {
-    fn new(max_nodes: Option<u64>, keep: bool) -> Self {
+    fn new(max_nodes: Option<u64>, limit: Option<Limit>, keep: bool) -> Self {
         Self {
             nodes: Vec::new(),
             roots: 0,
             parent: Vec::new(),
             max_nodes,
+            limit,
+            stopped: None,
             keep,
         }
     }
 
     /// Appends a new node, a root when `from` is `None` (roots come first), else met from
-    /// node `from.0` on `from.1`; whether the budget is now exceeded.
+    /// node `from.0` on `from.1`; whether the budget is now exceeded or the limit stops.
     fn add(&mut self, from: Option<(usize, L)>, node: N) -> bool {
         match from {
             None => self.roots += 1,
             Some((i, l)) => self.parent.push((i as u32, l)),
         }
         self.nodes.push(node);
-        self.max_nodes.is_some_and(|m| self.nodes.len() as u64 > m)
+        let met = self.nodes.len() as u64;
+        if let Some(limit) = &mut self.limit
+            && met % limit.every == 0
+            && let Some(why) = (limit.check)(met)
+        {
+            self.stopped = Some(why);
+            return true;
+        }
+        self.max_nodes.is_some_and(|m| met > m)
     }
 
     /// The labels on the tree path from a root to node `i`, and that root.
@@ -469,10 +517,13 @@ impl<N: Clone, L: Clone> Tree<N, L> {
         self.finish(end, edges)
     }
 
-    /// The outcome of a search stopped by its budget.
-    fn budget<F>(self, edges: u64) -> Outcome<N, L, F> {
-        let met = self.nodes.len() as u64;
-        self.finish(End::Budget(met), edges)
+    /// The outcome of a search stopped by its budget or its limit.
+    fn budget<F>(mut self, edges: u64) -> Outcome<N, L, F> {
+        let end = match self.stopped.take() {
+            Some(why) => End::Limit(why),
+            None => End::Budget(self.nodes.len() as u64),
+        };
+        self.finish(end, edges)
     }
 
     fn finish<F>(self, end: End<N, L, F>, edges: u64) -> Outcome<N, L, F> {
@@ -630,6 +681,26 @@ mod tests {
         assert_eq!(out.nodes, 4);
         // Three nodes expanded, two edges each.
         assert_eq!(out.edges, 6);
+    }
+
+    #[test]
+    fn a_limit_is_asked_every_so_many_nodes_and_stops_with_its_reason() {
+        let asked = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let log = asked.clone();
+        let limit = Limit::new(2, move |met| {
+            log.lock().unwrap().push(met);
+            (met >= 6).then(|| format!("stopped at {met}"))
+        });
+        // Counting modulo 10 twice agrees everywhere: only the limit ends it early.
+        let out = Search::default()
+            .limit(Some(limit))
+            .run(&mut Mods(10, 10), [(0, 0)]);
+        assert_eq!(out.end, End::Limit("stopped at 6".into()));
+        assert_eq!(out.nodes, 6);
+        assert_eq!(*asked.lock().unwrap(), vec![2, 4, 6]);
+        // Without it, the search agrees.
+        let out = Search::default().run(&mut Mods(10, 10), [(0, 0)]);
+        assert_eq!((out.end, out.nodes), (End::Agrees, 10));
     }
 
     #[test]

@@ -1081,6 +1081,7 @@ fn search(
     }
     let out = search
         .max_nodes(max_states)
+        .limit(checker::memory::lockstep_limit(checker::memory::budget()))
         .run_rounds(&mut lockstep, roots);
     let verdict = match out.end {
         End::Agrees => Verdict::Holds,
@@ -1094,6 +1095,7 @@ fn search(
             "more than {} triples",
             max_states.unwrap_or_default()
         )),
+        End::Limit(why) => Verdict::Unknown(why),
     };
     let mut m = [Vec::new(), Vec::new()];
     let triples = match verdict {

@@ -10,6 +10,15 @@ use serde::Serialize;
 
 use crate::partition::Region;
 
+/// The followers' regions as witnesses show them: `(i,j) / (i,j) / ..`, follower 1 first.
+pub fn regions_text(regions: impl IntoIterator<Item = Region>) -> String {
+    regions
+        .into_iter()
+        .map(|r| r.to_string())
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
 /// One step of a counterexample: the event and the followers' regions after it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct WitnessStep {

@@ -3,6 +3,9 @@
 //! for the corrected one (whose `K_C'` decomposes, obligation 3), the corrected design holds,
 //! pinned state counts, and snapshots of the reconstructed automata.
 
+mod common;
+use common::small;
+
 use des::Verdict;
 use des::decompose::{Agents, Options as DcOptions, Projection};
 use formation::closedloop::{
@@ -18,19 +21,6 @@ use formation::obligations::{check_closed_loop, closed_loop_witness};
 use formation::split::{self, KcPrime, Sharing};
 use formation::{Geometry, Partition, Point, Region};
 use proptest::prelude::*;
-
-/// Two followers 36 m apart, 20 m horizons, 3 rings of 6.7 m and 8 sectors: the largest region
-/// is 15.3 m across, so d_alarm = 17 m and d_safe = 1 m are valid.
-fn small() -> Geometry {
-    let p = Partition::new(20.0, 4, 9).unwrap();
-    assert!(17.0 - 1.0 > p.max_diameter());
-    Geometry::new(
-        p,
-        vec![Point::new(0.0, 0.0), Point::new(36.0, 0.0)],
-        1.0,
-        17.0,
-    )
-}
 
 fn closed(g: &Geometry, sups: Vec<PairSupervisor>) -> ClosedLoop {
     let initial = all_safe_tuples(g);

@@ -4,8 +4,12 @@
 //! the paper's sharing does not, and every kept observation's witness is a string of the
 //! supervised closed loop replayed by the engine's own successor function.
 
+mod common;
+use common::small;
+
 use checker::{Config, Model, Packed};
 use des::Verdict;
+use formation::Direction;
 use formation::closedloop::all_safe_tuples;
 use formation::decentralize::direct::{Node, Team};
 use formation::decentralize::explicit::Explicit;
@@ -13,17 +17,6 @@ use formation::decentralize::locals::materialize;
 use formation::decentralize::{Events, Observations, Observed, decentralize};
 use formation::synthesis::{Synthesized, synthesize_on};
 use formation::witness::Witness;
-use formation::{Direction, Geometry, Partition, Point};
-
-fn small() -> Geometry {
-    let p = Partition::new(20.0, 4, 9).unwrap();
-    Geometry::new(
-        p,
-        vec![Point::new(0.0, 0.0), Point::new(36.0, 0.0)],
-        1.0,
-        17.0,
-    )
-}
 
 /// The string of `w` replayed on `team`'s supervised closed loop by its successor function
 /// (not `Explicit`): every event taken from the initial state of the witness's regions.
@@ -57,7 +50,15 @@ fn replays<S: Packed>(team: &Synthesized<S>, w: &Witness) -> bool {
 }
 
 fn check<S: Packed>(team: &Synthesized<S>) {
-    let d = decentralize(team, None).unwrap().unwrap();
+    let (d, _) = decentralize(team, &Config::default()).unwrap().unwrap();
+    // The trials one after the other (one thread) find the same, to the witnesses and counts,
+    // as the trials run two at a time.
+    let one = Config {
+        threads: 1,
+        ..Config::default()
+    };
+    let (sequential, _) = decentralize(team, &one).unwrap().unwrap();
+    assert_eq!(format!("{sequential:?}"), format!("{d:?}"));
     assert_eq!(d.k, (1964, 3304, 572));
     assert!(d.direct.0.holds());
     assert!(d.bisimilar.0.holds());

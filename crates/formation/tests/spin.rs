@@ -5,13 +5,16 @@
 //! alarms and `Clr` block them) is another model, and SPIN's count then differs. Skips with a
 //! printed reason only where `spin` or a C compiler is missing.
 
+mod common;
+use common::small;
+
 use std::path::Path;
 
+use formation::Geometry;
 use formation::closedloop::{ClosedLoop, PairSupervisor, all_safe_tuples};
 use formation::design::DesignName as Design;
 use formation::obligations::check_closed_loop;
 use formation::promela::{Urgency, export};
-use formation::{Geometry, Partition, Point};
 
 /// Runs SPIN's breadth-first search on `model`; returns the states stored.
 fn spin_states(dir: &Path, model: &str) -> u64 {
@@ -25,17 +28,6 @@ fn pair_supervisors(design: Design, g: &Geometry) -> Vec<PairSupervisor> {
         .expect("a built-in design")
         .pair_supervisors(g)
         .expect("a pairwise design")
-}
-
-/// The small geometry of `tests/closed_loop.rs` (its pinned counts are 2,509 and 1,712).
-fn small() -> Geometry {
-    let p = Partition::new(20.0, 4, 9).unwrap();
-    Geometry::new(
-        p,
-        vec![Point::new(0.0, 0.0), Point::new(36.0, 0.0)],
-        1.0,
-        17.0,
-    )
 }
 
 /// (engine's reachable states, SPIN's stored states) of `design` on `g`.

@@ -3,21 +3,13 @@
 //! by the engine, the convergent supervisor inside the supremal one transition by transition,
 //! and the plant of synthesis without modules or priority.
 
+mod common;
+use common::small;
+
 use checker::synthesis::{NO_RANK, Supervisor};
 use checker::{Checker, Config, Invariant, Model};
 use formation::closedloop::{AnyClosedLoop, all_safe_tuples};
 use formation::synthesis::{AnySynthesized, synthesize_on};
-use formation::{Geometry, Partition, Point};
-
-fn small() -> Geometry {
-    let p = Partition::new(20.0, 4, 9).unwrap();
-    Geometry::new(
-        p,
-        vec![Point::new(0.0, 0.0), Point::new(36.0, 0.0)],
-        1.0,
-        17.0,
-    )
-}
 
 fn config(threads: usize) -> Config {
     Config {

@@ -337,11 +337,7 @@ impl Design for ScriptDesign<'_> {
 }
 
 fn regions_text(regions: &[Region]) -> String {
-    regions
-        .iter()
-        .map(|r| r.to_string())
-        .collect::<Vec<_>>()
-        .join(" / ")
+    formation::witness::regions_text(regions.iter().copied())
 }
 
 /// Flies `script` on formation `desired` (desired offsets from the leader) with the parameters

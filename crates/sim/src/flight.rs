@@ -163,9 +163,6 @@ pub enum DesignError {
     /// The verified closed loop could not be built.
     #[error("the verified closed loop: {0}")]
     ClosedLoop(#[source] formation::FormationError),
-    /// The verified closed loop has no initial state for the phase's regions.
-    #[error("the verified closed loop has no initial state")]
-    NoClosedLoopState,
 }
 
 /// A closed loop that replays a trace event by event (see [`crate::trace`]).

@@ -134,18 +134,8 @@ impl<S: checker::Packed> ProjectionRule<S> {
     }
 
     fn close(&mut self) {
-        let mut seen: rustc_hash::FxHashSet<u32> = self.set.iter().copied().collect();
-        let mut i = 0;
-        while i < self.set.len() {
-            let q = self.set[i];
-            i += 1;
-            for &(l, t) in self.k.edges(q) {
-                if !self.observes[l as usize] && seen.insert(t) {
-                    self.set.push(t);
-                }
-            }
-        }
-        self.set.sort_unstable();
+        let mut seen = rustc_hash::FxHashSet::default();
+        super::projection::close(&self.k, &self.observes, &mut self.set, &mut seen);
     }
 }
 
@@ -169,9 +159,7 @@ impl<S: checker::Packed> LocalRule for ProjectionRule<S> {
         };
         let mut next: Vec<u32> = self.set.iter().filter_map(|&q| self.k.step(q, l)).collect();
         if !next.is_empty() {
-            next.sort_unstable();
-            next.dedup();
-            self.set = next;
+            std::mem::swap(&mut self.set, &mut next);
             self.close();
         }
     }

@@ -34,7 +34,7 @@ use des::lockstep::{End, Search};
 
 use crate::error::FormationError;
 use crate::synthesis::{Synthesized, controls};
-use crate::witness::{Witness, WitnessStep};
+use crate::witness::{Witness, WitnessStep, regions_text};
 use direct::{MAX_FOLLOWERS, Node, Part, Team};
 use explicit::Explicit;
 use locals::{LocalSize, materialize};
@@ -75,12 +75,18 @@ pub struct Decentralized {
 type Run = des::lockstep::Outcome<Node, u32, Part>;
 
 /// Decentralizes the synthesized supervisor of `team`: `K` explored, the observations found,
-/// obligations 3 and 5 decided, the local supervisors explored. `max_states` bounds `K` and
-/// every search (unknown beyond). Errors: more followers than a node holds.
+/// obligations 3 and 5 decided, the local supervisors explored. `config.max_states` bounds `K`
+/// and every search, in nodes, and `config.memory_budget` every search's resident memory
+/// (unknown beyond); past `K`'s bound, the reason. `K` is returned beside the findings, for
+/// [`local_automata`] and the simulator's [`locals::ProjectionRule`]. Unless `config.threads`
+/// is 1, each trial runs beside the next one as it will be if this one's drop holds (the
+/// observations found, witnesses and counts are those of the trials one after the other).
+/// Errors: more followers than a node holds.
 pub fn decentralize<S: Packed>(
     team: &Synthesized<S>,
-    max_states: Option<u64>,
-) -> Result<Result<Decentralized, String>, FormationError> {
+    config: &checker::Config,
+) -> Result<Result<(Decentralized, Explicit<S>), String>, FormationError> {
+    let max_states = config.max_states;
     let plant = team.plant();
     let n = plant.geometry().followers();
     if n > MAX_FOLLOWERS {
@@ -102,15 +108,20 @@ pub fn decentralize<S: Packed>(
         plant.geometry().partition(),
     )?;
     let show = Show { team, k: &k };
+    let controls = controls(plant);
     let run = |obs: &Observations, flown: bool| -> Run {
-        let controls = controls(plant);
         let mut t = Team::new(&k, obs.mask(&events));
         if flown {
             t = t.flown(plant, &controls);
         }
         let roots: Vec<Node> = k.roots().iter().map(|&q| t.root(q)).collect();
-        Search::default().max_nodes(max_states).run(&mut t, roots)
+        Search::default()
+            .max_nodes(max_states)
+            .limit(checker::memory::lockstep_limit(config.memory_budget))
+            .run(&mut t, roots)
     };
+    let agrees = |r: &Run| matches!(r.end, End::Agrees);
+    let parallel = config.threads != 1 && rayon::current_num_threads() > 1;
     let mut obs = Observations::broadcast(n);
     let mut last: Option<Run> = None;
     let (mut needed, mut dropped) = (Vec::new(), Vec::new());
@@ -122,20 +133,48 @@ pub fn decentralize<S: Packed>(
     let candidates: Vec<(usize, Observed)> = (0..longest)
         .flat_map(|i| (0..n).filter_map(move |f| Some(f).zip(lists[f].get(i).copied())))
         .collect();
-    for (f, o) in candidates {
+    let mut i = 0;
+    while i < candidates.len() {
+        let (f, o) = candidates[i];
+        i += 1;
         let trial = obs.without(f, o);
-        let r = run(&trial, false);
-        match &r.end {
-            End::Agrees => {
-                obs = trial;
-                dropped.push((f, o));
-                last = Some(r);
+        // The next trial as it will be if this drop holds, run beside this one.
+        let ahead = candidates
+            .get(i)
+            .filter(|_| parallel)
+            .map(|&(g, p)| ((g, p), trial.without(g, p)));
+        let (r, next) = match &ahead {
+            Some((_, both)) => {
+                let (r, next) = rayon::join(|| run(&trial, false), || run(both, false));
+                (r, Some(next))
             }
-            _ => needed.push(Needed {
+            None => (run(&trial, false), None),
+        };
+        if !agrees(&r) {
+            needed.push(Needed {
                 follower: f,
                 observed: o,
                 without: show.verdict(&r, "team"),
-            }),
+            });
+            continue;
+        }
+        obs = trial;
+        dropped.push((f, o));
+        last = Some(r);
+        let (Some(((g, p), both)), Some(next)) = (ahead, next) else {
+            continue;
+        };
+        i += 1;
+        if agrees(&next) {
+            obs = both;
+            dropped.push((g, p));
+            last = Some(next);
+        } else {
+            needed.push(Needed {
+                follower: g,
+                observed: p,
+                without: show.verdict(&next, "team"),
+            });
         }
     }
     let last = last.unwrap_or_else(|| run(&obs, false));
@@ -145,7 +184,7 @@ pub fn decentralize<S: Packed>(
         .map(|m| materialize(&k, m, None).0)
         .collect();
     let flown = run(&obs, true);
-    Ok(Ok(Decentralized {
+    let found = Decentralized {
         k: (k.len() as u64, k.transitions() as u64, k.roots().len()),
         direct: (show.verdict(&last, "team"), last.nodes, last.edges),
         bisimilar: (
@@ -157,23 +196,19 @@ pub fn decentralize<S: Packed>(
         needed,
         dropped,
         locals,
-    }))
+    };
+    Ok(Ok((found, k)))
 }
 
-/// The local supervisors of `team` under `obs` as automata `P<k>(K)`, one initial state per
-/// root (what `verify --export` writes), with `K`'s budget.
+/// The local supervisors over `k` (the plant under `team`'s supervisor, as [`decentralize`]
+/// returns it) under `obs` as automata `P<k>(K)`, one initial state per root (what `verify
+/// --export` writes).
 pub fn local_automata<S: Packed>(
     team: &Synthesized<S>,
+    k: &Explicit<S>,
     obs: &Observations,
-    max_states: Option<u64>,
 ) -> Result<Vec<des::Automaton>, FormationError> {
     let plant = team.plant();
-    let k = Explicit::explore(&team.closed_loop(), max_states).map_err(|e| {
-        FormationError::Parameter(format!(
-            "the supervised closed loop has more than {} states",
-            e.0
-        ))
-    })?;
     let events = Events::new(
         plant.alphabet(),
         plant.names(),
@@ -184,7 +219,7 @@ pub fn local_automata<S: Packed>(
         .into_iter()
         .enumerate()
         .filter_map(|(f, m)| {
-            materialize(&k, m, Some((plant.alphabet(), format!("P{}(K)", f + 1)))).1
+            materialize(k, m, Some((plant.alphabet(), format!("P{}(K)", f + 1)))).1
         })
         .collect())
 }
@@ -202,8 +237,8 @@ pub fn export(
         if let Some(why) = &s.synthesis().incomplete {
             return Err(FormationError::Parameter(format!("synthesis did not finish: {why}")));
         }
-        let d = decentralize(s, config.max_states)?.map_err(FormationError::Parameter)?;
-        let automata = local_automata(s, &d.observations, config.max_states)?;
+        let (d, k) = decentralize(s, config)?.map_err(FormationError::Parameter)?;
+        let automata = local_automata(s, &k, &d.observations)?;
         Ok((d.observations, automata))
     })
 }
@@ -216,13 +251,13 @@ struct Show<'a, S: Packed> {
 
 impl<S: Packed> Show<'_, S> {
     fn regions(&self, q: u32) -> String {
-        self.team
-            .plant()
-            .positions(self.k.state(q))
-            .iter()
-            .map(|(r, _)| r.to_string())
-            .collect::<Vec<_>>()
-            .join(" / ")
+        regions_text(
+            self.team
+                .plant()
+                .positions(self.k.state(q))
+                .into_iter()
+                .map(|(r, _)| r),
+        )
     }
 
     /// The verdict of a search: holds, violated with the string, unknown past the budget.
@@ -230,6 +265,7 @@ impl<S: Packed> Show<'_, S> {
         match &r.end {
             End::Agrees => Verdict::Holds,
             End::Budget(m) => Verdict::Unknown(format!("more than {m} nodes (--max-states)")),
+            End::Limit(why) => Verdict::Unknown(why.clone()),
             End::Differs {
                 trace,
                 root,

@@ -29,7 +29,6 @@ use des::Verdict;
 use super::{Design, Finding, Input, Local, ModelReplay, Replayed};
 use crate::closedloop::Tuples;
 use crate::closedloop::{AnyClosedLoop, ClosedLoop, all_safe_tuples};
-use crate::decentralize::explicit::Explicit;
 use crate::decentralize::locals::ProjectionRule;
 use crate::decentralize::{Decentralized, Events, decentralize};
 use crate::error::FormationError;
@@ -42,7 +41,7 @@ use crate::synthesis::{
     Permissiveness, Synthesized as Team, dropped_uncontrollable, permissiveness, synthesize_on,
 };
 use crate::with_width;
-use crate::witness::Witness;
+use crate::witness::{Witness, regions_text};
 
 /// The synthesized design.
 #[derive(Clone, Copy, Debug)]
@@ -167,20 +166,14 @@ impl Design for Synthesized {
 
 /// The initial regions `(i,j) / (i,j)`.
 fn tuple_text(t: &[Region]) -> String {
-    t.iter()
-        .map(|r| r.to_string())
-        .collect::<Vec<_>>()
-        .join(" / ")
+    regions_text(t.iter().copied())
 }
 
 /// The local supervisors of `s` started at the root of `initial`.
 fn flown_locals<S: Packed>(s: &Team<S>, initial: &[Region]) -> Result<Vec<Local>, FormationError> {
     let plant = s.plant();
-    let d = decentralize(s, None)?.map_err(FormationError::Parameter)?;
-    let k = std::sync::Arc::new(
-        Explicit::explore(&s.closed_loop(), None)
-            .map_err(|e| FormationError::Parameter(format!("K has more than {} states", e.0)))?,
-    );
+    let (d, k) = decentralize(s, &Config::default())?.map_err(FormationError::Parameter)?;
+    let k = std::sync::Arc::new(k);
     let start = plant.initial_state_of(initial)?;
     let root = *k
         .roots()
@@ -316,7 +309,7 @@ fn formation_rows<S: Packed>(
     }
     if input.wanted(Obligation::Decomposable) || input.wanted(Obligation::Bisimilar) {
         let t3 = Instant::now();
-        let d = decentralize(s, input.max_states)?;
+        let d = decentralize(s, config)?.map(|(d, _)| d);
         let secs = synthesis_time + t3.elapsed().as_secs_f64();
         for finding in decentral_rows(formation, d, secs) {
             if input.wanted(finding.obligation) {
@@ -370,12 +363,7 @@ fn synthesis_row<S: Packed>(
     let syn = s.synthesis();
     let st = &syn.stats;
     let all = syn.initial().len();
-    let tuple = |t: &[Region]| {
-        t.iter()
-            .map(|r| r.to_string())
-            .collect::<Vec<_>>()
-            .join(" / ")
-    };
+    let tuple = tuple_text;
     let mut note = format!(
         "team supervisor synthesized on the plant G_k || monitor ({} states, {} transitions, {} \
          of them collisions): supremal controllable nonblocking {} states (fixpoint rounds: {}), \

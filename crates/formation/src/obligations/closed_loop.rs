@@ -16,7 +16,7 @@ use crate::error::FormationError;
 use crate::obligation::Obligation;
 use crate::scenario::{Formation, Scenario};
 use crate::with_width;
-use crate::witness::{Witness, WitnessStep};
+use crate::witness::{Witness, WitnessStep, regions_text};
 
 /// Converts a checker counterexample of the closed loop into a witness.
 pub fn closed_loop_witness<S: Packed>(
@@ -24,13 +24,7 @@ pub fn closed_loop_witness<S: Packed>(
     c: &Counterexample<S>,
     summary: String,
 ) -> Witness {
-    let regions = |s: S| {
-        cl.positions(s)
-            .iter()
-            .map(|(r, _)| r.to_string())
-            .collect::<Vec<_>>()
-            .join(" / ")
-    };
+    let regions = |s: S| regions_text(cl.positions(s).into_iter().map(|(r, _)| r));
     let steps = c
         .raw_labels
         .iter()
@@ -232,11 +226,7 @@ fn from_scenario_start<S: Packed>(
             f.name
         ));
     };
-    let shown = start
-        .iter()
-        .map(|r| r.to_string())
-        .collect::<Vec<_>>()
-        .join(" / ");
+    let shown = regions_text(start.iter().copied());
     let n = start.len();
     if (0..n).any(|k| (k + 1..n).any(|l| g.is_collision(k, start[k], l, start[l]))) {
         return Ok(format!(

@@ -414,6 +414,17 @@ fn the_large_models_are_valid_and_outside_the_ci_glob() {
             .iter()
             .all(|m| !m.starts_with(root().join("models/large")))
     );
+    // The synthesized three-follower run is models/three.toml's geometry, under another design.
+    let table = |path: &str| -> toml::Table {
+        toml::from_str(&std::fs::read_to_string(root().join(path)).unwrap()).unwrap()
+    };
+    let (three, synthesized) = (
+        table("models/three.toml"),
+        table("models/large/three_synthesized.toml"),
+    );
+    for key in ["partition", "safety", "formation"] {
+        assert_eq!(three[key], synthesized[key], "{key}");
+    }
     for m in large {
         let out = verify()
             .args(["--only", "vertex-conditions"])

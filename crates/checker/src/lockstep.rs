@@ -83,22 +83,75 @@ impl<M: Model> Stepped for M {
 const DIFFERS: u32 = u32::MAX;
 /// The label of the pair model's transition from a pair where a model is nondeterministic.
 const NONDETERMINISTIC: u32 = u32::MAX - 1;
+/// The label of the pair model's transition from a pair whose successor cannot be stored by
+/// its representation ([`Embedded`]: the second model's state no longer extends the first's).
+const DIVERGED: u32 = u32::MAX - 2;
+/// The translated label of an event of the second model that the first does not have (no
+/// label of the first model is this large: the three labels above are the pair model's own).
+const UNTRANSLATED: u32 = u32::MAX - 3;
+
+/// How the search stores a pair of states: the pair model's packed state.
+trait Representation<A: Stepped, B: Stepped>: Sync {
+    /// The stored pair.
+    type State: Packed;
+    /// The stored form of `(x, y)`, or `None` when this representation cannot hold it.
+    fn join(&self, x: A::State, y: B::State) -> Option<Self::State>;
+    /// The pair a stored form stands for.
+    fn split(&self, s: Self::State) -> (A::State, B::State);
+}
+
+/// Both states, whole: any two models.
+struct Whole;
+
+impl<A: Stepped, B: Stepped> Representation<A, B> for Whole {
+    type State = (A::State, B::State);
+    #[inline(always)]
+    fn join(&self, x: A::State, y: B::State) -> Option<Self::State> {
+        Some((x, y))
+    }
+    #[inline(always)]
+    fn split(&self, s: Self::State) -> (A::State, B::State) {
+        s
+    }
+}
+
+/// The second model's state alone, when it is the first model's state with more beside it
+/// (`(x, e)`): the pair `(x, (x, e))` is stored as `(x, e)`, a third smaller than whole for
+/// obligation 5, where the decentralized closed loop is the centralized one's state and the
+/// local supervisors' (`formation::closedloop::Decentralized`). A pair whose second state does
+/// not extend its first cannot be stored, and ends the search with unknown.
+struct Embedded;
+
+impl<A, B, E> Representation<A, B> for Embedded
+where
+    A: Stepped,
+    B: Stepped<State = (A::State, E)>,
+    E: Packed,
+{
+    type State = B::State;
+    #[inline(always)]
+    fn join(&self, x: A::State, y: B::State) -> Option<Self::State> {
+        (y.0 == x).then_some(y)
+    }
+    #[inline(always)]
+    fn split(&self, s: Self::State) -> (A::State, B::State) {
+        (s.0, s)
+    }
+}
 
 /// The pairs of states of `a` and `b` as one model, which the engine explores like any other
 /// (one search, not a twin: its parallel levels, its visited set, its budgets, its shortest
-/// paths). A pair that agrees has the pairs of its successors under the same labels, in label
-/// order; a pair that differs, or where a model is nondeterministic, has one transition to
-/// itself under a label no model uses, which the invariant of [`search`] forbids. The initial
-/// pairs are the `i`-th initial states of both models (not stored: millions for the closed
-/// loop).
-struct Pairs<'m, A: Stepped, B: Stepped> {
+/// paths), each pair stored as `R` says. A pair that agrees has the pairs of its successors
+/// under the same labels, in label order; a pair that differs, where a model is
+/// nondeterministic, or with a successor `R` cannot store, has one transition to itself under
+/// a label no model uses, which the invariant of [`search`] forbids. The initial pairs are the
+/// `i`-th initial states of both models (not stored: millions for the closed loop).
+struct Pairs<'m, A: Stepped, B: Stepped, R> {
     a: &'m A,
     b: &'m B,
     translate: &'m (dyn Fn(u32) -> Option<u32> + Sync),
+    rep: R,
 }
-
-/// A pair of states of `A` and `B`.
-type PairOf<A, B> = (<A as Stepped>::State, <B as Stepped>::State);
 
 /// What the expansion of one pair found.
 enum Found {
@@ -108,67 +161,94 @@ enum Found {
     Nondeterministic,
     /// The pair differs (the detail of the difference).
     Differs(String),
+    /// A successor pair cannot be stored by the representation.
+    Diverged,
 }
 
-impl<A: Stepped, B: Stepped> Pairs<'_, A, B> {
-    /// Expands the pair `(x, y)`, appending its successor pairs to `out` when it agrees.
+impl<A: Stepped, B: Stepped, R: Representation<A, B>> Pairs<'_, A, B, R> {
+    /// Expands the stored pair `s`, appending its successor pairs to `out` when it agrees.
     /// `detail`: whether to describe a difference (only once, for the counterexample).
-    fn expand(
-        &self,
-        (x, y): (A::State, B::State),
-        out: &mut Vec<(u32, PairOf<A, B>)>,
-        detail: bool,
-    ) -> Found {
+    fn expand(&self, s: R::State, out: &mut Vec<(u32, R::State)>, detail: bool) -> Found {
         let (a, b) = (self.a, self.b);
+        let (x, y) = self.rep.split(s);
         let (mut sa, mut sb) = (Vec::with_capacity(8), Vec::with_capacity(8));
         a.step(x, &mut sa);
         b.step(y, &mut sb);
-        let mut nb: Vec<(Option<u32>, B::State)> =
-            sb.iter().map(|&(l, t)| ((self.translate)(l), t)).collect();
+        // The second model's labels, translated in place (its own are needed only to describe
+        // a difference, and are found again then).
+        for t in &mut sb {
+            t.0 = (self.translate)(t.0).unwrap_or(UNTRANSLATED);
+        }
         sa.sort_unstable();
-        nb.sort_unstable();
-        if sa.windows(2).any(|w| w[0].0 == w[1].0) || nb.windows(2).any(|w| w[0].0 == w[1].0) {
+        sb.sort_unstable();
+        if sa.windows(2).any(|w| w[0].0 == w[1].0) || sb.windows(2).any(|w| w[0].0 == w[1].0) {
             return Found::Nondeterministic;
         }
-        let same = sa.len() == nb.len() && sa.iter().zip(nb.iter()).all(|(p, q)| Some(p.0) == q.0);
+        let same = sa.len() == sb.len() && sa.iter().zip(&sb).all(|(p, q)| p.0 == q.0);
         if !same || a.marked(x) != b.marked(y) {
-            if !detail {
-                return Found::Differs(String::new());
-            }
-            let only_a: Vec<String> = sa
-                .iter()
-                .filter(|p| !nb.iter().any(|q| q.0 == Some(p.0)))
-                .map(|p| a.label(p.0))
-                .collect();
-            let in_a: std::collections::HashSet<u32> = sa.iter().map(|p| p.0).collect();
-            let only_b: Vec<String> = sb
-                .iter()
-                .filter(|q| (self.translate)(q.0).is_none_or(|l| !in_a.contains(&l)))
-                .map(|q| b.label(q.0))
-                .collect();
-            return Found::Differs(format!(
-                "only the first enables {only_a:?}, only the second {only_b:?} (marked: {} / {})",
-                a.marked(x),
-                b.marked(y)
-            ));
+            return if detail {
+                Found::Differs(self.difference(x, y))
+            } else {
+                Found::Differs(String::new())
+            };
         }
-        out.extend(sa.iter().zip(nb.iter()).map(|(p, q)| (p.0, (p.1, q.1))));
+        let start = out.len();
+        for (p, q) in sa.iter().zip(&sb) {
+            let Some(t) = self.rep.join(p.1, q.1) else {
+                out.truncate(start);
+                return Found::Diverged;
+            };
+            out.push((p.0, t));
+        }
         Found::Agrees
+    }
+
+    /// What differs at the pair `(x, y)`: the labels only one model enables, and the marking.
+    fn difference(&self, x: A::State, y: B::State) -> String {
+        let (a, b) = (self.a, self.b);
+        let (mut sa, mut sb) = (Vec::new(), Vec::new());
+        a.step(x, &mut sa);
+        b.step(y, &mut sb);
+        let in_a: std::collections::HashSet<u32> = sa.iter().map(|p| p.0).collect();
+        let in_b: std::collections::HashSet<u32> =
+            sb.iter().filter_map(|q| (self.translate)(q.0)).collect();
+        let only_a: Vec<String> = sa
+            .iter()
+            .filter(|p| !in_b.contains(&p.0))
+            .map(|p| a.label(p.0))
+            .collect();
+        let only_b: Vec<String> = sb
+            .iter()
+            .filter(|q| (self.translate)(q.0).is_none_or(|l| !in_a.contains(&l)))
+            .map(|q| b.label(q.0))
+            .collect();
+        format!(
+            "only the first enables {only_a:?}, only the second {only_b:?} (marked: {} / {})",
+            a.marked(x),
+            b.marked(y)
+        )
     }
 }
 
-impl<A, B> Model for Pairs<'_, A, B>
+impl<A, B, R> Model for Pairs<'_, A, B, R>
 where
     A: Stepped + Sync,
     B: Stepped + Sync,
+    R: Representation<A, B>,
 {
-    type State = (A::State, B::State);
+    type State = R::State;
 
+    /// The `i`-th initial states of both models, paired (a pair the representation cannot
+    /// store is left out: [`search`] has ended with unknown before exploring then).
     fn init_states(&self, out: &mut Vec<Self::State>) {
         let (mut ia, mut ib) = (Vec::new(), Vec::new());
         self.a.initial(&mut ia);
         self.b.initial(&mut ib);
-        out.extend(ia.into_iter().zip(ib));
+        out.extend(
+            ia.into_iter()
+                .zip(ib)
+                .filter_map(|(x, y)| self.rep.join(x, y)),
+        );
     }
 
     fn successors(&self, s: Self::State, out: &mut Vec<(u32, Self::State)>) {
@@ -176,6 +256,7 @@ where
             Found::Agrees => {}
             Found::Nondeterministic => out.push((NONDETERMINISTIC, s)),
             Found::Differs(_) => out.push((DIFFERS, s)),
+            Found::Diverged => out.push((DIVERGED, s)),
         }
     }
 
@@ -205,7 +286,27 @@ where
     A::State: Send + Sync,
     B::State: Send + Sync,
 {
-    search(a, b, translate, max_pairs).0
+    search(a, b, translate, max_pairs, Whole).0
+}
+
+/// [`lockstep`] of a model `a` and a model `b` whose state is `a`'s with more beside it
+/// (`(x, e)`, the centralized closed loop's state and the local supervisors' in obligation 5),
+/// storing each pair as `b`'s state alone (16 bytes instead of 24 for one-word states). The
+/// search is the same and so is its answer, as long as every reachable pair `(x, (x', e))` has
+/// `x' = x`; at the first pair that does not, the verdict is unknown (a difference of the
+/// representation, not of the models' behaviour).
+pub fn lockstep_embedded<A, B, E>(
+    a: &A,
+    b: &B,
+    translate: &(dyn Fn(u32) -> Option<u32> + Sync),
+    max_pairs: Option<u64>,
+) -> Lockstep
+where
+    A: Stepped + Sync,
+    B: Stepped<State = (A::State, E)> + Sync,
+    E: Packed,
+{
+    search(a, b, translate, max_pairs, Embedded).0
 }
 
 /// The state pairs of a lockstep of `A` and `B`.
@@ -227,7 +328,7 @@ where
     A::State: Send + Sync,
     B::State: Send + Sync,
 {
-    search(a, b, translate, max_pairs)
+    search(a, b, translate, max_pairs, Whole)
 }
 
 /// The search of [`lockstep`] and [`lockstep_relation`]: the engine's breadth-first
@@ -236,15 +337,17 @@ where
 /// The first difference is the least differing pair of the shallowest level that has one, with
 /// the engine's shortest path to it; the counts of a search that holds are those of every
 /// reachable pair.
-fn search<A, B>(
+fn search<A, B, R>(
     a: &A,
     b: &B,
     translate: &(dyn Fn(u32) -> Option<u32> + Sync),
     max_pairs: Option<u64>,
+    rep: R,
 ) -> (Lockstep, Relation<A, B>)
 where
     A: Stepped + Sync,
     B: Stepped + Sync,
+    R: Representation<A, B>,
 {
     let unknown = |why: String, pairs: u64, transitions: u64| {
         (
@@ -270,8 +373,24 @@ where
             0,
         );
     }
+    if let Some(i) = ia
+        .iter()
+        .zip(&ib)
+        .position(|(&x, &y)| rep.join(x, y).is_none())
+    {
+        return unknown(
+            format!("the second model's initial state {i} does not extend the first's"),
+            0,
+            0,
+        );
+    }
     drop((ia, ib));
-    let model = Pairs { a, b, translate };
+    let model = Pairs {
+        a,
+        b,
+        translate,
+        rep,
+    };
     let config = Config {
         max_states: max_pairs,
         stop_at_violation: true,
@@ -279,7 +398,7 @@ where
     };
     let differs = [Invariant::never_enables(
         "the pairs agree",
-        vec![DIFFERS, NONDETERMINISTIC],
+        vec![DIFFERS, NONDETERMINISTIC, DIVERGED],
     )];
     let x = explore(
         &model,
@@ -304,6 +423,11 @@ where
                 };
                 (found, Vec::new())
             }
+            Found::Diverged => unknown(
+                "the second model's state no longer extends the first's".into(),
+                pairs,
+                transitions,
+            ),
             _ => unknown("a model is nondeterministic".into(), pairs, transitions),
         };
     }
@@ -315,7 +439,8 @@ where
         pairs,
         transitions,
     };
-    (found, x.states)
+    let relation = x.states.into_iter().map(|s| model.rep.split(s)).collect();
+    (found, relation)
 }
 
 #[cfg(test)]
@@ -382,6 +507,111 @@ mod tests {
         let r = lockstep(&ca, &cb, &same_names(&ca, &cb), None);
         let Verdict::Violated(d) = r.verdict else {
             panic!("differs: {:?}", r.verdict)
+        };
+        assert_eq!(d.events, ["x", "y"]);
+        assert!(
+            d.detail.contains(r#"only the first enables ["z"]"#),
+            "{}",
+            d.detail
+        );
+    }
+
+    /// `a` with the number of its steps modulo `m` beside its state: the form of obligation 5's
+    /// decentralized closed loop (the centralized state and more). With `stray`, every
+    /// successor's first part is an initial state of `a`, which no longer extends `a`'s state.
+    struct Counted<'a> {
+        a: &'a Composition,
+        m: u64,
+        stray: bool,
+    }
+
+    impl Stepped for Counted<'_> {
+        type State = (u64, u64);
+        fn initial(&self, out: &mut Vec<(u64, u64)>) {
+            out.extend(self.a.initial_states().iter().map(|&x| (x, 0)));
+        }
+        fn step(&self, (x, c): (u64, u64), out: &mut Vec<(u32, (u64, u64))>) {
+            let mut next = Vec::new();
+            Stepped::step(self.a, x, &mut next);
+            let home = self.a.initial_states()[0];
+            out.extend(
+                next.into_iter()
+                    .map(|(l, t)| (l, (if self.stray { home } else { t }, (c + 1) % self.m))),
+            );
+        }
+        fn marked(&self, (x, _): (u64, u64)) -> bool {
+            Stepped::marked(self.a, x)
+        }
+        fn label(&self, label: u32) -> String {
+            Stepped::label(self.a, label)
+        }
+    }
+
+    #[test]
+    fn an_embedded_lockstep_is_the_whole_one_stored_smaller() {
+        // A 2-cycle against itself with a step counter modulo 3: 6 pairs, 6 transitions.
+        let a = from_lists(
+            "A",
+            &[("p", "x", "q"), ("q", "x", "p")],
+            &["p"],
+            &["p", "q"],
+            &[],
+        );
+        let ca = one(&a);
+        let counted = Counted {
+            a: &ca,
+            m: 3,
+            stray: false,
+        };
+        let whole = lockstep(&ca, &counted, &Some, None);
+        let embedded = lockstep_embedded(&ca, &counted, &Some, None);
+        assert_eq!(whole, embedded);
+        assert_eq!(
+            (embedded.verdict, embedded.pairs, embedded.transitions),
+            (Verdict::Holds, 6, 6)
+        );
+        // A second state that strays from the first: unknown, never a difference.
+        let stray = Counted {
+            a: &ca,
+            m: 3,
+            stray: true,
+        };
+        assert_eq!(lockstep(&ca, &stray, &Some, None).verdict, Verdict::Holds);
+        let r = lockstep_embedded(&ca, &stray, &Some, None);
+        assert!(
+            matches!(&r.verdict, Verdict::Unknown(w) if w.contains("no longer extends")),
+            "{:?}",
+            r.verdict
+        );
+    }
+
+    #[test]
+    fn an_embedded_lockstep_finds_the_same_first_difference() {
+        let a = from_lists(
+            "A",
+            &[("0", "x", "1"), ("1", "y", "2"), ("2", "z", "0")],
+            &["0"],
+            &["0", "1", "2"],
+            &[],
+        );
+        let b = from_lists(
+            "B",
+            &[("0", "x", "1"), ("1", "y", "2")],
+            &["0"],
+            &["0", "1", "2"],
+            &[],
+        );
+        let (ca, cb) = (one(&a), one(&b));
+        let counted = Counted {
+            a: &cb,
+            m: 2,
+            stray: false,
+        };
+        let whole = lockstep(&ca, &counted, &same_names(&ca, &cb), None);
+        let embedded = lockstep_embedded(&ca, &counted, &same_names(&ca, &cb), None);
+        assert_eq!(whole, embedded);
+        let Verdict::Violated(d) = embedded.verdict else {
+            panic!("differs: {:?}", embedded.verdict)
         };
         assert_eq!(d.events, ["x", "y"]);
         assert!(

@@ -41,7 +41,7 @@ use crate::geometry::Geometry;
 use crate::models::{Mode, Names, RefinedLayout, mode_name};
 use crate::partition::{Partition, Region};
 use crate::split::{PairAlphabet, Sharing};
-use checker::lockstep::lockstep as run_lockstep;
+use checker::lockstep::{lockstep as run_lockstep, lockstep_embedded};
 
 pub use checker::lockstep::Difference;
 /// The packed state types of closed loops (`u64`, and [`Wide`] for wider ones), for code that
@@ -910,7 +910,10 @@ pub fn decentralized_translation<S: Packed>(
 /// from every initial tuple. Both are deterministic, so agreement is bisimulation.
 /// [`Sharing::moves`] is the corrected design's sharing; with less, the local supervisors lose
 /// track of each other and the loops differ. Returns the verdict, the number of state pairs and
-/// the number of transitions of the pairs explored.
+/// the number of transitions of the pairs explored. The decentralized closed loop's state is the
+/// centralized one's with the local supervisors' beside it (their `K_C'` components move alike:
+/// commands leave them alone in both), so a pair is stored as the decentralized state alone
+/// ([`checker::lockstep::lockstep_embedded`]).
 pub fn lockstep_locals(
     central: &ClosedLoop,
     sharing: &dyn Fn(&PairAlphabet) -> Sharing,
@@ -922,7 +925,7 @@ pub fn lockstep_locals(
         verdict,
         pairs,
         transitions,
-    } = run_lockstep(central, &decentral, &|l| map[l as usize], max_pairs);
+    } = lockstep_embedded(central, &decentral, &|l| map[l as usize], max_pairs);
     let verdict = match verdict {
         Verdict::Violated(d) => Verdict::Violated(Difference {
             detail: d

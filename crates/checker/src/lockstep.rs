@@ -463,16 +463,21 @@ mod tests {
         move |l| map[l as usize]
     }
 
-    #[test]
-    fn a_model_and_its_minimal_form_agree() {
-        // Two states doing the same thing: bisimilar to one state.
-        let a = from_lists(
+    /// Two states doing the same thing, `x` back and forth.
+    fn two_cycle() -> des::Automaton {
+        from_lists(
             "A",
             &[("p", "x", "q"), ("q", "x", "p")],
             &["p"],
             &["p", "q"],
             &[],
-        );
+        )
+    }
+
+    #[test]
+    fn a_model_and_its_minimal_form_agree() {
+        // Two states doing the same thing: bisimilar to one state.
+        let a = two_cycle();
         let b = from_lists("B", &[("s", "x", "s")], &["s"], &["s"], &[]);
         let (ca, cb) = (one(&a), one(&b));
         let r = lockstep(&ca, &cb, &same_names(&ca, &cb), None);
@@ -487,8 +492,8 @@ mod tests {
         assert!(pairs[1].0 != ia && pairs[1].1 == ib);
     }
 
-    #[test]
-    fn the_first_difference_has_a_shortest_path() {
+    /// A 3-cycle `x y z` and the line `x y` over the same states: they differ after `x y`.
+    fn cycle_and_line() -> (Composition, Composition) {
         let a = from_lists(
             "A",
             &[("0", "x", "1"), ("1", "y", "2"), ("2", "z", "0")],
@@ -503,7 +508,12 @@ mod tests {
             &["0", "1", "2"],
             &[],
         );
-        let (ca, cb) = (one(&a), one(&b));
+        (one(&a), one(&b))
+    }
+
+    #[test]
+    fn the_first_difference_has_a_shortest_path() {
+        let (ca, cb) = cycle_and_line();
         let r = lockstep(&ca, &cb, &same_names(&ca, &cb), None);
         let Verdict::Violated(d) = r.verdict else {
             panic!("differs: {:?}", r.verdict)
@@ -550,13 +560,7 @@ mod tests {
     #[test]
     fn an_embedded_lockstep_is_the_whole_one_stored_smaller() {
         // A 2-cycle against itself with a step counter modulo 3: 6 pairs, 6 transitions.
-        let a = from_lists(
-            "A",
-            &[("p", "x", "q"), ("q", "x", "p")],
-            &["p"],
-            &["p", "q"],
-            &[],
-        );
+        let a = two_cycle();
         let ca = one(&a);
         let counted = Counted {
             a: &ca,
@@ -587,21 +591,7 @@ mod tests {
 
     #[test]
     fn an_embedded_lockstep_finds_the_same_first_difference() {
-        let a = from_lists(
-            "A",
-            &[("0", "x", "1"), ("1", "y", "2"), ("2", "z", "0")],
-            &["0"],
-            &["0", "1", "2"],
-            &[],
-        );
-        let b = from_lists(
-            "B",
-            &[("0", "x", "1"), ("1", "y", "2")],
-            &["0"],
-            &["0", "1", "2"],
-            &[],
-        );
-        let (ca, cb) = (one(&a), one(&b));
+        let (ca, cb) = cycle_and_line();
         let counted = Counted {
             a: &cb,
             m: 2,

@@ -515,6 +515,18 @@ mod tests {
     fn the_first_difference_has_a_shortest_path() {
         let (ca, cb) = cycle_and_line();
         let r = lockstep(&ca, &cb, &same_names(&ca, &cb), None);
+        // The same answer with a step counter beside the line's state, stored whole or embedded.
+        let counted = Counted {
+            a: &cb,
+            m: 2,
+            stray: false,
+        };
+        let whole = lockstep(&ca, &counted, &same_names(&ca, &cb), None);
+        assert_eq!(whole.verdict, r.verdict);
+        assert_eq!(
+            lockstep_embedded(&ca, &counted, &same_names(&ca, &cb), None),
+            whole
+        );
         let Verdict::Violated(d) = r.verdict else {
             panic!("differs: {:?}", r.verdict)
         };
@@ -586,28 +598,6 @@ mod tests {
             matches!(&r.verdict, Verdict::Unknown(w) if w.contains("no longer extends")),
             "{:?}",
             r.verdict
-        );
-    }
-
-    #[test]
-    fn an_embedded_lockstep_finds_the_same_first_difference() {
-        let (ca, cb) = cycle_and_line();
-        let counted = Counted {
-            a: &cb,
-            m: 2,
-            stray: false,
-        };
-        let whole = lockstep(&ca, &counted, &same_names(&ca, &cb), None);
-        let embedded = lockstep_embedded(&ca, &counted, &same_names(&ca, &cb), None);
-        assert_eq!(whole, embedded);
-        let Verdict::Violated(d) = embedded.verdict else {
-            panic!("differs: {:?}", embedded.verdict)
-        };
-        assert_eq!(d.events, ["x", "y"]);
-        assert!(
-            d.detail.contains(r#"only the first enables ["z"]"#),
-            "{}",
-            d.detail
         );
     }
 

@@ -329,6 +329,8 @@ pub struct Geometry {
     d_alarm: f64,
     /// `dmin[pair(k, l)][ik * n + il]` for `k < l`.
     dmin: Vec<Vec<f64>>,
+    /// The centroid of each region relative to its follower's desired position, by index.
+    centroids: Vec<Point>,
 }
 
 impl Geometry {
@@ -362,12 +364,14 @@ impl Geometry {
                 dmin.push(table);
             }
         }
+        let centroids = partition.regions().map(|r| partition.centroid(r)).collect();
         Self {
             partition,
             offsets,
             d_safe,
             d_alarm,
             dmin,
+            centroids,
         }
     }
 
@@ -425,7 +429,7 @@ impl Geometry {
 
     /// The centroid of region `r` of follower `k` in the leader frame.
     pub fn centroid(&self, k: usize, r: Region) -> Point {
-        self.offsets[k].add(self.partition.centroid(r))
+        self.offsets[k].add(self.centroids[self.partition.index(r)])
     }
 
     /// Whether follower `l` in `rl` lies *in front* of follower `k` in `rk`: the angle between

@@ -469,10 +469,13 @@ pub fn paper_collision_avoidance(names: &Names, k: usize, l: usize, p: &Partitio
             }
         }
     }
-    // Self-loops for every uncontrollable event a state does not already handle.
+    // Self-loops for every uncontrollable event a state does not already handle (a set of the
+    // handled pairs: a scan of the moves for each made this the slowest part of the build).
+    let handled: rustc_hash::FxHashSet<(StateId, EventId)> =
+        moves.iter().map(|&(s, x, _)| (s, x)).collect();
     for &q in &states {
         for &u in &uncontrollable {
-            if !moves.iter().any(|&(s, x, _)| s == q && x == u) {
+            if !handled.contains(&(q, u)) {
                 moves.push((q, u, q));
             }
         }

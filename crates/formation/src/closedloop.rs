@@ -872,10 +872,12 @@ pub fn lockstep<S: Packed, T: Packed>(
 /// pair) flown with the local supervisors `P_k(K_C')` of every pair instead of `K_C'`
 /// (`local::LocalSupervisor`: each knows its own follower's region and crossing and tracks the
 /// other's region from the events `sharing` lets it observe), from the same initial tuples.
-pub fn decentralized(
-    central: &ClosedLoop,
+/// `S` is the closed loop's packed state and `Y` the local supervisors' (an error when they
+/// need more words than `Y` has).
+pub fn decentralized<S: Packed, Y: Packed>(
+    central: &ClosedLoop<S>,
     sharing: &dyn Fn(&PairAlphabet) -> Sharing,
-) -> Result<Decentralized, FormationError> {
+) -> Result<Decentralized<S, Y>, FormationError> {
     if central
         .supervisors
         .iter()
@@ -885,21 +887,22 @@ pub fn decentralized(
             "the local supervisors are those of the corrected design".into(),
         ));
     }
-    let inner = ClosedLoop::build(
+    let inner = Assembly::new(
         central.geometry.clone(),
         None,
         central.supervisors.clone(),
         &central.initial_tuples(),
         false,
-    )?;
+    )?
+    .finish::<S>()?;
     local::Decentralized::new(inner, sharing)
 }
 
 /// Maps the labels of the decentralized closed loop to those of `central` with the same event
 /// names (what obligation 5's lockstep and its certificate compare by).
-pub fn decentralized_translation<S: Packed>(
-    central: &ClosedLoop,
-    decentral: &Decentralized<S>,
+pub fn decentralized_translation<S: Packed, T: Packed, Y: Packed>(
+    central: &ClosedLoop<S>,
+    decentral: &Decentralized<T, Y>,
 ) -> Vec<Option<u32>> {
     translation(central, decentral.closed_loop())
 }
@@ -913,13 +916,29 @@ pub fn decentralized_translation<S: Packed>(
 /// the number of transitions of the pairs explored. The decentralized closed loop's state is the
 /// centralized one's with the local supervisors' beside it (their `K_C'` components move alike:
 /// commands leave them alone in both), so a pair is stored as the decentralized state alone
-/// ([`checker::lockstep::lockstep_embedded`]).
-pub fn lockstep_locals(
-    central: &ClosedLoop,
+/// ([`checker::lockstep::lockstep_embedded`]). The local supervisors' states take one word, or
+/// two where one does not hold them (four followers on 24 regions and more).
+pub fn lockstep_locals<S: Packed>(
+    central: &ClosedLoop<S>,
     sharing: &dyn Fn(&PairAlphabet) -> Sharing,
     max_pairs: Option<u64>,
 ) -> Result<(Verdict<Difference>, u64, u64), FormationError> {
-    let decentral = decentralized(central, sharing)?;
+    let radix = 2 * central.geometry.partition().num_regions() as u64;
+    let locals = 2 * central.pairs.len();
+    if local::locals_fit::<u64>(locals, radix) {
+        flown_locals::<S, u64>(central, sharing, max_pairs)
+    } else {
+        flown_locals::<S, Wide<2>>(central, sharing, max_pairs)
+    }
+}
+
+/// [`lockstep_locals`] with the local supervisors' states in `Y`.
+fn flown_locals<S: Packed, Y: Packed>(
+    central: &ClosedLoop<S>,
+    sharing: &dyn Fn(&PairAlphabet) -> Sharing,
+    max_pairs: Option<u64>,
+) -> Result<(Verdict<Difference>, u64, u64), FormationError> {
+    let decentral: Decentralized<S, Y> = decentralized(central, sharing)?;
     let map = decentralized_translation(central, &decentral);
     let Lockstep {
         verdict,
@@ -937,4 +956,47 @@ pub fn lockstep_locals(
         v => v,
     };
     Ok((verdict, pairs, transitions))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::{Design, corrected::Corrected};
+    use crate::partition::Point;
+
+    /// The local supervisors' states in one word or in two: the same lockstep, pair for pair,
+    /// whether it holds (`K_C'`'s sharing) or not (the paper's, which hides the other's
+    /// commands). Two followers 36 m apart on 32 regions (the integration tests' small geometry).
+    #[test]
+    fn the_local_supervisors_fly_alike_in_one_word_and_in_two() {
+        let p = Partition::new(20.0, 4, 9).unwrap();
+        let g = Geometry::new(
+            p,
+            vec![Point::new(0.0, 0.0), Point::new(36.0, 0.0)],
+            1.0,
+            17.0,
+        );
+        let central = Corrected
+            .narrow_closed_loop(g.clone(), &all_safe_tuples(&g))
+            .unwrap();
+        let sharings: [&dyn Fn(&PairAlphabet) -> Sharing; 2] = [&Sharing::moves, &Sharing::paper];
+        for (sharing, holds) in sharings.into_iter().zip([true, false]) {
+            let one = flown_locals::<u64, u64>(&central, sharing, None).unwrap();
+            let two = flown_locals::<u64, Wide<2>>(&central, sharing, None).unwrap();
+            assert_eq!(one, two);
+            assert_eq!(one.0.holds(), holds, "{:?}", one.0);
+        }
+    }
+
+    /// Digits of radix 48 (24 regions): 11 to a word, so four followers' 12 local supervisors
+    /// need two; radix 16 fills a word exactly with 16.
+    #[test]
+    fn local_supervisor_digits_fill_whole_words() {
+        assert!(local::locals_fit::<u64>(11, 48));
+        assert!(!local::locals_fit::<u64>(12, 48));
+        assert!(local::locals_fit::<Wide<2>>(22, 48));
+        assert!(!local::locals_fit::<Wide<2>>(23, 48));
+        assert!(local::locals_fit::<u64>(16, 16));
+        assert!(!local::locals_fit::<u64>(17, 16));
+    }
 }

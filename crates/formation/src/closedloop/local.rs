@@ -31,16 +31,39 @@ use crate::split::{LocalState, PairAlphabet, PairEvent, Sharing};
 /// design whose local supervisors are automata of the closed loop itself (the paper's
 /// `P_k(A_C)`, [`Decentralized::of_closed_loop`]) there are no local supervisors beside it and
 /// the second word is 0.
-pub struct Decentralized<S: Packed = u64> {
+///
+/// The local supervisors' states are digits of radix `2 n` (`n` regions) packed into `Y`: as
+/// many digits in a word as fit, no digit across two words, so `u64` for up to three followers
+/// and `Wide<2>` for four on a partition of 24 regions (`models/four_fine.toml`).
+pub struct Decentralized<S: Packed = u64, Y: Packed = u64> {
     inner: ClosedLoop<S>,
     locals: Vec<LocalSupervisor>,
     /// Per local supervisor: the closed loop's label -> its own event index.
     observes: Vec<Vec<Option<usize>>>,
     radix: u64,
-    initial: Vec<(S, u64)>,
+    /// The weight of each digit position within a word: `radix^i`, as many as fit a word.
+    weights: Vec<u64>,
+    initial: Vec<(S, Y)>,
 }
 
-impl<S: Packed> Decentralized<S> {
+/// The weights `radix^i` of the digit positions of one 64-bit word, as many as fit: positions
+/// `0..k` fit when `radix^k <= 2^64` (the largest value, `radix^k - 1`, is a `u64`).
+fn weights(radix: u64) -> Vec<u64> {
+    let radix = u128::from(radix.max(2));
+    let (mut w, mut cur) = (Vec::new(), 1u128);
+    while cur * radix <= 1u128 << 64 {
+        w.push(cur as u64);
+        cur *= radix;
+    }
+    w
+}
+
+/// Whether `locals` digits of radix `radix` fit the words of `Y`.
+pub(crate) fn locals_fit<Y: Packed>(locals: usize, radix: u64) -> bool {
+    locals <= weights(radix).len() * Y::WORDS
+}
+
+impl<S: Packed, Y: Packed> Decentralized<S, Y> {
     /// The local supervisors of every pair of `inner` (built with every pair corrected and
     /// `decides` off), observing what `sharing` gives them.
     pub(crate) fn new(
@@ -83,13 +106,11 @@ impl<S: Packed> Decentralized<S> {
             })
             .collect();
         let radix = 2 * p.num_regions() as u64;
-        if (0..locals.len())
-            .try_fold(1u64, |a, _| a.checked_mul(radix))
-            .is_none()
-        {
+        if !locals_fit::<Y>(locals.len(), radix) {
             return Err(FormationError::Parameter(format!(
-                "the {} local supervisors' states do not fit in 64 bits",
-                locals.len()
+                "the {} local supervisors' states do not fit in {} bits",
+                locals.len(),
+                64 * Y::WORDS
             )));
         }
         let mut me = Self {
@@ -97,6 +118,7 @@ impl<S: Packed> Decentralized<S> {
             locals,
             observes,
             radix,
+            weights: weights(radix),
             initial: Vec::new(),
         };
         me.initial = me
@@ -123,12 +145,17 @@ impl<S: Packed> Decentralized<S> {
     /// [`super::PairSupervisor::Decentralized`]), as a decentralized closed loop with no local
     /// supervisors beside it.
     pub fn of_closed_loop(inner: ClosedLoop<S>) -> Self {
-        let initial = inner.initial_states().iter().map(|&x| (x, 0)).collect();
+        let initial = inner
+            .initial_states()
+            .iter()
+            .map(|&x| (x, Y::default()))
+            .collect();
         Self {
             inner,
             locals: Vec::new(),
             observes: Vec::new(),
             radix: 1,
+            weights: vec![1],
             initial,
         }
     }
@@ -139,14 +166,14 @@ impl<S: Packed> Decentralized<S> {
     }
 
     /// The initial states, one per initial tuple of the closed loop, in its order.
-    pub fn initial_states(&self) -> &[(S, u64)] {
+    pub fn initial_states(&self) -> &[(S, Y)] {
         &self.initial
     }
 
     /// The successors of `state` as (label, state) pairs: the closed loop's transitions that
     /// every local supervisor observing them allows, with the local supervisors' next states
     /// (what obligation 5's lockstep explores and its certificate is checked against).
-    pub fn step(&self, (x, yv): (S, u64), out: &mut Vec<(u32, (S, u64))>) {
+    pub fn step(&self, (x, yv): (S, Y), out: &mut Vec<(u32, (S, Y))>) {
         let mut next = Vec::new();
         self.inner.step(x, &mut next);
         if self.locals.is_empty() {
@@ -177,12 +204,12 @@ impl<S: Packed> Decentralized<S> {
     }
 
     /// Whether `state` is marked (its closed-loop state is in the formation).
-    pub fn marked(&self, (x, _): (S, u64)) -> bool {
+    pub fn marked(&self, (x, _): (S, Y)) -> bool {
         self.inner.in_formation(x)
     }
 
     /// The state's name: the closed loop's, then each local supervisor's.
-    pub fn describe(&self, (x, yv): (S, u64)) -> String {
+    pub fn describe(&self, (x, yv): (S, Y)) -> String {
         let mut text = self.inner.describe(x);
         let mut y = Vec::new();
         self.decode(yv, &mut y);
@@ -193,33 +220,45 @@ impl<S: Packed> Decentralized<S> {
         text
     }
 
-    fn encode(&self, y: &[u32]) -> u64 {
-        y.iter()
-            .rev()
-            .fold(0u64, |a, &x| a * self.radix + u64::from(x))
+    fn encode(&self, y: &[u32]) -> Y {
+        pack(y, &self.weights)
     }
 
-    fn decode(&self, mut v: u64, y: &mut Vec<u32>) {
-        y.clear();
-        for _ in 0..self.locals.len() {
-            y.push((v % self.radix) as u32);
-            v /= self.radix;
-        }
+    fn decode(&self, v: Y, y: &mut Vec<u32>) {
+        unpack(v, self.locals.len(), self.radix, &self.weights, y);
     }
 }
 
-impl<S: Packed> Stepped for Decentralized<S> {
-    type State = (S, u64);
+/// Digits packed into `Y`: digit `i` in word `i / k` at position `i % k` (`k` = the number of
+/// `weights`, the digits to a word), so with one word it is `sum y_i radix^i`.
+fn pack<Y: Packed>(y: &[u32], weights: &[u64]) -> Y {
+    let k = weights.len();
+    let mut v = Y::default();
+    for (i, &d) in y.iter().enumerate() {
+        v.add(i / k, u64::from(d) * weights[i % k]);
+    }
+    v
+}
 
-    fn initial(&self, out: &mut Vec<(S, u64)>) {
+/// The `n` digits of radix `radix` that [`pack`] packed into `v`, into `y`.
+fn unpack<Y: Packed>(v: Y, n: usize, radix: u64, weights: &[u64], y: &mut Vec<u32>) {
+    let k = weights.len();
+    y.clear();
+    y.extend((0..n).map(|i| (v.word(i / k) / weights[i % k] % radix) as u32));
+}
+
+impl<S: Packed, Y: Packed> Stepped for Decentralized<S, Y> {
+    type State = (S, Y);
+
+    fn initial(&self, out: &mut Vec<(S, Y)>) {
         out.extend_from_slice(&self.initial);
     }
 
-    fn step(&self, state: (S, u64), out: &mut Vec<(u32, (S, u64))>) {
+    fn step(&self, state: (S, Y), out: &mut Vec<(u32, (S, Y))>) {
         Decentralized::step(self, state, out);
     }
 
-    fn marked(&self, state: (S, u64)) -> bool {
+    fn marked(&self, state: (S, Y)) -> bool {
         Decentralized::marked(self, state)
     }
 
@@ -355,5 +394,33 @@ impl Component for LocalSupervisor {
         state
             .step(self.side, self.kinds[event], permits, destination)
             .map(|s| 2 * s.other as u32 + u32::from(s.seen))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use checker::Wide;
+    use proptest::prelude::*;
+
+    use super::*;
+
+    proptest! {
+        /// Twelve digits of radix 48 (four followers' local supervisors on 24 regions) fill a
+        /// word with eleven and spill the twelfth into the second: they come back unchanged,
+        /// and the first eleven alone pack as `sum y_i 48^i` in one word.
+        #[test]
+        fn local_states_pack_into_words_and_back(y in prop::collection::vec(0u32..48, 12)) {
+            let w = weights(48);
+            prop_assert_eq!(w.len(), 11);
+            let v: Wide<2> = pack(&y, &w);
+            prop_assert_eq!(v.0[1], u64::from(y[11]));
+            let mut back = Vec::new();
+            unpack(v, 12, 48, &w, &mut back);
+            prop_assert_eq!(&back, &y);
+            let one: u64 = pack(&y[..11], &w);
+            let sum = y[..11].iter().rev().fold(0u64, |a, &d| a * 48 + u64::from(d));
+            prop_assert_eq!(one, sum);
+            prop_assert_eq!(one, v.0[0]);
+        }
     }
 }

@@ -381,11 +381,12 @@ fn pair_line(pair: &str, s: &PairSearch) -> String {
 fn bisimilar(input: &Input, name: &str, g: &Geometry, decomposable: &Verdict<Witness>) -> Finding {
     let t = Instant::now();
     let initial = all_safe_tuples(g);
-    // The lockstep runs on 64-bit states: a closed loop that needs more is not flown.
     let flown = Corrected
-        .narrow_closed_loop(g.clone(), &initial)
+        .closed_loop(g.clone(), &initial)
         .and_then(|central| {
-            crate::closedloop::lockstep_locals(&central, &Sharing::moves, input.max_states)
+            crate::with_width!(&central, c => {
+                crate::closedloop::lockstep_locals(c, &Sharing::moves, input.max_states)
+            })
         });
     let (v, explored, moves, note) = match flown {
         Ok((v, pairs, moves)) => {

@@ -427,7 +427,8 @@ fn certificates(
             }
             let formation::closedloop::AnyClosedLoop::Narrow(cl) = &any else {
                 if bisimilar {
-                    // Obligation 5's local supervisors are flown on 64-bit states only.
+                    // Obligation 5's certificate holds 64-bit closed-loop states only (the row
+                    // itself is decided at any width).
                     eprintln!(
                         "verify: no certificate for {stem} / {design} / {} bisimilar: the closed \
                          loop is wider than 64 bits",

@@ -7,9 +7,10 @@
 //! [`crate::split::direct_test`].
 //!
 //! The local supervisors' states do not fit the composition's 64-bit state beside the rest for
-//! three followers, so [`Decentralized`] keeps them in a second word: a state is the closed
-//! loop's (with `K_C'` leaving the commands alone) and the local supervisors' tuple, and every
-//! transition of the closed loop is kept when each local supervisor observing it allows it.
+//! three followers, so [`Decentralized`] keeps them in words of their own (one, or two for four
+//! followers on 24 regions): a state is the closed loop's (with `K_C'` leaving the commands
+//! alone) and the local supervisors' tuple, and every transition of the closed loop is kept when
+//! each local supervisor observing it allows it.
 
 use std::sync::Arc;
 

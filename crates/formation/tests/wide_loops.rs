@@ -1,8 +1,9 @@
 //! Closed loops of four and five followers, on the narrowest packed state that holds them
 //! (two words, [`checker::Wide`], except the corrected design of four followers, whose Rust
 //! pair supervisors are small enough for one): pinned counts, one test per obligation-6
-//! property with its witness replayed on the model, the graph-free searches against the stored
-//! graph, and the wide packing of a closed loop that fits 64 bits against its `u64` packing.
+//! property with its witness replayed on the model, obligation 5 of the corrected design, the
+//! graph-free searches against the stored graph, and the wide packing of a closed loop that fits
+//! 64 bits against its `u64` packing.
 
 use checker::{Config, Counterexample, Model, Packed, Report, Wide};
 use std::sync::OnceLock;
@@ -258,4 +259,27 @@ fn the_wide_packing_of_three_followers_agrees_with_the_u64_one() {
             });
         }
     }
+}
+
+/// Obligation 5 of the corrected design at any width: four followers (one word, 12 local
+/// supervisors of radix 12 in one word) and five (two words, 20 local supervisors in two: 17 to a
+/// word) fly their local supervisors exactly like `K_C'`, one pair per closed-loop state; with
+/// the paper's sharing, which hides the other's commands, the five differ.
+#[test]
+fn bisimilar() {
+    use formation::closedloop::lockstep_locals;
+    use formation::split::Sharing;
+    for (n, states) in [(4, 18_488), (5, 225_964)] {
+        let cl = any(n, Design::Corrected);
+        let (v, pairs, _) =
+            with_width!(&cl, c => lockstep_locals(c, &Sharing::moves, None)).unwrap();
+        assert!(v.holds(), "{n} followers: {v:?}");
+        assert_eq!(pairs, states, "{n} followers");
+    }
+    let cl = any(5, Design::Corrected);
+    let (v, _, _) = with_width!(&cl, c => lockstep_locals(c, &Sharing::paper, None)).unwrap();
+    let Verdict::Violated(d) = v else {
+        panic!("the paper's sharing flew like K_C': {v:?}")
+    };
+    assert!(d.detail.contains("only the local supervisors"), "{d:?}");
 }

@@ -165,6 +165,17 @@ impl Limit {
             check: Box::new(check),
         }
     }
+
+    /// What the limit says after `met` nodes: its reason when `met` is a multiple of `every`
+    /// and the check stops; `None` otherwise (for a search of its own that holds the same bound
+    /// as [`Search::limit`]).
+    pub fn ask(&mut self, met: u64) -> Option<String> {
+        if met % self.every == 0 {
+            (self.check)(met)
+        } else {
+            None
+        }
+    }
 }
 
 impl std::fmt::Debug for Limit {
@@ -483,8 +494,7 @@ impl<N: Clone, L: Clone> Tree<N, L> {
         self.nodes.push(node);
         let met = self.nodes.len() as u64;
         if let Some(limit) = &mut self.limit
-            && met % limit.every == 0
-            && let Some(why) = (limit.check)(met)
+            && let Some(why) = limit.ask(met)
         {
             self.stopped = Some(why);
             return true;

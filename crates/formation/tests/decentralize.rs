@@ -12,7 +12,7 @@ use des::Verdict;
 use formation::Direction;
 use formation::closedloop::all_safe_tuples;
 use formation::decentralize::direct::{Node, Team};
-use formation::decentralize::explicit::Explicit;
+use formation::decentralize::explicit::{Explicit, TooLarge};
 use formation::decentralize::locals::materialize;
 use formation::decentralize::{Events, Observations, Observed, decentralize};
 use formation::synthesis::{Synthesized, synthesize_on};
@@ -98,7 +98,18 @@ fn the_synthesized_supervisor_on_the_small_geometry_decentralizes() {
 
 fn laws<S: Packed>(team: &Synthesized<S>) {
     let plant = team.plant();
-    let k = Explicit::explore(&team.closed_loop(), None).unwrap();
+    let k = Explicit::explore(&team.closed_loop(), None, None).unwrap();
+    assert_eq!(k.len(), 1964);
+    // A state budget and a limit (the memory budget's form) stop the table, each with its own
+    // reason; a limit asked every 1,000 states stops at the first multiple where it says so.
+    let at = |n| Explicit::explore(&team.closed_loop(), n, None).map(|k| k.len());
+    assert_eq!(at(Some(1964)), Ok(1964));
+    assert_eq!(at(Some(1963)), Err(TooLarge::States(1964)));
+    let limit = des::lockstep::Limit::new(1000, |met| (met >= 1000).then(|| format!("{met}")));
+    assert_eq!(
+        Explicit::explore(&team.closed_loop(), None, Some(limit)).map(|k| k.len()),
+        Err(TooLarge::Limit("1000".into()))
+    );
     let events = Events::new(
         plant.alphabet(),
         plant.names(),

@@ -16,16 +16,23 @@ pub struct Explicit<S> {
     roots: Vec<u32>,
 }
 
-/// Why `K` was not built: its states exceed the budget.
+/// Why `K` was not built.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct TooLarge(pub u64);
+pub enum TooLarge {
+    /// Its states exceed the state budget: the number met.
+    States(u64),
+    /// The limit (the run's memory budget) stopped it: its reason.
+    Limit(String),
+}
 
 impl<S: Packed> Explicit<S> {
     /// Explores `model` (deterministic: one successor per label) breadth-first from its initial
-    /// states; more than `max_states` states (when given) is [`TooLarge`].
+    /// states; more than `max_states` states (when given), or a reason of `limit` (asked with
+    /// the number of states met, as a search of `des::lockstep` asks it), is [`TooLarge`].
     pub fn explore<M: Model<State = S>>(
         model: &M,
         max_states: Option<u64>,
+        mut limit: Option<des::lockstep::Limit>,
     ) -> Result<Self, TooLarge> {
         let mut index: FxHashMap<S, u32> = FxHashMap::default();
         let mut states = Vec::new();
@@ -38,7 +45,10 @@ impl<S: Packed> Explicit<S> {
             }
             let i = states.len() as u32;
             if max_states.is_some_and(|m| u64::from(i) >= m) {
-                return Err(TooLarge(u64::from(i) + 1));
+                return Err(TooLarge::States(u64::from(i) + 1));
+            }
+            if let Some(why) = limit.as_mut().and_then(|l| l.ask(u64::from(i) + 1)) {
+                return Err(TooLarge::Limit(why));
             }
             index.insert(s, i);
             states.push(s);

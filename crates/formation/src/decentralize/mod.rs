@@ -94,11 +94,17 @@ pub fn decentralize<S: Packed>(
             "the synthesized design is decentralized for at most {MAX_FOLLOWERS} followers, not {n}"
         )));
     }
-    let k = match Explicit::explore(&team.closed_loop(), max_states) {
+    let limit = checker::memory::lockstep_limit(config.memory_budget);
+    let k = match Explicit::explore(&team.closed_loop(), max_states, limit) {
         Ok(k) => k,
-        Err(explicit::TooLarge(m)) => {
+        Err(explicit::TooLarge::States(m)) => {
             return Ok(Err(format!(
                 "the supervised closed loop has more than {m} states (--max-states)"
+            )));
+        }
+        Err(explicit::TooLarge::Limit(why)) => {
+            return Ok(Err(format!(
+                "the supervised closed loop was not built: {why}"
             )));
         }
     };

@@ -923,9 +923,9 @@ pub fn lockstep_locals<S: Packed>(
     sharing: &dyn Fn(&PairAlphabet) -> Sharing,
     max_pairs: Option<u64>,
 ) -> Result<(Verdict<Difference>, u64, u64), FormationError> {
-    let radix = 2 * central.geometry.partition().num_regions() as u64;
+    // Two local supervisors per pair.
     let locals = 2 * central.pairs.len();
-    if local::locals_fit::<u64>(locals, radix) {
+    if local::locals_fit::<u64>(locals, local::radix(central.geometry.partition())) {
         flown_locals::<S, u64>(central, sharing, max_pairs)
     } else {
         flown_locals::<S, Wide<2>>(central, sharing, max_pairs)
@@ -966,7 +966,10 @@ mod tests {
 
     /// The local supervisors' states in one word or in two: the same lockstep, pair for pair,
     /// whether it holds (`K_C'`'s sharing) or not (the paper's, which hides the other's
-    /// commands). Two followers 36 m apart on 32 regions (the integration tests' small geometry).
+    /// commands). Two followers 36 m apart on 32 regions (the integration tests' small geometry):
+    /// their two digits stay in the first word of `Wide<2>`, so this checks the two-word type's
+    /// path, not the spill into the second word (`tests/wide_loops.rs`, five followers, and
+    /// `local`'s packing proptest do).
     #[test]
     fn the_local_supervisors_fly_alike_in_one_word_and_in_two() {
         let p = Partition::new(20.0, 4, 9).unwrap();

@@ -59,6 +59,12 @@ fn weights(radix: u64) -> Vec<u64> {
     w
 }
 
+/// The radix of a local supervisor's state on partition `p`: the other follower's region as it
+/// knows it, times whether it has seen an alarm (`2 * region + seen`).
+pub(crate) fn radix(p: &Partition) -> u64 {
+    2 * p.num_regions() as u64
+}
+
 /// Whether `locals` digits of radix `radix` fit the words of `Y`.
 pub(crate) fn locals_fit<Y: Packed>(locals: usize, radix: u64) -> bool {
     locals <= weights(radix).len() * Y::WORDS
@@ -106,7 +112,7 @@ impl<S: Packed, Y: Packed> Decentralized<S, Y> {
                 map
             })
             .collect();
-        let radix = 2 * p.num_regions() as u64;
+        let radix = radix(&p);
         if !locals_fit::<Y>(locals.len(), radix) {
             return Err(FormationError::Parameter(format!(
                 "the {} local supervisors' states do not fit in {} bits",

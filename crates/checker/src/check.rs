@@ -298,28 +298,30 @@ impl<'a, M: Model> Checker<'a, M> {
             // Building the index and rebuilding the states hold both at once.
             let key = std::mem::size_of::<M::State>() as u64;
             let swap = (2 * key + 4) * x.stats.states;
-            let mut peak = index.bytes() + rev.bytes();
+            // The adjacency while it is built, or with the searches' bits beside it.
+            let mut bits = 0;
+            let path = |r| implicit::path_to(model, &index, &rev, &x.level_starts, r);
             let first = (self.nonblocking && !backward_done).then(|| {
-                peak += x.stats.states / 8;
-                implicit::first_blocking(model, &index, &rev)
+                bits += x.stats.states / 8;
+                implicit::first_blocking(model, &index, &rev).map(|(_, r)| path(r))
             });
             let lasso_parts = self.convergence.is_some().then(|| {
-                peak += x.stats.states / 4;
+                bits += x.stats.states / 4;
                 let core = implicit::cyclic_core(model, &index, &rev);
                 core.first(&index)
-                    .map(|(start, rank)| (start, core.walk_to_cycle(model, &index, rank)))
+                    .map(|(_, rank)| (path(rank), core.walk_to_cycle(model, &index, rank)))
             });
+            let peak = index.bytes() + rev.peak_bytes().max(rev.bytes() + bits);
             drop(rev);
             x.states = index.into_states();
             if let Some(first) = first {
-                nonblocking = Some(blocking_verdict(model, &x, first));
+                nonblocking = Some(blocking_path_verdict(model, first));
                 backward_done = true;
             }
             if let Some(parts) = lasso_parts {
                 convergence = Some(match parts {
                     None => Verdict::Holds,
-                    Some((start, (walk, cycle_at))) => {
-                        let (states, labels) = x.path_to(model, start);
+                    Some(((states, labels), (walk, cycle_at))) => {
                         lasso(model, states, labels, &walk, cycle_at, &exempt)
                     }
                 });
@@ -408,10 +410,18 @@ pub(crate) fn blocking_verdict<M: Model>(
     x: &Exploration<M::State>,
     first: Option<usize>,
 ) -> PropertyVerdict<M::State> {
-    match first {
+    blocking_path_verdict(model, first.map(|p| x.path_to(model, p)))
+}
+
+/// The nonblocking verdict from a shortest path to the first state that blocks (`None`: no
+/// state blocks).
+fn blocking_path_verdict<M: Model>(
+    model: &M,
+    path: Option<(Vec<M::State>, Vec<u32>)>,
+) -> PropertyVerdict<M::State> {
+    match path {
         None => Verdict::Holds,
-        Some(p) => {
-            let (s, l) = x.path_to(model, p);
+        Some((s, l)) => {
             let mut c = Counterexample::new(model, s, l);
             c.detail = Some("no marked state is reachable from here".into());
             Verdict::Violated(c)

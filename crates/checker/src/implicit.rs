@@ -1,7 +1,8 @@
 //! Nonblocking and convergence after a sparse exploration, without the forward transition graph
 //! (DESIGN.md section 6): the reachable states are indexed by rank, the model's successors are
-//! run twice more to tabulate its *reverse* adjacency (one 32-bit source rank per transition),
-//! and both properties are decided over it.
+//! run once more to tabulate its *reverse* adjacency (one 32-bit source rank per transition),
+//! and both properties are decided over it; the witnesses' shortest paths are walked back over
+//! it too ([`path_to`]).
 //!
 //! - [`first_blocking`]: a backward breadth-first search from the marked states over the
 //!   reverse adjacency (the closed loop's predecessors, tabulated: the model's own
@@ -20,12 +21,14 @@
 //!
 //! Memory per reachable state, at the peak (`docs/checker.md` gives the totals): the sorted
 //! index (`8 N` bytes for `N`-word states), its map back to exploration positions (4) and its
-//! directory (4 bytes per bucket of 8 to 32 states on average), the
-//! adjacency's offsets (4) and one 32-bit counter (4), 4 bytes per transition other than a
-//! self-loop, and a few bits. The states in exploration order are moved into the index while
-//! it lives and rebuilt from it afterwards, so they are not held twice.
+//! directory (4 bytes per bucket of 8 to 32 states on average), the adjacency's offsets (4),
+//! 4 bytes per transition other than a self-loop, and a few bits; then either, while the
+//! adjacency is built, the successors kept from its one pass (4 bytes per transition and one
+//! per state), or, in the searches, one 32-bit counter (4). The states in exploration order are
+//! moved into the index while it lives and rebuilt from it afterwards, so they are not held
+//! twice.
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 use bitvec::prelude::*;
 use rayon::prelude::*;
@@ -58,7 +61,10 @@ impl<S: Packed> Index<S> {
     /// The index of the states `states` in exploration order (taken: see [`Index::into_states`]).
     pub(crate) fn build(states: Vec<S>) -> Self {
         let mut position: Vec<u32> = (0..states.len() as u32).collect();
-        position.par_sort_unstable_by_key(|&p| states[p as usize]);
+        // A stable sort, since it merges runs: the exploration numbers every level in state
+        // order, so the states come as one sorted run per level (half the time of an unstable
+        // sort on the closed loop, for a buffer of 4 bytes per state while it runs).
+        position.par_sort_by_key(|&p| states[p as usize]);
         let sorted: Vec<S> = position.par_iter().map(|&p| states[p as usize]).collect();
         drop(states);
         let (min, max) = match (sorted.first(), sorted.last()) {
@@ -154,14 +160,16 @@ impl<S: Packed> Index<S> {
 }
 
 /// The bytes the searches of this module take at most for `x`: the index with the states
-/// (while it is built and while they are rebuilt), or the index, the adjacency, its counters
-/// and bits, whichever is more.
+/// (while it is built and while they are rebuilt), the index with the adjacency while it is
+/// built (the successors kept, one byte per state and 4 per transition, beside the sources), or
+/// the index, the adjacency, its counters and bits, whichever is more.
 pub(crate) fn estimate_bytes<S: Packed>(x: &Exploration<S>) -> u64 {
     let key = std::mem::size_of::<S>() as u64;
     let n = x.states.len() as u64;
     let swap = (2 * key + 4) * n;
+    let building = (key + 4 + 4 + 1 + 1) * n + 8 * x.stats.transitions;
     let searches = (key + 4 + 4 + 4 + 1) * n + 4 * x.stats.transitions;
-    swap.max(searches)
+    swap.max(building).max(searches)
 }
 
 /// Whether the searches apply: a complete exploration whose ranks and transitions are counted
@@ -176,92 +184,159 @@ pub(crate) fn applies<S: Packed>(x: &Exploration<S>) -> bool {
 /// `q != r` appears once (with multiplicity) in the sources of `q`; self-loops are summarized
 /// by one bit per state.
 pub(crate) struct Reverse {
-    offsets: Vec<u32>,
+    offsets: Vec<AtomicU32>,
     sources: Vec<AtomicU32>,
-    /// One counter per state, zero between uses (the peels' degrees).
+    /// One counter per state (the peels' degrees): each state's out-degree when built (its
+    /// transitions other than self-loops, with multiplicity), which [`cyclic_core`] uses up;
+    /// zero after it.
     counters: Vec<AtomicU32>,
+    /// Whether [`cyclic_core`] has used the out-degrees up.
+    degrees_used: AtomicBool,
     /// The states with a self-loop whose label is not exempt (convergence).
     bad_loop: BitVec,
+    /// The bytes it held at most while it was built.
+    build_peak: u64,
 }
 
-/// Runs `f(rank, successors)` for every rank in `ranks`, in parallel chunks; `f`'s results are
-/// collected, chunk by chunk in rank order.
-fn for_successors<M, R, F>(model: &M, index: &Index<M::State>, ranks: &[usize], f: F) -> Vec<R>
-where
-    M: Model,
-    R: Send,
-    F: Fn(usize, &[(u32, M::State)], &mut Vec<R>) + Sync,
-{
-    ranks
-        .par_chunks(CHUNK)
-        .flat_map_iter(|chunk| {
-            let mut buf = Vec::new();
-            let mut out = Vec::new();
-            for &r in chunk {
-                buf.clear();
-                model.successors(index.sorted[r], &mut buf);
-                f(r, &buf, &mut out);
-            }
-            out
-        })
-        .collect()
+/// The successors other than self-loops of one chunk of ranks, as ranks, in rank order: each
+/// state's count in `degrees` (255 stands for a count of 255 or more, which `large` gives).
+struct Forward {
+    first: usize,
+    targets: Vec<u32>,
+    degrees: Vec<u8>,
+    large: Vec<(u32, u32)>,
+    /// The ranks of the chunk with a self-loop whose label is not exempt.
+    looped: Vec<u32>,
+}
+
+impl Forward {
+    /// The out-degree of each state of the chunk, in rank order.
+    fn degrees(&self) -> impl Iterator<Item = usize> + '_ {
+        let mut large = self.large.iter().peekable();
+        self.degrees
+            .iter()
+            .enumerate()
+            .map(move |(k, &d)| match large.peek() {
+                Some(&&(j, big)) if d == 255 && j as usize == k => {
+                    large.next();
+                    big as usize
+                }
+                _ => d as usize,
+            })
+    }
+
+    fn bytes(&self) -> u64 {
+        4 * self.targets.capacity() as u64
+            + self.degrees.capacity() as u64
+            + 8 * (self.large.capacity() + self.looped.capacity()) as u64
+    }
 }
 
 impl Reverse {
-    /// Tabulates the reverse adjacency by two parallel passes over the model's successors (the
-    /// first counts every state's predecessors, the second fills them in); `exempt` labels of
-    /// self-loops do not count as loops.
+    /// Tabulates the reverse adjacency by one parallel pass over the model's successors, which
+    /// counts every state's predecessors and keeps each chunk's successors (as ranks, 4 bytes
+    /// per transition and one byte per state), then a pass over what it kept that fills in the
+    /// sources; `exempt` labels of self-loops do not count as loops.
     pub(crate) fn build<M: Model>(model: &M, index: &Index<M::State>, exempt: &[u32]) -> Self {
         let n = index.len();
-        let all: Vec<usize> = (0..n).collect();
-        let counters: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
-        let rank = |t| {
-            index
-                .rank(t)
-                .expect("a complete exploration reached every successor")
-        };
-        let loops: Vec<usize> = for_successors(model, index, &all, |r, succ, out| {
-            let s = index.sorted[r];
-            let mut looped = false;
-            for &(l, t) in succ {
-                if t == s {
-                    looped |= !exempt.contains(&l);
-                } else {
-                    counters[rank(t)].fetch_add(1, Ordering::Relaxed);
+        // In-degrees first, then (as prefix sums) the fill's cursors, then the offsets.
+        let offsets: Vec<AtomicU32> = (0..=n).map(|_| AtomicU32::new(0)).collect();
+        let forward: Vec<Forward> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let first = c * CHUNK;
+                let last = (first + CHUNK).min(n);
+                let mut f = Forward {
+                    first,
+                    targets: Vec::new(),
+                    degrees: Vec::with_capacity(last - first),
+                    large: Vec::new(),
+                    looped: Vec::new(),
+                };
+                let mut buf = Vec::new();
+                for r in first..last {
+                    let s = index.sorted[r];
+                    buf.clear();
+                    model.successors(s, &mut buf);
+                    let (before, mut looped) = (f.targets.len(), false);
+                    for &(l, t) in &buf {
+                        if t == s {
+                            looped |= !exempt.contains(&l);
+                        } else {
+                            let q = index
+                                .rank(t)
+                                .expect("a complete exploration reached every successor");
+                            offsets[q].fetch_add(1, Ordering::Relaxed);
+                            f.targets.push(q as u32);
+                        }
+                    }
+                    let d = f.targets.len() - before;
+                    f.degrees.push(d.min(255) as u8);
+                    if d >= 255 {
+                        f.large.push(((r - first) as u32, d as u32));
+                    }
+                    if looped {
+                        f.looped.push(r as u32);
+                    }
                 }
-            }
-            if looped {
-                out.push(r);
-            }
-        });
+                f.targets.shrink_to_fit();
+                f
+            })
+            .collect();
+        let kept: u64 = forward.iter().map(Forward::bytes).sum();
         let mut bad_loop = bitvec![0; n];
-        for r in loops {
-            bad_loop.set(r, true);
+        for f in &forward {
+            for &r in &f.looped {
+                bad_loop.set(r as usize, true);
+            }
         }
-        let mut offsets = Vec::with_capacity(n + 1);
+        // The cursors: where each state's sources start.
         let mut total = 0u32;
-        offsets.push(0);
-        for c in &counters {
-            total += c.load(Ordering::Relaxed);
-            offsets.push(total);
+        for o in &offsets {
+            let d = o.load(Ordering::Relaxed);
+            o.store(total, Ordering::Relaxed);
+            total += d;
         }
         let sources: Vec<AtomicU32> = (0..total).map(|_| AtomicU32::new(0)).collect();
-        // Each transition takes the last free slot of its target (the counter counts down).
-        for_successors(model, index, &all, |r, succ, _: &mut Vec<()>| {
-            let s = index.sorted[r];
-            for &(_, t) in succ {
-                if t != s {
-                    let q = rank(t);
-                    let k = counters[q].fetch_sub(1, Ordering::Relaxed) - 1;
-                    sources[(offsets[q] + k) as usize].store(r as u32, Ordering::Relaxed);
+        let held = 4 * (offsets.len() + sources.len()) as u64 + n as u64 / 8;
+        // The successors kept are let go chunk by chunk; their out-degrees stay.
+        let degrees: Vec<Forward> = forward
+            .into_par_iter()
+            .map(|mut f| {
+                let mut at = 0usize;
+                for (k, d) in f.degrees().enumerate() {
+                    let r = (f.first + k) as u32;
+                    for &q in &f.targets[at..at + d] {
+                        let slot = offsets[q as usize].fetch_add(1, Ordering::Relaxed);
+                        sources[slot as usize].store(r, Ordering::Relaxed);
+                    }
+                    at += d;
                 }
+                f.targets = Vec::new();
+                f
+            })
+            .collect();
+        let counters: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+        let build_peak = (held + kept)
+            .max(held + 4 * n as u64 + degrees.iter().map(Forward::bytes).sum::<u64>());
+        degrees.par_iter().for_each(|f| {
+            for (k, d) in f.degrees().enumerate() {
+                counters[f.first + k].store(d as u32, Ordering::Relaxed);
             }
         });
+        drop(degrees);
+        // Each cursor stands at the next state's start now: shift them into offsets.
+        for q in (1..=n).rev() {
+            offsets[q].store(offsets[q - 1].load(Ordering::Relaxed), Ordering::Relaxed);
+        }
+        offsets[0].store(0, Ordering::Relaxed);
         Self {
             offsets,
             sources,
             counters,
+            degrees_used: AtomicBool::new(false),
             bad_loop,
+            build_peak,
         }
     }
 
@@ -271,10 +346,19 @@ impl Reverse {
             + self.bad_loop.len() as u64 / 8
     }
 
+    /// The bytes it took at most, while it was built or since.
+    pub(crate) fn peak_bytes(&self) -> u64 {
+        self.bytes().max(self.build_peak)
+    }
+
     /// The sources of the transitions into rank `q` (one per transition).
     #[inline]
     pub(crate) fn sources(&self, q: usize) -> impl Iterator<Item = usize> + '_ {
-        self.sources[self.offsets[q] as usize..self.offsets[q + 1] as usize]
+        let (lo, hi) = (
+            self.offsets[q].load(Ordering::Relaxed),
+            self.offsets[q + 1].load(Ordering::Relaxed),
+        );
+        self.sources[lo as usize..hi as usize]
             .iter()
             .map(|x| x.load(Ordering::Relaxed) as usize)
     }
@@ -287,13 +371,13 @@ impl Reverse {
     }
 }
 
-/// The exploration position of the first reachable state that cannot reach a marked state,
-/// by a backward search over the reverse adjacency.
+/// The exploration position and the rank of the first reachable state that cannot reach a
+/// marked state, by a backward search over the reverse adjacency.
 pub(crate) fn first_blocking<M: Model>(
     model: &M,
     index: &Index<M::State>,
     rev: &Reverse,
-) -> Option<usize> {
+) -> Option<(usize, usize)> {
     let n = index.len();
     let co = AtomicBitmap::new(n as u64);
     let mut frontier: Vec<usize> = (0..n)
@@ -322,8 +406,51 @@ pub(crate) fn first_blocking<M: Model>(
     (0..n)
         .into_par_iter()
         .filter(|&r| !co.get(r as u64))
-        .map(|r| index.position[r] as usize)
+        .map(|r| (index.position[r] as usize, r))
         .min()
+}
+
+/// A shortest path from an initial state to rank `r` over the reverse adjacency, with
+/// `level_starts` the exploration's levels: the states and the labels. It is the path
+/// `Exploration::path_to` finds by running the successors of the levels before it: at each
+/// step the predecessor in the previous level that comes first in state order (the least
+/// exploration position among the sources there), and the first label leading from it.
+pub(crate) fn path_to<M: Model>(
+    model: &M,
+    index: &Index<M::State>,
+    rev: &Reverse,
+    level_starts: &[usize],
+    r: usize,
+) -> (Vec<M::State>, Vec<u32>) {
+    let position = |q: usize| index.position[q] as usize;
+    let mut level = level_starts.partition_point(|&s| s <= position(r)) - 1;
+    let mut ranks = vec![r];
+    let mut q = r;
+    while level > 0 {
+        let before = level_starts[level - 1]..level_starts[level];
+        q = rev
+            .sources(q)
+            .filter(|&p| before.contains(&position(p)))
+            .min_by_key(|&p| position(p))
+            .expect("a state of level d has a predecessor in level d-1");
+        ranks.push(q);
+        level -= 1;
+    }
+    ranks.reverse();
+    let states: Vec<M::State> = ranks.iter().map(|&q| index.sorted[q]).collect();
+    let mut buf = Vec::new();
+    let labels = states
+        .windows(2)
+        .map(|w| {
+            buf.clear();
+            model.successors(w[0], &mut buf);
+            buf.iter()
+                .find(|&&(_, t)| t == w[1])
+                .map(|&(l, _)| l)
+                .expect("the predecessor has the state as a successor")
+        })
+        .collect();
+    (states, labels)
 }
 
 /// The cyclic core of the unmarked states, and which of them have a self-loop whose label is
@@ -338,33 +465,45 @@ pub(crate) struct Core {
 /// never peeled.
 pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Reverse) -> Core {
     let n = index.len();
-    let unmarked: Vec<bool> = (0..n)
+    assert!(
+        !rev.degrees_used.swap(true, Ordering::Relaxed),
+        "the cyclic core consumes the out-degrees of its reverse adjacency: one core per build"
+    );
+    // The unmarked states, a word of them at a time.
+    let words: Vec<usize> = (0..n.div_ceil(usize::BITS as usize))
         .into_par_iter()
-        .map(|r| !model.is_marked(index.sorted[r]))
+        .map(|w| {
+            let first = w * usize::BITS as usize;
+            (first..(first + usize::BITS as usize).min(n))
+                .filter(|&r| !model.is_marked(index.sorted[r]))
+                .fold(0usize, |bits, r| bits | 1 << (r - first))
+        })
         .collect();
-    let mut alive: BitVec = unmarked.iter().copied().collect();
-    drop(unmarked);
+    let mut alive = BitVec::<usize, Lsb0>::from_vec(words);
+    alive.truncate(n);
     let bad_loop = &rev.bad_loop;
     let counters = &rev.counters;
-    let live: Vec<usize> = alive.iter_ones().collect();
-    // Out-degrees inside the unmarked states, then peel the states that lead to no cycle.
+    // Out-degrees inside the unmarked states (the counters hold every state's out-degree: take
+    // away the transitions into marked states), then peel the states that lead to no cycle.
     {
         let alive = &alive;
-        live.par_chunks(CHUNK).for_each(|chunk| {
-            for &q in chunk {
+        (0..n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .filter(|&q| !alive[q])
+            .for_each(|q| {
                 for p in rev.sources(q) {
                     if alive[p] {
-                        counters[p].fetch_add(1, Ordering::Relaxed);
+                        counters[p].fetch_sub(1, Ordering::Relaxed);
                     }
                 }
-            }
-        });
+            });
     }
     let count = |q: usize| counters[q].load(Ordering::Relaxed);
-    let frontier: Vec<usize> = live
-        .par_iter()
-        .copied()
-        .filter(|&q| count(q) == 0 && !bad_loop[q])
+    let frontier: Vec<usize> = (0..n)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .filter(|&q| alive[q] && count(q) == 0 && !bad_loop[q])
         .collect();
     // A state's counter reaches zero once, when the last of its successors inside the set
     // is peeled: each state enters a round once, and the rounds peel what the sequential
@@ -380,20 +519,21 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
     rev.clear_counters();
     // In-degrees inside what is left, then peel the states no cycle leads to (over the model's
     // successors of each state peeled).
-    let live: Vec<usize> = alive.iter_ones().collect();
     {
         let alive = &alive;
-        live.par_chunks(CHUNK).for_each(|chunk| {
-            for &q in chunk {
+        (0..n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .filter(|&q| alive[q])
+            .for_each(|q| {
                 let d = rev.sources(q).filter(|&p| alive[p]).count() as u32;
                 counters[q].store(d, Ordering::Relaxed);
-            }
-        });
+            });
     }
-    let frontier: Vec<usize> = live
-        .par_iter()
-        .copied()
-        .filter(|&q| count(q) == 0 && !bad_loop[q])
+    let frontier: Vec<usize> = (0..n)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .filter(|&q| alive[q] && count(q) == 0 && !bad_loop[q])
         .collect();
     let peeled = peel_with_buffer(n, frontier, |q, buf: &mut Vec<(u32, M::State)>, next| {
         let s = index.sorted[q];
@@ -552,6 +692,65 @@ mod tests {
             }
         }
         assert_eq!(index.into_states().len(), set.len());
+    }
+
+    /// A hub with `fan` successors (one of them twice), which go back to it and on to the next
+    /// one, a self-loop of label 7 on state 2 and of label 9 (exempt) on state 3.
+    struct Fan {
+        fan: u64,
+    }
+
+    impl Model for Fan {
+        type State = u64;
+        fn init_states(&self, out: &mut Vec<u64>) {
+            out.push(0);
+        }
+        fn successors(&self, s: u64, out: &mut Vec<(u32, u64)>) {
+            if s == 0 {
+                out.extend((1..=self.fan).map(|t| (0, t)));
+                out.push((1, 5));
+            } else {
+                out.push((2, 0));
+                out.push((3, s % self.fan + 1));
+            }
+            match s {
+                2 => out.push((7, 2)),
+                3 => out.push((9, 3)),
+                _ => {}
+            }
+        }
+    }
+
+    /// The one-pass tabulation gives every state its sources with multiplicity, also past the
+    /// one-byte out-degree (a hub of 300 successors), and the self-loops that are not exempt.
+    #[test]
+    fn the_reverse_adjacency_is_the_inverse_of_the_successors() {
+        for fan in [6, 254, 255, 300] {
+            let model = Fan { fan };
+            // Exploration order other than sorted order.
+            let index = Index::build((0..=fan).rev().collect());
+            let rev = Reverse::build(&model, &index, &[9]);
+            let mut want = vec![Vec::new(); index.len()];
+            let mut buf = Vec::new();
+            for r in 0..index.len() {
+                buf.clear();
+                model.successors(index.sorted[r], &mut buf);
+                for &(_, t) in &buf {
+                    if t != index.sorted[r] {
+                        want[index.rank(t).unwrap()].push(r);
+                    }
+                }
+            }
+            for (q, w) in want.iter_mut().enumerate() {
+                let mut got: Vec<usize> = rev.sources(q).collect();
+                got.sort_unstable();
+                w.sort_unstable();
+                assert_eq!(&got, w, "fan {fan}, state {q}");
+            }
+            let looped: Vec<usize> = rev.bad_loop.iter_ones().collect();
+            assert_eq!(looped, vec![index.rank(2).unwrap()], "fan {fan}");
+            assert!(rev.peak_bytes() >= rev.bytes());
+        }
     }
 
     fn u64_neighbours(s: u64) -> Vec<u64> {

@@ -347,7 +347,13 @@ where
         .filter(|&&r| r != NO_RANK)
         .max()
         .map_or(0, |&m| m + 1);
-    stats.peak_bytes = explore_peak.max(index.bytes() + rev.bytes() + 4 * n as u64 + n as u64 / 4);
+    // The reverse adjacency while it is built, or with the tables of the fixpoint beside it.
+    stats.peak_bytes = explore_peak.max(
+        index.bytes()
+            + rev
+                .peak_bytes()
+                .max(rev.bytes() + 4 * n as u64 + n as u64 / 4),
+    );
     drop(rev);
     stats.seconds = t0.elapsed().as_secs_f64();
     Synthesis {

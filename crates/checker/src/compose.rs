@@ -19,6 +19,7 @@
 //! the whole tuple. Otherwise the tuple is decoded once per state, one division per digit.
 
 use std::cell::RefCell;
+use std::sync::OnceLock;
 
 use bitvec::vec::BitVec;
 use des::{Alphabet, Automaton, Event, EventId, StateId};
@@ -463,6 +464,44 @@ impl Inverse {
     }
 }
 
+/// The inverse tables of a composition and the grouped masks of the power-of-two fast path of
+/// predecessors over them.
+struct Inverted {
+    tables: Option<Inverse>,
+    chunks: Option<Chunks>,
+}
+
+impl<S: Packed> Composition<S> {
+    /// The inverse tables, built on first use.
+    fn inverted(&self) -> &Inverted {
+        self.inverted.get_or_init(|| {
+            let (parts, words) = (&self.parts, self.words);
+            let tables = Inverse::new(
+                parts,
+                &self.maps,
+                &self.participants,
+                &self.outside,
+                words,
+                self.pow2,
+            );
+            let events_mask = u64::MAX >> (64 - self.alphabet.len().clamp(1, 64));
+            let chunks = match &tables {
+                Some(inv)
+                    if self.pow2
+                        && words == 1
+                        && inv.mask_base.iter().all(|&b| b != usize::MAX) =>
+                {
+                    Some(Chunks::new(&self.digits, parts, events_mask, |c, q| {
+                        inv.mask[inv.mask_base[c] + q as usize]
+                    }))
+                }
+                _ => None,
+            };
+            Inverted { tables, chunks }
+        })
+    }
+}
+
 /// A priority rule of [`CompositionBuilder::priority`], by union event id.
 struct Priority {
     urgent: Vec<u32>,
@@ -869,7 +908,6 @@ impl CompositionBuilder {
                 Kind::Rust(_) => usize::MAX,
             })
             .collect();
-        let inverse = Inverse::new(&parts, &maps, &participants, &outside, words, pow2);
         // The power-of-two fast path: one mask word, every radix a power of two, and (for
         // successors) every event on the deterministic fast path.
         let mut digits: Vec<usize> = (0..n).collect();
@@ -907,14 +945,6 @@ impl CompositionBuilder {
                 }
             }
         }
-        let inv_chunks = match &inverse {
-            Some(inv) if pow2 && words == 1 && inv.mask_base.iter().all(|&b| b != usize::MAX) => {
-                Some(Chunks::new(&digits, &parts, events_mask, |c, q| {
-                    inv.mask[inv.mask_base[c] + q as usize]
-                }))
-            }
-            _ => None,
-        };
         // Markings the same way (all ones where every component of the group is marked).
         let marked_chunks = (pow2 && marked_base.iter().all(|&b| b != usize::MAX)).then(|| {
             Chunks::new(&digits, &parts, !0, |c, q| {
@@ -1010,9 +1040,9 @@ impl CompositionBuilder {
             exact_inverse,
             marked,
             marked_base,
-            inverse,
+            maps,
+            inverted: OnceLock::new(),
             chunks,
-            inv_chunks,
             marked_chunks,
             digits,
             deltas,
@@ -1213,11 +1243,13 @@ pub struct Composition<S: Packed = u64> {
     /// component).
     marked: Vec<bool>,
     marked_base: Vec<usize>,
-    /// The inverse tables of the automata components.
-    inverse: Option<Inverse>,
-    /// The grouped masks of the power-of-two fast path of successors, and of predecessors.
+    /// Each component's events as events of the union.
+    maps: Vec<Vec<EventId>>,
+    /// The inverse tables, built when predecessors are first asked for (an exploration that
+    /// never asks, such as the closed loop's, does not pay for them).
+    inverted: OnceLock<Inverted>,
+    /// The grouped masks of the power-of-two fast path of successors.
     chunks: Option<Chunks>,
-    inv_chunks: Option<Chunks>,
     /// The grouped markings, when every radix is a power of two and every component is an
     /// automaton.
     marked_chunks: Option<Chunks>,
@@ -1775,11 +1807,12 @@ impl<S: Packed> Model for Composition<S> {
     /// components) under every event, each confirmed by a forward step when the composition
     /// has Rust components or a priority rule.
     fn predecessors(&self, s: S, out: &mut Vec<S>) -> bool {
-        let Some(inv) = &self.inverse else {
+        let inverted = self.inverted();
+        let Some(inv) = &inverted.tables else {
             return false;
         };
         if self.exact_inverse {
-            self.inverse_predecessors(inv, s, out);
+            self.inverse_predecessors(inv, inverted.chunks.as_ref(), s, out);
         } else {
             self.checked_predecessors(inv, s, out);
         }
@@ -1873,8 +1906,8 @@ impl<S: Packed> Composition<S> {
     /// The predecessors of `s` from the inverse tables alone (every component an automaton,
     /// no priority rule): every combination of the participants' predecessors under every
     /// event.
-    fn inverse_predecessors(&self, inv: &Inverse, s: S, out: &mut Vec<S>) {
-        if let Some(chunks) = &self.inv_chunks {
+    fn inverse_predecessors(&self, inv: &Inverse, chunks: Option<&Chunks>, s: S, out: &mut Vec<S>) {
+        if let Some(chunks) = chunks {
             let mut bits = chunks.mask(s);
             while bits != 0 {
                 let g = bits.trailing_zeros() as usize;

@@ -111,20 +111,37 @@ impl<S: Packed> ShardedSet<S> {
     }
 
     /// Inserts the distinct states `xs`, none of which is in the set yet, in parallel, after
-    /// making room for all of them (a model's initial states: millions for the closed loop).
+    /// making room for all of them (a model's initial states: millions for the closed loop):
+    /// a block at a time, its states sorted by shard in parallel chunks, then every shard
+    /// filled under one lock (a lock per state cost more than the insertions on two threads).
     pub(crate) fn insert_distinct(&self, xs: &[S]) {
         use rayon::prelude::*;
+        /// States sorted by shard at a time (so the copy takes at most 8 MB a word).
+        const BLOCK: usize = 1 << 20;
         let per_shard = xs.len() / SHARDS + xs.len() / (4 * SHARDS) + 16;
         self.shards.par_iter().for_each(|s| {
             s.lock()
                 .unwrap_or_else(|p| p.into_inner())
                 .reserve(per_shard);
         });
-        xs.par_chunks(4096).for_each(|c| {
-            for &x in c {
-                self.insert(x);
-            }
-        });
+        for block in xs.chunks(BLOCK) {
+            let buckets: Vec<Vec<Vec<S>>> = block
+                .par_chunks(4096)
+                .map(|c| {
+                    let mut b = vec![Vec::new(); SHARDS];
+                    for &x in c {
+                        b[Self::shard_of(x)].push(x);
+                    }
+                    b
+                })
+                .collect();
+            self.shards.par_iter().enumerate().for_each(|(i, s)| {
+                let mut set = s.lock().unwrap_or_else(|p| p.into_inner());
+                for b in &buckets {
+                    set.extend(b[i].iter().map(|&x| Key(x)));
+                }
+            });
+        }
     }
 
     /// The shard of `x`: bits 40..46 of its hash. The tables take their bucket from the low
@@ -139,7 +156,7 @@ impl<S: Packed> ShardedSet<S> {
     }
 
     /// Inserts `x`; returns whether it was new.
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn insert(&self, x: S) -> bool {
         // A poisoned shard only means another worker panicked; the set itself is intact.
         let mut set = self.shards[Self::shard_of(x)]
@@ -219,5 +236,23 @@ mod tests {
         for x in 0..10_000u64 {
             assert!(!s.insert(x * 7919));
         }
+    }
+
+    /// The initial states go in by shard and block: every one of them is in the set afterwards
+    /// and nothing else is (also across blocks of 2^20).
+    #[test]
+    fn distinct_states_are_inserted_exactly() {
+        let xs: Vec<u64> = (0..(1u64 << 20) + 5_000).map(|x| x * 7919).collect();
+        let s = ShardedSet::<u64>::new();
+        s.insert_distinct(&xs);
+        let mut by_shard = vec![Vec::new(); SHARDS];
+        for &x in &xs {
+            by_shard[ShardedSet::<u64>::shard_of(x)].push(x);
+        }
+        let mut new = Vec::new();
+        for (shard, ys) in by_shard.iter().enumerate() {
+            assert_eq!(s.insert_shard(shard, ys, &mut new), 0, "shard {shard}");
+        }
+        assert!(s.insert(1) && s.insert(7918));
     }
 }

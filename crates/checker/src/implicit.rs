@@ -571,10 +571,10 @@ fn peel(
 
 /// Clears in `alive` the states of `peeled`.
 fn clear_peeled(alive: &mut BitVec, peeled: &AtomicBitmap) {
-    for (r, mut a) in alive.iter_mut().enumerate() {
-        if peeled.get(r as u64) {
-            *a = false;
-        }
+    const _: () = assert!(usize::BITS == 64, "a bit vector's words are the bitmap's");
+    // Both keep bit `r` in word `r / 64` at `1 << (r % 64)`: a word at a time.
+    for (a, p) in alive.as_raw_mut_slice().iter_mut().zip(peeled.words()) {
+        *a &= !(p.load(Ordering::Relaxed) as usize);
     }
 }
 

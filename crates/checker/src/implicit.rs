@@ -248,7 +248,7 @@ impl Reverse {
                 let last = (first + CHUNK).min(n);
                 let mut f = Forward {
                     first,
-                    targets: Vec::new(),
+                    targets: Vec::with_capacity(2 * (last - first)),
                     degrees: Vec::with_capacity(last - first),
                     large: Vec::new(),
                     looped: Vec::new(),

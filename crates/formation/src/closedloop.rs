@@ -34,6 +34,7 @@ use std::sync::Arc;
 use checker::lockstep::Lockstep;
 use checker::{CheckError, Composition, CompositionBuilder, Model, Role};
 use des::{Automaton, EventId, StateId, Verdict};
+use rayon::prelude::*;
 
 use crate::corrected::Plan;
 use crate::error::FormationError;
@@ -446,22 +447,48 @@ impl Assembly {
                 .iter()
                 .map(|s| 1 + supervisor_width(s))
                 .sum::<usize>();
-        let mut tuples = Vec::with_capacity(initial.len() * width);
-        for regions in initial {
-            if regions.len() != n || regions.iter().any(|r| !p.contains(*r)) {
-                return Err(FormationError::Parameter(format!(
-                    "an initial tuple needs {n} regions of the partition"
-                )));
-            }
-            initial_tuple(
-                &geometry,
-                &layouts,
-                &supervisors,
-                &pairs,
-                &module_starts,
-                regions,
-                &mut tuples,
-            )?;
+        let bad_tuple = || {
+            FormationError::Parameter(format!(
+                "an initial tuple needs {n} regions of the partition"
+            ))
+        };
+        if !initial.is_empty() && initial.width() != n {
+            return Err(bad_tuple());
+        }
+        // In parallel blocks (32.4 M tuples at the paper's resolution), each tuple into its
+        // `width` entries of the flat table.
+        const BLOCK: usize = 4096;
+        let mut tuples = vec![0u32; initial.len() * width];
+        if width > 0 && n > 0 {
+            tuples
+                .par_chunks_mut(width * BLOCK)
+                .zip(initial.flat().par_chunks(n * BLOCK))
+                .try_for_each(|(out, block)| {
+                    let mut t = Vec::with_capacity(width);
+                    for (o, regions) in out.chunks_mut(width).zip(block.chunks(n)) {
+                        if regions.iter().any(|r| !p.contains(*r)) {
+                            return Err(bad_tuple());
+                        }
+                        t.clear();
+                        initial_tuple(
+                            &geometry,
+                            &layouts,
+                            &supervisors,
+                            &pairs,
+                            &module_starts,
+                            regions,
+                            &mut t,
+                        )?;
+                        if t.len() != width {
+                            return Err(FormationError::Parameter(format!(
+                                "an initial tuple of {} components for a closed loop of {width}",
+                                t.len()
+                            )));
+                        }
+                        o.copy_from_slice(&t);
+                    }
+                    Ok(())
+                })?;
         }
         Ok(Self {
             geometry,

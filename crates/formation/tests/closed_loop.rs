@@ -9,7 +9,7 @@ use common::small;
 use des::Verdict;
 use des::decompose::{Agents, Options as DcOptions, Projection};
 use formation::closedloop::{
-    ClosedLoop, PairSupervisor, all_safe_tuples, lockstep, lockstep_locals,
+    ClosedLoop, PairSupervisor, Tuples, all_safe_tuples, lockstep, lockstep_locals,
 };
 use formation::corrected::Plan;
 use formation::design::DesignName as Design;
@@ -106,6 +106,39 @@ fn results_do_not_depend_on_the_thread_count() {
             .map(|c| c.len())
     };
     assert_eq!(len(&one), len(&two));
+}
+
+/// Initial tuples the partition does not have, or of the wrong width, are an error (the
+/// tuples are encoded in parallel blocks: one bad tuple among thousands still fails the build),
+/// and the same tuples in two orders give the same initial states.
+#[test]
+fn bad_initial_tuples_are_an_error_and_good_ones_are_encoded_in_order() {
+    let g = small();
+    let sups = pair_supervisors(Design::Corrected, &g);
+    // Repeated, so that they take several blocks of 4,096.
+    let once = all_safe_tuples(&g);
+    let good = Tuples::from_flat(2, once.flat().repeat(4096 / once.len() + 2));
+    assert!(good.len() > 4096);
+    let mut flat = good.flat().to_vec();
+    let at = flat.len() - 3;
+    flat[at] = Region { ring: 9, sector: 1 };
+    let bad = Tuples::from_flat(2, flat);
+    let e = ClosedLoop::new(g.clone(), sups.clone(), &bad).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("an initial tuple needs 2 regions of the partition"),
+        "{e}"
+    );
+    let threes = good.flat().len() / 3 * 3;
+    let wide = Tuples::from_flat(3, good.flat()[..threes].to_vec());
+    let e = ClosedLoop::new(g.clone(), sups.clone(), &wide).unwrap_err();
+    assert!(e.to_string().contains("needs 2 regions"), "{e}");
+    let cl = ClosedLoop::new(g.clone(), sups.clone(), &good).unwrap();
+    let one_by_one: Vec<u64> = good
+        .iter()
+        .map(|t| cl.initial_state_of(t).unwrap())
+        .collect();
+    assert_eq!(cl.initial_states(), &one_by_one[..]);
 }
 
 #[test]

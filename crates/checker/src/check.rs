@@ -303,13 +303,13 @@ impl<'a, M: Model> Checker<'a, M> {
             let path = |r| implicit::path_to(model, &index, &rev, &x.level_starts, r);
             let first = (self.nonblocking && !backward_done).then(|| {
                 bits += x.stats.states / 8;
-                implicit::first_blocking(model, &index, &rev).map(|(_, r)| path(r))
+                implicit::first_blocking(model, &index, &rev).map(path)
             });
             let lasso_parts = self.convergence.is_some().then(|| {
                 bits += x.stats.states / 4;
                 let core = implicit::cyclic_core(model, &index, &rev);
                 core.first(&index)
-                    .map(|(_, rank)| (path(rank), core.walk_to_cycle(model, &index, rank)))
+                    .map(|rank| (path(rank), core.walk_to_cycle(model, &index, rank)))
             });
             let peak = index.bytes() + rev.peak_bytes().max(rev.bytes() + bits);
             drop(rev);

@@ -464,6 +464,11 @@ impl Inverse {
     }
 }
 
+/// The union events' bits of a one-word mask (so no bit beyond them is ever set).
+fn events_mask(alphabet: &Alphabet) -> u64 {
+    u64::MAX >> (64 - alphabet.len().clamp(1, 64))
+}
+
 /// The inverse tables of a composition and the grouped masks of the power-of-two fast path of
 /// predecessors over them.
 struct Inverted {
@@ -484,16 +489,18 @@ impl<S: Packed> Composition<S> {
                 words,
                 self.pow2,
             );
-            let events_mask = u64::MAX >> (64 - self.alphabet.len().clamp(1, 64));
             let chunks = match &tables {
                 Some(inv)
                     if self.pow2
                         && words == 1
                         && inv.mask_base.iter().all(|&b| b != usize::MAX) =>
                 {
-                    Some(Chunks::new(&self.digits, parts, events_mask, |c, q| {
-                        inv.mask[inv.mask_base[c] + q as usize]
-                    }))
+                    Some(Chunks::new(
+                        &self.digits,
+                        parts,
+                        events_mask(&self.alphabet),
+                        |c, q| inv.mask[inv.mask_base[c] + q as usize],
+                    ))
                 }
                 _ => None,
             };
@@ -916,13 +923,16 @@ impl CompositionBuilder {
             .iter()
             .zip(&participants)
             .all(|(f, ps)| ps.is_empty() || !f.is_empty());
-        // The union events' bits of a one-word mask (so no bit beyond them is ever set).
-        let events_mask = u64::MAX >> (64 - alphabet.len().clamp(1, 64));
         let chunks = (pow2 && words == 1 && all_fast).then(|| {
-            Chunks::new(&digits, &parts, events_mask, |c, q| match mask1_base[c] {
-                usize::MAX => !0,
-                base => mask1[base + q as usize],
-            })
+            Chunks::new(
+                &digits,
+                &parts,
+                events_mask(&alphabet),
+                |c, q| match mask1_base[c] {
+                    usize::MAX => !0,
+                    base => mask1[base + q as usize],
+                },
+            )
         });
         // With them, the change of the packed state of each transition of the single-target
         // tables (its target's digit minus its source's, times the digit's weight, modulo

@@ -371,13 +371,13 @@ impl Reverse {
     }
 }
 
-/// The exploration position and the rank of the first reachable state that cannot reach a
-/// marked state, by a backward search over the reverse adjacency.
+/// The rank of the first reachable state (in exploration order) that cannot reach a marked
+/// state, by a backward search over the reverse adjacency.
 pub(crate) fn first_blocking<M: Model>(
     model: &M,
     index: &Index<M::State>,
     rev: &Reverse,
-) -> Option<(usize, usize)> {
+) -> Option<usize> {
     let n = index.len();
     let co = AtomicBitmap::new(n as u64);
     let mut frontier: Vec<usize> = (0..n)
@@ -406,8 +406,7 @@ pub(crate) fn first_blocking<M: Model>(
     (0..n)
         .into_par_iter()
         .filter(|&r| !co.get(r as u64))
-        .map(|r| (index.position[r] as usize, r))
-        .min()
+        .min_by_key(|&r| index.position[r])
 }
 
 /// A shortest path from an initial state to rank `r` over the reverse adjacency, with
@@ -620,12 +619,9 @@ fn successor_ranks<M: Model>(
 }
 
 impl Core {
-    /// The exploration position of the first state of the core, and its rank.
-    pub(crate) fn first<S: Packed>(&self, index: &Index<S>) -> Option<(usize, usize)> {
-        self.alive
-            .iter_ones()
-            .map(|r| (index.position[r] as usize, r))
-            .min()
+    /// The rank of the state of the core that comes first in exploration order.
+    pub(crate) fn first<S: Packed>(&self, index: &Index<S>) -> Option<usize> {
+        self.alive.iter_ones().min_by_key(|&r| index.position[r])
     }
 
     /// A walk inside the core from rank `start` until it closes a cycle: the states visited and

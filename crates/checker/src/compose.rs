@@ -114,16 +114,48 @@ pub trait Component: Send + Sync {
     }
 }
 
-/// The transition table of an automaton component: row `q * events + e` lists the targets.
-struct Table {
-    events: usize,
-    offsets: Vec<u32>,
-    targets: Vec<u32>,
-    /// When every row has at most one target: row `r` holds it, or `NONE` (one load per step).
-    single: Option<Vec<u32>>,
+/// The transition table of an automaton component, in one of two layouts.
+enum Table {
+    /// Row `q * events + e` lists the targets: one load per step, for `states * events` rows.
+    Dense {
+        events: usize,
+        offsets: Vec<u32>,
+        targets: Vec<u32>,
+        /// When every row has at most one target: row `r` holds it, or `NONE` (one load per
+        /// step).
+        single: Option<Vec<u32>>,
+    },
+    /// The automaton's own transitions, sorted by event for each state (`Automaton::edges_on`),
+    /// for a large automaton with few transitions per state (the refined plant: 1,920 states,
+    /// 327 events, 4,992 transitions), whose dense rows would take megabytes to build and
+    /// would not stay in cache; a deterministic one is stepped on the fast path through
+    /// [`Composition::sparse_target`].
+    Sparse {
+        /// Whether every state has at most one transition per event.
+        deterministic: bool,
+    },
 }
 
-/// No successor, in [`Table::single`] (no predecessor, in [`Inverse::first`]).
+/// A [`Table`] is sparse when it has more than this many dense rows ...
+const SPARSE_ROWS: usize = 1 << 16;
+
+/// ... more than this many dense rows per transition, and more than 64 events (so that the
+/// power-of-two path of one mask word, which tabulates the change of every dense row, never
+/// meets one).
+const SPARSE_ROWS_PER_TRANSITION: usize = 16;
+
+/// Where the fast path finds the single targets of a deterministic automaton component.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Single {
+    /// Not deterministic, or not an automaton.
+    None,
+    /// Its dense table starts at this offset of [`Composition::singles`].
+    Dense(usize),
+    /// Its state offsets start at this offset of [`Composition::sparse_starts`].
+    Sparse(usize),
+}
+
+/// No successor, in [`Table::Dense`]'s `single` (no predecessor, in [`Inverse::first`]).
 const NONE: u32 = u32::MAX;
 
 /// Several predecessors, in [`Inverse::first`].
@@ -132,6 +164,16 @@ const MANY: u32 = u32::MAX - 1;
 impl Table {
     fn new(a: &Automaton) -> Self {
         let events = a.alphabet().len();
+        let rows = a.num_states() * events;
+        if events > 64
+            && rows > SPARSE_ROWS
+            && rows > SPARSE_ROWS_PER_TRANSITION * a.num_transitions()
+        {
+            let deterministic = a
+                .states()
+                .all(|q| a.edges(q).windows(2).all(|w| w[0].event != w[1].event));
+            return Self::Sparse { deterministic };
+        }
         let mut offsets = Vec::with_capacity(a.num_states() * events + 1);
         let mut targets = Vec::with_capacity(a.num_transitions());
         offsets.push(0);
@@ -158,7 +200,7 @@ impl Table {
                 })
                 .collect()
         });
-        Self {
+        Self::Dense {
             events,
             offsets,
             targets,
@@ -166,10 +208,41 @@ impl Table {
         }
     }
 
+    /// Appends the targets of automaton `a` (this table's) from `q` under its event `e`.
     #[inline]
-    fn row(&self, q: u32, e: u32) -> &[u32] {
-        let r = q as usize * self.events + e as usize;
-        &self.targets[self.offsets[r] as usize..self.offsets[r + 1] as usize]
+    fn extend_targets(&self, a: &Automaton, q: u32, e: u32, out: &mut Vec<u32>) {
+        match self {
+            Self::Dense {
+                events,
+                offsets,
+                targets,
+                ..
+            } => {
+                let r = q as usize * events + e as usize;
+                out.extend_from_slice(&targets[offsets[r] as usize..offsets[r + 1] as usize]);
+            }
+            Self::Sparse { .. } => out.extend(
+                a.edges_on(StateId::from_u32(q), EventId::from_u32(e))
+                    .iter()
+                    .map(|x| x.target.as_u32()),
+            ),
+        }
+    }
+
+    /// Whether automaton `a` (this table's) has a transition from `q` under its event `e`.
+    #[inline]
+    fn enables(&self, a: &Automaton, q: u32, e: u32) -> bool {
+        match self {
+            Self::Dense {
+                events, offsets, ..
+            } => {
+                let r = q as usize * events + e as usize;
+                offsets[r + 1] > offsets[r]
+            }
+            Self::Sparse { .. } => !a
+                .edges_on(StateId::from_u32(q), EventId::from_u32(e))
+                .is_empty(),
+        }
     }
 }
 
@@ -202,8 +275,13 @@ const RUST_MASK_STATES: u32 = 1 << 14;
 #[derive(Clone, Copy)]
 struct FastPart {
     comp: u32,
-    /// Offset of the local event's column in the flat single-target tables.
+    /// Offset of the local event's column in the flat dense single-target tables, or (when
+    /// `sparse`) of the component's state offsets in [`Composition::sparse_starts`].
     base: usize,
+    /// Whether the component's table is [`Table::Sparse`].
+    sparse: bool,
+    /// The local event.
+    le: u32,
     events: u32,
     /// The word of the digit.
     word: u32,
@@ -771,15 +849,41 @@ impl CompositionBuilder {
                 participants[global.index()].push((i as u32, local as u32));
             }
         }
-        // Flat single-target tables of all deterministic automata, one after the other.
-        let mut single_base = vec![usize::MAX; n];
+        // Flat single-target tables of all deterministic automata, one after the other: the
+        // dense ones in `singles`, the sparse ones' transitions in `sparse_edges`.
+        let mut single_of = vec![Single::None; n];
         let mut singles: Vec<u32> = Vec::new();
+        let mut sparse_starts: Vec<u32> = Vec::new();
+        let mut sparse_edges: Vec<u64> = Vec::new();
         for (c, p) in parts.iter_mut().enumerate() {
-            if let Kind::Automaton(b) = &mut p.kind
-                && let Some(t) = b.1.single.take()
-            {
-                single_base[c] = singles.len();
-                singles.extend_from_slice(&t);
+            let Kind::Automaton(b) = &mut p.kind else {
+                continue;
+            };
+            let (a, table) = &mut **b;
+            match table {
+                Table::Dense { single, .. } => {
+                    if let Some(t) = single.take() {
+                        single_of[c] = Single::Dense(singles.len());
+                        if singles.is_empty() {
+                            singles = t;
+                        } else {
+                            singles.extend_from_slice(&t);
+                        }
+                    }
+                }
+                Table::Sparse { deterministic } if *deterministic => {
+                    single_of[c] = Single::Sparse(sparse_starts.len());
+                    for q in a.states() {
+                        sparse_starts.push(sparse_edges.len() as u32);
+                        sparse_edges.extend(
+                            a.edges(q)
+                                .iter()
+                                .map(|x| (x.event.index() as u64) << 32 | x.target.as_u32() as u64),
+                        );
+                    }
+                    sparse_starts.push(sparse_edges.len() as u32);
+                }
+                Table::Sparse { .. } => {}
             }
         }
         // The events whose participants are deterministic automata and single-target Rust
@@ -795,7 +899,7 @@ impl CompositionBuilder {
                 ps.iter().any(|&(c, _)| rust(c).is_some())
                     && ps
                         .iter()
-                        .all(|&(c, _)| rust(c).unwrap_or(single_base[c as usize] != usize::MAX))
+                        .all(|&(c, _)| rust(c).unwrap_or(single_of[c as usize] != Single::None))
             })
             .collect();
         let fast: Vec<Vec<FastPart>> = participants
@@ -803,14 +907,20 @@ impl CompositionBuilder {
             .map(|ps| {
                 if ps
                     .iter()
-                    .any(|&(c, _)| single_base[c as usize] == usize::MAX)
+                    .any(|&(c, _)| single_of[c as usize] == Single::None)
                 {
                     return Vec::new();
                 }
                 ps.iter()
                     .map(|&(c, le)| FastPart {
                         comp: c,
-                        base: single_base[c as usize] + le as usize,
+                        base: match single_of[c as usize] {
+                            Single::Dense(base) => base + le as usize,
+                            Single::Sparse(base) => base,
+                            Single::None => unreachable!("checked above"),
+                        },
+                        sparse: matches!(single_of[c as usize], Single::Sparse(_)),
+                        le,
                         events: parts[c as usize].alphabet.len() as u32,
                         word: parts[c as usize].word as u32,
                         mul: parts[c as usize].mul,
@@ -923,7 +1033,8 @@ impl CompositionBuilder {
             .iter()
             .zip(&participants)
             .all(|(f, ps)| ps.is_empty() || !f.is_empty());
-        let chunks = (pow2 && words == 1 && all_fast).then(|| {
+        let all_dense = single_of.iter().all(|s| !matches!(s, Single::Sparse(_)));
+        let chunks = (pow2 && words == 1 && all_fast && all_dense).then(|| {
             Chunks::new(
                 &digits,
                 &parts,
@@ -941,8 +1052,10 @@ impl CompositionBuilder {
         if chunks.is_some() {
             deltas = vec![0u64; singles.len()];
             for (c, p) in parts.iter().enumerate() {
-                let (base, events) = (single_base[c], p.alphabet.len());
-                if base == usize::MAX || events == 0 {
+                let (Single::Dense(base), events) = (single_of[c], p.alphabet.len()) else {
+                    continue;
+                };
+                if events == 0 {
                     continue;
                 }
                 for r in 0..p.size as usize * events {
@@ -1073,7 +1186,9 @@ impl CompositionBuilder {
                 })
                 .collect(),
             singles,
-            single_base,
+            sparse_starts,
+            sparse_edges,
+            single_of,
             single_path,
             alphabet,
             participants,
@@ -1293,8 +1408,14 @@ pub struct Composition<S: Packed = u64> {
     /// transitions.
     singles: Vec<u32>,
     deltas: Vec<u64>,
-    /// Per component, the offset of its table in `singles` (`usize::MAX`: none).
-    single_base: Vec<usize>,
+    /// The transitions of the sparse deterministic automata ([`Table::Sparse`]), flat: state
+    /// `q` of a component whose [`Single::Sparse`] offset is `b` has
+    /// `sparse_edges[sparse_starts[b + q]..sparse_starts[b + q + 1]]`, each
+    /// `local event << 32 | target`, in increasing order.
+    sparse_starts: Vec<u32>,
+    sparse_edges: Vec<u64>,
+    /// Per component, where the fast path finds its single targets.
+    single_of: Vec<Single>,
     /// Per event, whether [`Composition::single_step`] takes it.
     single_path: Vec<bool>,
     pow2: bool,
@@ -1485,7 +1606,7 @@ impl<S: Packed> Composition<S> {
     /// Whether component `c` enables its local event `le` at the tuple `t`.
     fn enables(&self, c: usize, le: u32, t: &[u32]) -> bool {
         match &self.parts[c].kind {
-            Kind::Automaton(b) => !b.1.row(t[c], le).is_empty(),
+            Kind::Automaton(b) => b.1.enables(&b.0, t[c], le),
             Kind::Rust(r) => ENABLE_SCRATCH.with(|cell| {
                 let mut out = cell.borrow_mut();
                 out.clear();
@@ -1616,7 +1737,11 @@ impl<S: Packed> Composition<S> {
         let mut next = s;
         for p in fast {
             let c = p.comp as usize;
-            let q = self.singles[p.base + t[c] as usize * p.events as usize];
+            let q = if p.sparse {
+                self.sparse_target(p.base, t[c], p.le)
+            } else {
+                self.singles[p.base + t[c] as usize * p.events as usize]
+            };
             if q == NONE {
                 return;
             }
@@ -1718,6 +1843,30 @@ impl<S: Packed> Composition<S> {
         });
     }
 
+    /// The target of the sparse deterministic automaton whose state offsets start at `base`,
+    /// from its state `q` under its local event `le` ([`NONE`] when there is none): a scan of
+    /// the state's few transitions, a binary search of many.
+    #[inline(always)]
+    fn sparse_target(&self, base: usize, q: u32, le: u32) -> u32 {
+        let at = base + q as usize;
+        let edges = &self.sparse_edges
+            [self.sparse_starts[at] as usize..self.sparse_starts[at + 1] as usize];
+        let le = le as u64;
+        if edges.len() <= 8 {
+            for &x in edges {
+                if x >> 32 == le {
+                    return x as u32;
+                }
+            }
+            return NONE;
+        }
+        let k = edges.partition_point(|&x| x >> 32 < le);
+        match edges.get(k) {
+            Some(&x) if x >> 32 == le => x as u32,
+            _ => NONE,
+        }
+    }
+
     /// The successor under event `g` when every participant has at most one target (see
     /// `single_path`): one table load per automaton, one [`Component::step_single`] per Rust
     /// component, no scratch. The same transition [`Composition::general_step`] would give.
@@ -1727,12 +1876,13 @@ impl<S: Packed> Composition<S> {
         for &(c, le) in &self.participants[g] {
             let c = c as usize;
             let p = &self.parts[c];
-            let q = match &p.kind {
-                Kind::Automaton(_) => {
-                    let events = p.alphabet.len();
-                    self.singles[self.single_base[c] + le as usize + t[c] as usize * events]
+            let q = match (&p.kind, self.single_of[c]) {
+                (Kind::Rust(r), _) => r.step_single(t[c], t, le as usize).unwrap_or(NONE),
+                (_, Single::Sparse(base)) => self.sparse_target(base, t[c], le),
+                (_, Single::Dense(base)) => {
+                    self.singles[base + le as usize + t[c] as usize * p.alphabet.len()]
                 }
-                Kind::Rust(r) => r.step_single(t[c], t, le as usize).unwrap_or(NONE),
+                (_, Single::None) => unreachable!("single_path takes deterministic automata"),
             };
             if q == NONE {
                 return;
@@ -1756,7 +1906,7 @@ impl<S: Packed> Composition<S> {
                 let c = c as usize;
                 let start = targets.len();
                 match &self.parts[c].kind {
-                    Kind::Automaton(b) => targets.extend_from_slice(b.1.row(t[c], le)),
+                    Kind::Automaton(b) => b.1.extend_targets(&b.0, t[c], le, targets),
                     Kind::Rust(r) => {
                         r.step(t[c], t, le as usize, targets);
                         targets[start..].sort_unstable();

@@ -351,3 +351,71 @@ fn a_memory_budget_ends_with_unknown_before_allocating() {
         r.deadlock
     );
 }
+
+/// A ring of `n` states over 69 controllable events and one uncontrollable one (more than one
+/// mask word), with two or three transitions per state (four with `nondeterministic`) but 22
+/// at state 1 (a hub: its transitions are searched, not scanned): large and sparse enough for the composition's sparse table layout (more than 2^16 dense rows,
+/// more than 16 of them per transition).
+fn sparse_ring(n: usize, nondeterministic: bool) -> Automaton {
+    let mut alphabet = Alphabet::new();
+    let events: Vec<EventId> = (0..69)
+        .map(|i| alphabet.insert(des::Event::controllable(format!("e{i}"))))
+        .collect();
+    let u = alphabet.insert(des::Event::uncontrollable("u"));
+    let mut b = des::AutomatonBuilder::new("ring", alphabet);
+    b.add_states(n);
+    let q = |i: usize| StateId::new(i % n);
+    b.add_initial(q(0));
+    for i in 0..n {
+        let (a, c) = (i % 69, (i * 7 + 3) % 69);
+        b.add_transition(q(i), events[a], q(i + 1));
+        if c != a {
+            b.add_transition(q(i), events[c], q(i * 13 + 5));
+        }
+        if i % 5 == 0 {
+            b.add_transition(q(i), u, q(i + 2));
+        }
+        if nondeterministic && i % 3 == 0 {
+            b.add_transition(q(i), events[a], q(i + 7));
+        }
+        if i == 1 {
+            for k in (11..69).step_by(3) {
+                b.add_transition(q(i), events[k], q(40 * k));
+            }
+        }
+        b.set_marked(q(i), i % 10 == 0);
+    }
+    b.build()
+}
+
+/// A three-state cycle over `e0`, `e1`, `e2` of the ring, disabling `u` outside its state 0.
+fn ring_partner() -> Automaton {
+    let mut alphabet = Alphabet::new();
+    let e: Vec<EventId> = (0..3)
+        .map(|i| alphabet.insert(des::Event::controllable(format!("e{i}"))))
+        .collect();
+    let u = alphabet.insert(des::Event::uncontrollable("u"));
+    let mut b = des::AutomatonBuilder::new("partner", alphabet);
+    b.add_states(3);
+    b.add_initial(StateId::new(0));
+    for (i, &x) in e.iter().enumerate() {
+        b.add_transition(StateId::new(i), x, StateId::new((i + 1) % 3));
+    }
+    b.add_transition(StateId::new(0), u, StateId::new(0));
+    b.set_marked(StateId::new(0), true);
+    b.build()
+}
+
+#[test]
+fn large_sparse_automata_are_stepped_like_small_dense_ones() {
+    for nondeterministic in [false, true] {
+        let ring = sparse_ring(1_100, nondeterministic);
+        assert!(ring.num_states() * ring.alphabet().len() > 1 << 16);
+        assert!(ring.num_states() * ring.alphabet().len() > 16 * ring.num_transitions());
+        assert_eq!(ring.is_deterministic(), !nondeterministic);
+        assert_eq!(ring.edges(StateId::new(1)).len(), 22);
+        // The ring alone, and under its partner (a plant and a supervisor).
+        check(vec![ring.clone()], 1);
+        check(vec![ring, ring_partner()], 1);
+    }
+}

@@ -17,6 +17,13 @@
 //! group of consecutive digits ([`Chunks`]), a participant's digit is read from the packed
 //! state, and a transition adds its precomputed change to the packed state; nothing decodes
 //! the whole tuple. Otherwise the tuple is decoded once per state, one division per digit.
+//! [`CompositionBuilder::bit_fields`] rounds every radix up to a power of two where that takes
+//! no more words (the closed loop's), so that digits are read by shift and mask there too: the
+//! packed values change, their order does not.
+//!
+//! An automaton's transitions are tabulated densely (`states * events` rows, one load per
+//! step) unless the automaton is large and has few transitions per state (the refined plant):
+//! then each state's transitions are scanned ([`Table::Sparse`]).
 
 use std::cell::RefCell;
 use std::sync::OnceLock;
@@ -257,6 +264,9 @@ struct Part {
     name: String,
     alphabet: Alphabet,
     size: u64,
+    /// The radix of the digit: `size`, or with [`CompositionBuilder::bit_fields`] the next
+    /// power of two.
+    radix: u64,
     /// The word of the packed state that holds the digit, its weight and (when every radix is
     /// a power of two) its position in the word.
     word: usize,
@@ -322,7 +332,7 @@ impl Chunks {
             let mut bits = 0;
             let mut end = k;
             while end < order.len() {
-                let b = parts[order[end]].size.trailing_zeros();
+                let b = parts[order[end]].radix.trailing_zeros();
                 if end > k && (bits + b > CHUNK_BITS || parts[order[end]].word != word) {
                     break;
                 }
@@ -334,7 +344,10 @@ impl Chunks {
                 let s = idx << shift;
                 table.push(order[k..end].iter().fold(!0u64, |m, &c| {
                     let p = &parts[c];
-                    m & entry(c, ((s >> p.shift) & (p.size - 1)) as u32)
+                    let q = (s >> p.shift) & (p.radix - 1);
+                    // A digit beyond the component's states (a bit field's padding) is never
+                    // read: no packed state has it.
+                    m & if q < p.size { entry(c, q as u32) } else { 0 }
                 }));
             }
             groups.push((word as u32, shift, (1u64 << bits) - 1, base));
@@ -523,7 +536,7 @@ impl Inverse {
                     word: parts[c as usize].word as u32,
                     mul: parts[c as usize].mul,
                     shift: parts[c as usize].shift,
-                    mask: parts[c as usize].size.wrapping_sub(1),
+                    mask: parts[c as usize].radix.wrapping_sub(1),
                 })
             }));
             range.push((lo, flat.len() as u32));
@@ -665,6 +678,8 @@ pub struct CompositionBuilder {
     priority: Option<(Vec<String>, Vec<String>)>,
     /// The largest index space of one word (`None`: 2^64).
     word_space: Option<u64>,
+    /// Whether digits are packed as bit fields where that takes no more words.
+    bit_fields: bool,
 }
 
 impl CompositionBuilder {
@@ -681,6 +696,17 @@ impl CompositionBuilder {
     /// An empty builder.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Packs every digit into a bit field of its own (its radix the component's size rounded
+    /// up to a power of two) when that takes no more words of the packed state than the
+    /// mixed-radix packing: a digit is then read by a shift and a mask instead of a division.
+    /// The order of the packed states is the same (both are the lexicographic order of the
+    /// tuples, highest digit first), so exploration positions and counterexamples are too;
+    /// the packed values and the index space are not.
+    pub fn bit_fields(mut self) -> Self {
+        self.bit_fields = true;
+        self
     }
 
     /// Adds an automaton component.
@@ -754,7 +780,8 @@ impl CompositionBuilder {
             .collect();
         let mut order: Vec<usize> = (0..sizes.len()).collect();
         order.sort_by_key(|&i| std::cmp::Reverse(sizes[i].0));
-        let (words, _) = pack(order.iter().map(|&i| sizes[i].1.max(1)), self.word_space);
+        let in_order: Vec<u64> = order.iter().map(|&i| sizes[i].1.max(1)).collect();
+        let (words, _, _) = place(&in_order, self.word_space, self.bit_fields);
         if words > MAX_WORDS {
             return Err(too_wide(
                 words,
@@ -806,6 +833,7 @@ impl CompositionBuilder {
                 name,
                 alphabet,
                 size,
+                radix: size,
                 word: 0,
                 mul: 0,
                 shift: 0,
@@ -814,7 +842,8 @@ impl CompositionBuilder {
         // Digit order: most events first (lowest digit), ties in input order.
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by_key(|&i| std::cmp::Reverse(parts[i].alphabet.len()));
-        let (used, places) = pack(order.iter().map(|&i| parts[i].size), self.word_space);
+        let in_order: Vec<u64> = order.iter().map(|&i| parts[i].size).collect();
+        let (used, places, radices) = place(&in_order, self.word_space, self.bit_fields);
         if used > S::WORDS {
             let sizes = parts.iter().map(|p| p.size);
             return Err(if S::WORDS == 1 {
@@ -825,7 +854,8 @@ impl CompositionBuilder {
                 too_wide(used, S::WORDS, sizes)
             });
         }
-        for (&i, &(word, mul)) in order.iter().zip(&places) {
+        for ((&i, &(word, mul)), &radix) in order.iter().zip(&places).zip(&radices) {
+            parts[i].radix = radix;
             parts[i].word = word;
             parts[i].mul = mul;
             parts[i].shift = mul.trailing_zeros();
@@ -834,10 +864,10 @@ impl CompositionBuilder {
         let space: u64 = parts
             .iter()
             .filter(|p| p.word == 0)
-            .map(|p| p.size)
+            .map(|p| p.radix)
             .product();
         let one_word = used <= 1;
-        let pow2 = parts.iter().all(|p| p.size.is_power_of_two());
+        let pow2 = parts.iter().all(|p| p.radix.is_power_of_two());
         let (alphabet, maps) = Alphabet::union(parts.iter().map(|p| &p.alphabet));
         let priority = match &self.priority {
             None => None,
@@ -925,7 +955,7 @@ impl CompositionBuilder {
                         word: parts[c as usize].word as u32,
                         mul: parts[c as usize].mul,
                         shift: parts[c as usize].shift,
-                        mask: parts[c as usize].size.wrapping_sub(1),
+                        mask: parts[c as usize].radix.wrapping_sub(1),
                     })
                     .collect()
             })
@@ -1270,6 +1300,30 @@ fn pack(sizes: impl Iterator<Item = u64>, limit: Option<u64>) -> (usize, Vec<(us
     (if any { word + 1 } else { 1 }, places)
 }
 
+/// The packing of digits of `sizes` (in digit order) into 64-bit words ([`pack`]), and each
+/// digit's radix: its size, or with `bit_fields` its size rounded up to a power of two when
+/// that takes no more words.
+fn place(
+    sizes: &[u64],
+    limit: Option<u64>,
+    bit_fields: bool,
+) -> (usize, Vec<(usize, u64)>, Vec<u64>) {
+    let (used, places) = pack(sizes.iter().copied(), limit);
+    if bit_fields {
+        let radices: Option<Vec<u64>> = sizes
+            .iter()
+            .map(|z| z.checked_next_power_of_two())
+            .collect();
+        if let Some(radices) = radices {
+            let (words, fields) = pack(radices.iter().copied(), limit);
+            if words <= used {
+                return (words, fields, radices);
+            }
+        }
+    }
+    (used, places, sizes.to_vec())
+}
+
 /// The error of a packing of `words` words into a state of `max` words.
 fn too_wide(words: usize, max: usize, sizes: impl Iterator<Item = u64> + Clone) -> CheckError {
     let bits: f64 = sizes.clone().map(|z| (z as f64).log2()).sum();
@@ -1481,8 +1535,9 @@ impl<S: Packed> Composition<S> {
         }
     }
 
-    /// The size of the mixed-radix index space of word 0 (the product of the sizes of the
-    /// components whose digits lie there: all of them when [`Composition::words`] is 1).
+    /// The size of the index space of word 0 (the product of the radices of the components
+    /// whose digits lie there: all of them when [`Composition::words`] is 1; a radix is the
+    /// component's size, rounded up to a power of two with [`CompositionBuilder::bit_fields`]).
     pub fn space(&self) -> u64 {
         self.space
     }
@@ -1524,15 +1579,15 @@ impl<S: Packed> Composition<S> {
     pub fn decode_into(&self, s: S, out: &mut [u32]) {
         if self.pow2 {
             for (o, p) in out.iter_mut().zip(&self.parts) {
-                *o = ((s.word(p.word) >> p.shift) & (p.size - 1)) as u32;
+                *o = ((s.word(p.word) >> p.shift) & (p.radix - 1)) as u32;
             }
         } else if S::WORDS == 1 {
             // Lowest digit first: one division per digit.
             let mut rest = s.word(0);
             for &c in &self.digits {
-                let size = self.parts[c].size;
-                out[c] = (rest % size) as u32;
-                rest /= size;
+                let radix = self.parts[c].radix;
+                out[c] = (rest % radix) as u32;
+                rest /= radix;
             }
         } else {
             // The same, word by word (the digits are in word order).
@@ -1543,8 +1598,8 @@ impl<S: Packed> Composition<S> {
                     word = p.word;
                     rest = s.word(word);
                 }
-                out[c] = (rest % p.size) as u32;
-                rest /= p.size;
+                out[c] = (rest % p.radix) as u32;
+                rest /= p.radix;
             }
         }
     }
@@ -1555,9 +1610,9 @@ impl<S: Packed> Composition<S> {
     pub fn digit(&self, s: S, c: usize) -> u32 {
         let p = &self.parts[c];
         if self.pow2 {
-            ((s.word(p.word) >> p.shift) & (p.size - 1)) as u32
+            ((s.word(p.word) >> p.shift) & (p.radix - 1)) as u32
         } else {
-            ((s.word(p.word) / p.mul) % p.size) as u32
+            ((s.word(p.word) / p.mul) % p.radix) as u32
         }
     }
 
@@ -2275,9 +2330,9 @@ impl<S: Packed> Composition<S> {
         self.parts.iter().zip(&self.marked_base).all(|(p, &base)| {
             let w = s.word(p.word);
             let q = if self.pow2 {
-                ((w >> p.shift) & (p.size - 1)) as u32
+                ((w >> p.shift) & (p.radix - 1)) as u32
             } else {
-                ((w / p.mul) % p.size) as u32
+                ((w / p.mul) % p.radix) as u32
             };
             match &p.kind {
                 _ if base != usize::MAX => self.marked[base + q as usize],

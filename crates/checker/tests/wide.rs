@@ -128,6 +128,63 @@ fn same_runs(automata: &[Automaton]) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// [`CompositionBuilder::bit_fields`] against the mixed-radix packing of the same composition
+/// (one word, and spread over several): on every state of the index space, the tuple, the
+/// successors and predecessors (decoded, in order) and the marking agree, the packing is
+/// strictly increasing in the mixed-radix index (so the state order is the same), and whole
+/// runs report the same.
+fn same_with_bit_fields(automata: &[Automaton]) -> Result<(), TestCaseError> {
+    let narrow: Composition = build(automata, None);
+    let fields = automata
+        .iter()
+        .fold(CompositionBuilder::new().bit_fields(), |b, a| {
+            b.automaton(a.clone(), Role::Other)
+        });
+    prop_assert_eq!(fields.words().expect("fits"), 1);
+    let bits: Composition = fields.build().expect("fits");
+    prop_assert!(bits.space() >= narrow.space());
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let (mut pa, mut pb) = (Vec::new(), Vec::new());
+    let mut last = None;
+    for s in 0..narrow.space() {
+        let t = narrow.decode(s);
+        let w = bits.encode(&t).expect("in range");
+        prop_assert!(last < Some(w), "the packing keeps the order at {}", s);
+        last = Some(w);
+        prop_assert_eq!(bits.decode(w), t);
+        a.clear();
+        b.clear();
+        narrow.successors(s, &mut a);
+        bits.successors(w, &mut b);
+        let a: Vec<(u32, Vec<u32>)> = a.iter().map(|&(l, t)| (l, narrow.decode(t))).collect();
+        let b: Vec<(u32, Vec<u32>)> = b.iter().map(|&(l, t)| (l, bits.decode(t))).collect();
+        prop_assert_eq!(&a, &b, "successors of {}", s);
+        pa.clear();
+        pb.clear();
+        prop_assert_eq!(
+            narrow.predecessors(s, &mut pa),
+            bits.predecessors(w, &mut pb)
+        );
+        let pa: Vec<Vec<u32>> = pa.iter().map(|&t| narrow.decode(t)).collect();
+        let pb: Vec<Vec<u32>> = pb.iter().map(|&t| bits.decode(t)).collect();
+        prop_assert_eq!(&pa, &pb, "predecessors of {}", s);
+        prop_assert_eq!(narrow.is_marked(s), bits.is_marked(w), "marking of {}", s);
+    }
+    let reference = summary(&narrow, VisitedMode::Dense, false);
+    prop_assert_eq!(&summary(&bits, VisitedMode::Dense, false), &reference);
+    prop_assert_eq!(&summary(&bits, VisitedMode::Sparse, false), &reference);
+    let spread_bits: Composition<Wide<4>> = automata
+        .iter()
+        .fold(
+            CompositionBuilder::new().bit_fields().word_space(64),
+            |b, a| b.automaton(a.clone(), Role::Other),
+        )
+        .build_packed()
+        .expect("fits");
+    prop_assert_eq!(&summary(&spread_bits, VisitedMode::Auto, false), &reference);
+    Ok(())
+}
+
 /// `a` with unreachable sink states up to the next power of two (the power-of-two fast path).
 fn padded(a: &Automaton) -> Automaton {
     let n = a.num_states().next_power_of_two();
@@ -183,6 +240,17 @@ proptest! {
     fn nondeterministic_power_of_two_compositions_agree(automata in pow2(false)) {
         same_on_every_state(&automata)?;
         same_runs(&automata)?;
+    }
+
+    /// Bit fields: digits read by shift and mask, the grouped masks over padded digits.
+    #[test]
+    fn bit_field_compositions_agree(automata in common::automata(true, 50)) {
+        same_with_bit_fields(&automata)?;
+    }
+
+    #[test]
+    fn nondeterministic_bit_field_compositions_agree(automata in common::automata(false, 30)) {
+        same_with_bit_fields(&automata)?;
     }
 }
 

@@ -381,7 +381,7 @@ impl Assembly {
         ))?;
         let mut b = automata
             .into_iter()
-            .fold(CompositionBuilder::new(), |b, (a, role)| {
+            .fold(CompositionBuilder::new().bit_fields(), |b, (a, role)| {
                 b.automaton(a, role)
             });
         let mut at = if modules { 2 * n } else { n };

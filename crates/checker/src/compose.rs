@@ -2327,13 +2327,8 @@ impl<S: Packed> Composition<S> {
             return chunks.mask(s) != 0;
         }
         // Digit by digit, stopping at the first unmarked component.
-        self.parts.iter().zip(&self.marked_base).all(|(p, &base)| {
-            let w = s.word(p.word);
-            let q = if self.pow2 {
-                ((w >> p.shift) & (p.radix - 1)) as u32
-            } else {
-                ((w / p.mul) % p.radix) as u32
-            };
+        (self.parts.iter().zip(&self.marked_base).enumerate()).all(|(c, (p, &base))| {
+            let q = self.digit(s, c);
             match &p.kind {
                 _ if base != usize::MAX => self.marked[base + q as usize],
                 Kind::Rust(r) => r.is_marked(q),

@@ -45,43 +45,55 @@ fn spread(automata: &[Automaton]) -> Composition<Wide<4>> {
 /// Every state of the `u64` composition's index space against its wide packing.
 fn same_on_every_state(automata: &[Automaton]) -> Result<(), TestCaseError> {
     let narrow: Composition = build(automata, None);
-    let wide = spread(automata);
-    let to_wide = |s: u64| wide.encode(&narrow.decode(s)).expect("in range");
+    agree_on_every_state(&narrow, &spread(automata)).map(|_| ())
+}
+
+/// Every state of `narrow`'s index space against `other`, the same composition packed
+/// otherwise: the initial states, and per state the tuple, the successors and predecessors
+/// (decoded, in order) and the marking agree. Returns `other`'s packing of every state, in
+/// the order of `narrow`'s.
+fn agree_on_every_state<S: Packed>(
+    narrow: &Composition,
+    other: &Composition<S>,
+) -> Result<Vec<S>, TestCaseError> {
     let init: Vec<Vec<u32>> = narrow
         .initial_states()
         .iter()
         .map(|&s| narrow.decode(s))
         .collect();
-    let init_w: Vec<Vec<u32>> = wide
+    let init_o: Vec<Vec<u32>> = other
         .initial_states()
         .iter()
-        .map(|&s| wide.decode(s))
+        .map(|&s| other.decode(s))
         .collect();
-    prop_assert_eq!(init, init_w);
+    prop_assert_eq!(init, init_o);
     let (mut a, mut b) = (Vec::new(), Vec::new());
     let (mut pa, mut pb) = (Vec::new(), Vec::new());
+    let mut packed = Vec::with_capacity(narrow.space() as usize);
     for s in 0..narrow.space() {
-        let w = to_wide(s);
-        prop_assert_eq!(wide.decode(w), narrow.decode(s));
+        let t = narrow.decode(s);
+        let w = other.encode(&t).expect("in range");
+        prop_assert_eq!(other.decode(w), t);
         a.clear();
         b.clear();
         narrow.successors(s, &mut a);
-        wide.successors(w, &mut b);
+        other.successors(w, &mut b);
         let a: Vec<(u32, Vec<u32>)> = a.iter().map(|&(l, t)| (l, narrow.decode(t))).collect();
-        let b: Vec<(u32, Vec<u32>)> = b.iter().map(|&(l, t)| (l, wide.decode(t))).collect();
+        let b: Vec<(u32, Vec<u32>)> = b.iter().map(|&(l, t)| (l, other.decode(t))).collect();
         prop_assert_eq!(&a, &b, "successors of {}", s);
         pa.clear();
         pb.clear();
         prop_assert_eq!(
             narrow.predecessors(s, &mut pa),
-            wide.predecessors(w, &mut pb)
+            other.predecessors(w, &mut pb)
         );
         let pa: Vec<Vec<u32>> = pa.iter().map(|&t| narrow.decode(t)).collect();
-        let pb: Vec<Vec<u32>> = pb.iter().map(|&t| wide.decode(t)).collect();
+        let pb: Vec<Vec<u32>> = pb.iter().map(|&t| other.decode(t)).collect();
         prop_assert_eq!(&pa, &pb, "predecessors of {}", s);
-        prop_assert_eq!(narrow.is_marked(s), wide.is_marked(w), "marking of {}", s);
+        prop_assert_eq!(narrow.is_marked(s), other.is_marked(w), "marking of {}", s);
+        packed.push(w);
     }
-    Ok(())
+    Ok(packed)
 }
 
 /// Everything a run reports, as text (times aside).
@@ -129,10 +141,9 @@ fn same_runs(automata: &[Automaton]) -> Result<(), TestCaseError> {
 }
 
 /// [`CompositionBuilder::bit_fields`] against the mixed-radix packing of the same composition
-/// (one word, and spread over several): on every state of the index space, the tuple, the
-/// successors and predecessors (decoded, in order) and the marking agree, the packing is
-/// strictly increasing in the mixed-radix index (so the state order is the same), and whole
-/// runs report the same.
+/// (one word, and spread over several): they agree on every state of the index space
+/// ([`agree_on_every_state`]), the packing is strictly increasing in the mixed-radix index (so
+/// the state order is the same), and whole runs report the same.
 fn same_with_bit_fields(automata: &[Automaton]) -> Result<(), TestCaseError> {
     let narrow: Composition = build(automata, None);
     let fields = automata
@@ -142,34 +153,13 @@ fn same_with_bit_fields(automata: &[Automaton]) -> Result<(), TestCaseError> {
         });
     prop_assert_eq!(fields.words().expect("fits"), 1);
     let bits: Composition = fields.build().expect("fits");
-    prop_assert!(bits.space() >= narrow.space());
-    let (mut a, mut b) = (Vec::new(), Vec::new());
-    let (mut pa, mut pb) = (Vec::new(), Vec::new());
-    let mut last = None;
-    for s in 0..narrow.space() {
-        let t = narrow.decode(s);
-        let w = bits.encode(&t).expect("in range");
-        prop_assert!(last < Some(w), "the packing keeps the order at {}", s);
-        last = Some(w);
-        prop_assert_eq!(bits.decode(w), t);
-        a.clear();
-        b.clear();
-        narrow.successors(s, &mut a);
-        bits.successors(w, &mut b);
-        let a: Vec<(u32, Vec<u32>)> = a.iter().map(|&(l, t)| (l, narrow.decode(t))).collect();
-        let b: Vec<(u32, Vec<u32>)> = b.iter().map(|&(l, t)| (l, bits.decode(t))).collect();
-        prop_assert_eq!(&a, &b, "successors of {}", s);
-        pa.clear();
-        pb.clear();
-        prop_assert_eq!(
-            narrow.predecessors(s, &mut pa),
-            bits.predecessors(w, &mut pb)
-        );
-        let pa: Vec<Vec<u32>> = pa.iter().map(|&t| narrow.decode(t)).collect();
-        let pb: Vec<Vec<u32>> = pb.iter().map(|&t| bits.decode(t)).collect();
-        prop_assert_eq!(&pa, &pb, "predecessors of {}", s);
-        prop_assert_eq!(narrow.is_marked(s), bits.is_marked(w), "marking of {}", s);
-    }
+    // Bit fields in one word: the index space is a product of powers of two.
+    prop_assert!(bits.space().is_power_of_two() && bits.space() >= narrow.space());
+    let packed = agree_on_every_state(&narrow, &bits)?;
+    prop_assert!(
+        packed.windows(2).all(|w| w[0] < w[1]),
+        "the packing keeps the order"
+    );
     let reference = summary(&narrow, VisitedMode::Dense, false);
     prop_assert_eq!(&summary(&bits, VisitedMode::Dense, false), &reference);
     prop_assert_eq!(&summary(&bits, VisitedMode::Sparse, false), &reference);

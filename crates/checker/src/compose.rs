@@ -18,8 +18,9 @@
 //! state, and a transition adds its precomputed change to the packed state; nothing decodes
 //! the whole tuple. Otherwise the tuple is decoded once per state, one division per digit.
 //! [`CompositionBuilder::bit_fields`] rounds every radix up to a power of two where that takes
-//! no more words (the closed loop's), so that digits are read by shift and mask there too: the
-//! packed values change, their order does not.
+//! no more words and the mixed-radix space is too large for a dense visited bitmap anyway (the
+//! closed loop's), so that digits are read by shift and mask there too: the packed values
+//! change, their order does not.
 //!
 //! An automaton's transitions are tabulated densely (`states * events` rows, one load per
 //! step) unless the automaton is large and has few transitions per state (the refined plant):
@@ -678,8 +679,9 @@ pub struct CompositionBuilder {
     priority: Option<(Vec<String>, Vec<String>)>,
     /// The largest index space of one word (`None`: 2^64).
     word_space: Option<u64>,
-    /// Whether digits are packed as bit fields where that takes no more words.
-    bit_fields: bool,
+    /// Bit fields are used beyond this mixed-radix space (or beyond one word) where they
+    /// take no more words (`None`: never).
+    bit_fields: Option<u64>,
 }
 
 impl CompositionBuilder {
@@ -699,13 +701,17 @@ impl CompositionBuilder {
     }
 
     /// Packs every digit into a bit field of its own (its radix the component's size rounded
-    /// up to a power of two) when that takes no more words of the packed state than the
-    /// mixed-radix packing: a digit is then read by a shift and a mask instead of a division.
+    /// up to a power of two) when the mixed-radix packing takes more than one word of the
+    /// packed state or an index space larger than `above` states, and the bit fields take no
+    /// more words than it: a digit is then read by a shift and a mask instead of a division.
     /// The order of the packed states is the same (both are the lexicographic order of the
     /// tuples, highest digit first), so exploration positions and counterexamples are too;
-    /// the packed values and the index space are not.
-    pub fn bit_fields(mut self) -> Self {
-        self.bit_fields = true;
+    /// the packed values and the index space are not. The padding multiplies the index space
+    /// (about tenfold for the closed loop), so a model whose mixed-radix space is small enough
+    /// for a dense visited bitmap should keep it: pass the largest space a bitmap is chosen
+    /// for (tests pass 0, to apply bit fields to every composition).
+    pub fn bit_fields(mut self, above: u64) -> Self {
+        self.bit_fields = Some(above);
         self
     }
 
@@ -1301,20 +1307,26 @@ fn pack(sizes: impl Iterator<Item = u64>, limit: Option<u64>) -> (usize, Vec<(us
 }
 
 /// The packing of digits of `sizes` (in digit order) into 64-bit words ([`pack`]), and each
-/// digit's radix: its size, or with `bit_fields` its size rounded up to a power of two when
-/// that takes no more words.
+/// digit's radix: its size, or with `bit_fields: Some(above)` its size rounded up to a power
+/// of two when the mixed-radix packing takes more than one word or a space beyond `above`, and
+/// the bit fields take no more words.
 fn place(
     sizes: &[u64],
     limit: Option<u64>,
-    bit_fields: bool,
+    bit_fields: Option<u64>,
 ) -> (usize, Vec<(usize, u64)>, Vec<u64>) {
     let (used, places) = pack(sizes.iter().copied(), limit);
-    if bit_fields {
+    if let Some(above) = bit_fields {
+        let wanted = used > 1
+            || sizes
+                .iter()
+                .try_fold(1u64, |space, &z| space.checked_mul(z))
+                .is_none_or(|space| space > above);
         let radices: Option<Vec<u64>> = sizes
             .iter()
             .map(|z| z.checked_next_power_of_two())
             .collect();
-        if let Some(radices) = radices {
+        if let (true, Some(radices)) = (wanted, radices) {
             let (words, fields) = pack(radices.iter().copied(), limit);
             if words <= used {
                 return (words, fields, radices);

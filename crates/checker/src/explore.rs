@@ -40,8 +40,42 @@ pub enum VisitedMode {
     Sparse,
 }
 
+impl VisitedMode {
+    /// Whether the visited set is a bitmap: `bitmap_bytes` are the two bitmaps' bytes (`None`
+    /// without an index space), for a model of `initial` distinct initial states, with at most
+    /// `room` bytes of memory left and the given [`Config::dense_limit`].
+    pub(crate) fn dense(
+        self,
+        bitmap_bytes: Option<u64>,
+        initial: usize,
+        dense_limit: u64,
+        room: u64,
+    ) -> bool {
+        match (self, bitmap_bytes) {
+            (VisitedMode::Sparse, _) | (_, None) => false,
+            (VisitedMode::Dense, Some(b)) => b <= room,
+            (VisitedMode::Auto, Some(b)) => {
+                b <= dense_limit.min(room)
+                    && (b <= SMALL_BITMAP || b <= BITMAP_BYTES_PER_INITIAL_STATE * initial as u64)
+            }
+        }
+    }
+}
+
+/// The largest index space for which [`VisitedMode::Auto`] chooses a bitmap under the default
+/// [`Config::dense_limit`] (memory permitting), for a model of `initial` initial states: a
+/// model with a larger space gets a hash set whatever its packing, so padding its index space
+/// ([`crate::CompositionBuilder::bit_fields`]) changes nothing there.
+pub fn largest_auto_bitmap_space(initial: usize) -> u64 {
+    // Two bitmaps of n bits take n / 4 bytes.
+    4 * DEFAULT_DENSE_LIMIT.min(SMALL_BITMAP.max(BITMAP_BYTES_PER_INITIAL_STATE * initial as u64))
+}
+
 /// Bitmaps up to this many bytes (both together) are always used in [`VisitedMode::Auto`].
 pub const SMALL_BITMAP: u64 = 64 << 20;
+
+/// The default [`Config::dense_limit`]: 512 MiB, two bitmaps of 2^31 bits.
+pub const DEFAULT_DENSE_LIMIT: u64 = 512 << 20;
 
 /// Larger bitmaps are used in [`VisitedMode::Auto`] when they take at most this many bytes
 /// per initial state.
@@ -58,7 +92,8 @@ pub struct Config {
     /// bytes: measured where it can be read, else estimated (`crate::memory`). The default is
     /// the process-wide [`crate::memory::budget`].
     pub memory_budget: u64,
-    /// The largest dense visited set (both bitmaps together) chosen automatically, in bytes.
+    /// The largest dense visited set (both bitmaps together) chosen automatically, in bytes
+    /// ([`DEFAULT_DENSE_LIMIT`] unless set).
     pub dense_limit: u64,
     /// Which visited set to use.
     pub visited: VisitedMode,
@@ -81,7 +116,7 @@ impl Default for Config {
             threads: 0,
             max_states: None,
             memory_budget: crate::memory::budget(),
-            dense_limit: 512 << 20,
+            dense_limit: DEFAULT_DENSE_LIMIT,
             visited: VisitedMode::Auto,
             stored_graph: false,
             drop_one_in: None,
@@ -367,14 +402,9 @@ pub(crate) fn explore<M: Model>(
     let meter = Meter::new(config.memory_budget);
     let room = config.memory_budget.saturating_sub(meter.last());
     let bitmap_bytes = space.map(|n| 2 * AtomicBitmap::bytes_for(n));
-    let dense = match (config.visited, bitmap_bytes) {
-        (VisitedMode::Sparse, _) | (_, None) => false,
-        (VisitedMode::Dense, Some(b)) => b <= room,
-        (VisitedMode::Auto, Some(b)) => {
-            b <= config.dense_limit.min(room)
-                && (b <= SMALL_BITMAP || b <= BITMAP_BYTES_PER_INITIAL_STATE * init.len() as u64)
-        }
-    };
+    let dense = config
+        .visited
+        .dense(bitmap_bytes, init.len(), config.dense_limit, room);
     let mut visited = if dense {
         let n = space.expect("dense implies an index space");
         Visited::Dense {

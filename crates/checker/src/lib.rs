@@ -48,6 +48,7 @@ pub use check::{Checker, Counterexample, PropertyVerdict, Report};
 pub use compose::{Component, Composition, CompositionBuilder, MAX_COMPONENTS, Role};
 pub use error::CheckError;
 pub use explore::{
-    BITMAP_BYTES_PER_INITIAL_STATE, Config, Invariant, Progress, SMALL_BITMAP, Stats, VisitedMode,
+    BITMAP_BYTES_PER_INITIAL_STATE, Config, DEFAULT_DENSE_LIMIT, Invariant, Progress, SMALL_BITMAP,
+    Stats, VisitedMode, largest_auto_bitmap_space,
 };
 pub use model::{MAX_WORDS, Model, Packed, Wide};

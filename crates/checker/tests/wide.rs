@@ -11,7 +11,7 @@ mod common;
 
 use checker::{
     CheckError, Component, Composition, CompositionBuilder, Config, Model, Packed, Role,
-    VisitedMode, Wide,
+    VisitedMode, Wide, largest_auto_bitmap_space,
 };
 use des::arbitrary::{Params, automaton};
 use des::{Automaton, AutomatonBuilder, Event, StateId};
@@ -148,7 +148,7 @@ fn same_with_bit_fields(automata: &[Automaton]) -> Result<(), TestCaseError> {
     let narrow: Composition = build(automata, None);
     let fields = automata
         .iter()
-        .fold(CompositionBuilder::new().bit_fields(), |b, a| {
+        .fold(CompositionBuilder::new().bit_fields(0), |b, a| {
             b.automaton(a.clone(), Role::Other)
         });
     prop_assert_eq!(fields.words().expect("fits"), 1);
@@ -166,7 +166,7 @@ fn same_with_bit_fields(automata: &[Automaton]) -> Result<(), TestCaseError> {
     let spread_bits: Composition<Wide<4>> = automata
         .iter()
         .fold(
-            CompositionBuilder::new().bit_fields().word_space(64),
+            CompositionBuilder::new().bit_fields(0).word_space(64),
             |b, a| b.automaton(a.clone(), Role::Other),
         )
         .build_packed()
@@ -245,14 +245,14 @@ proptest! {
 }
 
 /// A component of `2^31` states and one event that moves it to the next state.
-struct Counter(&'static str);
+struct Counter(&'static str, u32);
 
 impl Component for Counter {
     fn name(&self) -> &str {
         self.0
     }
     fn num_states(&self) -> u32 {
-        1 << 31
+        self.1
     }
     fn initial(&self) -> Vec<u32> {
         vec![0]
@@ -267,14 +267,67 @@ impl Component for Counter {
     }
 }
 
+/// Counters of the given sizes (names `a`, `b`, ...), `bit_fields(above)` when given.
+fn sized(sizes: &[u32], above: Option<u64>) -> CompositionBuilder {
+    const NAMES: [&str; 4] = ["a", "b", "c", "d"];
+    let b = match above {
+        Some(above) => CompositionBuilder::new().bit_fields(above),
+        None => CompositionBuilder::new(),
+    };
+    sizes.iter().zip(NAMES).fold(b, |b, (&size, name)| {
+        b.component(Box::new(Counter(name, size)), Role::Other)
+    })
+}
+
 /// `n` counters: two fit one word (2^62), so `n` of them take `ceil(n / 2)` words.
 fn counters(n: usize) -> CompositionBuilder {
     const NAMES: [&str; 9] = ["a", "b", "c", "d", "e", "f", "g", "h", "i"];
     NAMES[..n]
         .iter()
         .fold(CompositionBuilder::new(), |b, &name| {
-            b.component(Box::new(Counter(name)), Role::Other)
+            b.component(Box::new(Counter(name, 1 << 31)), Role::Other)
         })
+}
+
+/// Bit fields pad the index space only beyond their threshold, or where the mixed-radix
+/// packing takes more than one word: a composition small enough for a bitmap keeps its space.
+#[test]
+fn bit_fields_pad_only_beyond_their_threshold() {
+    let space = |b: CompositionBuilder| b.build().expect("fits").space();
+    assert_eq!(space(sized(&[3, 5], None)), 15);
+    assert_eq!(space(sized(&[3, 5], Some(15))), 15);
+    assert_eq!(space(sized(&[3, 5], Some(14))), 32);
+    assert_eq!(space(sized(&[3, 5], Some(0))), 32);
+    // Two words of mixed radix (25, then 5) are padded whatever the threshold (64, then 8).
+    let spread = |above| {
+        sized(&[5, 5, 5], above)
+            .word_space(64)
+            .build_packed::<Wide<2>>()
+            .expect("fits")
+            .space()
+    };
+    assert_eq!(spread(None), 25);
+    assert_eq!(spread(Some(u64::MAX)), 64);
+}
+
+/// [`largest_auto_bitmap_space`] is the exploration's own rule: at that space
+/// [`VisitedMode::Auto`] chooses a bitmap, one state more and it chooses the hash set.
+#[test]
+fn the_largest_auto_bitmap_space_is_where_auto_stops_choosing_a_bitmap() {
+    let largest = largest_auto_bitmap_space(1);
+    assert_eq!(largest, 1 << 28, "SMALL_BITMAP: 64 MiB of two bitmaps");
+    let dense = |size: u64| {
+        let model = sized(&[u32::try_from(size).expect("fits u32")], None)
+            .build()
+            .expect("fits");
+        let report = model.checker().threads(1).max_states(Some(10)).run();
+        report.expect("runs").stats.dense
+    };
+    assert!(dense(largest));
+    assert!(!dense(largest + 1));
+    // Beyond SMALL_BITMAP, 64 bytes per initial state, up to the default dense limit.
+    assert_eq!(largest_auto_bitmap_space(1 << 22), 1 << 30);
+    assert_eq!(largest_auto_bitmap_space(1 << 30), 1 << 31);
 }
 
 #[test]

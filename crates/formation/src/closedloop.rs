@@ -379,11 +379,13 @@ impl Assembly {
                 PairSupervisor::Corrected(_) | PairSupervisor::Team => vec![],
             }),
         ))?;
-        let mut b = automata
-            .into_iter()
-            .fold(CompositionBuilder::new().bit_fields(), |b, (a, role)| {
-                b.automaton(a, role)
-            });
+        let mut b = automata.into_iter().fold(
+            // Bit fields (digits read by shift and mask, not division) pad the index
+            // space about tenfold: only where the mixed-radix space is too large for a
+            // bitmap anyway, so that a small closed loop keeps its bitmap.
+            CompositionBuilder::new().bit_fields(checker::largest_auto_bitmap_space(initial.len())),
+            |b, (a, role)| b.automaton(a, role),
+        );
         let mut at = if modules { 2 * n } else { n };
         let monitors: Vec<usize> = (0..pairs_idx.len())
             .map(|i| {

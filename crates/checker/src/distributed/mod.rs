@@ -44,9 +44,7 @@ use timely_communication::allocator::{Allocator, ProcessBuilder};
 
 use crate::check::{Checker, Report};
 use crate::error::CheckError;
-use crate::explore::{
-    BITMAP_BYTES_PER_INITIAL_STATE, Exploration, SMALL_BITMAP, Stats, VisitedMode,
-};
+use crate::explore::{Exploration, Stats};
 use crate::model::Model;
 use crate::visited::{AtomicBitmap, ShardedSet};
 
@@ -190,14 +188,12 @@ fn shared_choice<M: Model>(model: &M, config: &crate::explore::Config) -> (bool,
     init.dedup();
     let space = model.index_space();
     let bitmap_bytes = space.map(|n| 2 * AtomicBitmap::bytes_for(n));
-    let dense = match (config.visited, bitmap_bytes) {
-        (VisitedMode::Sparse, _) | (_, None) => false,
-        (VisitedMode::Dense, Some(b)) => b <= config.memory_budget,
-        (VisitedMode::Auto, Some(b)) => {
-            b <= config.dense_limit.min(config.memory_budget)
-                && (b <= SMALL_BITMAP || b <= BITMAP_BYTES_PER_INITIAL_STATE * init.len() as u64)
-        }
-    };
+    let dense = config.visited.dense(
+        bitmap_bytes,
+        init.len(),
+        config.dense_limit,
+        config.memory_budget,
+    );
     let key = std::mem::size_of::<M::State>() as u64;
     if dense {
         (dense, bitmap_bytes.unwrap_or(0), key)

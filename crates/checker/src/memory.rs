@@ -39,17 +39,19 @@ pub fn resident() -> Option<u64> {
 }
 
 /// The memory budget `budget` (bytes) as a [`des::lockstep::Limit`]: the resident set read
-/// every 65,536 nodes, the search stopped once it exceeds the budget. For the searches
-/// over products that run on `des::lockstep` rather than on the engine (crate `formation`'s
-/// direct tests and decentralization), which keep no estimate of their own: `None` where the
-/// resident set cannot be read.
-pub fn lockstep_limit(budget: u64) -> Option<des::lockstep::Limit> {
+/// every 65,536 nodes (or product states), the search stopped once it exceeds the budget. For
+/// the work on crate `des` rather than on the engine, which keeps no estimate of its own: the
+/// searches over products of `des::lockstep` (crate `formation`'s direct tests and
+/// decentralization) and explicit products (`des::compose::ComposeOptions::limit`, the paper
+/// design's abstract closed loops of obligations 4 and 5). `None` where the resident set cannot
+/// be read. The reason counts what was met in `unit` ("nodes", "product states").
+pub fn des_limit(budget: u64, unit: &'static str) -> Option<des::lockstep::Limit> {
     resident()?;
-    Some(des::lockstep::Limit::new(Meter::EVERY, move |nodes| {
+    Some(des::lockstep::Limit::new(Meter::EVERY, move |met| {
         let now = resident().unwrap_or(0);
         (now > budget).then(|| {
             format!(
-                "memory budget of {budget} bytes exceeded after {nodes} nodes ({} MiB resident)",
+                "memory budget of {budget} bytes exceeded after {met} {unit} ({} MiB resident)",
                 now >> 20
             )
         })
@@ -149,7 +151,7 @@ mod tests {
         // The node budget is only a backstop: were the limit never to stop it, the search
         // ends with `End::Budget` after about 1 GiB, and the test fails instead of running on.
         let out = Search::default()
-            .limit(lockstep_limit(budget))
+            .limit(des_limit(budget, "nodes"))
             .max_nodes(Some(8 * Meter::EVERY))
             .run(&mut chain, [vec![0u8; 1024]]);
         let End::Limit(why) = out.end else {

@@ -359,6 +359,52 @@ fn max_states_bounds_every_search_of_the_corrected_decomposition() {
     }
 }
 
+/// The paper design's obligations 4 and 5 build the abstract closed loop in full (`des::compose`),
+/// which for four followers outgrows any small budget: both rows end `unknown` with the memory
+/// budget's reason, and the run ends normally, where it used to grow until the kernel killed it.
+#[test]
+fn the_memory_budget_ends_the_paper_designs_explicit_products_with_unknown() {
+    let four = std::fs::read_to_string(root().join("models/four.toml")).unwrap();
+    let text = four
+        .replace("designs = [\"corrected\"]", "designs = [\"paper\"]")
+        .replace("[expect.corrected]", "[expect.paper]");
+    // Expect nothing of the paper design: its rows here are for the budget to decide.
+    let text = text.split("[expect.paper]").next().unwrap().to_string();
+    let dir = temp_dir("budget");
+    let path = dir.join("four_paper.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = verify()
+        .arg(&path)
+        .args([
+            "--only",
+            "nonconflicting,bisimilar",
+            "--memory",
+            "300M",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{v}");
+    for r in rows {
+        assert_eq!(r["verdict"]["verdict"], "unknown", "{r}");
+        let reason = r["verdict"]["reason"].as_str().unwrap();
+        assert!(
+            reason.contains("memory budget of 314572800 bytes exceeded after")
+                && reason.contains("product states"),
+            "{reason}"
+        );
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
 /// `--check-certificates` is `certify`'s checker (`crates/certify/tests/committed.rs` checks
 /// every committed certificate; here the three of `models/four.toml`: obligations 3, 5, 6).
 #[test]

@@ -12,6 +12,7 @@ use crate::alphabet::Alphabet;
 use crate::automaton::{Automaton, Edge};
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
+use crate::lockstep::Limit;
 
 /// Options of [`sync_with`] and [`product_with`].
 #[derive(Clone, Debug, Default)]
@@ -21,6 +22,9 @@ pub struct ComposeOptions {
     pub name_states: bool,
     /// Stop with [`DesError::TooLarge`] when the reachable product exceeds this many states.
     pub max_states: Option<usize>,
+    /// Stop with [`DesError::Stopped`] when the limit, asked with the number of product states
+    /// so far, gives a reason (a run's memory budget: `checker::memory::des_limit`).
+    pub limit: Option<Limit>,
 }
 
 /// The parallel composition of `operands` with anonymous states.
@@ -161,6 +165,7 @@ struct States<'a> {
     operands: &'a [&'a Automaton],
     name_states: bool,
     limit: usize,
+    stop: Option<&'a Limit>,
     what: &'a str,
     visited: Visited,
     tuples: Vec<u32>,
@@ -185,6 +190,9 @@ impl States<'_> {
                     given: self.marked.len() + 1,
                     limit: self.limit,
                 });
+            }
+            if let Some(why) = self.stop.and_then(|l| l.ask(next as u64 + 1)) {
+                return Err(DesError::Stopped(why));
             }
             self.tuples.extend_from_slice(tuple);
             let ops = self.operands;
@@ -347,6 +355,7 @@ struct Packed<'a> {
     operands: &'a [&'a Automaton],
     events: &'a [(EventId, Vec<(usize, EventId)>)],
     max_states: usize,
+    stop: Option<&'a Limit>,
     shift: Vec<u32>,
     mask: Vec<u64>,
     /// `delta[i][q * |E_i| + e]`: the target, or `u32::MAX` when undefined.
@@ -358,7 +367,7 @@ impl<'a> Packed<'a> {
     fn new(
         operands: &'a [&'a Automaton],
         events: &'a [(EventId, Vec<(usize, EventId)>)],
-        options: &ComposeOptions,
+        options: &'a ComposeOptions,
     ) -> Option<Self> {
         if options.name_states || operands.is_empty() {
             return None;
@@ -393,6 +402,7 @@ impl<'a> Packed<'a> {
             operands,
             events,
             max_states: options.max_states.unwrap_or(StateId::MAX).min(StateId::MAX),
+            stop: options.limit.as_ref(),
             shift,
             mask,
             delta,
@@ -484,6 +494,9 @@ impl<'a> Packed<'a> {
                                 limit: self.max_states,
                             });
                         }
+                        if let Some(why) = self.stop.and_then(|l| l.ask(keys.len() as u64 + 1)) {
+                            return Err(DesError::Stopped(why));
+                        }
                         keys.push(next);
                         marked.push(is_marked(next));
                     }
@@ -540,6 +553,7 @@ fn explore_general(
         operands,
         name_states: options.name_states,
         limit: options.max_states.unwrap_or(StateId::MAX).min(StateId::MAX),
+        stop: options.limit.as_ref(),
         what,
         visited,
         tuples: Vec::with_capacity(reserve * n),
@@ -725,6 +739,7 @@ mod tests {
             &ComposeOptions {
                 name_states: true,
                 max_states: None,
+                ..ComposeOptions::default()
             },
         )
         .unwrap();
@@ -806,10 +821,52 @@ mod tests {
             &ComposeOptions {
                 name_states: false,
                 max_states: Some(5),
+                ..ComposeOptions::default()
             },
         )
         .unwrap_err();
         assert!(matches!(err, DesError::TooLarge { limit: 5, .. }), "{err}");
+    }
+
+    /// A limit is asked with the number of product states so far, on the packed path and the
+    /// general one (named states), and its reason ends the composition.
+    #[test]
+    fn a_limit_stops_the_composition_with_its_reason() {
+        for name_states in [false, true] {
+            let asked = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+            let log = asked.clone();
+            let limit = Limit::new(2, move |n| {
+                log.lock().unwrap().push(n);
+                (n >= 6).then(|| format!("stopped at {n}"))
+            });
+            let options = ComposeOptions {
+                name_states,
+                max_states: None,
+                limit: Some(limit),
+            };
+            let err = sync_with(&[&machine(1), &machine(2), &machine(3)], &options).unwrap_err();
+            assert_eq!(
+                err,
+                DesError::Stopped("stopped at 6".into()),
+                "{name_states}"
+            );
+            assert_eq!(*asked.lock().unwrap(), vec![2, 4, 6], "{name_states}");
+            // A limit that never stops changes nothing.
+            let free = ComposeOptions {
+                name_states,
+                max_states: None,
+                limit: Some(Limit::new(1, |_| None)),
+            };
+            let plain = ComposeOptions {
+                name_states,
+                ..ComposeOptions::default()
+            };
+            let ops = [&machine(1), &machine(2), &machine(3)];
+            assert_eq!(
+                sync_with(&ops, &free).unwrap(),
+                sync_with(&ops, &plain).unwrap()
+            );
+        }
     }
 
     proptest::proptest! {
@@ -825,7 +882,7 @@ mod tests {
             let fast = sync(&[&a, &b, &c]);
             let general = sync_with(
                 &[&a, &b, &c],
-                &ComposeOptions { name_states: true, max_states: None },
+                &ComposeOptions { name_states: true, ..ComposeOptions::default() },
             )
             .unwrap();
             proptest::prop_assert_eq!(fast, general.anonymous());

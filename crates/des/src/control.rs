@@ -566,6 +566,7 @@ mod tests {
         let named = ComposeOptions {
             name_states: true,
             max_states: None,
+            ..ComposeOptions::default()
         };
         let plant = sync_with(&[&machine(1), &machine(2)], &named)
             .expect("no budget")
@@ -586,6 +587,7 @@ mod tests {
         let named = ComposeOptions {
             name_states: true,
             max_states: None,
+            ..ComposeOptions::default()
         };
         let s = supcon_with(&plant, &buffer, &named).expect("valid input");
         assert_eq!(s.num_states(), 6);
@@ -800,6 +802,7 @@ mod tests {
         let small = ComposeOptions {
             name_states: false,
             max_states: Some(5),
+            ..ComposeOptions::default()
         };
         assert!(matches!(
             supcon_with(&plant, &buffer, &small),
@@ -890,6 +893,7 @@ mod tests {
         let named = ComposeOptions {
             name_states: true,
             max_states: None,
+            ..ComposeOptions::default()
         };
         let s = supcon_with(&plant, &buffer, &named).expect("valid");
         let witness = is_controllable(&plant, &buffer).expect("valid");

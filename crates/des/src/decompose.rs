@@ -1043,6 +1043,7 @@ fn team(locals: &[Automaton], options: &Options) -> std::result::Result<Automato
         &ComposeOptions {
             name_states: true,
             max_states: options.max_states,
+            limit: None,
         },
     )
     .map_err(|e| format!("the team composition was not built: {e}"))
@@ -1356,6 +1357,7 @@ pub fn direct_relation(
     let compose = ComposeOptions {
         name_states: false,
         max_states: options.max_states,
+        limit: None,
     };
     let Ok((team, tuples)) = crate::compose::sync_tuples(&refs, &compose) else {
         return Ok(None);

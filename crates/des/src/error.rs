@@ -60,6 +60,9 @@ pub enum DesError {
     /// The arguments of an operation do not fit together.
     #[error("{0}")]
     Invalid(String),
+    /// A [`crate::lockstep::Limit`] stopped the operation: its reason (a memory budget).
+    #[error("{0}")]
+    Stopped(String),
 }
 
 /// Results of this crate.

@@ -149,27 +149,29 @@ pub enum End<N, L, F> {
 }
 
 /// A bound a search holds besides its node budget, asked every `every` nodes met with the
-/// number met so far: a reason stops the search with [`End::Limit`]. Crate `checker` makes the
-/// one of a run's memory budget (`checker::memory::lockstep_limit`), which reads the process's
-/// resident set.
+/// number met so far: a reason stops the search with [`End::Limit`], and an explicit product
+/// ([`crate::compose::ComposeOptions::limit`]) with [`crate::DesError::Stopped`]. Crate
+/// `checker` makes the one of a run's memory budget (`checker::memory::des_limit`), which reads
+/// the process's resident set. Clones share the check.
+#[derive(Clone)]
 pub struct Limit {
     every: u64,
-    check: Box<dyn FnMut(u64) -> Option<String> + Send>,
+    check: std::sync::Arc<dyn Fn(u64) -> Option<String> + Send + Sync>,
 }
 
 impl Limit {
     /// The limit that calls `check` every `every` nodes (at least 1).
-    pub fn new(every: u64, check: impl FnMut(u64) -> Option<String> + Send + 'static) -> Self {
+    pub fn new(every: u64, check: impl Fn(u64) -> Option<String> + Send + Sync + 'static) -> Self {
         Self {
             every: every.max(1),
-            check: Box::new(check),
+            check: std::sync::Arc::new(check),
         }
     }
 
     /// What the limit says after `met` nodes: its reason when `met` is a multiple of `every`
     /// and the check stops; `None` otherwise (for a search of its own that holds the same bound
     /// as [`Search::limit`]).
-    pub fn ask(&mut self, met: u64) -> Option<String> {
+    pub fn ask(&self, met: u64) -> Option<String> {
         if met % self.every == 0 {
             (self.check)(met)
         } else {
@@ -493,7 +495,7 @@ impl<N: Clone, L: Clone> Tree<N, L> {
         }
         self.nodes.push(node);
         let met = self.nodes.len() as u64;
-        if let Some(limit) = &mut self.limit
+        if let Some(limit) = &self.limit
             && let Some(why) = limit.ask(met)
         {
             self.stopped = Some(why);

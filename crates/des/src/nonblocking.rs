@@ -96,27 +96,45 @@ pub fn nonconflicting_with(
     operands: &[&Automaton],
     max_states: Option<usize>,
 ) -> Verdict<BlockingWitness> {
+    let options = ComposeOptions {
+        max_states,
+        ..ComposeOptions::default()
+    };
+    nonconflicting_counted(operands, &options).0
+}
+
+/// [`nonconflicting`] under the state budget and the limit of `options` (whose naming this
+/// function decides: anonymous states, named ones for a witness), and the states and
+/// transitions of the composition when it was built. When the composition would exceed the
+/// budget or the limit stops it, the verdict is [`Verdict::Unknown`] with the reason.
+pub fn nonconflicting_counted(
+    operands: &[&Automaton],
+    options: &ComposeOptions,
+) -> (Verdict<BlockingWitness>, Option<(usize, usize)>) {
     let anonymous = ComposeOptions {
         name_states: false,
-        max_states,
+        ..options.clone()
     };
     let composed = match sync_with(operands, &anonymous) {
         Ok(c) => c,
-        Err(e) => return unknown(e),
+        Err(e) => return (unknown(e), None),
     };
+    let counts = Some((composed.num_states(), composed.num_transitions()));
     if is_nonblocking(&composed).holds() {
-        return Verdict::Holds;
+        return (Verdict::Holds, counts);
     }
+    drop(composed);
     // Names are only worth their cost for the witness. Composition is deterministic (breadth
     // first from the same initial tuples), so the named run has the same states and ids.
     let named = ComposeOptions {
         name_states: true,
-        max_states,
+        ..options.clone()
     };
-    match sync_with(operands, &named) {
+    let verdict = match sync_with(operands, &named) {
         Ok(c) => is_nonblocking(&c),
         Err(e) => unknown(e),
-    }
+    };
+    (verdict, counts)
 }
 
 fn unknown(e: DesError) -> Verdict<BlockingWitness> {

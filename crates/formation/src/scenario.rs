@@ -41,6 +41,12 @@ use crate::geometry::Geometry;
 use crate::obligation::Obligation;
 use crate::partition::{Partition, Point, Region};
 
+/// The most followers a scenario may have: event names number a pair of followers by its two
+/// one-digit indices (`Ca_12F`, `Clr_21`), which ten followers would make ambiguous. Whether
+/// the closed loop of that many followers fits the engine's packed state and component limit
+/// is the engine's to say, with its own error, when it is built.
+pub const MAX_FOLLOWERS: usize = 9;
+
 /// The text of the built-in paper scenario (`models/paper.toml`).
 pub const PAPER_TOML: &str = include_str!("../../../models/paper.toml");
 
@@ -472,9 +478,10 @@ impl Scenario {
             ));
         }
         let n = self.followers();
-        if !(2..=4).contains(&n) {
+        if !(2..=MAX_FOLLOWERS).contains(&n) {
             return bad(format!(
-                "formation '{}': {} followers; 2 to 4 are supported",
+                "formation '{}': {} followers; 2 to {MAX_FOLLOWERS} are supported (events name \
+                 a pair of followers by two digits)",
                 self.formations[0].name, n
             ));
         }
@@ -603,6 +610,46 @@ mod tests {
         );
         // The second formation starts where the first left the followers.
         assert_eq!(s.initial_regions(&s.formations[1]).unwrap(), None);
+    }
+
+    /// A scenario of `offsets.len()` followers on a coarse partition (8 regions per follower),
+    /// each starting 5 m from its desired position.
+    fn team(offsets: &[[f64; 2]]) -> Result<Scenario, FormationError> {
+        let list =
+            |f: &dyn Fn(&[f64; 2]) -> String| offsets.iter().map(f).collect::<Vec<_>>().join(", ");
+        Scenario::parse(&format!(
+            "name = \"team\"\ndesigns = [\"corrected\"]\n\
+             [partition]\nr_max = 20.0\nn_r = 3\nn_theta = 5\n\
+             [safety]\nd_safe = 1.0\nd_alarm = 30.0\nu_max = 1.5\n\
+             [[formation]]\nname = \"f\"\noffsets = [{}]\ninitial = [{}]\n",
+            list(&|o| format!("[{:.1}, {:.1}]", o[0], o[1])),
+            list(&|_| "[5.0, 0.0]".to_string()),
+        ))
+    }
+
+    /// 2 to [`MAX_FOLLOWERS`] followers load; one, or ten (whose pair names would be
+    /// ambiguous), are rejected with the count named.
+    #[test]
+    fn a_scenario_takes_two_to_nine_followers() {
+        let ring = |n: usize, r: f64| -> Vec<[f64; 2]> {
+            (0..n)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect()
+        };
+        let five = team(&ring(5, 45.0)).expect("five followers load");
+        assert_eq!(five.followers(), 5);
+        for n in [1, 10] {
+            let m = message(team(&ring(n, 45.0)));
+            assert!(
+                m.contains(&format!(
+                    "formation 'f': {n} followers; 2 to 9 are supported"
+                )),
+                "{m}"
+            );
+        }
     }
 
     #[test]

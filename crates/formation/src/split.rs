@@ -1081,7 +1081,10 @@ fn search(
     }
     let out = search
         .max_nodes(max_states)
-        .limit(checker::memory::lockstep_limit(checker::memory::budget()))
+        .limit(checker::memory::des_limit(
+            checker::memory::budget(),
+            "nodes",
+        ))
         .run_rounds(&mut lockstep, roots);
     let verdict = match out.end {
         End::Agrees => Verdict::Holds,

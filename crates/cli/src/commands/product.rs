@@ -27,6 +27,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let options = ComposeOptions {
         name_states: true,
         max_states: None,
+        limit: None,
     };
     let result = product_with(&a, &b, &options)?;
     ctx.save_and_report(&result, &args.output, &[])

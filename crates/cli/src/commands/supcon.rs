@@ -29,6 +29,7 @@ pub struct Args {
 const NAMED: ComposeOptions = ComposeOptions {
     name_states: true,
     max_states: None,
+    limit: None,
 };
 
 /// The composition of a module's components of one kind; a module without such a component is

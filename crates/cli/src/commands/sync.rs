@@ -28,6 +28,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let options = ComposeOptions {
         name_states: !ctx.anonymous,
         max_states: None,
+        limit: None,
     };
     let result = sync_with(&refs, &options)?;
     ctx.save_and_report(&result, &args.output, &[])

@@ -94,7 +94,7 @@ pub fn decentralize<S: Packed>(
             "the synthesized design is decentralized for at most {MAX_FOLLOWERS} followers, not {n}"
         )));
     }
-    let limit = checker::memory::lockstep_limit(config.memory_budget);
+    let limit = checker::memory::des_limit(config.memory_budget, "nodes");
     let k = match Explicit::explore(&team.closed_loop(), max_states, limit) {
         Ok(k) => k,
         Err(explicit::TooLarge::States(m)) => {
@@ -123,7 +123,7 @@ pub fn decentralize<S: Packed>(
         let roots: Vec<Node> = k.roots().iter().map(|&q| t.root(q)).collect();
         Search::default()
             .max_nodes(max_states)
-            .limit(checker::memory::lockstep_limit(config.memory_budget))
+            .limit(checker::memory::des_limit(config.memory_budget, "nodes"))
             .run(&mut t, roots)
     };
     let agrees = |r: &Run| matches!(r.end, End::Agrees);

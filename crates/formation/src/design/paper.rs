@@ -454,24 +454,27 @@ fn failed_form(kc: &Automaton, report: &DcReport) -> Option<Verdict<Witness>> {
     })
 }
 
+/// The options of the explicit products of obligations 4 and 5 (anonymous states): the run's
+/// state budget and its memory budget (`checker::memory::des_limit`), so that a product too
+/// large for the budget ends its row with unknown and the reason.
+fn explicit(input: &Input) -> des::compose::ComposeOptions {
+    des::compose::ComposeOptions {
+        name_states: false,
+        max_states: input
+            .max_states
+            .map(|m| usize::try_from(m).unwrap_or(usize::MAX)),
+        limit: checker::memory::des_limit(checker::memory::budget(), "product states"),
+    }
+}
+
 /// Obligation 4: the abstract closed loop of every module and supervisor is nonblocking
 /// (Lemma 4).
 fn nonconflicting(input: &Input, models: &Abstract) -> Finding {
     let t = Instant::now();
     let ops = models.operands();
-    let limit = input.max_states.map(|m| m as usize);
-    let composed = des::compose::sync_with(
-        &ops,
-        &des::compose::ComposeOptions {
-            name_states: false,
-            max_states: limit,
-        },
-    );
-    let counts = composed
-        .as_ref()
-        .map(|c| (c.num_states() as u64, c.num_transitions() as u64))
-        .unwrap_or((0, 0));
-    let verdict = des::nonblocking::nonconflicting_with(&ops, limit)
+    let (verdict, counts) = des::nonblocking::nonconflicting_counted(&ops, &explicit(input));
+    let counts = counts.map_or((0, 0), |(s, t)| (s as u64, t as u64));
+    let verdict = verdict
         .map(|w| Witness::of_string(format!("blocking state {}", w.blocking_state()), &w.events));
     Finding::new(
         Obligation::Nonconflicting,
@@ -487,7 +490,8 @@ fn nonconflicting(input: &Input, models: &Abstract) -> Finding {
 /// (both projection forms), then, as further evidence, the refined closed loops in lockstep.
 fn bisimilar(design: &Paper, input: &Input, models: &Abstract, dc: &Decompositions) -> Finding {
     let t = Instant::now();
-    let (mut verdict, mut states, transitions) = abstract_bisimilar(models, &dc.reports);
+    let (mut verdict, mut states, transitions) =
+        abstract_bisimilar(models, &dc.reports, &explicit(input));
     let mut refined = Vec::new();
     if verdict.holds() {
         for (name, g) in &input.formations {
@@ -517,16 +521,29 @@ fn bisimilar(design: &Paper, input: &Input, models: &Abstract, dc: &Decompositio
 }
 
 /// `||_k (A_k || A_Fk || P_k(A_C))` against `A_1 || .. || A_Fk .. || A_C`, observer then
-/// quotient projections: the verdict and the states and transitions of the closed loops built.
+/// quotient projections: the verdict and the states and transitions of the closed loops built
+/// (each under `options`: a closed loop beyond its budget or limit makes the verdict unknown).
 fn abstract_bisimilar(
     models: &Abstract,
     reports: &[((usize, usize), DcReport)],
+    options: &des::compose::ComposeOptions,
 ) -> (Verdict<Witness>, u64, u64) {
-    let central = des::compose::sync(&models.operands());
+    let not_built =
+        |what: &str, e: des::DesError| Verdict::Unknown(format!("the {what} was not built: {e}"));
+    let central = match des::compose::sync_with(&models.operands(), options) {
+        Ok(c) => c,
+        Err(e) => return (not_built("centralized closed loop", e), 0, 0),
+    };
     let mut states = central.num_states() as u64;
     let mut transitions = central.num_transitions() as u64;
     for form in [Projection::Observer, Projection::Quotient] {
-        let decentral = decentralized(models, reports, form);
+        let decentral = match decentralized(models, reports, form, options) {
+            Ok(d) => d,
+            Err(e) => {
+                let what = format!("decentralized closed loop ({} projections)", form.word());
+                return (not_built(&what, e), states, transitions);
+            }
+        };
         states += decentral.num_states() as u64;
         transitions += decentral.num_transitions() as u64;
         if reports.iter().any(|(_, r)| r.form(form).locals.is_empty()) {
@@ -549,12 +566,13 @@ fn abstract_bisimilar(
 }
 
 /// `||_k (A_k || A_Fk || P_k(A_C))` with the `form` projections: follower `f`'s local
-/// supervisors are its projections of every pair's `A_C`.
+/// supervisors are its projections of every pair's `A_C`; every product under `options`.
 fn decentralized(
     models: &Abstract,
     reports: &[((usize, usize), DcReport)],
     form: Projection,
-) -> Automaton {
+    options: &des::compose::ComposeOptions,
+) -> Result<Automaton, des::DesError> {
     let team: Vec<Automaton> = (0..models.plants.len())
         .map(|f| {
             let mut local: Vec<&Automaton> = vec![&models.plants[f], &models.modules[f]];
@@ -569,11 +587,11 @@ fn decentralized(
                     local.push(&locals[1]);
                 }
             }
-            des::compose::sync(&local)
+            des::compose::sync_with(&local, options)
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
     let refs: Vec<&Automaton> = team.iter().collect();
-    des::compose::sync(&refs)
+    des::compose::sync_with(&refs, options)
 }
 
 /// The refined closed loop of formation `name` flown with the `form` local supervisors in

@@ -54,12 +54,16 @@ impl VisitedMode {
         match (self, bitmap_bytes) {
             (VisitedMode::Sparse, _) | (_, None) => false,
             (VisitedMode::Dense, Some(b)) => b <= room,
-            (VisitedMode::Auto, Some(b)) => {
-                b <= dense_limit.min(room)
-                    && (b <= SMALL_BITMAP || b <= BITMAP_BYTES_PER_INITIAL_STATE * initial as u64)
-            }
+            (VisitedMode::Auto, Some(b)) => b <= room.min(auto_bitmap_bytes(initial, dense_limit)),
         }
     }
+}
+
+/// The most bytes (both bitmaps) [`VisitedMode::Auto`] gives a model of `initial` initial states
+/// under `dense_limit`, memory permitting: [`SMALL_BITMAP`] always, more at
+/// [`BITMAP_BYTES_PER_INITIAL_STATE`] per initial state, never beyond the limit.
+fn auto_bitmap_bytes(initial: usize, dense_limit: u64) -> u64 {
+    dense_limit.min(SMALL_BITMAP.max(BITMAP_BYTES_PER_INITIAL_STATE * initial as u64))
 }
 
 /// The largest index space for which [`VisitedMode::Auto`] chooses a bitmap under the default
@@ -68,7 +72,7 @@ impl VisitedMode {
 /// ([`crate::CompositionBuilder::bit_fields`]) changes nothing there.
 pub fn largest_auto_bitmap_space(initial: usize) -> u64 {
     // Two bitmaps of n bits take n / 4 bytes.
-    4 * DEFAULT_DENSE_LIMIT.min(SMALL_BITMAP.max(BITMAP_BYTES_PER_INITIAL_STATE * initial as u64))
+    4 * auto_bitmap_bytes(initial, DEFAULT_DENSE_LIMIT)
 }
 
 /// Bitmaps up to this many bytes (both together) are always used in [`VisitedMode::Auto`].

@@ -365,11 +365,12 @@ fn max_states_bounds_every_search_of_the_corrected_decomposition() {
 #[test]
 fn the_memory_budget_ends_the_paper_designs_explicit_products_with_unknown() {
     let four = std::fs::read_to_string(root().join("models/four.toml")).unwrap();
+    // The paper design, expecting nothing: its rows here are for the budget to decide.
     let text = four
-        .replace("designs = [\"corrected\"]", "designs = [\"paper\"]")
-        .replace("[expect.corrected]", "[expect.paper]");
-    // Expect nothing of the paper design: its rows here are for the budget to decide.
-    let text = text.split("[expect.paper]").next().unwrap().to_string();
+        .split("[expect.corrected]")
+        .next()
+        .unwrap()
+        .replace("designs = [\"corrected\"]", "designs = [\"paper\"]");
     let dir = temp_dir("budget");
     let path = dir.join("four_paper.toml");
     std::fs::write(&path, text).unwrap();

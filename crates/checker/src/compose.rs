@@ -1011,27 +1011,13 @@ impl CompositionBuilder {
             masks.push(mask);
             outside.push(out);
         }
-        let sparse_masks: Vec<(usize, Vec<u16>, Vec<u64>)> = if words > 1 {
+        let sparse_masks: Vec<SparseMask> = if words > 1 {
             masks
                 .iter()
                 .zip(&outside)
                 .enumerate()
                 .filter(|(_, (m, _))| !m.is_empty())
-                .map(|(c, (m, o))| {
-                    let rel: Vec<u16> = (0..words)
-                        .filter(|&w| o[w] != !0)
-                        .map(|w| w as u16)
-                        .collect();
-                    let states = m.len() / words;
-                    let mut rows = Vec::with_capacity(states * rel.len());
-                    for q in 0..states {
-                        rows.extend(
-                            rel.iter()
-                                .map(|&w| m[q * words + w as usize] | o[w as usize]),
-                        );
-                    }
-                    (c, rel, rows)
-                })
+                .map(|(c, (m, o))| SparseMask::new(c, m, o, words))
                 .collect()
         } else {
             Vec::new()
@@ -1454,9 +1440,8 @@ pub struct Composition<S: Packed = u64> {
     /// Per component, the mask of the union events outside its alphabet.
     outside: Vec<Vec<u64>>,
     /// The masks of successors with more than one word, restricted to the words where each
-    /// component has events (joined with `outside` there): `(component, words, rows)`, row `q`
-    /// being `rows[q * words.len()..]`.
-    sparse_masks: Vec<(usize, Vec<u16>, Vec<u64>)>,
+    /// component has events.
+    sparse_masks: Vec<SparseMask>,
     /// With one mask word: all automata's masks in one array, each already joined with the
     /// events outside the component's alphabet, and each component's offset (`usize::MAX` for
     /// a Rust component).
@@ -2011,6 +1996,63 @@ impl<S: Packed> Composition<S> {
     }
 }
 
+/// One component's successor mask over more than one word, restricted to the words where the
+/// component has events (joined there with the events outside its alphabet): runs of
+/// consecutive words, so that a state's row is and-ed into the enabled events a slice at a time.
+#[derive(Clone, Debug)]
+struct SparseMask {
+    comp: usize,
+    /// `(first word, words)` of each run, in increasing order.
+    runs: Vec<(u16, u16)>,
+    /// The words of all runs.
+    width: usize,
+    /// Row `q` is `rows[q * width..(q + 1) * width]`, the runs' words one after the other.
+    rows: Vec<u64>,
+}
+
+impl SparseMask {
+    /// The mask of component `comp` from its full rows `m` (`words` per state) and the events
+    /// `outside` its alphabet.
+    fn new(comp: usize, m: &[u64], outside: &[u64], words: usize) -> Self {
+        let mut runs: Vec<(u16, u16)> = Vec::new();
+        for w in (0..words).filter(|&w| outside[w] != !0) {
+            match runs.last_mut() {
+                Some((first, len)) if (*first + *len) as usize == w => *len += 1,
+                _ => runs.push((w as u16, 1)),
+            }
+        }
+        let width = runs.iter().map(|&(_, len)| len as usize).sum();
+        let states = m.len() / words;
+        let mut rows = Vec::with_capacity(states * width);
+        for q in 0..states {
+            for &(first, len) in &runs {
+                let ws = first as usize..(first + len) as usize;
+                rows.extend(ws.map(|w| m[q * words + w] | outside[w]));
+            }
+        }
+        Self {
+            comp,
+            runs,
+            width,
+            rows,
+        }
+    }
+
+    /// Ands the row of state `q` into `enabled`.
+    #[inline(always)]
+    fn restrict(&self, q: usize, enabled: &mut [u64]) {
+        let mut row = &self.rows[q * self.width..(q + 1) * self.width];
+        for &(first, len) in &self.runs {
+            let (head, rest) = row.split_at(len as usize);
+            let first = first as usize;
+            for (e, &r) in enabled[first..first + len as usize].iter_mut().zip(head) {
+                *e &= r;
+            }
+            row = rest;
+        }
+    }
+}
+
 impl<S: Packed> Model for Composition<S> {
     type State = S;
 
@@ -2110,12 +2152,8 @@ impl<S: Packed> Composition<S> {
         // theirs here (their step decides).
         let mut enabled = [!0u64; MAX_MASK_WORDS];
         let enabled = &mut enabled[..self.words];
-        for (c, rel, rows) in &self.sparse_masks {
-            let k = rel.len();
-            let q = t[*c] as usize;
-            for (&w, &r) in rel.iter().zip(&rows[q * k..(q + 1) * k]) {
-                enabled[w as usize] &= r;
-            }
+        for m in &self.sparse_masks {
+            m.restrict(t[m.comp] as usize, enabled);
         }
         for (w, &bits) in enabled.iter().enumerate() {
             let mut bits = bits;

@@ -624,7 +624,12 @@ pub(crate) fn explore<M: Model>(
         }
         level_starts.push(states.len());
         peak = peak.max(visited.bytes() + states.capacity() as u64 * key);
-        meter.read();
+        // A reading takes some microseconds (14 here, from `/proc/self/status`) with the other
+        // workers idle: after a level small enough for one worker, the readings every
+        // `Meter::EVERY` states counted suffice (the closed loop has 85 such levels of 95).
+        if hi - lo >= SEQUENTIAL {
+            meter.read();
+        }
         if config.stop_at_violation && hits.iter().any(Option::is_some) {
             incomplete = Some("stopped at the first violation".into());
         }

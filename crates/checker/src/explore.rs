@@ -603,6 +603,8 @@ pub(crate) fn explore<M: Model>(
                 *h = min_opt(*h, *x);
             }
         }
+        // The bytes the level's sort borrows beside the states.
+        let mut scratch = 0;
         match &mut visited {
             Visited::Dense { seen, known } if scan => read_new(seen, known, &mut states),
             v => {
@@ -613,7 +615,15 @@ pub(crate) fn explore<M: Model>(
                 for a in accs {
                     states.extend_from_slice(&a.new);
                 }
-                states[start..].par_sort_unstable();
+                if M::State::WORDS == 1 {
+                    // A one-word state is ordered as its word: a radix sort, with a buffer the
+                    // size of the level (the closed loop's bit-field words use 34 bits of 64,
+                    // and bytes that are the same in every state take no pass).
+                    radsort::sort_by_key(&mut states[start..], |s| s.word(0));
+                    scratch = (states.len() - start) as u64 * key;
+                } else {
+                    states[start..].par_sort_unstable();
+                }
                 if let Visited::Dense { known, .. } = v {
                     for &t in &states[start..] {
                         let i = t.index();
@@ -623,7 +633,7 @@ pub(crate) fn explore<M: Model>(
             }
         }
         level_starts.push(states.len());
-        peak = peak.max(visited.bytes() + states.capacity() as u64 * key);
+        peak = peak.max(visited.bytes() + states.capacity() as u64 * key + scratch);
         // A reading takes some microseconds (14 here, from `/proc/self/status`) with the other
         // workers idle: after a level small enough for one worker, the readings every
         // `Meter::EVERY` states counted suffice (the closed loop has 85 such levels of 95).

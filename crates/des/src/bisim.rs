@@ -23,7 +23,7 @@ use serde::Serialize;
 use crate::alphabet::Alphabet;
 use crate::automaton::Automaton;
 use crate::id::{EventId, StateId};
-use crate::lockstep::{End, PairSeen, Search, Step, from_fn};
+use crate::lockstep::{Budget, End, PairSeen, Step, from_fn};
 use crate::verdict::Verdict;
 
 /// Options of [`bisimilar_with`].
@@ -138,9 +138,26 @@ pub fn bisimilar_with(
     b: &Automaton,
     options: &BisimOptions,
 ) -> Verdict<BisimWitness> {
+    bisimilar_within(a, b, options, &Budget::default())
+}
+
+/// [`bisimilar_with`] within a budget on the search over pairs of states that decides two
+/// deterministic automata: [`Verdict::Unknown`] with the reason when it meets more than
+/// `budget.max_states` pairs or `budget.limit` (asked with the number met) stops it. The
+/// partition refinement that decides nondeterministic operands works on the disjoint union of
+/// the two automata, no larger than the inputs, and is not bounded.
+pub fn bisimilar_within(
+    a: &Automaton,
+    b: &Automaton,
+    options: &BisimOptions,
+    budget: &Budget,
+) -> Verdict<BisimWitness> {
     let union = Union::new(a, b);
     let witness = if a.is_deterministic() && b.is_deterministic() {
-        union.pair_search(options.respect_marking)
+        match union.pair_search(options.respect_marking, budget) {
+            Ok(w) => w,
+            Err(reason) => return Verdict::Unknown(reason),
+        }
     } else {
         union.refine_and_play(options.respect_marking)
     };
@@ -615,8 +632,12 @@ impl<'a> Union<'a> {
 
     /// Breadth-first search over pairs of states of two deterministic automata (the lockstep
     /// search of [`crate::lockstep`]): a pair that differs in its enabled events (or marking)
-    /// ends a shortest witness.
-    fn pair_search(&self, respect_marking: bool) -> Option<BisimWitness> {
+    /// ends a shortest witness. `Err` is the reason the budget stopped the search.
+    fn pair_search(
+        &self,
+        respect_marking: bool,
+        budget: &Budget,
+    ) -> Result<Option<BisimWitness>, String> {
         let (ia, ib) = self.initials();
         let base = self.lts.offsets[1] as u32;
         let marking_differs = |(p, q): (u32, u32)| {
@@ -653,14 +674,19 @@ impl<'a> Union<'a> {
             },
         );
         let seen = PairSeen::of_states(base as usize, self.lts.len() - base as usize);
-        let out = Search::with_seen(seen).run(&mut expand, [(ia[0], ib[0] - base)]);
+        let out = budget
+            .search(seen)
+            .run(&mut expand, [(ia[0], ib[0] - base)]);
+        if let Some(reason) = budget.reason(&out.end, "compared pairs of states") {
+            return Err(reason);
+        }
         let End::Differs {
             trace,
             found: (ending, last),
             ..
         } = out.end
         else {
-            return None;
+            return Ok(None);
         };
         let steps = trace
             .into_iter()
@@ -672,11 +698,11 @@ impl<'a> Union<'a> {
                 right: self.label(q),
             })
             .collect();
-        Some(BisimWitness {
+        Ok(Some(BisimWitness {
             start: Some((self.label(ia[0]), self.label(ib[0]))),
             steps,
             ending,
-        })
+        }))
     }
 
     /// An event enabled on one side of `(p, q)` and not the other, with the side enabling it.
@@ -987,7 +1013,7 @@ mod tests {
         #[test]
         fn pair_search_agrees_with_refinement(a in det(), b in det(), marking in any::<bool>()) {
             let u = Union::new(&a, &b);
-            let direct = u.pair_search(marking);
+            let direct = u.pair_search(marking, &Budget::default()).expect("no budget");
             let refined = u.refine_and_play(marking);
             prop_assert_eq!(direct.is_some(), refined.is_some());
             if let (Some(d), Some(r)) = (&direct, &refined) {

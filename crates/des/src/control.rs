@@ -57,7 +57,7 @@ use crate::automaton::{Automaton, AutomatonBuilder, Edge};
 use crate::compose::ComposeOptions;
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
-use crate::lockstep::{End, PairSeen, Search, Step, from_fn};
+use crate::lockstep::{Budget, End, Limit, PairSeen, Step, from_fn};
 use crate::verdict::Verdict;
 
 /// How a specification fails to be controllable: after the string `string`, which both the plant
@@ -114,7 +114,22 @@ pub fn is_controllable(
     plant: &Automaton,
     spec: &Automaton,
 ) -> Result<Verdict<ControllabilityWitness>> {
-    let Some(lp) = ClosedLoop::new(plant, spec, None)? else {
+    is_controllable_within(plant, spec, &Budget::default())
+}
+
+/// [`is_controllable`] within a budget on the closed loop it searches: when more than
+/// `budget.max_states` pairs of plant and specification states are met, or `budget.limit`
+/// (asked with the number of pairs met) gives a reason, before the search is decided, the
+/// verdict is [`Verdict::Unknown`] with the reason.
+///
+/// # Errors
+/// As [`is_controllable`].
+pub fn is_controllable_within(
+    plant: &Automaton,
+    spec: &Automaton,
+    budget: &Budget,
+) -> Result<Verdict<ControllabilityWitness>> {
+    let Some(lp) = ClosedLoop::new(plant, spec, None, None)? else {
         return Ok(Verdict::Holds);
     };
     // The lockstep search of `crate::lockstep` over the pairs (plant state, specification
@@ -132,7 +147,10 @@ pub fn is_controllable(
         },
     );
     let seen = PairSeen::of_states(plant.num_states(), spec.num_states());
-    let out = Search::with_seen(seen).run(&mut expand, [lp.pair(0)]);
+    let out = budget.search(seen).run(&mut expand, [lp.pair(0)]);
+    if let Some(reason) = budget.reason(&out.end, "closed-loop states") {
+        return Ok(Verdict::Unknown(reason));
+    }
     if let End::Differs {
         trace,
         node: (g, h),
@@ -167,8 +185,9 @@ pub fn supcon(plant: &Automaton, spec: &Automaton) -> Result<Automaton> {
 }
 
 /// [`supcon`] with options for the closed loop of plant and specification: `name_states` names
-/// each state of the result `g|h` after its plant and specification states, and `max_states`
-/// bounds the closed loop ([`DesError::TooLarge`] beyond it).
+/// each state of the result `g|h` after its plant and specification states, `max_states`
+/// bounds the closed loop ([`DesError::TooLarge`] beyond it), and `limit` is asked with the
+/// number of closed-loop states built so far ([`DesError::Stopped`] when it gives a reason).
 ///
 /// The algorithm is the fixpoint of MATH.md 3.3 in its worklist form: in the closed loop, a state
 /// where the plant enables an uncontrollable event that the specification disables is removed,
@@ -179,14 +198,16 @@ pub fn supcon(plant: &Automaton, spec: &Automaton) -> Result<Automaton> {
 /// state is kept. Each wave costs `O(states + transitions)`.
 ///
 /// # Errors
-/// As [`is_controllable`], and [`DesError::TooLarge`] when the closed loop exceeds `max_states`.
+/// As [`is_controllable`], [`DesError::TooLarge`] when the closed loop exceeds `max_states`, and
+/// [`DesError::Stopped`] when the limit stops it.
 pub fn supcon_with(
     plant: &Automaton,
     spec: &Automaton,
     options: &ComposeOptions,
 ) -> Result<Automaton> {
     let name = format!("supcon({},{})", plant.name(), spec.name());
-    let Some(mut lp) = ClosedLoop::new(plant, spec, options.max_states)? else {
+    let Some(mut lp) = ClosedLoop::new(plant, spec, options.max_states, options.limit.as_ref())?
+    else {
         return Ok(AutomatonBuilder::new(name, plant.alphabet().clone()).build());
     };
 
@@ -377,12 +398,19 @@ struct ClosedLoop<'a> {
     plant_state: Vec<u32>,
     spec_state: Vec<u32>,
     limit: usize,
+    /// Asked with the number of pairs built ([`DesError::Stopped`]).
+    stop: Option<&'a Limit>,
 }
 
 impl<'a> ClosedLoop<'a> {
     /// Checks the arguments and starts the loop at the pair of initial states; `None` when plant
     /// or specification generates the empty language.
-    fn new(plant: &Automaton, spec: &'a Automaton, limit: Option<usize>) -> Result<Option<Self>> {
+    fn new(
+        plant: &Automaton,
+        spec: &'a Automaton,
+        limit: Option<usize>,
+        stop: Option<&'a Limit>,
+    ) -> Result<Option<Self>> {
         for e in spec.alphabet().names() {
             if !plant.alphabet().contains(e) {
                 return Err(DesError::Invalid(format!(
@@ -416,6 +444,7 @@ impl<'a> ClosedLoop<'a> {
             plant_state: Vec::new(),
             spec_state: Vec::new(),
             limit: limit.unwrap_or(StateId::MAX).min(StateId::MAX),
+            stop,
         };
         lp.add(g0, h0)?;
         Ok(Some(lp))
@@ -445,6 +474,9 @@ impl<'a> ClosedLoop<'a> {
                     given: self.plant_state.len() + 1,
                     limit: self.limit,
                 });
+            }
+            if let Some(why) = self.stop.and_then(|l| l.ask(next as u64 + 1)) {
+                return Err(DesError::Stopped(why));
             }
             self.plant_state.push(g.as_u32());
             self.spec_state.push(h.as_u32());
@@ -810,6 +842,44 @@ mod tests {
         ));
         let plant2 = sync(&[&machine(1), &machine(2)]);
         assert_eq!(supcon(&plant2, &buffer).expect("valid").num_states(), 6);
+    }
+
+    #[test]
+    fn a_limit_stops_the_closed_loop_and_the_controllability_search() {
+        use crate::lockstep::{Budget, Limit};
+        let (plant, buffer) = factory();
+        let stop_at_3 = || Limit::new(1, |met| (met >= 3).then(|| format!("stopped at {met}")));
+        let options = ComposeOptions {
+            limit: Some(stop_at_3()),
+            ..ComposeOptions::default()
+        };
+        assert_eq!(
+            supcon_with(&plant, &buffer, &options).unwrap_err(),
+            DesError::Stopped("stopped at 3".into())
+        );
+        // The search meets 3 pairs before its witness (after s1 f1 s1): undecided.
+        let limited = Budget {
+            max_states: None,
+            limit: Some(stop_at_3()),
+        };
+        assert_eq!(
+            is_controllable_within(&plant, &buffer, &limited).unwrap(),
+            Verdict::Unknown("stopped at 3".into())
+        );
+        let bounded = Budget {
+            max_states: Some(2),
+            limit: None,
+        };
+        assert_eq!(
+            is_controllable_within(&plant, &buffer, &bounded).unwrap(),
+            Verdict::Unknown("closed-loop states: 3 exceeds the limit of 2".into())
+        );
+        assert!(
+            is_controllable_within(&plant, &buffer, &Budget::default())
+                .unwrap()
+                .witness()
+                .is_some()
+        );
     }
 
     /// The `n`-machine transfer line: machines in a row, a one-slot buffer between neighbours

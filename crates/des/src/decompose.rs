@@ -37,9 +37,9 @@ use crate::automaton::{Automaton, AutomatonBuilder};
 use crate::compose::{ComposeOptions, sync_with};
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
-use crate::lockstep::{End, Outcome, PairSeen, Search, Step, from_fn};
+use crate::lockstep::{Budget, End, Limit, Outcome, PairSeen, Search, Step, from_fn};
 use crate::minimize::language_classes;
-use crate::project::{epsilon_classes, project_observer_ids, project_quotient_ids};
+use crate::project::{epsilon_classes, project_observer_within, project_quotient_ids};
 use crate::verdict::Verdict;
 
 /// Which natural projection builds the local automata `P_i(A)` (MATH.md 2.4).
@@ -173,12 +173,17 @@ pub struct Options {
     /// The largest observer projection or team composition built; beyond it the verdicts that
     /// need it are [`Verdict::Unknown`].
     pub max_states: Option<usize>,
+    /// Asked with the number of states built so far by the observer projections and the team
+    /// compositions (a run's memory budget: `checker::memory::des_limit`); when it gives a
+    /// reason, the verdicts that need them are [`Verdict::Unknown`] with it.
+    pub limit: Option<Limit>,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
             max_states: Some(1 << 20),
+            limit: None,
         }
     }
 }
@@ -1043,7 +1048,7 @@ fn team(locals: &[Automaton], options: &Options) -> std::result::Result<Automato
         &ComposeOptions {
             name_states: true,
             max_states: options.max_states,
-            limit: None,
+            limit: options.limit.clone(),
         },
     )
     .map_err(|e| format!("the team composition was not built: {e}"))
@@ -1199,7 +1204,7 @@ pub fn direct(
 /// states). Local states are named by the states of `A` they stand for: `{q1,q2}` is the class
 /// (quotient) or the unobservable reach (observer) holding `q1` and `q2`. Errors: a
 /// nondeterministic `A`; [`DesError::TooLarge`] when an observer projection exceeds
-/// `options.max_states`.
+/// `options.max_states`, [`DesError::Stopped`] when `options.limit` stops one.
 pub fn local_automata(
     a: &Automaton,
     agents: &Agents,
@@ -1236,7 +1241,11 @@ fn locals_with_sets(
         let name = format!("P{}({})", i + 1, a.name());
         let (local, sets) = match form {
             Projection::Observer => {
-                let o = project_observer_ids(&acc, &keep, options.max_states)?;
+                let budget = Budget {
+                    max_states: options.max_states,
+                    limit: options.limit.clone(),
+                };
+                let o = project_observer_within(&acc, &keep, &budget)?;
                 let sets = observer_sets(&acc, agents.mask(i), &o);
                 (o, sets)
             }
@@ -1357,7 +1366,7 @@ pub fn direct_relation(
     let compose = ComposeOptions {
         name_states: false,
         max_states: options.max_states,
-        limit: None,
+        limit: options.limit.clone(),
     };
     let Ok((team, tuples)) = crate::compose::sync_tuples(&refs, &compose) else {
         return Ok(None);
@@ -1423,14 +1432,15 @@ fn named_accessible(a: &Automaton) -> Automaton {
 /// DC4 and the direct test, with the differences between the forms.
 ///
 /// Errors: a nondeterministic `A`, or agents resolved against another alphabet. A budget hit
-/// (`options.max_states`) makes the affected verdicts [`Verdict::Unknown`].
+/// (`options.max_states`) or a stop of the limit (`options.limit`) makes the affected verdicts
+/// [`Verdict::Unknown`].
 pub fn check(a: &Automaton, agents: &Agents, options: &Options) -> Result<Report> {
     require_deterministic(a)?;
     check_agents(a, agents)?;
     let form_report = |form: Projection| -> Result<FormReport> {
         let locals = match local_automata(a, agents, form, options) {
             Ok(l) => l,
-            Err(e @ DesError::TooLarge { .. }) => {
+            Err(e @ (DesError::TooLarge { .. } | DesError::Stopped(_))) => {
                 let reason = format!("the {} projections were not built: {e}", form.word());
                 return Ok(FormReport {
                     form,

@@ -17,6 +17,7 @@ use crate::alphabet::Alphabet;
 use crate::automaton::{Automaton, Edge};
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
+use crate::lockstep::{Budget, Limit};
 use crate::reach::accessible;
 
 /// The deterministic automaton accepting the same generated and marked languages as `a`.
@@ -34,6 +35,20 @@ pub fn determinize(a: &Automaton) -> Automaton {
 /// [`determinize`] with a state budget: [`DesError::TooLarge`] when the result would have more
 /// than `max_states` states.
 pub fn determinize_with(a: &Automaton, max_states: Option<usize>) -> Result<Automaton> {
+    determinize_within(
+        a,
+        &Budget {
+            max_states,
+            limit: None,
+        },
+    )
+}
+
+/// [`determinize`] within a budget: [`DesError::TooLarge`] when the result would have more than
+/// `budget.max_states` states, [`DesError::Stopped`] when `budget.limit`, asked with the number
+/// of subsets built so far, gives a reason.
+pub fn determinize_within(a: &Automaton, budget: &Budget) -> Result<Automaton> {
+    let max_states = budget.max_states;
     if a.is_deterministic() {
         let acc = accessible(a);
         if let Some(limit) = max_states
@@ -48,13 +63,7 @@ pub fn determinize_with(a: &Automaton, max_states: Option<usize>) -> Result<Auto
         return Ok(acc);
     }
     let map: Vec<Option<EventId>> = a.alphabet().ids().map(Some).collect();
-    subset_construction(
-        a,
-        &map,
-        a.alphabet().clone(),
-        max_states,
-        "determinized states",
-    )
+    subset_construction(a, &map, a.alphabet().clone(), budget, "determinized states")
 }
 
 /// The subset construction over the reachable subsets of `a`, reading every event `e` of `a` as
@@ -62,17 +71,19 @@ pub fn determinize_with(a: &Automaton, max_states: Option<usize>) -> Result<Auto
 ///
 /// With epsilon moves every subset is closed under them (the unobservable reach `UR` of
 /// MATH.md 2.4): the initial state is `UR(Q0)` and `Δ(S, e) = UR({δ(x, e') : x ∈ S,
-/// event_map[e'] = e})`, defined when nonempty. `what` names the states in a budget error.
+/// event_map[e'] = e})`, defined when nonempty. `what` names the states in a budget error;
+/// `budget.limit` is asked with the number of subsets built so far.
 pub(crate) fn subset_construction(
     a: &Automaton,
     event_map: &[Option<EventId>],
     alphabet: Alphabet,
-    max_states: Option<usize>,
+    budget: &Budget,
     what: &str,
 ) -> Result<Automaton> {
     let n = a.num_states();
     let k = alphabet.len();
-    let limit = max_states.unwrap_or(StateId::MAX).min(StateId::MAX);
+    let limit = budget.max_states.unwrap_or(StateId::MAX).min(StateId::MAX);
+    let stop = budget.limit.as_ref();
 
     // Split the edges once into epsilon successors and relabelled observable edges (CSR each).
     let mut eps_off = Vec::with_capacity(n + 1);
@@ -115,7 +126,7 @@ pub(crate) fn subset_construction(
         ));
     }
     closure.close(&mut scratch, has_eps, &eps_off, &eps);
-    sets.intern(&scratch, a, limit, what)?;
+    sets.intern(&scratch, a, limit, stop, what)?;
 
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); k];
     let mut touched: Vec<u32> = Vec::new();
@@ -138,7 +149,7 @@ pub(crate) fn subset_construction(
             scratch.clear();
             scratch.append(&mut buckets[e as usize]);
             closure.close(&mut scratch, has_eps, &eps_off, &eps);
-            let target = sets.intern(&scratch, a, limit, what)?;
+            let target = sets.intern(&scratch, a, limit, stop, what)?;
             edges.push(Edge {
                 event: EventId::from_u32(e),
                 target: StateId::from_u32(target),
@@ -181,7 +192,16 @@ impl SubsetTable {
     }
 
     /// The id of the sorted, nonempty subset `set`, added when new.
-    fn intern(&mut self, set: &[u32], a: &Automaton, limit: usize, what: &str) -> Result<u32> {
+    /// [`DesError::TooLarge`] beyond `limit` subsets; [`DesError::Stopped`] when `stop`,
+    /// asked with the number of subsets, gives a reason.
+    fn intern(
+        &mut self,
+        set: &[u32],
+        a: &Automaton,
+        limit: usize,
+        stop: Option<&Limit>,
+        what: &str,
+    ) -> Result<u32> {
         if let Some(&id) = self.index.get(set) {
             return Ok(id);
         }
@@ -192,6 +212,9 @@ impl SubsetTable {
                 given: id + 1,
                 limit,
             });
+        }
+        if let Some(why) = stop.and_then(|l| l.ask(id as u64 + 1)) {
+            return Err(DesError::Stopped(why));
         }
         self.starts.push(self.data.len());
         self.data.extend_from_slice(set);
@@ -342,6 +365,31 @@ mod tests {
         );
         assert_eq!(
             determinize_with(&second_to_last_a(), Some(4))
+                .unwrap()
+                .num_states(),
+            4
+        );
+    }
+
+    #[test]
+    fn a_limit_stops_the_subset_construction() {
+        // Asked every 2 subsets, with the count met: it stops at the fourth.
+        let limit = Limit::new(2, |met| (met >= 4).then(|| format!("stopped at {met}")));
+        let budget = Budget {
+            max_states: None,
+            limit: Some(limit),
+        };
+        assert_eq!(
+            determinize_within(&second_to_last_a(), &budget).unwrap_err(),
+            DesError::Stopped("stopped at 4".into())
+        );
+        // A limit that never stops changes nothing.
+        let never = Budget {
+            max_states: None,
+            limit: Some(Limit::new(1, |_| None)),
+        };
+        assert_eq!(
+            determinize_within(&second_to_last_a(), &never)
                 .unwrap()
                 .num_states(),
             4

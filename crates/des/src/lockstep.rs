@@ -186,6 +186,51 @@ impl std::fmt::Debug for Limit {
     }
 }
 
+/// The bounds of one construction or decision that can grow beyond its inputs' size (a subset
+/// construction, a closed loop, a lockstep search over pairs): at most `max_states` states (or
+/// nodes) built, and the [`Limit`] asked as they are met. The operations that take one
+/// (`determinize::determinize_within`, `project::project_observer_within`,
+/// `control::is_controllable_within`, `language::languages_equal_within`,
+/// `bisim::bisimilar_within`) end with [`crate::DesError::TooLarge`] or
+/// [`crate::DesError::Stopped`] when they build an automaton, and with
+/// [`crate::Verdict::Unknown`] and the reason when they decide something. The default bounds
+/// nothing.
+#[derive(Clone, Debug, Default)]
+pub struct Budget {
+    /// The most states (or search nodes) built; `None`: no bound.
+    pub max_states: Option<usize>,
+    /// Asked with the number of states met so far (a run's memory budget:
+    /// `checker::memory::des_limit`); `None`: no limit.
+    pub limit: Option<Limit>,
+}
+
+impl Budget {
+    /// The reason a search under this budget gives for its end, when the budget or the limit
+    /// ended it (`what` names the nodes, "closed-loop states"): the text of
+    /// [`crate::DesError::TooLarge`] or the limit's reason; `None` for the other ends.
+    pub fn reason<N, L, F>(&self, end: &End<N, L, F>, what: &str) -> Option<String> {
+        match end {
+            End::Budget(met) => Some(
+                crate::DesError::TooLarge {
+                    what: what.to_string(),
+                    given: usize::try_from(*met).unwrap_or(usize::MAX),
+                    limit: self.max_states.unwrap_or(usize::MAX),
+                }
+                .to_string(),
+            ),
+            End::Limit(why) => Some(why.clone()),
+            End::Agrees | End::Differs { .. } => None,
+        }
+    }
+
+    /// A search over `seen` bounded by this budget: [`Search::max_nodes`] and [`Search::limit`].
+    pub fn search<S>(&self, seen: S) -> Search<S> {
+        Search::with_seen(seen)
+            .max_nodes(self.max_states.map(|m| m as u64))
+            .limit(self.limit.clone())
+    }
+}
+
 /// The result of a search: how it ended, and the nodes and edges it went through.
 #[derive(Clone, Debug)]
 pub struct Outcome<N, L, F> {

@@ -23,6 +23,7 @@ use crate::determinize::subset_construction;
 use crate::error::{DesError, Result};
 use crate::id::{EventId, StateId};
 use crate::language::{Lang, WordWitness, language_equal};
+use crate::lockstep::Budget;
 use crate::verdict::Verdict;
 
 /// The observer projection of `a` onto the events named in `keep_names` (every name must be an
@@ -41,8 +42,26 @@ pub fn project_observer_ids(
     keep: &[EventId],
     max_states: Option<usize>,
 ) -> Result<Automaton> {
+    project_observer_within(
+        a,
+        keep,
+        &Budget {
+            max_states,
+            limit: None,
+        },
+    )
+}
+
+/// [`project_observer_ids`] within a budget: [`DesError::TooLarge`] beyond
+/// `budget.max_states` states, [`DesError::Stopped`] when `budget.limit`, asked with the number
+/// of subsets built so far, gives a reason.
+pub fn project_observer_within(
+    a: &Automaton,
+    keep: &[EventId],
+    budget: &Budget,
+) -> Result<Automaton> {
     let (map, alphabet) = kept_alphabet(a, keep)?;
-    subset_construction(a, &map, alphabet, max_states, "observer projection states")
+    subset_construction(a, &map, alphabet, budget, "observer projection states")
 }
 
 /// The paper's quotient projection of `a` onto the events named in `keep_names`.

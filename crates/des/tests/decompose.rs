@@ -279,6 +279,7 @@ fn budget_hit_is_unknown() {
         &agents,
         &Options {
             max_states: Some(1),
+            limit: None,
         },
     )
     .unwrap();

@@ -3,9 +3,10 @@
 use std::path::PathBuf;
 
 use des::Verdict;
-use des::bisim::{BisimEnding, BisimOptions, Side, bisimilar_with};
+use des::bisim::{BisimEnding, BisimOptions, Side, bisimilar_within};
 
 use super::Ctx;
+use crate::budget::BudgetArgs;
 use crate::files;
 use crate::report::{BooleanReport, word_text};
 
@@ -19,6 +20,11 @@ pub struct Args {
     /// Also require related states to agree on marking (the paper ignores marking).
     #[arg(long)]
     pub marking: bool,
+    /// The bounds of the search over pairs of states of two deterministic automata (beyond them
+    /// the answer is unknown; the partition refinement for nondeterministic ones is no larger
+    /// than the inputs).
+    #[command(flatten)]
+    pub budget: BudgetArgs,
 }
 
 /// Prints `true`, or `false` with a play of the bisimulation game the defender loses: each step
@@ -33,7 +39,8 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         Side::Left => args.a.display().to_string(),
         Side::Right => args.b.display().to_string(),
     };
-    let report = match bisimilar_with(&a, &b, &options) {
+    let budget = args.budget.budget("compared pairs of states");
+    let report = match bisimilar_within(&a, &b, &options, &budget) {
         Verdict::Holds => BooleanReport::holds(),
         Verdict::Unknown(r) => BooleanReport::unknown(r),
         Verdict::Violated(w) => {

@@ -46,6 +46,10 @@ pub struct Args {
     /// need it are unknown.
     #[arg(long, default_value_t = 1 << 20, value_name = "N")]
     pub max_states: usize,
+    /// The memory budget of the projections and team compositions (beyond it the verdicts that
+    /// need them are unknown).
+    #[command(flatten)]
+    pub memory: crate::budget::MemoryArgs,
 }
 
 /// Splits one agent's event list: commas and whitespace separate, empty items are dropped.
@@ -112,8 +116,10 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         }
     }
     let agents = Agents::new(&a, &sets).map_err(|e| InputError::from_des(&args.input, e))?;
+    args.memory.apply();
     let options = Options {
         max_states: Some(args.max_states),
+        limit: checker::memory::des_limit(checker::memory::budget(), "states"),
     };
     let report = check(&a, &agents, &options).map_err(|e| InputError::from_des(&args.input, e))?;
     let form = if args.quotient {

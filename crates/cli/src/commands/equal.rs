@@ -6,9 +6,10 @@ use std::path::PathBuf;
 use serde_json::json;
 
 use des::Verdict;
-use des::language::{Lang, languages_equal};
+use des::language::{Lang, languages_equal_within};
 
 use super::Ctx;
+use crate::budget::BudgetArgs;
 use crate::files;
 use crate::report::{BooleanReport, word_text};
 
@@ -19,14 +20,19 @@ pub struct Args {
     pub a: PathBuf,
     /// The second automaton.
     pub b: PathBuf,
+    /// The bounds of the search (beyond them the answer is unknown).
+    #[command(flatten)]
+    pub budget: BudgetArgs,
 }
 
 /// Prints `true` when `L(A) = L(B)` and `Lm(A) = Lm(B)`, else `false` and a shortest string in
-/// one language and not the other (generated languages are compared first).
+/// one language and not the other (generated languages are compared first); `unknown` with the
+/// reason when a limit stops a determinization or the search.
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let a = files::load_operand(&args.a)?;
     let b = files::load_operand(&args.b)?;
-    let report = match languages_equal(&a, &b) {
+    let budget = args.budget.budget("compared states");
+    let report = match languages_equal_within(&a, &b, &budget) {
         Verdict::Holds => BooleanReport::holds(),
         Verdict::Unknown(r) => BooleanReport::unknown(r),
         Verdict::Violated(w) => {

@@ -5,11 +5,13 @@ use std::path::PathBuf;
 
 use serde_json::{Value, json};
 
-use des::language::{Lang, WordWitness, language_equal_with};
-use des::project::{project_observer_ids, project_quotient_ids};
+use des::language::{Lang, WordWitness, language_equal_within};
+use des::lockstep::Budget;
+use des::project::{project_observer_within, project_quotient_ids};
 use des::{Automaton, DesError, Verdict};
 
 use super::Ctx;
+use crate::budget::{BudgetArgs, Stopped};
 use crate::files::{self, InputError};
 use crate::report::word_text;
 
@@ -31,13 +33,28 @@ pub struct Args {
     /// The output file (.gen, .json, .fsm, .wmod, .cif or .dot).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// The bounds of the observer (the output, or with --quotient only the comparison) and of
+    /// the comparison of the two forms.
+    #[command(flatten)]
+    pub budget: BudgetArgs,
 }
 
 /// Projects, writes the result, and reports whether the two forms of projection have the same
 /// languages (and a shortest string where they differ; `forms_agree` is `null` when the
-/// comparison would exceed its budget).
+/// comparison would exceed its budget). A limit that stops the observer when it is the output
+/// stops the command with [`Stopped`]; one that stops the comparison leaves it undecided.
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     files::check_output(&args.output)?;
+    let budget = args.budget.budget("observer states");
+    // The comparison is a side report: never beyond its own bound, whatever --max-states says.
+    let comparison_budget = Budget {
+        max_states: Some(
+            budget
+                .max_states
+                .map_or(COMPARISON_BUDGET, |m| m.min(COMPARISON_BUDGET)),
+        ),
+        limit: budget.limit.clone(),
+    };
     let a = files::load_operand(&args.input)?;
     let keep: Vec<&str> = args
         .events
@@ -61,13 +78,21 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let quotient = project_quotient_ids(&a, &ids).map_err(fail)?;
     let observer = if args.quotient {
         // Only needed for the comparison: bounded, since the subset construction can explode.
-        match project_observer_ids(&a, &ids, Some(COMPARISON_BUDGET)) {
-            Ok(o) => Some(o),
-            Err(DesError::TooLarge { .. }) => None,
+        match project_observer_within(&a, &ids, &comparison_budget) {
+            Ok(o) => Ok(o),
+            Err(e @ (DesError::TooLarge { .. } | DesError::Stopped(_))) => Err(e.to_string()),
             Err(e) => return Err(fail(e).into()),
         }
     } else {
-        Some(project_observer_ids(&a, &ids, None).map_err(fail)?)
+        Ok(
+            project_observer_within(&a, &ids, &budget).map_err(|e| match e {
+                e @ (DesError::TooLarge { .. } | DesError::Stopped(_)) => Stopped::or_error(
+                    format!("the observer projection of {}", args.input.display()),
+                    e,
+                ),
+                other => fail(other).into(),
+            })?,
+        )
     };
     let form = if args.quotient {
         "quotient"
@@ -76,10 +101,8 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     };
     let mut extra = vec![("projection", Value::from(form))];
     let comparison = match &observer {
-        None => Verdict::Unknown(format!(
-            "the observer has more than {COMPARISON_BUDGET} states"
-        )),
-        Some(observer) => compare(&quotient, observer),
+        Err(reason) => Verdict::Unknown(format!("the observer was not built: {reason}")),
+        Ok(observer) => compare(&quotient, observer, &comparison_budget),
     };
     match comparison {
         Verdict::Holds => extra.push(("forms_agree", Value::Bool(true))),
@@ -110,15 +133,25 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let result = if args.quotient {
         quotient
     } else {
-        observer.expect("the observer is computed without a budget when requested")
+        match observer {
+            Ok(o) => o,
+            // Not reached: without --quotient a stopped observer has returned above.
+            Err(reason) => {
+                return Err(Stopped {
+                    what: format!("the observer projection of {}", args.input.display()),
+                    reason,
+                }
+                .into());
+            }
+        }
     };
     ctx.save_and_report(&result, &args.output, &extra)
 }
 
 /// Compares the generated, then the marked languages of the two forms.
-fn compare(quotient: &Automaton, observer: &Automaton) -> Verdict<WordWitness> {
+fn compare(quotient: &Automaton, observer: &Automaton, budget: &Budget) -> Verdict<WordWitness> {
     for which in [Lang::Generated, Lang::Marked] {
-        match language_equal_with(quotient, observer, which, Some(COMPARISON_BUDGET)) {
+        match language_equal_within(quotient, observer, which, budget) {
             Verdict::Holds => {}
             other => return other,
         }

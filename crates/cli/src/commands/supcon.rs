@@ -11,6 +11,7 @@ use des::control::supcon_with;
 use des::{Automaton, DesError, Kind};
 
 use super::Ctx;
+use crate::budget::{BudgetArgs, Stopped};
 use crate::files::{self, InputError};
 
 /// Arguments of `des supcon`.
@@ -24,17 +25,33 @@ pub struct Args {
     /// The output file (.gen, .json, .fsm, .wmod, .cif or .dot).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// The bounds of the compositions and of the closed loop.
+    #[command(flatten)]
+    pub budget: BudgetArgs,
 }
 
-const NAMED: ComposeOptions = ComposeOptions {
-    name_states: true,
-    max_states: None,
-    limit: None,
-};
+impl Args {
+    /// What the command builds, naming its input files.
+    fn what(&self) -> String {
+        match &self.spec {
+            Some(spec) => format!(
+                "the supervisor of {} and {}",
+                self.plant.display(),
+                spec.display()
+            ),
+            None => format!("the supervisor of {}", self.plant.display()),
+        }
+    }
+}
 
 /// The composition of a module's components of one kind; a module without such a component is
-/// bad input.
-fn compose_kind(args: &Args, automata: &[Automaton], kind: Kind) -> anyhow::Result<Automaton> {
+/// bad input; a limit stops it with [`Stopped`].
+fn compose_kind(
+    args: &Args,
+    automata: &[Automaton],
+    kind: Kind,
+    named: &ComposeOptions,
+) -> anyhow::Result<Automaton> {
     if automata.is_empty() {
         return Err(InputError::new(
             &args.plant,
@@ -44,11 +61,14 @@ fn compose_kind(args: &Args, automata: &[Automaton], kind: Kind) -> anyhow::Resu
         )
         .into());
     }
-    Ok(sync_with(&automata.iter().collect::<Vec<_>>(), &NAMED)?)
+    sync_with(&automata.iter().collect::<Vec<_>>(), named).map_err(|e| {
+        let what = format!("the composition of the {kind}s of {}", args.plant.display());
+        Stopped::or_error(what, e)
+    })
 }
 
 /// The plant and the specification: two files, or one module by kinds.
-fn operands(args: &Args) -> anyhow::Result<(Automaton, Automaton)> {
+fn operands(args: &Args, named: &ComposeOptions) -> anyhow::Result<(Automaton, Automaton)> {
     if let Some(spec) = &args.spec {
         return Ok((
             files::load_deterministic(&args.plant)?,
@@ -68,21 +88,28 @@ fn operands(args: &Args) -> anyhow::Result<(Automaton, Automaton)> {
         }
     }
     Ok((
-        compose_kind(args, &parts[0], Kind::Plant)?,
-        compose_kind(args, &parts[1], Kind::Spec)?,
+        compose_kind(args, &parts[0], Kind::Plant, named)?,
+        compose_kind(args, &parts[1], Kind::Spec, named)?,
     ))
 }
 
 /// Writes the trim supervisor, states named `plant|spec` (a `SUPERVISOR` component in `.wmod`
-/// and `.cif`); an empty result (no state) means no nonblocking supervisor exists.
+/// and `.cif`); an empty result (no state) means no nonblocking supervisor exists. A limit stops
+/// the compositions or the closed loop with [`Stopped`].
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     files::check_output(&args.output)?;
-    let (plant, spec) = operands(args)?;
+    let budget = args.budget.budget("states");
+    let named = ComposeOptions {
+        name_states: true,
+        max_states: budget.max_states,
+        limit: budget.limit,
+    };
+    let (plant, spec) = operands(args, &named)?;
     let spec_file = args.spec.as_ref().unwrap_or(&args.plant);
-    let result = supcon_with(&plant, &spec, &NAMED).map_err(|e| match e {
+    let result = supcon_with(&plant, &spec, &named).map_err(|e| match e {
         // The only input problem left after loading is an event of the spec the plant lacks.
         e @ DesError::Invalid(_) => InputError::from_des(spec_file, e).into(),
-        other => anyhow::Error::from(other),
+        other => Stopped::or_error(args.what(), other),
     })?;
     let exists = result.num_states() > 0;
     ctx.save_and_report_as(

@@ -189,7 +189,6 @@ fn deterministic_difference(
     let (Some(a0), Some(b0)) = (a.initial_state(), b.initial_state()) else {
         return Ok(None);
     };
-    let max = budget.max_states.unwrap_or(usize::MAX);
     let mut seen = PairSeen::of_states(a.num_states(), b.num_states());
     seen.insert(&(a0, b0));
     let mut pairs: Vec<(StateId, StateId)> = vec![(a0, b0)];
@@ -221,19 +220,8 @@ fn deterministic_difference(
                 }
                 Some(t) => {
                     if seen.insert(&(x.target, t)) {
-                        if pairs.len() >= max {
-                            return Err(budget
-                                .reason::<(), (), ()>(
-                                    &End::Budget(pairs.len() as u64 + 1),
-                                    "compared pairs of states",
-                                )
-                                .unwrap_or_default());
-                        }
-                        if let Some(why) = budget
-                            .limit
-                            .as_ref()
-                            .and_then(|l| l.ask(pairs.len() as u64 + 1))
-                        {
+                        let met = pairs.len() as u64 + 1;
+                        if let Some(why) = budget.stops(met, "compared pairs of states") {
                             return Err(why);
                         }
                         pairs.push((x.target, t));

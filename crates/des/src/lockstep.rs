@@ -223,6 +223,16 @@ impl Budget {
         }
     }
 
+    /// The reason this budget stops a construction about to hold its `met`-th state (`what`
+    /// names them): beyond `max_states`, the text of [`crate::DesError::TooLarge`]; else the
+    /// limit's reason, when it gives one; `None` when it goes on.
+    pub fn stops(&self, met: u64, what: &str) -> Option<String> {
+        if self.max_states.is_some_and(|m| met > m as u64) {
+            return self.reason::<(), (), ()>(&End::Budget(met), what);
+        }
+        self.limit.as_ref().and_then(|l| l.ask(met))
+    }
+
     /// A search over `seen` bounded by this budget: [`Search::max_nodes`] and [`Search::limit`].
     pub fn search<S>(&self, seen: S) -> Search<S> {
         Search::with_seen(seen)

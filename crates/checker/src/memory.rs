@@ -119,56 +119,12 @@ impl Meter {
     }
 }
 
+// The tests that measure the process's resident set are `tests/resident.rs` and
+// `tests/memory_budget.rs`, each a test binary of its own: here other tests allocate and free
+// meanwhile.
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    #[cfg(target_os = "linux")]
-    fn the_resident_set_grows_with_what_is_touched() {
-        let before = resident().expect("Linux has /proc/self/status");
-        let big: Vec<u8> = std::hint::black_box(vec![1; 64 << 20]);
-        let after = resident().expect("readable");
-        // Other tests of this binary may free memory meanwhile: half of it is enough.
-        assert!(after >= before + (32 << 20), "{before} -> {after}");
-        drop(std::hint::black_box(big));
-    }
-
-    #[test]
-    #[cfg(target_os = "linux")]
-    fn a_lockstep_search_stops_at_the_memory_budget() {
-        use des::lockstep::{End, Search, Step, from_fn};
-        // A chain of nodes, each holding a kibibyte: it never ends by itself.
-        let mut chain = from_fn(|n: &Vec<u8>, push: &mut dyn FnMut((), Vec<u8>)| {
-            let mut next = vec![0u8; 1024];
-            next[..8].copy_from_slice(
-                &(u64::from_le_bytes(n[..8].try_into().unwrap()) + 1).to_le_bytes(),
-            );
-            push((), next);
-            Step::<()>::Go
-        });
-        let budget = resident().unwrap() + (256 << 20);
-        // The node budget is only a backstop: were the limit never to stop it, the search
-        // ends with `End::Budget` after about 1 GiB, and the test fails instead of running on.
-        let out = Search::default()
-            .limit(des_limit(budget, "nodes"))
-            .max_nodes(Some(8 * Meter::EVERY))
-            .run(&mut chain, [vec![0u8; 1024]]);
-        let End::Limit(why) = out.end else {
-            panic!("{:?}", out.end)
-        };
-        assert!(
-            why.starts_with(&format!("memory budget of {budget} bytes exceeded after")),
-            "{why}"
-        );
-        // Read every so many nodes, and twice at least: the first 65,536 nodes hold about
-        // 128 MiB (node and visited copy), less than the slack.
-        assert!(
-            out.nodes >= 2 * Meter::EVERY && out.nodes % Meter::EVERY == 0,
-            "{}",
-            out.nodes
-        );
-    }
 
     #[test]
     fn a_meter_counts_the_pending_bytes() {

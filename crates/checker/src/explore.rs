@@ -20,7 +20,7 @@ use serde::Serialize;
 
 use crate::memory::Meter;
 use crate::model::{Model, Packed};
-use crate::visited::{AtomicBitmap, SHARDS, ShardedSet, Visited};
+use crate::visited::{AtomicBitmap, SHARDS, ShardedSet, Visited, WordSet};
 
 /// How the visited set is chosen.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -415,6 +415,8 @@ pub(crate) fn explore<M: Model>(
             seen: AtomicBitmap::new(n),
             known: vec![0; AtomicBitmap::bytes_for(n) as usize / 8],
         }
+    } else if M::State::WORDS == 1 {
+        Visited::Words(WordSet::new(init.len(), threads))
     } else {
         Visited::Sparse(ShardedSet::new())
     };
@@ -422,10 +424,10 @@ pub(crate) fn explore<M: Model>(
     // Bytes per state besides the bitmap: the state table, plus the hash set in sparse mode
     // (at worst half full: two slots per state).
     let key = std::mem::size_of::<M::State>() as u64;
-    let per_state: u64 = if dense {
-        key
-    } else {
-        key + 2 * ShardedSet::<M::State>::SLOT_BYTES
+    let per_state: u64 = match &visited {
+        Visited::Dense { .. } => key,
+        Visited::Words(_) => key + WordSet::<M::State>::MAX_BYTES_PER_STATE,
+        Visited::Sparse(_) => key + 2 * ShardedSet::<M::State>::SLOT_BYTES,
     };
 
     let mut incomplete = None;
@@ -462,6 +464,7 @@ pub(crate) fn explore<M: Model>(
             }
         }
         Visited::Sparse(set) => set.insert_distinct(&states),
+        Visited::Words(set) => set.insert_distinct(&states),
     }
     let mut states = states;
     let mut level_starts = vec![0, states.len()];
@@ -478,6 +481,9 @@ pub(crate) fn explore<M: Model>(
     let discovered = AtomicU64::new(states.len() as u64);
     let stop = AtomicBool::new(false);
     let mut peak = fixed_bytes + states.capacity() as u64 * key;
+    if let Visited::Words(set) = &visited {
+        peak = peak.max(set.take_transient());
+    }
 
     while incomplete.is_none() {
         let d = level_starts.len() - 2;
@@ -499,7 +505,7 @@ pub(crate) fn explore<M: Model>(
         // sorting, judged by the size of the current level.
         let scan = match &visited {
             Visited::Dense { seen, .. } => seen.words().len() as u64 <= 8 * (hi - lo) as u64,
-            Visited::Sparse(_) => false,
+            Visited::Sparse(_) | Visited::Words(_) => false,
         };
         let n_inv = invariants.len();
         let fresh_acc = || Acc {
@@ -527,16 +533,25 @@ pub(crate) fn explore<M: Model>(
                 acc.transitions += acc.buf.len() as u64;
                 fresh += match &visited {
                     Visited::Dense { seen, .. } => insert_dense(seen, scan, space_end, &mut acc),
-                    Visited::Sparse(_) => {
+                    Visited::Sparse(_) | Visited::Words(_) => {
                         if acc.pending.is_empty() {
-                            acc.pending = vec![Vec::new(); SHARDS];
+                            let bins = if matches!(visited, Visited::Words(_)) {
+                                1
+                            } else {
+                                SHARDS
+                            };
+                            acc.pending = vec![Vec::new(); bins];
                         }
                         for &(_, t) in &acc.buf {
                             let mixed = t.hash64().wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32;
                             if config.drop_one_in.is_some_and(|d| mixed % d == 0) {
                                 continue;
                             }
-                            acc.pending[ShardedSet::<M::State>::shard_of(t)].push(t);
+                            let bin = match &visited {
+                                Visited::Sparse(_) => ShardedSet::<M::State>::shard_of(t),
+                                _ => 0,
+                            };
+                            acc.pending[bin].push(t);
                         }
                         0
                     }
@@ -547,13 +562,29 @@ pub(crate) fn explore<M: Model>(
                     }
                 }
             }
-            if let Visited::Sparse(set) = &visited {
-                for (shard, xs) in acc.pending.iter_mut().enumerate() {
-                    if !xs.is_empty() {
-                        fresh += set.insert_shard(shard, xs, &mut acc.new);
-                        xs.clear();
+            match &visited {
+                Visited::Sparse(set) => {
+                    for (shard, xs) in acc.pending.iter_mut().enumerate() {
+                        if !xs.is_empty() {
+                            fresh += set.insert_shard(shard, xs, &mut acc.new);
+                            xs.clear();
+                        }
                     }
                 }
+                Visited::Words(set) if !acc.pending.is_empty() => {
+                    // The table's doubling is allowed when the memory holds the larger table
+                    // beside everything else.
+                    let room = |more: u64| {
+                        let held = fixed_bytes + discovered.load(Ordering::Relaxed) * per_state;
+                        !meter.exceeds(held + more, more)
+                    };
+                    match set.insert_batch(&acc.pending[0], &mut acc.new, room) {
+                        Ok(n) => fresh += n,
+                        Err(_) => stop.store(true, Ordering::Relaxed),
+                    }
+                    acc.pending[0].clear();
+                }
+                _ => {}
             }
             let total = discovered.fetch_add(fresh, Ordering::Relaxed) + fresh;
             meter.count(chunk.len() as u64);
@@ -605,6 +636,10 @@ pub(crate) fn explore<M: Model>(
         }
         // The bytes the level's sort borrows beside the states.
         let mut scratch = 0;
+        if let Visited::Words(set) = &visited {
+            // A doubling of the table during the level held both tables beside the states.
+            peak = peak.max(states.capacity() as u64 * key + set.take_transient());
+        }
         match &mut visited {
             Visited::Dense { seen, known } if scan => read_new(seen, known, &mut states),
             v => {
@@ -680,7 +715,7 @@ pub(crate) fn explore<M: Model>(
     };
     let bitmap = match visited {
         Visited::Dense { seen, .. } => Some(seen),
-        Visited::Sparse(_) => None,
+        Visited::Sparse(_) | Visited::Words(_) => None,
     };
     Exploration {
         states,

@@ -240,7 +240,7 @@ impl Reverse {
     pub(crate) fn build<M: Model>(model: &M, index: &Index<M::State>, exempt: &[u32]) -> Self {
         let n = index.len();
         // In-degrees first, then (as prefix sums) the fill's cursors, then the offsets.
-        let offsets = zeroed(n + 1);
+        let offsets = crate::memory::zeroed::<AtomicU32>(n + 1);
         let forward: Vec<Forward> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
@@ -297,7 +297,7 @@ impl Reverse {
             o.store(total, Ordering::Relaxed);
             total += d;
         }
-        let sources = zeroed(total as usize);
+        let sources = crate::memory::zeroed::<AtomicU32>(total as usize);
         let held = 4 * (offsets.len() + sources.len()) as u64 + n as u64 / 8;
         // The successors kept are let go chunk by chunk; their out-degrees stay.
         let degrees: Vec<Forward> = forward
@@ -316,7 +316,7 @@ impl Reverse {
                 f
             })
             .collect();
-        let counters = zeroed(n);
+        let counters = crate::memory::zeroed::<AtomicU32>(n);
         let build_peak = (held + kept)
             .max(held + 4 * n as u64 + degrees.iter().map(Forward::bytes).sum::<u64>());
         degrees.par_iter().for_each(|f| {
@@ -369,17 +369,6 @@ impl Reverse {
             .par_iter()
             .for_each(|c| c.store(0, Ordering::Relaxed));
     }
-}
-
-/// `n` counters at zero, written by the workers in parallel (a sequential fill of the
-/// adjacency's three arrays, 8.3 MB over the closed loop's 510,592 states, took 1.5 to 3.3 ms,
-/// most of it the page faults of fresh memory).
-fn zeroed(n: usize) -> Vec<AtomicU32> {
-    (0..n)
-        .into_par_iter()
-        .with_min_len(1 << 14)
-        .map(|_| AtomicU32::new(0))
-        .collect()
 }
 
 /// The rank of the first reachable state (in exploration order) that cannot reach a marked

@@ -58,6 +58,18 @@ pub fn des_limit(budget: u64, unit: &'static str) -> Option<des::lockstep::Limit
     }))
 }
 
+/// `n` zeros of `T` (atomic integers: bitmaps, tables, counters), allocated zeroed: the
+/// allocator takes fresh pages from the kernel, already zero, and a page is first touched by
+/// whoever writes it (the workers' probes, spread over threads), not by a fill beforehand. An
+/// allocation failure aborts, as `Vec`'s own do.
+pub(crate) fn zeroed<T: zerocopy::FromZeros>(n: usize) -> Vec<T> {
+    T::new_vec_zeroed(n).unwrap_or_else(|_| {
+        std::alloc::handle_alloc_error(
+            std::alloc::Layout::array::<T>(n).unwrap_or(std::alloc::Layout::new::<T>()),
+        )
+    })
+}
+
 /// Holds a budget against the resident memory during one search: the workers ask it, every
 /// [`Meter::EVERY`] states, whether the memory still allows the bytes they are about to add.
 pub(crate) struct Meter {

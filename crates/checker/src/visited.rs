@@ -17,9 +17,8 @@ pub(crate) struct AtomicBitmap {
 impl AtomicBitmap {
     /// A zeroed bitmap of `len` bits.
     pub(crate) fn new(len: u64) -> Self {
-        let n = len.div_ceil(64) as usize;
         Self {
-            words: (0..n).map(|_| AtomicU64::new(0)).collect(),
+            words: crate::memory::zeroed(len.div_ceil(64) as usize),
         }
     }
 
@@ -194,6 +193,212 @@ impl<S: Packed> ShardedSet<S> {
     }
 }
 
+/// The most a [`WordSet`] is filled, as a fraction: three quarters of its slots (linear
+/// probing's expected probes for a new state are then 8.5, a cache line or two).
+const WORD_LOAD: (u64, u64) = (3, 4);
+
+/// The fewest slots of a [`WordSet`].
+const WORD_MIN_SLOTS: usize = 1 << 10;
+
+/// An exact concurrent set of one-word states ([`Packed::WORDS`] = 1): one open-addressing
+/// table of atomic words, probed linearly and filled by compare-and-swap, without locks. The
+/// word itself is stored (never a fingerprint); the word 0, the empty slot, is a flag beside.
+///
+/// States go in by batches ([`WordSet::insert_batch`]): a batch first reserves room for all
+/// of its states, and when that would take the table past [`WORD_LOAD`], the table doubles
+/// under a write lock (batches hold the read lock) and is refilled by `threads` threads.
+/// Against [`ShardedSet`] on the formation closed loop's 1.07 M successors, 2 threads: no
+/// sorting of successors by shard, no lock per shard, and one cache miss per probe instead
+/// of a control byte's and a key's.
+pub(crate) struct WordSet<S> {
+    table: std::sync::RwLock<Vec<AtomicU64>>,
+    /// The states in the table, plus those the batches in flight reserved room for.
+    reserved: AtomicU64,
+    /// Whether the state whose word is 0 is in the set.
+    zero: std::sync::atomic::AtomicBool,
+    /// The most bytes both tables held at once during a doubling, since the last
+    /// [`WordSet::take_transient`].
+    transient: AtomicU64,
+    threads: usize,
+    state: std::marker::PhantomData<S>,
+}
+
+/// Why a batch was not inserted: the table had to double, and the memory did not allow it.
+#[derive(Debug, PartialEq, Eq)]
+pub(crate) struct NoRoom;
+
+impl<S: Packed> WordSet<S> {
+    /// An empty set with room for `states` states without doubling; `threads` refill it when
+    /// it doubles.
+    pub(crate) fn new(states: usize, threads: usize) -> Self {
+        debug_assert_eq!(S::WORDS, 1);
+        Self {
+            table: std::sync::RwLock::new(crate::memory::zeroed(Self::slots_for(states as u64))),
+            reserved: AtomicU64::new(0),
+            zero: std::sync::atomic::AtomicBool::new(false),
+            transient: AtomicU64::new(0),
+            threads: threads.max(1),
+            state: std::marker::PhantomData,
+        }
+    }
+
+    /// The bytes per state of the table at its emptiest, just after doubling (three eighths
+    /// full): for the memory estimate where the resident set cannot be measured.
+    pub(crate) const MAX_BYTES_PER_STATE: u64 = 8 * 2 * WORD_LOAD.1 / WORD_LOAD.0 + 1;
+
+    /// The fewest slots (a power of two) that hold `states` states within [`WORD_LOAD`].
+    fn slots_for(states: u64) -> usize {
+        let want = (states * WORD_LOAD.1).div_ceil(WORD_LOAD.0);
+        (want.next_power_of_two() as usize).max(WORD_MIN_SLOTS)
+    }
+
+    /// The most states a table of `slots` slots holds within [`WORD_LOAD`].
+    fn limit(slots: usize) -> u64 {
+        slots as u64 * WORD_LOAD.0 / WORD_LOAD.1
+    }
+
+    /// The slot where the probe for word `w` starts in a table of `mask + 1` slots: the high
+    /// bits of a multiplicative hash (the low bits of the closed loop's bit fields vary least).
+    #[inline]
+    fn home(w: u64, mask: usize) -> usize {
+        let mut h = MixHasher::default();
+        h.write_u64(w);
+        let bits = (mask + 1).trailing_zeros();
+        (h.finish().wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize
+    }
+
+    /// Puts word `w` (not 0) into `table`; returns whether it was new.
+    #[inline]
+    fn put(table: &[AtomicU64], w: u64) -> bool {
+        let mask = table.len() - 1;
+        let mut i = Self::home(w, mask);
+        loop {
+            let slot = &table[i];
+            let mut cur = slot.load(Ordering::Relaxed);
+            if cur == 0 {
+                match slot.compare_exchange(0, w, Ordering::Relaxed, Ordering::Relaxed) {
+                    Ok(_) => return true,
+                    Err(other) => cur = other,
+                }
+            }
+            if cur == w {
+                return false;
+            }
+            i = (i + 1) & mask;
+        }
+    }
+
+    /// Inserts `x`; returns whether it was new. The caller reserved room for it.
+    #[inline]
+    fn insert_reserved(&self, table: &[AtomicU64], x: S) -> bool {
+        match x.word(0) {
+            0 => !self.zero.load(Ordering::Relaxed) && !self.zero.swap(true, Ordering::Relaxed),
+            w => Self::put(table, w),
+        }
+    }
+
+    /// Inserts the states `xs`, appending the new ones to `new`; returns how many were new.
+    /// When the table must double first and `room` (asked with the bytes of the larger table)
+    /// refuses, nothing is inserted: [`NoRoom`].
+    pub(crate) fn insert_batch(
+        &self,
+        xs: &[S],
+        new: &mut Vec<S>,
+        room: impl Fn(u64) -> bool,
+    ) -> Result<u64, NoRoom> {
+        let k = xs.len() as u64;
+        loop {
+            {
+                let table = self.table.read().unwrap_or_else(|p| p.into_inner());
+                if self.reserved.fetch_add(k, Ordering::Relaxed) + k <= Self::limit(table.len()) {
+                    let before = new.len();
+                    for &x in xs {
+                        if self.insert_reserved(&table, x) {
+                            new.push(x);
+                        }
+                    }
+                    let fresh = (new.len() - before) as u64;
+                    self.reserved.fetch_sub(k - fresh, Ordering::Relaxed);
+                    return Ok(fresh);
+                }
+                self.reserved.fetch_sub(k, Ordering::Relaxed);
+            }
+            let mut table = self.table.write().unwrap_or_else(|p| p.into_inner());
+            // No batch is in flight under the write lock: `reserved` counts the states.
+            let len = self.reserved.load(Ordering::Relaxed);
+            if len + k > Self::limit(table.len()) {
+                let slots = Self::slots_for(len + k).max(2 * table.len());
+                if !room(8 * slots as u64) {
+                    return Err(NoRoom);
+                }
+                self.grow(&mut table, slots);
+            }
+        }
+    }
+
+    /// Moves every state of `table` into a new table of `slots` slots, on `threads` threads of
+    /// their own (not the pool's: the pool's workers wait on the lock held here).
+    fn grow(&self, table: &mut Vec<AtomicU64>, slots: usize) {
+        let bigger = crate::memory::zeroed(slots);
+        let step = table.len().div_ceil(self.threads);
+        std::thread::scope(|scope| {
+            for part in table.chunks(step) {
+                let bigger = &bigger;
+                scope.spawn(move || {
+                    for slot in part {
+                        let w = slot.load(Ordering::Relaxed);
+                        if w != 0 {
+                            Self::put(bigger, w);
+                        }
+                    }
+                });
+            }
+        });
+        let both = 8 * (table.len() + slots) as u64;
+        self.transient.fetch_max(both, Ordering::Relaxed);
+        *table = bigger;
+    }
+
+    /// Inserts the distinct states `xs`, none of which is in the set yet, in parallel, after
+    /// making room for all of them (a model's initial states: millions for the closed loop).
+    pub(crate) fn insert_distinct(&mut self, xs: &[S]) {
+        use rayon::prelude::*;
+        let table = self.table.get_mut().unwrap_or_else(|p| p.into_inner());
+        let len = *self.reserved.get_mut() + xs.len() as u64;
+        if len > Self::limit(table.len()) {
+            let slots = Self::slots_for(len);
+            self.grow_alone(slots);
+        }
+        let table = self.table.get_mut().unwrap_or_else(|p| p.into_inner());
+        let (zero, table) = (&self.zero, &*table);
+        xs.par_iter().for_each(|&x| match x.word(0) {
+            0 => zero.store(true, Ordering::Relaxed),
+            w => {
+                Self::put(table, w);
+            }
+        });
+        *self.reserved.get_mut() = len;
+    }
+
+    /// [`WordSet::grow`] with the set held alone.
+    fn grow_alone(&mut self, slots: usize) {
+        let mut table = std::mem::take(self.table.get_mut().unwrap_or_else(|p| p.into_inner()));
+        self.grow(&mut table, slots);
+        *self.table.get_mut().unwrap_or_else(|p| p.into_inner()) = table;
+    }
+
+    /// The most bytes both tables held at once while the table doubled since the last call
+    /// (0 when it did not double).
+    pub(crate) fn take_transient(&self) -> u64 {
+        self.transient.swap(0, Ordering::Relaxed)
+    }
+
+    /// The memory taken by the table, in bytes.
+    pub(crate) fn bytes(&self) -> u64 {
+        8 * self.table.read().unwrap_or_else(|p| p.into_inner()).len() as u64
+    }
+}
+
 /// The visited set of one run.
 pub(crate) enum Visited<S: Packed> {
     /// One bit per potential state; `known` is `seen` as of the last numbered level (a plain
@@ -202,6 +407,8 @@ pub(crate) enum Visited<S: Packed> {
     Dense { seen: AtomicBitmap, known: Vec<u64> },
     /// Exact hash set of keys.
     Sparse(ShardedSet<S>),
+    /// Exact table of one-word keys.
+    Words(WordSet<S>),
 }
 
 impl<S: Packed> Visited<S> {
@@ -210,6 +417,7 @@ impl<S: Packed> Visited<S> {
         match self {
             Visited::Dense { seen, known } => seen.bytes() + 8 * known.len() as u64,
             Visited::Sparse(set) => set.bytes(),
+            Visited::Words(set) => set.bytes(),
         }
     }
 }
@@ -254,5 +462,64 @@ mod tests {
             assert_eq!(s.insert_shard(shard, ys, &mut new), 0, "shard {shard}");
         }
         assert!(s.insert(1) && s.insert(7918));
+    }
+
+    /// The one-word table stores every state exactly, the word 0 (its empty slot) included,
+    /// across many doublings from its smallest size, batches racing on two threads.
+    #[test]
+    fn word_set_is_exact_across_doublings() {
+        let set = WordSet::<u64>::new(0, 2);
+        let xs: Vec<u64> = (0..200_000u64)
+            .map(|x| x.wrapping_mul(0x9E37_79B9) >> 7)
+            .collect();
+        let news: Vec<Vec<u64>> = std::thread::scope(|scope| {
+            let hs: Vec<_> = [0, 1]
+                .map(|t| {
+                    let (set, xs) = (&set, &xs);
+                    scope.spawn(move || {
+                        let mut new = Vec::new();
+                        // Both threads insert every state, in batches of 1000 from either end.
+                        let batches: Vec<&[u64]> = xs.chunks(1000).collect();
+                        let order: Vec<_> = if t == 0 {
+                            batches
+                        } else {
+                            batches.into_iter().rev().collect()
+                        };
+                        for b in order {
+                            set.insert_batch(b, &mut new, |_| true).unwrap();
+                        }
+                        new
+                    })
+                })
+                .into();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        let mut all: Vec<u64> = news.concat();
+        all.sort_unstable();
+        let mut want = xs.clone();
+        want.sort_unstable();
+        want.dedup();
+        assert_eq!(all, want, "each state reported new exactly once");
+        assert!(want.contains(&0));
+        assert!(set.bytes() >= 8 * want.len() as u64 * 4 / 3);
+        assert!(set.take_transient() > 0, "it doubled");
+        let mut new = Vec::new();
+        assert_eq!(set.insert_batch(&xs, &mut new, |_| true), Ok(0));
+    }
+
+    /// A doubling the memory does not allow inserts nothing; the initial states go in at once.
+    #[test]
+    fn word_set_refuses_a_doubling_without_room() {
+        let mut set = WordSet::<u64>::new(0, 1);
+        let first: Vec<u64> = (1..=700).collect();
+        set.insert_distinct(&first);
+        let mut new = Vec::new();
+        let more: Vec<u64> = (701..=1000).collect();
+        assert_eq!(set.insert_batch(&more, &mut new, |_| false), Err(NoRoom));
+        assert!(new.is_empty());
+        // A batch reserves room for all of its states, new or not: 50 more fit 1024 slots.
+        assert_eq!(set.insert_batch(&first[..50], &mut new, |_| false), Ok(0));
+        assert_eq!(set.insert_batch(&more, &mut new, |_| true), Ok(300));
+        assert_eq!(new, more);
     }
 }

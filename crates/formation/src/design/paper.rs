@@ -522,7 +522,8 @@ fn bisimilar(design: &Paper, input: &Input, models: &Abstract, dc: &Decompositio
 
 /// `||_k (A_k || A_Fk || P_k(A_C))` against `A_1 || .. || A_Fk .. || A_C`, observer then
 /// quotient projections: the verdict and the states and transitions of the closed loops built
-/// (each under `options`: a closed loop beyond its budget or limit makes the verdict unknown).
+/// (each under `options`, and so is the bisimulation's search over pairs of their states: a
+/// closed loop or a search beyond its budget or limit makes the verdict unknown).
 fn abstract_bisimilar(
     models: &Abstract,
     reports: &[((usize, usize), DcReport)],
@@ -550,16 +551,29 @@ fn abstract_bisimilar(
             let v = Verdict::Unknown(format!("the {} projections were not built", form.word()));
             return (v, states, transitions);
         }
-        if let Verdict::Violated(w) = des::bisim::bisimilar(&central, &decentral) {
-            let v = Verdict::Violated(Witness::of_string(
-                format!(
-                    "centralized and decentralized ({} projections) closed loops differ: {:?}",
-                    form.word(),
-                    w.ending
-                ),
-                &w.trace().iter().map(|s| s.to_string()).collect::<Vec<_>>(),
-            ));
-            return (v, states, transitions);
+        let budget = des::lockstep::Budget {
+            max_states: options.max_states,
+            limit: options.limit.clone(),
+        };
+        let strong = des::bisim::BisimOptions::default();
+        match des::bisim::bisimilar_within(&central, &decentral, &strong, &budget) {
+            Verdict::Holds => {}
+            Verdict::Unknown(why) => {
+                let what = format!("decentralized ({} projections)", form.word());
+                let v = Verdict::Unknown(format!("centralized against {what}: {why}"));
+                return (v, states, transitions);
+            }
+            Verdict::Violated(w) => {
+                let v = Verdict::Violated(Witness::of_string(
+                    format!(
+                        "centralized and decentralized ({} projections) closed loops differ: {:?}",
+                        form.word(),
+                        w.ending
+                    ),
+                    &w.trace().iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+                ));
+                return (v, states, transitions);
+            }
         }
     }
     (Verdict::Holds, states, transitions)

@@ -197,6 +197,9 @@ impl<S: Packed> ShardedSet<S> {
 /// probing's expected probes for a new state are then 8.5, a cache line or two).
 const WORD_LOAD: (u64, u64) = (3, 4);
 
+/// States of a batch whose home slots are loaded together before they are probed.
+const WORD_GROUP: usize = 32;
+
 /// The fewest slots of a [`WordSet`].
 const WORD_MIN_SLOTS: usize = 1 << 10;
 
@@ -312,9 +315,19 @@ impl<S: Packed> WordSet<S> {
                 let table = self.table.read().unwrap_or_else(|p| p.into_inner());
                 if self.reserved.fetch_add(k, Ordering::Relaxed) + k <= Self::limit(table.len()) {
                     let before = new.len();
-                    for &x in xs {
-                        if self.insert_reserved(&table, x) {
-                            new.push(x);
+                    let mask = table.len() - 1;
+                    for group in xs.chunks(WORD_GROUP) {
+                        // Plain loads of every home slot first, without a branch between
+                        // them, so that their cache misses overlap; the probes then hit.
+                        let mut touched = 0u64;
+                        for &x in group {
+                            touched |= table[Self::home(x.word(0), mask)].load(Ordering::Relaxed);
+                        }
+                        std::hint::black_box(touched);
+                        for &x in group {
+                            if self.insert_reserved(&table, x) {
+                                new.push(x);
+                            }
                         }
                     }
                     let fresh = (new.len() - before) as u64;

@@ -938,8 +938,14 @@ fn separated<N>(out: Outcome<N, EventId, (EventId, bool)>) -> Option<(Vec<EventI
 /// A shortest string defined from exactly one of the states `x`, `y` of a possibly
 /// nondeterministic automaton (`δ(x, t)!` meaning some path labelled `t` leaves `x`), with whether
 /// it is defined from `x`; `None` when their future languages are equal. Breadth-first search
-/// over pairs of state sets (the subset construction run on both sides at once).
-fn separating_nfa(a: &Automaton, x: StateId, y: StateId) -> Option<(Vec<EventId>, bool)> {
+/// over pairs of state sets (the subset construction run on both sides at once, so it may meet
+/// exponentially many), under `limit`: `Err` with its reason when the limit stops it.
+fn separating_nfa(
+    a: &Automaton,
+    x: StateId,
+    y: StateId,
+    limit: Option<&Limit>,
+) -> std::result::Result<Option<(Vec<EventId>, bool)>, String> {
     type Pair = (Vec<StateId>, Vec<StateId>);
     let step = |s: &[StateId], e: EventId| -> Vec<StateId> {
         let mut out: Vec<StateId> = s
@@ -962,7 +968,13 @@ fn separating_nfa(a: &Automaton, x: StateId, y: StateId) -> Option<(Vec<EventId>
         }
         Step::Go
     });
-    separated(Search::default().run(&mut expand, [(vec![x], vec![y])]))
+    let out = Search::default()
+        .limit(limit.cloned())
+        .run(&mut expand, [(vec![x], vec![y])]);
+    match out.end {
+        End::Limit(why) => Err(why),
+        _ => Ok(separated(out)),
+    }
 }
 
 /// The result of comparing a deterministic automaton with a (possibly nondeterministic) one over
@@ -981,8 +993,20 @@ struct Disagreement {
 /// `L(b) ⊆ L(a)`); otherwise both directions count, which decides strong bisimilarity for a
 /// deterministic `a` (docs/decompose.md: every reachable pair of a bisimulation is in it, and the
 /// reachable pairs with equal enabled sets form one).
-fn compare(a: &Automaton, b: &Automaton, inclusion_only: bool) -> Option<Disagreement> {
-    relate(a, b, inclusion_only, false).err()
+///
+/// `limit` (a run's memory budget) bounds the search: `Related::Stopped` with its reason.
+fn compare(a: &Automaton, b: &Automaton, inclusion_only: bool, limit: Option<&Limit>) -> Related {
+    relate(a, b, inclusion_only, false, limit)
+}
+
+/// How a search over pairs of states of [`relate`] ended.
+enum Related {
+    /// No pair differs: the pairs visited, when they were kept.
+    Agree(Vec<(StateId, StateId)>),
+    /// A shortest string on which the two sides differ.
+    Differ(Disagreement),
+    /// The limit stopped the search first, with its reason.
+    Stopped(String),
 }
 
 /// The search of [`compare`], which, when the automata agree, returns the pairs it visited: the
@@ -992,9 +1016,10 @@ fn relate(
     b: &Automaton,
     inclusion_only: bool,
     keep: bool,
-) -> std::result::Result<Vec<(StateId, StateId)>, Disagreement> {
+    limit: Option<&Limit>,
+) -> Related {
     let Some(q0) = a.initial_state() else {
-        return Ok(Vec::new());
+        return Related::Agree(Vec::new());
     };
     // For every event of `a`, its id in `b` (events are matched by name).
     let to_b: Vec<Option<EventId>> = a.alphabet().names().map(|n| b.alphabet().get(n)).collect();
@@ -1016,7 +1041,8 @@ fn relate(
             Step::Go
         },
     );
-    let mut search = Search::with_seen(PairSeen::of_states(a.num_states(), b.num_states()));
+    let mut search = Search::with_seen(PairSeen::of_states(a.num_states(), b.num_states()))
+        .limit(limit.cloned());
     if keep {
         search = search.keep_nodes();
     }
@@ -1029,14 +1055,18 @@ fn relate(
             ..
         } => {
             trace.push(e);
-            Err(Disagreement {
+            Related::Differ(Disagreement {
                 trace,
                 direction,
                 state,
                 other_state,
             })
         }
-        End::Agrees | End::Budget(_) | End::Limit(_) => Ok(out.kept),
+        End::Limit(why) => {
+            Related::Stopped(format!("the search over pairs of states stopped: {why}"))
+        }
+        // No node budget is set.
+        End::Agrees | End::Budget(_) => Related::Agree(out.kept),
     }
 }
 
@@ -1073,8 +1103,10 @@ pub fn dc3(
         Ok(t) => t,
         Err(reason) => return Ok(Verdict::Unknown(reason)),
     };
-    let Some(d) = compare(a, &team, true) else {
-        return Ok(Verdict::Holds);
+    let d = match compare(a, &team, true, options.limit.as_ref()) {
+        Related::Agree(_) => return Ok(Verdict::Holds),
+        Related::Stopped(why) => return Ok(Verdict::Unknown(why)),
+        Related::Differ(d) => d,
     };
     // Every event of the team is an event of `A` (locals are over subsets of E).
     let t = d.trace;
@@ -1131,6 +1163,12 @@ fn lift(a: &Automaton, mask: &[bool], w: &[EventId]) -> Option<Vec<EventId>> {
 /// check still runs. The witness names the agent, the local state, the event, the two
 /// successors and a shortest separating local string.
 pub fn dc4(locals: &[Automaton]) -> Verdict<LocalWitness> {
+    dc4_within(locals, None)
+}
+
+/// [`dc4`] under `limit` (a run's memory budget), which bounds each search for a separating
+/// string over pairs of state sets: [`Verdict::Unknown`] with its reason when it stops one.
+pub fn dc4_within(locals: &[Automaton], limit: Option<&Limit>) -> Verdict<LocalWitness> {
     for (i, l) in locals.iter().enumerate() {
         let tree = Tree::new(l);
         // Pairs already found language-equivalent: quotients repeat the same pair of successors
@@ -1146,7 +1184,16 @@ pub fn dc4(locals: &[Automaton]) -> Verdict<LocalWitness> {
                     if equivalent.contains(&(e1.target, e2.target)) {
                         continue;
                     }
-                    if let Some((t, first)) = separating_nfa(l, e1.target, e2.target) {
+                    let separating = match separating_nfa(l, e1.target, e2.target, limit) {
+                        Ok(s) => s,
+                        Err(why) => {
+                            return Verdict::Unknown(format!(
+                                "the search for a separating string of agent {} stopped: {why}",
+                                i + 1
+                            ));
+                        }
+                    };
+                    if let Some((t, first)) = separating {
                         return Verdict::Violated(LocalWitness {
                             agent: i + 1,
                             state: l.state_label(x),
@@ -1186,9 +1233,10 @@ pub fn direct(
         Ok(t) => t,
         Err(reason) => return Ok(Verdict::Unknown(reason)),
     };
-    Ok(match compare(a, &team, false) {
-        None => Verdict::Holds,
-        Some(d) => Verdict::Violated(DirectWitness {
+    Ok(match compare(a, &team, false, options.limit.as_ref()) {
+        Related::Agree(_) => Verdict::Holds,
+        Related::Stopped(why) => Verdict::Unknown(why),
+        Related::Differ(d) => Verdict::Violated(DirectWitness {
             trace: names(a, &d.trace),
             direction: d.direction,
             state: a.state_label(d.state),
@@ -1372,18 +1420,20 @@ pub fn direct_relation(
         return Ok(None);
     };
     let n = locals.len();
-    Ok(relate(a, &team, false, true)
-        .ok()
-        .map(|visited| DirectRelation {
-            sets,
-            pairs: visited
-                .into_iter()
-                .map(|(q, t)| {
-                    let tuple = &tuples[t.index() * n..(t.index() + 1) * n];
-                    (q, tuple.iter().map(|x| x.index()).collect())
-                })
-                .collect(),
-        }))
+    let visited = match relate(a, &team, false, true, options.limit.as_ref()) {
+        Related::Agree(visited) => Some(visited),
+        Related::Differ(_) | Related::Stopped(_) => None,
+    };
+    Ok(visited.map(|visited| DirectRelation {
+        sets,
+        pairs: visited
+            .into_iter()
+            .map(|(q, t)| {
+                let tuple = &tuples[t.index() * n..(t.index() + 1) * n];
+                (q, tuple.iter().map(|x| x.index()).collect())
+            })
+            .collect(),
+    }))
 }
 
 /// `a` renamed, with state `q` named `labels[q]`.
@@ -1455,7 +1505,7 @@ pub fn check(a: &Automaton, agents: &Agents, options: &Options) -> Result<Report
         Ok(FormReport {
             form,
             dc3: dc3(a, agents, &locals, options)?,
-            dc4: dc4(&locals),
+            dc4: dc4_within(&locals, options.limit.as_ref()),
             direct: direct(a, agents, &locals, options)?,
             locals,
         })
@@ -1471,11 +1521,15 @@ pub fn check(a: &Automaton, agents: &Agents, options: &Options) -> Result<Report
             .zip(&quotient.locals)
             .enumerate()
             .map(|(i, (o, q))| {
-                compare(o, q, false).map(|d| FormDifference {
-                    agent: i + 1,
-                    trace: names(o, &d.trace),
-                    direction: d.direction,
-                })
+                // Two projections of one agent, each within the state budget: not limited.
+                match compare(o, q, false, None) {
+                    Related::Differ(d) => Some(FormDifference {
+                        agent: i + 1,
+                        trace: names(o, &d.trace),
+                        direction: d.direction,
+                    }),
+                    Related::Agree(_) | Related::Stopped(_) => None,
+                }
             })
             .collect()
     };

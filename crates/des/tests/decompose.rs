@@ -344,3 +344,62 @@ fn witness_reports() {
         }
     }
 }
+
+/// The searches over pairs of states answer to the run's limit (its memory budget): a limit
+/// that lets the team composition through (it is asked with ever more states) and stops the
+/// next search it is asked by (the count starts again) makes the direct test and DC3 unknown
+/// with its reason; an always stopping limit makes DC4's searches for separating strings
+/// (over pairs of state sets) unknown.
+#[test]
+fn the_limit_stops_the_searches_over_pairs_with_unknown() {
+    use des::decompose::dc4_within;
+    use des::lockstep::Limit;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let second_search = || {
+        let last = AtomicU64::new(0);
+        Limit::new(1, move |met| {
+            let before = last.swap(met, Ordering::Relaxed);
+            (before > 0 && met <= before).then(|| "the second search".to_string())
+        })
+    };
+    let a = diamond();
+    let agents = Agents::new(&a, &[vec!["a"], vec!["b"]]).expect("valid agents");
+    let free = Options {
+        max_states: None,
+        limit: None,
+    };
+    let locals = local_automata(&a, &agents, Projection::Observer, &free).unwrap();
+    assert_eq!(direct(&a, &agents, &locals, &free).unwrap(), Verdict::Holds);
+    assert_eq!(dc3(&a, &agents, &locals, &free).unwrap(), Verdict::Holds);
+    let limited = || Options {
+        max_states: None,
+        limit: Some(second_search()),
+    };
+    for verdict in [
+        direct(&a, &agents, &locals, &limited())
+            .unwrap()
+            .map(|_| ()),
+        dc3(&a, &agents, &locals, &limited()).unwrap().map(|_| ()),
+    ] {
+        assert_eq!(
+            verdict,
+            Verdict::Unknown("the search over pairs of states stopped: the second search".into())
+        );
+    }
+    let a = interleaving();
+    let sets: &[&[&str]] = &[&["x", "sigma"], &["y", "sigma"]];
+    let r = report(&a, sets);
+    assert!(matches!(r.quotient.dc4, Verdict::Violated(_)));
+    let always = Limit::new(1, |met| Some(format!("{met} met")));
+    let Verdict::Unknown(why) = dc4_within(&r.quotient.locals, Some(&always)) else {
+        panic!("the limit stops every search")
+    };
+    assert!(
+        why.starts_with("the search for a separating string of agent "),
+        "{why}"
+    );
+    assert!(
+        why.ends_with("stopped: 0 met") || why.ends_with("stopped: 1 met"),
+        "{why}"
+    );
+}

@@ -422,7 +422,7 @@ pub(crate) fn explore<M: Model>(
     };
     let fixed_bytes = if dense { visited.bytes() } else { 0 };
     // Bytes per state besides the bitmap: the state table, plus the hash set in sparse mode
-    // (at worst half full: two slots per state).
+    // (the table of words at worst three eighths full, the sharded set at worst half full).
     let key = std::mem::size_of::<M::State>() as u64;
     let per_state: u64 = match &visited {
         Visited::Dense { .. } => key,

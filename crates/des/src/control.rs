@@ -866,10 +866,7 @@ mod tests {
             is_controllable_within(&plant, &buffer, &limited).unwrap(),
             Verdict::Unknown("stopped at 3".into())
         );
-        let bounded = Budget {
-            max_states: Some(2),
-            limit: None,
-        };
+        let bounded = Budget::states(Some(2));
         assert_eq!(
             is_controllable_within(&plant, &buffer, &bounded).unwrap(),
             Verdict::Unknown("closed-loop states: 3 exceeds the limit of 2".into())

@@ -35,13 +35,7 @@ pub fn determinize(a: &Automaton) -> Automaton {
 /// [`determinize`] with a state budget: [`DesError::TooLarge`] when the result would have more
 /// than `max_states` states.
 pub fn determinize_with(a: &Automaton, max_states: Option<usize>) -> Result<Automaton> {
-    determinize_within(
-        a,
-        &Budget {
-            max_states,
-            limit: None,
-        },
-    )
+    determinize_within(a, &Budget::states(max_states))
 }
 
 /// [`determinize`] within a budget: [`DesError::TooLarge`] when the result would have more than

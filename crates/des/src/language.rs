@@ -57,11 +57,7 @@ pub fn is_included_with(
     which: Lang,
     max_states: Option<usize>,
 ) -> Verdict<WordWitness> {
-    let budget = Budget {
-        max_states,
-        limit: None,
-    };
-    is_included_within(a, b, which, &budget)
+    is_included_within(a, b, which, &Budget::states(max_states))
 }
 
 /// [`is_included`] within a budget on the determinization of `b` and on the search over pairs
@@ -112,11 +108,7 @@ pub fn language_equal_with(
     which: Lang,
     max_states: Option<usize>,
 ) -> Verdict<WordWitness> {
-    let budget = Budget {
-        max_states,
-        limit: None,
-    };
-    language_equal_within(a, b, which, &budget)
+    language_equal_within(a, b, which, &Budget::states(max_states))
 }
 
 /// [`language_equal`] within a budget on each determinization and each search over pairs (see

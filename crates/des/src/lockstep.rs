@@ -205,6 +205,15 @@ pub struct Budget {
 }
 
 impl Budget {
+    /// At most `max_states` states (or nodes), without a limit: the budget of the `*_with`
+    /// functions, which take a state bound alone.
+    pub fn states(max_states: Option<usize>) -> Self {
+        Budget {
+            max_states,
+            limit: None,
+        }
+    }
+
     /// The reason a search under this budget gives for its end, when the budget or the limit
     /// ended it (`what` names the nodes, "closed-loop states"): the text of
     /// [`crate::DesError::TooLarge`] or the limit's reason; `None` for the other ends.

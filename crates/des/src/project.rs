@@ -42,14 +42,7 @@ pub fn project_observer_ids(
     keep: &[EventId],
     max_states: Option<usize>,
 ) -> Result<Automaton> {
-    project_observer_within(
-        a,
-        keep,
-        &Budget {
-            max_states,
-            limit: None,
-        },
-    )
+    project_observer_within(a, keep, &Budget::states(max_states))
 }
 
 /// [`project_observer_ids`] within a budget: [`DesError::TooLarge`] beyond

@@ -70,6 +70,10 @@ pub(crate) fn zeroed<T: zerocopy::FromZeros>(n: usize) -> Vec<T> {
     })
 }
 
+/// States (or nodes) between two readings of the resident set, in the engine's searches and in
+/// [`des_limit`]'s: a reading costs some microseconds.
+pub const READ_EVERY: u64 = 1 << 16;
+
 /// Holds a budget against the resident memory during one search: the workers ask it, every
 /// [`Meter::EVERY`] states, whether the memory still allows the bytes they are about to add.
 pub(crate) struct Meter {
@@ -83,8 +87,8 @@ pub(crate) struct Meter {
 }
 
 impl Meter {
-    /// States between two readings of the resident set (a reading costs some microseconds).
-    pub(crate) const EVERY: u64 = 1 << 16;
+    /// States between two readings of the resident set.
+    pub(crate) const EVERY: u64 = READ_EVERY;
 
     /// A meter of `budget` bytes, with a first reading.
     pub(crate) fn new(budget: u64) -> Self {

@@ -344,16 +344,18 @@ impl<S: Packed> WordSet<S> {
                 if !room(8 * slots as u64) {
                     return Err(NoRoom);
                 }
-                self.grow(&mut table, slots);
+                let both = Self::grow(&mut table, slots, self.threads);
+                self.transient.fetch_max(both, Ordering::Relaxed);
             }
         }
     }
 
     /// Moves every state of `table` into a new table of `slots` slots, on `threads` threads of
-    /// their own (not the pool's: the pool's workers wait on the lock held here).
-    fn grow(&self, table: &mut Vec<AtomicU64>, slots: usize) {
+    /// their own (not the pool's: the pool's workers wait on the lock held here); returns the
+    /// bytes both tables held.
+    fn grow(table: &mut Vec<AtomicU64>, slots: usize, threads: usize) -> u64 {
         let bigger = crate::memory::zeroed(slots);
-        let step = table.len().div_ceil(self.threads);
+        let step = table.len().div_ceil(threads);
         std::thread::scope(|scope| {
             for part in table.chunks(step) {
                 let bigger = &bigger;
@@ -368,8 +370,8 @@ impl<S: Packed> WordSet<S> {
             }
         });
         let both = 8 * (table.len() + slots) as u64;
-        self.transient.fetch_max(both, Ordering::Relaxed);
         *table = bigger;
+        both
     }
 
     /// Inserts the distinct states `xs`, none of which is in the set yet, in parallel, after
@@ -379,10 +381,9 @@ impl<S: Packed> WordSet<S> {
         let table = self.table.get_mut().unwrap_or_else(|p| p.into_inner());
         let len = *self.reserved.get_mut() + xs.len() as u64;
         if len > Self::limit(table.len()) {
-            let slots = Self::slots_for(len);
-            self.grow_alone(slots);
+            let both = Self::grow(table, Self::slots_for(len), self.threads);
+            self.transient.fetch_max(both, Ordering::Relaxed);
         }
-        let table = self.table.get_mut().unwrap_or_else(|p| p.into_inner());
         let (zero, table) = (&self.zero, &*table);
         xs.par_iter().for_each(|&x| match x.word(0) {
             0 => zero.store(true, Ordering::Relaxed),
@@ -391,13 +392,6 @@ impl<S: Packed> WordSet<S> {
             }
         });
         *self.reserved.get_mut() = len;
-    }
-
-    /// [`WordSet::grow`] with the set held alone.
-    fn grow_alone(&mut self, slots: usize) {
-        let mut table = std::mem::take(self.table.get_mut().unwrap_or_else(|p| p.into_inner()));
-        self.grow(&mut table, slots);
-        *self.table.get_mut().unwrap_or_else(|p| p.into_inner()) = table;
     }
 
     /// The most bytes both tables held at once while the table doubled since the last call

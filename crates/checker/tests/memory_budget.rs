@@ -4,11 +4,8 @@
 
 #![cfg(target_os = "linux")]
 
-use checker::memory::{des_limit, resident};
+use checker::memory::{READ_EVERY as EVERY, des_limit, resident};
 use des::lockstep::{End, Search, Step, from_fn};
-
-/// Nodes between two readings of the resident set, as [`des_limit`] documents (65,536).
-const EVERY: u64 = 1 << 16;
 
 #[test]
 fn a_lockstep_search_stops_at_the_memory_budget() {

@@ -2,8 +2,11 @@
 //! counterexample and the diamond, the JSON shape, the local automata written with `-o`, and the
 //! bad-input contract (exit 2, one line on stderr naming the file, nothing written).
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+use common::des;
 
 use serde_json::Value;
 
@@ -35,13 +38,6 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p.display().to_string()
-}
-
-fn des(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_des"))
-        .args(args)
-        .output()
-        .expect("the des binary runs")
 }
 
 fn ok(args: &[&str]) -> String {

@@ -8,18 +8,13 @@
 //! The inputs are generated here: counters `c_i` of ten states on private events, whose
 //! composition has `10^n` states, and an automaton whose determinization has `2^3` states.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+use common::{data, des};
 
 use serde_json::Value;
-
-fn data(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-        .display()
-        .to_string()
-}
 
 /// A fresh directory in the temporary directory, unique to this process and test.
 fn dir(test: &str) -> PathBuf {
@@ -27,13 +22,6 @@ fn dir(test: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn des(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_des"))
-        .args(args)
-        .output()
-        .expect("the des binary runs")
 }
 
 fn text(bytes: &[u8]) -> String {

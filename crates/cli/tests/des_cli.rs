@@ -2,18 +2,14 @@
 //! `--json` shapes, and the bad-input contract (exit 2, one line on stderr naming the file and
 //! line, no output file).
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+use common::{data, des};
 
 use serde_json::Value;
-
-fn data(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-        .display()
-        .to_string()
-}
 
 /// A fresh path in the temporary directory, unique to this process and test.
 fn temp(name: &str) -> PathBuf {
@@ -22,13 +18,6 @@ fn temp(name: &str) -> PathBuf {
     let p = dir.join(name);
     let _ = std::fs::remove_file(&p);
     p
-}
-
-fn des(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_des"))
-        .args(args)
-        .output()
-        .expect("the des binary runs")
 }
 
 fn stdout(o: &Output) -> String {

@@ -129,6 +129,9 @@ pub struct ClosedLoop<S: Packed = u64> {
     /// Per pair of `pairs`, in its order: the collision pairs of regions, one bit at
     /// `ik * regions + il` (the invariant reads them instead of the distance tables).
     collides: Vec<bitvec::vec::BitVec>,
+    /// The region index of every plant state ([`RefinedLayout::region_table`], the same for
+    /// every follower), which the collision invariant reads.
+    region_of: Vec<u32>,
 }
 
 impl<S: Packed> std::fmt::Debug for ClosedLoop<S> {
@@ -530,6 +533,7 @@ impl Assembly {
             .collect();
         Ok(ClosedLoop {
             collides,
+            region_of: self.layouts[0].region_table(p),
             geometry: self.geometry,
             names: self.names,
             layouts: self.layouts,
@@ -657,12 +661,17 @@ impl<S: Packed> ClosedLoop<S> {
         let regions = self.geometry.partition().num_regions();
         let mut at = [0usize; checker::MAX_COMPONENTS];
         for (k, a) in at.iter_mut().enumerate().take(n) {
-            *a = self.layouts[k].region_index(self.composition.digit(s, k) as usize);
+            *a = self.region_of[self.composition.digit(s, k) as usize] as usize;
         }
         self.pairs
             .iter()
             .zip(&self.collides)
-            .find(|(((k, l), _, _), bits)| bits[at[*k] * regions + at[*l]])
+            .find(|(((k, l), _, _), bits)| {
+                // The word and bit of the BitVec's default (`usize`, `Lsb0`) layout, read
+                // directly: a third of the invariant's time went to its checked indexing.
+                let i = at[*k] * regions + at[*l];
+                bits.as_raw_slice()[i / usize::BITS as usize] >> (i % usize::BITS as usize) & 1 != 0
+            })
             .map(|(&(kl, _, _), _)| kl)
     }
 

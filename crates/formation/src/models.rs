@@ -223,6 +223,16 @@ impl RefinedLayout {
     pub fn region_index(&self, s: usize) -> usize {
         s / self.modes()
     }
+
+    /// [`RefinedLayout::region_index`] of every state of the plant on `p`, by state: what the
+    /// closed loop's collision invariant and geometry monitors read for each state, one load
+    /// instead of a division by [`RefinedLayout::modes`] (the same for every follower `k`).
+    pub fn region_table(&self, p: &Partition) -> Vec<u32> {
+        let modes = self.modes();
+        (0..p.num_regions() * modes)
+            .map(|s| (s / modes) as u32)
+            .collect()
+    }
 }
 
 /// A printable name of a mode: `idle`, `Cr-` (moving), `held`.

@@ -59,8 +59,8 @@ pub(super) struct Monitor {
     /// [`L_SEES_K_IN_FRONT`].
     table: Vec<u8>,
     regions: usize,
-    /// The plant states per region ([`RefinedLayout::modes`]).
-    modes: usize,
+    /// The region index of every plant state ([`RefinedLayout::region_table`]).
+    region_of: Vec<u32>,
 }
 
 /// The initial status of the pair's monitor at regions `(rk, rl)`.
@@ -155,13 +155,13 @@ impl Monitor {
             kinds,
             table,
             regions,
-            modes: RefinedLayout { n, k }.modes(),
+            region_of: RefinedLayout { n, k }.region_table(p),
         }
     }
 
     /// The region index of follower `f` in the tuple `global`.
     fn region(&self, global: &[u32], f: usize) -> usize {
-        global[f] as usize / self.modes
+        self.region_of[global[f] as usize] as usize
     }
 
     /// The status after a detection of `m` (in `{k, l}`) that leaves the pair in regions

@@ -57,6 +57,27 @@ struct Arc {
     r: f64,
     t1: f64,
     t2: f64,
+    /// Its ends, `arc_end(t1)` and `arc_end(t2)`, and the unit vectors at `t1` and `t2`,
+    /// computed once ([`Arc::new`]): the piece distances read them for every pair of sectors.
+    e1: Point,
+    e2: Point,
+    u1: Point,
+    u2: Point,
+}
+
+impl Arc {
+    fn new(c: Point, r: f64, t1: f64, t2: f64) -> Self {
+        Self {
+            c,
+            r,
+            t1,
+            t2,
+            e1: Point::polar(c, r, t1),
+            e2: Point::polar(c, r, t2),
+            u1: Point::new(t1.cos(), t1.sin()),
+            u2: Point::new(t2.cos(), t2.sin()),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -94,20 +115,15 @@ impl Sector {
         let mut v = vec![
             Piece::Seg(Segment { a: p0, b: p1 }),
             Piece::Seg(Segment { a: p3, b: p2 }),
-            Piece::Arc(Arc {
-                c: self.centre,
-                r: b.r_hi,
-                t1: b.theta_lo,
-                t2: b.theta_hi,
-            }),
+            Piece::Arc(Arc::new(self.centre, b.r_hi, b.theta_lo, b.theta_hi)),
         ];
         if b.r_lo > 0.0 {
-            v.push(Piece::Arc(Arc {
-                c: self.centre,
-                r: b.r_lo,
-                t1: b.theta_lo,
-                t2: b.theta_hi,
-            }));
+            v.push(Piece::Arc(Arc::new(
+                self.centre,
+                b.r_lo,
+                b.theta_lo,
+                b.theta_hi,
+            )));
         }
         v
     }
@@ -173,7 +189,7 @@ fn point_arc(p: Point, a: Arc) -> f64 {
     if n == 0.0 {
         return a.r;
     }
-    p.dist(arc_end(a, a.t1)).min(p.dist(arc_end(a, a.t2)))
+    p.dist(a.e1).min(p.dist(a.e2))
 }
 
 /// The parameter interval `[lo, hi]` of `s.a + t (s.b - s.a)`, `t` in `[0, 1]`, inside the
@@ -182,8 +198,7 @@ fn point_arc(p: Point, a: Arc) -> f64 {
 fn clip_to_wedge(s: Segment, a: Arc) -> Option<(f64, f64)> {
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let d = s.b.sub(s.a);
-    let e1 = Point::new(a.t1.cos(), a.t1.sin());
-    let e2 = Point::new(a.t2.cos(), a.t2.sin());
+    let (e1, e2) = (a.u1, a.u2);
     // Half-planes: cross(e1, p - c) >= 0 and cross(p - c, e2) >= 0.
     for (f0, f1) in [
         (e1.cross(s.a.sub(a.c)), e1.cross(d)),
@@ -204,7 +219,7 @@ fn clip_to_wedge(s: Segment, a: Arc) -> Option<(f64, f64)> {
 }
 
 fn segment_arc(s: Segment, a: Arc) -> f64 {
-    let mut best = point_segment(arc_end(a, a.t1), s).min(point_segment(arc_end(a, a.t2), s));
+    let mut best = point_segment(a.e1, s).min(point_segment(a.e2, s));
     if let Some((lo, hi)) = clip_to_wedge(s, a) {
         let d = s.b.sub(s.a);
         let at = |t: f64| Point::new(s.a.x + t * d.x, s.a.y + t * d.y);
@@ -226,10 +241,10 @@ fn segment_arc(s: Segment, a: Arc) -> f64 {
 }
 
 fn arc_arc(a: Arc, b: Arc) -> f64 {
-    let mut best = point_arc(arc_end(a, a.t1), b)
-        .min(point_arc(arc_end(a, a.t2), b))
-        .min(point_arc(arc_end(b, b.t1), a))
-        .min(point_arc(arc_end(b, b.t2), a));
+    let mut best = point_arc(a.e1, b)
+        .min(point_arc(a.e2, b))
+        .min(point_arc(b.e1, a))
+        .min(point_arc(b.e2, a));
     let dc = b.c.sub(a.c);
     let l = dc.norm();
     if l < EPS {
@@ -284,35 +299,112 @@ pub fn min_distance(a: &Sector, b: &Sector) -> f64 {
     min_distance_of(&Outline::of(a), &Outline::of(b))
 }
 
-/// A sector with its corners and boundary pieces computed once (the tables of
-/// [`Geometry::new`] measure each sector against every region of the other follower).
-struct Outline<'a> {
-    sector: &'a Sector,
-    corners: [Point; 4],
-    pieces: Vec<Piece>,
+/// A circle that encloses a set: its centre and radius.
+#[derive(Clone, Copy, Debug)]
+struct Disc {
+    c: Point,
+    r: f64,
 }
 
-impl<'a> Outline<'a> {
-    fn of(sector: &'a Sector) -> Self {
-        Self {
-            sector,
-            corners: sector.corners(),
-            pieces: sector.pieces(),
+/// How far apart two enclosing circles must be before [`min_distance_of`] trusts them: far
+/// above the rounding of the distances (metres) and above [`EPS`], the tolerance of the
+/// containment test, so that what it skips could not have changed the result.
+const MARGIN: f64 = 1e-6;
+
+impl Disc {
+    /// The smallest distance between the sets, given their enclosing circles, is above `d`
+    /// (squared distances: no square root).
+    fn apart_by(self, other: Disc, d: f64) -> bool {
+        let gap = d + MARGIN + self.r + other.r;
+        let (dx, dy) = (self.c.x - other.c.x, self.c.y - other.c.y);
+        dx * dx + dy * dy > gap * gap
+    }
+
+    /// A circle around the piece. An arc's points are farthest from its midpoint at its ends,
+    /// and a segment's from its midpoint at its ends.
+    fn of_piece(p: Piece) -> Self {
+        match p {
+            Piece::Seg(s) => {
+                let c = Point::new((s.a.x + s.b.x) / 2.0, (s.a.y + s.b.y) / 2.0);
+                Disc {
+                    c,
+                    r: c.dist(s.a).max(c.dist(s.b)),
+                }
+            }
+            Piece::Arc(a) => {
+                let c = Point::polar(a.c, a.r, (a.t1 + a.t2) / 2.0);
+                Disc {
+                    c,
+                    r: c.dist(a.e1).max(c.dist(a.e2)),
+                }
+            }
+        }
+    }
+
+    /// A circle around the sector, centred on its bisector at the middle radius: along each
+    /// arc of the sector the distance from there grows towards the arc's ends, and along each
+    /// radial edge it is convex, so the farthest points are corners.
+    fn of_sector(s: &Sector, corners: &[Point; 4]) -> Self {
+        let b = &s.bounds;
+        let c = Point::polar(
+            s.centre,
+            (b.r_lo + b.r_hi) / 2.0,
+            (b.theta_lo + b.theta_hi) / 2.0,
+        );
+        Disc {
+            c,
+            r: corners.iter().map(|&p| c.dist(p)).fold(0.0, f64::max),
         }
     }
 }
 
-/// [`min_distance`] of two outlined sectors.
+/// A sector with its corners, boundary pieces and enclosing circles computed once (the
+/// tables of [`Geometry::new`] measure each sector against every region of the other
+/// follower).
+struct Outline<'a> {
+    sector: &'a Sector,
+    corners: [Point; 4],
+    pieces: Vec<Piece>,
+    disc: Disc,
+    discs: Vec<Disc>,
+}
+
+impl<'a> Outline<'a> {
+    fn of(sector: &'a Sector) -> Self {
+        let corners = sector.corners();
+        let pieces = sector.pieces();
+        Self {
+            sector,
+            corners,
+            disc: Disc::of_sector(sector, &corners),
+            discs: pieces.iter().map(|&p| Disc::of_piece(p)).collect(),
+            pieces,
+        }
+    }
+}
+
+/// [`min_distance`] of two outlined sectors. The containment test is skipped when the
+/// sectors' circles lie apart, and a pair of pieces whose circles lie farther apart than the
+/// best distance found so far is not measured: neither could change the minimum, which is
+/// the same as measuring every pair (`pruning_changes_no_distance`).
 fn min_distance_of(a: &Outline, b: &Outline) -> f64 {
-    if a.corners.iter().any(|&p| b.sector.contains(p))
-        || b.corners.iter().any(|&p| a.sector.contains(p))
+    min_distance_pruned(a, b, true)
+}
+
+/// [`min_distance_of`], with the pruning or without it.
+fn min_distance_pruned(a: &Outline, b: &Outline, prune: bool) -> f64 {
+    if !(prune && a.disc.apart_by(b.disc, 0.0))
+        && (a.corners.iter().any(|&p| b.sector.contains(p))
+            || b.corners.iter().any(|&p| a.sector.contains(p)))
     {
         return 0.0;
     }
     let mut best = f64::INFINITY;
-    for &p in &a.pieces {
-        for &q in &b.pieces {
-            best = best.min(piece_distance(p, q));
+    for (&p, &dp) in a.pieces.iter().zip(&a.discs) {
+        for (&q, &dq) in b.pieces.iter().zip(&b.discs) {
+            if !(prune && dp.apart_by(dq, best)) {
+                best = best.min(piece_distance(p, q));
+            }
         }
     }
     best
@@ -514,6 +606,49 @@ mod tests {
         fn distance_is_symmetric(a in sector_strategy(), b in sector_strategy()) {
             prop_assert!((min_distance(&a, &b) - min_distance(&b, &a)).abs() < 1e-9);
         }
+    }
+
+    proptest! {
+        #[test]
+        fn pruning_changes_no_distance(a in sector_strategy(), b in sector_strategy()) {
+            let (oa, ob) = (Outline::of(&a), Outline::of(&b));
+            let pruned = min_distance_pruned(&oa, &ob, true);
+            let full = min_distance_pruned(&oa, &ob, false);
+            prop_assert_eq!(pruned.to_bits(), full.to_bits());
+        }
+    }
+
+    #[test]
+    fn pruning_changes_no_distance_in_the_paper_tables() {
+        // Every region pair of the paper's phase 1, against the measurement of every piece.
+        let s = crate::scenario::Scenario::paper();
+        let f = s.formations.iter().find(|f| f.name == "phase1").unwrap();
+        let g = s.geometry(f).unwrap();
+        let p = g.partition();
+        let sectors = |k: usize| -> Vec<Sector> {
+            p.regions()
+                .map(|r| Sector::of(p, g.offsets()[k], r))
+                .collect()
+        };
+        let (s0, s1) = (sectors(0), sectors(1));
+        let (o0, o1): (Vec<Outline>, Vec<Outline>) = (
+            s0.iter().map(Outline::of).collect(),
+            s1.iter().map(Outline::of).collect(),
+        );
+        let mut pruned = 0;
+        for (i, a) in o0.iter().enumerate() {
+            for (j, b) in o1.iter().enumerate() {
+                let full = min_distance_pruned(a, b, false);
+                assert_eq!(
+                    g.dmin(0, p.region(i), 1, p.region(j)).to_bits(),
+                    full.to_bits(),
+                    "regions {i} and {j}"
+                );
+                pruned += a.disc.apart_by(b.disc, 0.0) as usize;
+            }
+        }
+        // Most pairs lie apart: the containment test is skipped for them.
+        assert!(pruned > o0.len() * o1.len() / 2, "{pruned} pairs apart");
     }
 
     #[test]

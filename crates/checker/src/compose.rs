@@ -29,7 +29,6 @@
 use std::cell::RefCell;
 use std::sync::OnceLock;
 
-use bitvec::vec::BitVec;
 use des::{Alphabet, Automaton, Event, EventId, StateId};
 
 use crate::check::Checker;
@@ -1139,7 +1138,7 @@ impl CompositionBuilder {
         // claim always to enable). Where none may and no other supervisor takes part in a
         // candidate, the state cannot violate controllability.
         let is_candidate = |g: usize| control_candidates[g / 64] & (1 << (g % 64)) != 0;
-        let mut may_disable: Vec<(usize, BitVec)> = supervisor_automata
+        let mut may_disable: Vec<(usize, Vec<bool>)> = supervisor_automata
             .iter()
             .map(|&c| {
                 let rows = masks[c].chunks(words.max(1));
@@ -1486,8 +1485,10 @@ pub struct Composition<S: Packed = u64> {
     opaque_supervised: Vec<u64>,
     /// Per supervisor taking part in a candidate event (automata and small Rust components)
     /// and per state of its own: whether it may disable a candidate there; and whether a
-    /// larger Rust supervisor takes part in one (then every state is checked in full).
-    may_disable: Vec<(usize, BitVec)>,
+    /// larger Rust supervisor takes part in one (then every state is checked in full). A byte
+    /// per state, not a bit: the test runs on every state explored, and a `BitVec`'s checked
+    /// indexing costs several times a byte load.
+    may_disable: Vec<(usize, Vec<bool>)>,
     opaque_candidates: bool,
 }
 

@@ -23,6 +23,11 @@
 //!   crosses the circle, else from its nearest point to `c` (outside) or farthest (inside);
 //! - arc to arc: 0 when the circles meet at a point inside both ranges; else the endpoints of each
 //!   arc to the other arc, and the interior critical pairs, which lie on the line of centres.
+//!
+//! The tables measure every region of one follower against every region of another, so two
+//! bounds skip work without changing a bit of the result: enclosing circles of the sectors
+//! (disjoint circles: no containment to test) and of the pieces (circles farther apart than
+//! the best distance so far: that pair cannot be nearer).
 
 use std::f64::consts::{PI, TAU};
 use std::ops::{Add, Sub};

@@ -623,6 +623,23 @@ mod tests {
         }
     }
 
+    proptest! {
+        /// The bound the pruning trusts, checked directly: no two pieces, and no two sectors,
+        /// are nearer than their circles are apart (`apart_by` of their distance is false).
+        #[test]
+        fn enclosing_circles_bound_the_distances(a in sector_strategy(), b in sector_strategy()) {
+            let (oa, ob) = (Outline::of(&a), Outline::of(&b));
+            for (&p, &dp) in oa.pieces.iter().zip(&oa.discs) {
+                for (&q, &dq) in ob.pieces.iter().zip(&ob.discs) {
+                    let d = piece_distance(p, q);
+                    prop_assert!(!dp.apart_by(dq, d), "pieces {p:?} and {q:?} at {d}");
+                }
+            }
+            let d = min_distance_pruned(&oa, &ob, false);
+            prop_assert!(!oa.disc.apart_by(ob.disc, d), "sectors at {d}");
+        }
+    }
+
     #[test]
     fn pruning_changes_no_distance_in_the_paper_tables() {
         // Every region pair of the paper's phase 1, against the measurement of every piece.

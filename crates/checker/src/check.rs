@@ -20,7 +20,7 @@ use serde::Serialize;
 
 use crate::backward;
 use crate::error::CheckError;
-use crate::explore::{Config, Exploration, Invariant, Progress, Stats, explore};
+use crate::explore::{Config, Exploration, Invariant, Progress, Stats, explore_recording};
 use crate::graph::Graph;
 use crate::implicit;
 use crate::memory::Meter;
@@ -205,12 +205,19 @@ impl<'a, M: Model> Checker<'a, M> {
 
     fn run_in_pool(self, threads: usize) -> Report<M::State> {
         let model = self.model;
-        let x = explore(
+        // Nonblocking and convergence are decided over the transitions the exploration
+        // records, where its visited set gives positions (`implicit`).
+        let exempt = self.convergence.clone().unwrap_or_default();
+        let record = ((self.nonblocking || self.convergence.is_some())
+            && !self.config.stored_graph)
+            .then_some(exempt.as_slice());
+        let x = explore_recording(
             model,
             &self.config,
             &self.invariants,
             self.progress,
             threads,
+            record,
         );
         self.decide(x)
     }
@@ -278,42 +285,69 @@ impl<'a, M: Model> Checker<'a, M> {
             }
             backward_done = true;
         }
-        // Otherwise both over the reverse adjacency of the reachable states, without the
-        // forward graph; the states move into the index meanwhile (`implicit`).
+        // Otherwise both over the reverse adjacency of the reachable states over positions,
+        // without a stored graph (`implicit`): from the forward adjacency the exploration
+        // recorded, or tabulated now over a rank index of the states.
         let wanted_implicit = (self.nonblocking && !backward_done) || self.convergence.is_some();
         if wanted_implicit
             && !self.config.stored_graph
             && implicit::applies(&x)
             && !meter.exceeds(
                 implicit::estimate_bytes(&x),
-                // The states are resident already, and move into the index.
-                implicit::estimate_bytes(&x)
-                    .saturating_sub(std::mem::size_of::<M::State>() as u64 * x.stats.states),
+                // The states (and the recorded adjacency) are resident already.
+                implicit::estimate_bytes(&x).saturating_sub(
+                    std::mem::size_of::<M::State>() as u64 * x.stats.states
+                        + x.forward
+                            .as_ref()
+                            .map_or(0, |f| f.iter().map(implicit::Forward::bytes).sum::<u64>()),
+                ),
             )
         {
             let t0 = std::time::Instant::now();
             let exempt = self.convergence.clone().unwrap_or_default();
-            let index = implicit::Index::build(std::mem::take(&mut x.states));
-            let rev = implicit::Reverse::build(model, &index, &exempt);
-            // Building the index and rebuilding the states hold both at once.
             let key = std::mem::size_of::<M::State>() as u64;
-            let swap = (2 * key + 4) * x.stats.states;
-            // The adjacency while it is built, or with the searches' bits beside it.
-            let mut bits = 0;
-            let path = |r| implicit::path_to(model, &index, &rev, &x.level_starts, r);
-            let first = (self.nonblocking && !backward_done).then(|| {
-                bits += x.stats.states / 8;
-                implicit::first_blocking(model, &index, &rev).map(path)
+            let n = x.states.len();
+            let states_bytes = key * n as u64;
+            let mut peak = states_bytes;
+            let forward = match x.forward.take() {
+                Some(f) => f,
+                None => {
+                    let index = implicit::Index::build(x.states.clone());
+                    let f = implicit::forward_pass(
+                        model,
+                        &x.states,
+                        |t| index.rank(t).map(|r| index.position(r) as u32),
+                        &exempt,
+                    );
+                    let bytes: u64 = f.iter().map(implicit::Forward::bytes).sum();
+                    peak = peak.max(states_bytes + index.bytes() + bytes);
+                    f
+                }
+            };
+            let forward_bytes: u64 = forward.iter().map(implicit::Forward::bytes).sum();
+            // The first half of the cyclic core needs the forward adjacency, which the reverse
+            // one replaces.
+            let from_cycles = self.convergence.is_some().then(|| {
+                let (alive, bytes) = implicit::reached_from_cycles(model, &x.states, &forward);
+                peak = peak.max(states_bytes + forward_bytes + bytes);
+                alive
             });
-            let lasso_parts = self.convergence.is_some().then(|| {
-                bits += x.stats.states / 4;
-                let core = implicit::cyclic_core(model, &index, &rev);
-                core.first(&index)
-                    .map(|rank| (path(rank), core.walk_to_cycle(model, &index, rank)))
+            let rev = implicit::Reverse::from_forward(n, forward);
+            let bits = n as u64 / 8 * (1 + from_cycles.is_some() as u64);
+            let path = |p| implicit::path_to(model, &x.states, &rev, &x.level_starts, p);
+            let first = (self.nonblocking && !backward_done)
+                .then(|| implicit::first_blocking(model, &x.states, &rev).map(path));
+            let lasso_parts = from_cycles.map(|alive| {
+                let core = implicit::cyclic_core(&rev, alive);
+                core.first().map(|p| {
+                    (
+                        path(p),
+                        core.walk_to_cycle(model, &x.states, &x.level_starts, p),
+                    )
+                })
             });
-            let peak = index.bytes() + rev.peak_bytes().max(rev.bytes() + bits);
+            peak = peak.max(states_bytes + rev.peak_bytes().max(rev.bytes() + 2 * bits));
             drop(rev);
-            x.states = index.into_states();
             if let Some(first) = first {
                 nonblocking = Some(blocking_path_verdict(model, first));
                 backward_done = true;
@@ -327,7 +361,7 @@ impl<'a, M: Model> Checker<'a, M> {
                 });
             }
             // The exploration's visited set is gone by now: the peak is the larger of the two.
-            stats.peak_bytes = stats.peak_bytes.max(peak).max(swap);
+            stats.peak_bytes = stats.peak_bytes.max(peak);
             stats.seconds += t0.elapsed().as_secs_f64();
             if stats.states > 0 {
                 stats.bytes_per_state = stats.peak_bytes as f64 / stats.states as f64;

@@ -18,9 +18,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::implicit::Forward;
 use crate::memory::Meter;
 use crate::model::{Model, Packed};
-use crate::visited::{AtomicBitmap, SHARDS, ShardedSet, Visited, WordSet};
+use crate::visited::{AtomicBitmap, PositionTable, SHARDS, ShardedSet, Visited};
 
 /// How the visited set is chosen.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -245,6 +246,10 @@ pub(crate) struct Exploration<S: Packed> {
     pub(crate) stats: Stats,
     /// The visited bitmap in dense mode (used to number states for the graph).
     pub(crate) bitmap: Option<AtomicBitmap>,
+    /// The forward adjacency over positions, recorded while the levels were expanded when the
+    /// caller asked for it and the visited set gives positions ([`Visited::Positions`]): runs
+    /// covering every position in order (`crate::implicit`).
+    pub(crate) forward: Option<Vec<Forward>>,
 }
 
 impl<S: Packed> Exploration<S> {
@@ -302,6 +307,74 @@ struct Acc<S> {
     /// The successors bound for the hash set, by shard, inserted once per chunk (one lock per
     /// shard and chunk instead of one per successor).
     pending: Vec<Vec<S>>,
+    /// With [`Visited::Positions`]: per state of the chunk, where its successors end in
+    /// `pending[0]` and whether it has a self-loop whose label is not exempt; the successors'
+    /// positions (`u32::MAX` for a state not seen before the level).
+    ends: Vec<(u32, bool)>,
+    found: Vec<u32>,
+    /// With [`Visited::Positions`]: the chunks expanded, each with its states not seen before
+    /// the level and, when recorded, its forward adjacency.
+    parts: Vec<Part<S>>,
+}
+
+/// One chunk of a level expanded with [`Visited::Positions`].
+struct Part<S> {
+    /// The successors not in the table before the level (with repetitions).
+    misses: Vec<S>,
+    /// The chunk's forward adjacency, when recorded: the targets not in the table before the
+    /// level hold their index into `misses` until the level is numbered.
+    forward: Option<Forward>,
+    /// The indices of those targets in `forward`'s targets.
+    unresolved: Vec<u32>,
+}
+
+/// Looks up the successors of one chunk of states (from position `base`) gathered in `acc`
+/// ([`Acc::ends`], [`Acc::pending`]) in the position table: the states not found become the
+/// part's misses (except those the planted bug `drop` drops), and the forward adjacency is
+/// recorded when `record` (the exempt labels of self-loops) is given.
+fn look_up<S: Packed>(
+    table: &PositionTable,
+    states: &[S],
+    acc: &mut Acc<S>,
+    base: usize,
+    record: bool,
+    drop: impl Fn(S) -> bool,
+) -> Part<S> {
+    let pending = &acc.pending[0];
+    acc.found.clear();
+    table.find_all(states, pending, &mut acc.found);
+    let mut part = Part {
+        misses: Vec::new(),
+        forward: record.then(|| Forward::new(base, acc.ends.len())),
+        unresolved: Vec::new(),
+    };
+    let mut at = 0usize;
+    for &(end, looped) in &acc.ends {
+        let before = part.forward.as_ref().map_or(0, |f| f.targets.len());
+        for (&t, &p) in pending[at..end as usize]
+            .iter()
+            .zip(&acc.found[at..end as usize])
+        {
+            if p != u32::MAX {
+                if let Some(f) = &mut part.forward {
+                    f.targets.push(p);
+                }
+            } else if !drop(t) {
+                if let Some(f) = &mut part.forward {
+                    part.unresolved.push(f.targets.len() as u32);
+                    f.targets.push(part.misses.len() as u32);
+                }
+                part.misses.push(t);
+            }
+        }
+        if let Some(f) = &mut part.forward {
+            f.end_node(before, looped);
+        }
+        at = end as usize;
+    }
+    acc.ends.clear();
+    acc.pending[0].clear();
+    part
 }
 
 fn min_opt(a: Option<usize>, b: Option<usize>) -> Option<usize> {
@@ -386,6 +459,86 @@ pub(crate) fn read_new<S: Packed>(seen: &AtomicBitmap, known: &mut [u64], out: &
     }
 }
 
+/// Why a level expanded with [`Visited::Positions`] was not numbered.
+enum Unnumbered {
+    /// More states than the state budget allows.
+    Budget,
+    /// The position table could not grow for this many states.
+    Memory(u64),
+    /// More states than 32-bit positions number.
+    Positions,
+}
+
+/// Numbers the new states of a level expanded with [`Visited::Positions`]: the parts' misses,
+/// sorted and deduplicated, appended to `states` and put into the table, and the recorded
+/// targets among them resolved to their positions. Returns the level's forward adjacency (when
+/// recorded) and the states the sort took a buffer for; on failure `states` is as before the
+/// level. `room(states_bytes, more)` says whether the table may grow by `more` bytes beside the
+/// states' `states_bytes`.
+fn number_level<S: Packed>(
+    states: &mut Vec<S>,
+    accs: &mut [Acc<S>],
+    table: &mut PositionTable,
+    max_states: u64,
+    room: impl Fn(u64, u64) -> bool,
+) -> (Result<Vec<Forward>, Unnumbered>, u64) {
+    let start = states.len();
+    let misses: usize = accs
+        .iter()
+        .flat_map(|a| &a.parts)
+        .map(|p| p.misses.len())
+        .sum();
+    states.reserve_exact(misses);
+    for p in accs.iter().flat_map(|a| &a.parts) {
+        states.extend_from_slice(&p.misses);
+    }
+    // A one-word state is ordered as its word: a radix sort, with a buffer the size of the
+    // level (the closed loop's bit-field words use 34 bits of 64, and bytes that are the same
+    // in every state take no pass).
+    radsort::sort_by_key(&mut states[start..], |s| s.word(0));
+    let sorted = (states.len() - start) as u64;
+    let mut k = start;
+    for i in start..states.len() {
+        if k == start || states[i] != states[k - 1] {
+            states[k] = states[i];
+            k += 1;
+        }
+    }
+    states.truncate(k);
+    let total = states.len() as u64;
+    let why = if total > max_states {
+        Some(Unnumbered::Budget)
+    } else if total >= u32::MAX as u64 {
+        Some(Unnumbered::Positions)
+    } else {
+        let states_bytes = (states.capacity() * std::mem::size_of::<S>()) as u64;
+        table
+            .insert_from(states, start, |more| room(states_bytes, more))
+            .err()
+            .map(|_| Unnumbered::Memory(total))
+    };
+    if let Some(why) = why {
+        states.truncate(start);
+        return (Err(why), sorted);
+    }
+    let (states, table) = (&*states, &*table);
+    let parts: Vec<Part<S>> = accs.iter_mut().flat_map(|a| a.parts.drain(..)).collect();
+    let forward = parts
+        .into_par_iter()
+        .filter_map(|p| {
+            let mut f = p.forward?;
+            for &k in &p.unresolved {
+                let k = k as usize;
+                let t = p.misses[f.targets[k] as usize];
+                f.targets[k] = table.find(states, t).expect("a new state is in the table");
+            }
+            f.targets.shrink_to_fit();
+            Some(f)
+        })
+        .collect();
+    (Ok(forward), sorted)
+}
+
 /// Explores `model` breadth first. Must run inside the thread pool of the run.
 pub(crate) fn explore<M: Model>(
     model: &M,
@@ -393,6 +546,19 @@ pub(crate) fn explore<M: Model>(
     invariants: &[Invariant<'_, M::State>],
     progress: Option<&(dyn Fn(&Progress) + Sync)>,
     threads: usize,
+) -> Exploration<M::State> {
+    explore_recording(model, config, invariants, progress, threads, None)
+}
+
+/// [`explore`], recording the forward adjacency over positions ([`Exploration::forward`]) when
+/// `record` gives the labels whose self-loops are exempt and the visited set gives positions.
+pub(crate) fn explore_recording<M: Model>(
+    model: &M,
+    config: &Config,
+    invariants: &[Invariant<'_, M::State>],
+    progress: Option<&(dyn Fn(&Progress) + Sync)>,
+    threads: usize,
+    record: Option<&[u32]>,
 ) -> Exploration<M::State> {
     let t0 = Instant::now();
     let mut init = Vec::new();
@@ -416,7 +582,7 @@ pub(crate) fn explore<M: Model>(
             known: vec![0; AtomicBitmap::bytes_for(n) as usize / 8],
         }
     } else if M::State::WORDS == 1 {
-        Visited::Words(WordSet::new(init.len(), threads))
+        Visited::Positions(PositionTable::new(init.len()))
     } else {
         Visited::Sparse(ShardedSet::new())
     };
@@ -426,7 +592,7 @@ pub(crate) fn explore<M: Model>(
     let key = std::mem::size_of::<M::State>() as u64;
     let per_state: u64 = match &visited {
         Visited::Dense { .. } => key,
-        Visited::Words(_) => key + WordSet::<M::State>::MAX_BYTES_PER_STATE,
+        Visited::Positions(_) => key + PositionTable::MAX_BYTES_PER_STATE,
         Visited::Sparse(_) => key + 2 * ShardedSet::<M::State>::SLOT_BYTES,
     };
 
@@ -464,8 +630,14 @@ pub(crate) fn explore<M: Model>(
             }
         }
         Visited::Sparse(set) => set.insert_distinct(&states),
-        Visited::Words(set) => set.insert_distinct(&states),
+        Visited::Positions(table) => table
+            .insert_from(&states, 0, |_| true)
+            .expect("room is always granted"),
     }
+    // The transitions are recorded only where the visited set gives positions.
+    let record = record.filter(|_| matches!(visited, Visited::Positions(_)));
+    let mut forward: Vec<Forward> = Vec::new();
+    let mut forward_bytes = 0u64;
     let mut states = states;
     let mut level_starts = vec![0, states.len()];
     let mut transitions = 0u64;
@@ -480,10 +652,7 @@ pub(crate) fn explore<M: Model>(
     let space_end = space.unwrap_or(u64::MAX);
     let discovered = AtomicU64::new(states.len() as u64);
     let stop = AtomicBool::new(false);
-    let mut peak = fixed_bytes + states.capacity() as u64 * key;
-    if let Visited::Words(set) = &visited {
-        peak = peak.max(set.take_transient());
-    }
+    let mut peak = fixed_bytes + states.capacity() as u64 * key + visited.bytes();
 
     while incomplete.is_none() {
         let d = level_starts.len() - 2;
@@ -505,7 +674,7 @@ pub(crate) fn explore<M: Model>(
         // sorting, judged by the size of the current level.
         let scan = match &visited {
             Visited::Dense { seen, .. } => seen.words().len() as u64 <= 8 * (hi - lo) as u64,
-            Visited::Sparse(_) | Visited::Words(_) => false,
+            Visited::Sparse(_) | Visited::Positions(_) => false,
         };
         let n_inv = invariants.len();
         let fresh_acc = || Acc {
@@ -516,6 +685,9 @@ pub(crate) fn explore<M: Model>(
             outside: None,
             buf: Vec::new(),
             pending: Vec::new(),
+            ends: Vec::new(),
+            found: Vec::new(),
+            parts: Vec::new(),
         };
         // Expands the states `chunk`, the first of which is at position `base`.
         let expand = |mut acc: Acc<M::State>, base: usize, chunk: &[M::State]| {
@@ -533,25 +705,32 @@ pub(crate) fn explore<M: Model>(
                 acc.transitions += acc.buf.len() as u64;
                 fresh += match &visited {
                     Visited::Dense { seen, .. } => insert_dense(seen, scan, space_end, &mut acc),
-                    Visited::Sparse(_) | Visited::Words(_) => {
+                    Visited::Positions(_) => {
+                        // Self-loops need no lookup: the state is its own successor.
                         if acc.pending.is_empty() {
-                            let bins = if matches!(visited, Visited::Words(_)) {
-                                1
+                            acc.pending = vec![Vec::new()];
+                        }
+                        let mut looped = false;
+                        for &(l, t) in &acc.buf {
+                            if t == s {
+                                looped |= record.is_some_and(|exempt| !exempt.contains(&l));
                             } else {
-                                SHARDS
-                            };
-                            acc.pending = vec![Vec::new(); bins];
+                                acc.pending[0].push(t);
+                            }
+                        }
+                        acc.ends.push((acc.pending[0].len() as u32, looped));
+                        0
+                    }
+                    Visited::Sparse(_) => {
+                        if acc.pending.is_empty() {
+                            acc.pending = vec![Vec::new(); SHARDS];
                         }
                         for &(_, t) in &acc.buf {
                             let mixed = t.hash64().wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32;
                             if config.drop_one_in.is_some_and(|d| mixed % d == 0) {
                                 continue;
                             }
-                            let bin = match &visited {
-                                Visited::Sparse(_) => ShardedSet::<M::State>::shard_of(t),
-                                _ => 0,
-                            };
-                            acc.pending[bin].push(t);
+                            acc.pending[ShardedSet::<M::State>::shard_of(t)].push(t);
                         }
                         0
                     }
@@ -571,32 +750,32 @@ pub(crate) fn explore<M: Model>(
                         }
                     }
                 }
-                Visited::Words(set) if !acc.pending.is_empty() => {
-                    // The table's doubling is allowed when the memory holds the larger table
-                    // beside everything else.
-                    let room = |more: u64| {
-                        let held = fixed_bytes + discovered.load(Ordering::Relaxed) * per_state;
-                        !meter.exceeds(held + more, more)
+                Visited::Positions(table) if !acc.pending.is_empty() => {
+                    let drop = |t: M::State| {
+                        config.drop_one_in.is_some_and(|d| {
+                            (t.hash64().wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32) % d == 0
+                        })
                     };
-                    match set.insert_batch(&acc.pending[0], &mut acc.new, room) {
-                        Ok(n) => fresh += n,
-                        Err(_) => stop.store(true, Ordering::Relaxed),
-                    }
-                    acc.pending[0].clear();
+                    let part = look_up(table, &states, &mut acc, base, record.is_some(), drop);
+                    fresh += part.misses.len() as u64;
+                    acc.parts.push(part);
                 }
                 _ => {}
             }
+            // With positions, `fresh` counts the new states with their repetitions: at most
+            // the states the level adds, exact only once it is numbered.
             let total = discovered.fetch_add(fresh, Ordering::Relaxed) + fresh;
             meter.count(chunk.len() as u64);
             // Still to come this level: the state table's share of the new states.
             let pending = total.saturating_sub(hi as u64) * key;
-            if total > max_states || meter.exceeds(fixed_bytes + total * per_state, pending) {
+            let over = total > max_states && !matches!(visited, Visited::Positions(_));
+            if over || meter.exceeds(fixed_bytes + total * per_state + forward_bytes, pending) {
                 stop.store(true, Ordering::Relaxed);
             }
             acc
         };
         let level = &states[lo..hi];
-        let accs: Vec<Acc<M::State>> = if threads == 1 || level.len() < SEQUENTIAL {
+        let mut accs: Vec<Acc<M::State>> = if threads == 1 || level.len() < SEQUENTIAL {
             // A small level costs less than waking the other workers.
             vec![expand(fresh_acc(), lo, level)]
         } else {
@@ -623,6 +802,39 @@ pub(crate) fn explore<M: Model>(
                 over_budget(total)
             });
         }
+        // The bytes the level's sort borrows beside the states.
+        let mut scratch = 0;
+        if incomplete.is_none()
+            && let Visited::Positions(table) = &mut visited
+        {
+            let room = |states_bytes: u64, more: u64| {
+                let held = fixed_bytes + states_bytes + forward_bytes;
+                !meter.exceeds(held + more, more)
+            };
+            let (numbered, sorted) = number_level(&mut states, &mut accs, table, max_states, room);
+            scratch = sorted * key;
+            match numbered {
+                Ok(parts) => {
+                    for f in parts {
+                        forward_bytes += f.bytes();
+                        forward.push(f);
+                    }
+                    discovered.store(states.len() as u64, Ordering::Relaxed);
+                }
+                Err(why) => {
+                    incomplete = Some(match why {
+                        Unnumbered::Budget => {
+                            format!("state budget exceeded: more than {max_states} states")
+                        }
+                        Unnumbered::Memory(total) => over_budget(total),
+                        Unnumbered::Positions => format!(
+                            "more than {} states: the visited set numbers them in 32 bits",
+                            u32::MAX - 1
+                        ),
+                    });
+                }
+            }
+        }
         if incomplete.is_some() {
             // The partial level is dropped: what is reported stays independent of scheduling.
             break;
@@ -634,13 +846,9 @@ pub(crate) fn explore<M: Model>(
                 *h = min_opt(*h, *x);
             }
         }
-        // The bytes the level's sort borrows beside the states.
-        let mut scratch = 0;
-        if let Visited::Words(set) = &visited {
-            // A doubling of the table during the level held both tables beside the states.
-            peak = peak.max(states.capacity() as u64 * key + set.take_transient());
-        }
         match &mut visited {
+            // Numbered already.
+            Visited::Positions(_) => {}
             Visited::Dense { seen, known } if scan => read_new(seen, known, &mut states),
             v => {
                 let start = states.len();
@@ -668,7 +876,7 @@ pub(crate) fn explore<M: Model>(
             }
         }
         level_starts.push(states.len());
-        peak = peak.max(visited.bytes() + states.capacity() as u64 * key + scratch);
+        peak = peak.max(visited.bytes() + states.capacity() as u64 * key + scratch + forward_bytes);
         // A reading takes some microseconds (14 here, from `/proc/self/status`) with the other
         // workers idle: after a level small enough for one worker, the readings every
         // `Meter::EVERY` states counted suffice (the closed loop has 85 such levels of 95).
@@ -695,7 +903,7 @@ pub(crate) fn explore<M: Model>(
     let seconds = t0.elapsed().as_secs_f64();
     let n = states.len() as u64;
     let visited_bytes = visited.bytes();
-    peak = peak.max(visited_bytes + states.capacity() as u64 * key);
+    peak = peak.max(visited_bytes + states.capacity() as u64 * key + forward_bytes);
     let stats = Stats {
         states: n,
         transitions,
@@ -713,9 +921,10 @@ pub(crate) fn explore<M: Model>(
         threads,
         complete: incomplete.is_none(),
     };
+    let incomplete_none = incomplete.is_none();
     let bitmap = match visited {
         Visited::Dense { seen, .. } => Some(seen),
-        Visited::Sparse(_) | Visited::Words(_) => None,
+        Visited::Sparse(_) | Visited::Positions(_) => None,
     };
     Exploration {
         states,
@@ -725,5 +934,9 @@ pub(crate) fn explore<M: Model>(
         incomplete,
         stats,
         bitmap,
+        forward: (record.is_some() && incomplete_none).then(|| {
+            forward.sort_unstable_by_key(|f| f.first);
+            forward
+        }),
     }
 }

@@ -113,6 +113,7 @@ impl<S: Packed> Index<S> {
     }
 
     /// The states in exploration order again.
+    #[cfg(any(test, feature = "distributed"))]
     pub(crate) fn into_states(self) -> Vec<S> {
         let mut states = vec![S::default(); self.sorted.len()];
         for (&s, &p) in self.sorted.iter().zip(&self.position) {
@@ -153,64 +154,88 @@ impl<S: Packed> Index<S> {
     /// The exploration position of rank `r` (its place in the states the index was built
     /// from).
     #[inline]
-    #[cfg(feature = "distributed")]
     pub(crate) fn position(&self, r: usize) -> usize {
         self.position[r] as usize
     }
 }
-
-/// The bytes the searches of this module take at most for `x`: the index with the states
-/// (while it is built and while they are rebuilt), the index with the adjacency while it is
-/// built (the successors kept, one byte per state and 4 per transition, beside the sources), or
-/// the index, the adjacency, its counters and bits, whichever is more.
+/// The bytes the searches of this module take at most for `x`, the states included: the
+/// tabulation of the forward adjacency when the exploration did not record it (a rank index
+/// beside the states), the in-degree peel (the forward adjacency, its offsets, a counter and a
+/// few bits per state), the reverse adjacency while it is built from the forward one, or the
+/// searches over it (its offsets and sources, a counter and a few bits per state), whichever
+/// is more.
 pub(crate) fn estimate_bytes<S: Packed>(x: &Exploration<S>) -> u64 {
     let key = std::mem::size_of::<S>() as u64;
     let n = x.states.len() as u64;
-    let swap = (2 * key + 4) * n;
-    let building = (key + 4 + 4 + 1 + 1) * n + 8 * x.stats.transitions;
-    let searches = (key + 4 + 4 + 4 + 1) * n + 4 * x.stats.transitions;
-    swap.max(building).max(searches)
+    let t = x.stats.transitions;
+    // 4 bytes per transition and one per state.
+    let forward = 4 * t + n;
+    let tabulate = match x.forward {
+        Some(_) => 0,
+        None => (key + 5) * n + forward,
+    };
+    let peel = forward + 8 * n + n / 2;
+    let reverse = forward + 4 * n + 4 * t + n / 8;
+    let searches = 8 * n + 4 * t + n / 2;
+    key * n + tabulate.max(peel).max(reverse).max(searches)
 }
 
-/// Whether the searches apply: a complete exploration whose ranks and transitions are counted
-/// in 32 bits.
+/// Whether the searches apply: a complete exploration whose positions and transitions are
+/// counted in 32 bits.
 pub(crate) fn applies<S: Packed>(x: &Exploration<S>) -> bool {
     x.incomplete.is_none()
         && x.states.len() < u32::MAX as usize
         && x.stats.transitions < u32::MAX as u64
 }
 
-/// The reverse adjacency of the reachable states over ranks: every transition `r -> q` with
-/// `q != r` appears once (with multiplicity) in the sources of `q`; self-loops are summarized
-/// by one bit per state.
-pub(crate) struct Reverse {
-    offsets: Vec<AtomicU32>,
-    sources: Vec<AtomicU32>,
-    /// One counter per state (the peels' degrees): each state's out-degree when built (its
-    /// transitions other than self-loops, with multiplicity), which [`cyclic_core`] uses up;
-    /// zero after it.
-    counters: Vec<AtomicU32>,
-    /// Whether [`cyclic_core`] has used the out-degrees up.
-    degrees_used: AtomicBool,
-    /// The states with a self-loop whose label is not exempt (convergence).
-    bad_loop: BitVec,
-    /// The bytes it held at most while it was built.
-    build_peak: u64,
-}
-
-/// The successors other than self-loops of one chunk of ranks, as ranks, in rank order: each
-/// state's count in `degrees` (255 stands for a count of 255 or more, which `large` gives).
-struct Forward {
-    first: usize,
-    targets: Vec<u32>,
+/// The successors other than self-loops of a run of consecutive nodes (exploration positions,
+/// or ranks of an [`Index`]), as node numbers, node by node: each node's count in `degrees`
+/// (255 stands for a count of 255 or more, which `large` gives). The exploration records it
+/// while it expands a chunk of a level; [`forward_pass`] tabulates it from the successors.
+pub(crate) struct Forward {
+    /// The run's first node.
+    pub(crate) first: usize,
+    /// The successors of the run's nodes, one node after the other.
+    pub(crate) targets: Vec<u32>,
     degrees: Vec<u8>,
     large: Vec<(u32, u32)>,
-    /// The ranks of the chunk with a self-loop whose label is not exempt.
+    /// The nodes of the run with a self-loop whose label is not exempt.
     looped: Vec<u32>,
 }
 
 impl Forward {
-    /// The out-degree of each state of the chunk, in rank order.
+    /// An empty run from node `first`, with room for `nodes` nodes.
+    pub(crate) fn new(first: usize, nodes: usize) -> Self {
+        Self {
+            first,
+            targets: Vec::with_capacity(2 * nodes),
+            degrees: Vec::with_capacity(nodes),
+            large: Vec::new(),
+            looped: Vec::new(),
+        }
+    }
+
+    /// Ends the run's next node: its successors are the targets pushed since there were
+    /// `before`; `looped` when it has a self-loop whose label is not exempt.
+    #[inline]
+    pub(crate) fn end_node(&mut self, before: usize, looped: bool) {
+        let k = self.degrees.len();
+        let d = self.targets.len() - before;
+        self.degrees.push(d.min(255) as u8);
+        if d >= 255 {
+            self.large.push((k as u32, d as u32));
+        }
+        if looped {
+            self.looped.push((self.first + k) as u32);
+        }
+    }
+
+    /// The nodes of the run.
+    pub(crate) fn len(&self) -> usize {
+        self.degrees.len()
+    }
+
+    /// The out-degree of each node of the run, in node order.
     fn degrees(&self) -> impl Iterator<Item = usize> + '_ {
         let mut large = self.large.iter().peekable();
         self.degrees
@@ -225,64 +250,94 @@ impl Forward {
             })
     }
 
-    fn bytes(&self) -> u64 {
+    /// The bytes it takes.
+    pub(crate) fn bytes(&self) -> u64 {
         4 * self.targets.capacity() as u64
             + self.degrees.capacity() as u64
             + 8 * (self.large.capacity() + self.looped.capacity()) as u64
     }
 }
 
-impl Reverse {
-    /// Tabulates the reverse adjacency by one parallel pass over the model's successors, which
-    /// counts every state's predecessors and keeps each chunk's successors (as ranks, 4 bytes
-    /// per transition and one byte per state), then a pass over what it kept that fills in the
-    /// sources; `exempt` labels of self-loops do not count as loops.
-    pub(crate) fn build<M: Model>(model: &M, index: &Index<M::State>, exempt: &[u32]) -> Self {
-        let n = index.len();
-        // In-degrees first, then (as prefix sums) the fill's cursors, then the offsets.
-        let offsets = crate::memory::zeroed::<AtomicU32>(n + 1);
-        let forward: Vec<Forward> = (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|c| {
-                let first = c * CHUNK;
-                let last = (first + CHUNK).min(n);
-                let mut f = Forward {
-                    first,
-                    targets: Vec::with_capacity(2 * (last - first)),
-                    degrees: Vec::with_capacity(last - first),
-                    large: Vec::new(),
-                    looped: Vec::new(),
-                };
-                let mut buf = Vec::new();
-                for r in first..last {
-                    let s = index.sorted[r];
-                    buf.clear();
-                    model.successors(s, &mut buf);
-                    let (before, mut looped) = (f.targets.len(), false);
-                    for &(l, t) in &buf {
-                        if t == s {
-                            looped |= !exempt.contains(&l);
-                        } else {
-                            let q = index
-                                .rank(t)
-                                .expect("a complete exploration reached every successor");
-                            offsets[q].fetch_add(1, Ordering::Relaxed);
-                            f.targets.push(q as u32);
-                        }
-                    }
-                    let d = f.targets.len() - before;
-                    f.degrees.push(d.min(255) as u8);
-                    if d >= 255 {
-                        f.large.push(((r - first) as u32, d as u32));
-                    }
-                    if looped {
-                        f.looped.push(r as u32);
+/// Tabulates the forward adjacency of `nodes` (the states in node order) by one parallel pass
+/// over the model's successors, `node` numbering each successor (`None` only for a state never
+/// reached, which a complete exploration never gives); `exempt` labels of self-loops do not
+/// count as loops.
+pub(crate) fn forward_pass<M: Model>(
+    model: &M,
+    nodes: &[M::State],
+    node: impl Fn(M::State) -> Option<u32> + Sync,
+    exempt: &[u32],
+) -> Vec<Forward> {
+    let n = nodes.len();
+    (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let first = c * CHUNK;
+            let last = (first + CHUNK).min(n);
+            let mut f = Forward::new(first, last - first);
+            let mut buf = Vec::new();
+            for &s in &nodes[first..last] {
+                buf.clear();
+                model.successors(s, &mut buf);
+                let (before, mut looped) = (f.targets.len(), false);
+                for &(l, t) in &buf {
+                    if t == s {
+                        looped |= !exempt.contains(&l);
+                    } else {
+                        f.targets
+                            .push(node(t).expect("a complete exploration reached every successor"));
                     }
                 }
-                f.targets.shrink_to_fit();
-                f
-            })
-            .collect();
+                f.end_node(before, looped);
+            }
+            f.targets.shrink_to_fit();
+            f
+        })
+        .collect()
+}
+
+/// The reverse adjacency of the reachable states over nodes (exploration positions, or ranks
+/// for [`Reverse::build`]): every transition `r -> q` with `q != r` appears once (with
+/// multiplicity) in the sources of `q`; self-loops are summarized by one bit per state.
+pub(crate) struct Reverse {
+    offsets: Vec<AtomicU32>,
+    sources: Vec<AtomicU32>,
+    /// One counter per state (the out-degree peel's): each state's out-degree when built (its
+    /// transitions other than self-loops, with multiplicity), which [`cyclic_core`] uses up;
+    /// zero after it.
+    counters: Vec<AtomicU32>,
+    /// Whether [`cyclic_core`] has used the out-degrees up.
+    degrees_used: AtomicBool,
+    /// The states with a self-loop whose label is not exempt (convergence).
+    bad_loop: BitVec,
+    /// The bytes it held at most while it was built.
+    build_peak: u64,
+}
+
+impl Reverse {
+    /// The reverse adjacency over the ranks of `index`, tabulated by one parallel pass over
+    /// the model's successors ([`forward_pass`]); `exempt` labels of self-loops do not count
+    /// as loops.
+    pub(crate) fn build<M: Model>(model: &M, index: &Index<M::State>, exempt: &[u32]) -> Self {
+        let forward = forward_pass(
+            model,
+            &index.sorted,
+            |t| index.rank(t).map(|r| r as u32),
+            exempt,
+        );
+        Self::from_forward(index.len(), forward)
+    }
+
+    /// The reverse adjacency of the forward adjacency `forward` (runs covering the nodes
+    /// `0..n` in order), which it lets go run by run: the sources are counted, then filled in.
+    pub(crate) fn from_forward(n: usize, forward: Vec<Forward>) -> Self {
+        // In-degrees first, then (as prefix sums) the fill's cursors, then the offsets.
+        let offsets = crate::memory::zeroed::<AtomicU32>(n + 1);
+        forward.par_iter().for_each(|f| {
+            for &q in &f.targets {
+                offsets[q as usize].fetch_add(1, Ordering::Relaxed);
+            }
+        });
         let kept: u64 = forward.iter().map(Forward::bytes).sum();
         let mut bad_loop = bitvec![0; n];
         for f in &forward {
@@ -299,7 +354,7 @@ impl Reverse {
         }
         let sources = crate::memory::zeroed::<AtomicU32>(total as usize);
         let held = 4 * (offsets.len() + sources.len()) as u64 + n as u64 / 8;
-        // The successors kept are let go chunk by chunk; their out-degrees stay.
+        // The successors are let go run by run; their out-degrees stay.
         let degrees: Vec<Forward> = forward
             .into_par_iter()
             .map(|mut f| {
@@ -351,7 +406,7 @@ impl Reverse {
         self.bytes().max(self.build_peak)
     }
 
-    /// The sources of the transitions into rank `q` (one per transition).
+    /// The sources of the transitions into node `q` (one per transition).
     #[inline]
     pub(crate) fn sources(&self, q: usize) -> impl Iterator<Item = usize> + '_ {
         let (lo, hi) = (
@@ -362,30 +417,23 @@ impl Reverse {
             .iter()
             .map(|x| x.load(Ordering::Relaxed) as usize)
     }
-
-    /// Sets every counter to zero.
-    fn clear_counters(&self) {
-        self.counters
-            .par_iter()
-            .for_each(|c| c.store(0, Ordering::Relaxed));
-    }
 }
 
-/// The rank of the first reachable state (in exploration order) that cannot reach a marked
-/// state, by a backward search over the reverse adjacency.
+/// The position of the first reachable state (in exploration order, `states`) that cannot
+/// reach a marked state, by a backward search over the reverse adjacency over positions.
 pub(crate) fn first_blocking<M: Model>(
     model: &M,
-    index: &Index<M::State>,
+    states: &[M::State],
     rev: &Reverse,
 ) -> Option<usize> {
-    let n = index.len();
+    let n = states.len();
     let co = AtomicBitmap::new(n as u64);
     let frontier: Vec<usize> = (0..n)
         .into_par_iter()
-        .filter(|&r| model.is_marked(index.sorted[r]) && co.test_and_set(r as u64))
+        .filter(|&p| model.is_marked(states[p]) && co.test_and_set(p as u64))
         .collect();
-    // A set, whatever the order: each rank is pushed once (test-and-set), by whichever worker
-    // finds it first.
+    // A set, whatever the order: each position is pushed once (test-and-set), by whichever
+    // worker finds it first.
     drain(frontier, |q, _: &mut (), next| {
         for p in rev.sources(q) {
             if !co.get(p as u64) && co.test_and_set(p as u64) {
@@ -393,42 +441,38 @@ pub(crate) fn first_blocking<M: Model>(
             }
         }
     });
-    (0..n)
-        .into_par_iter()
-        .filter(|&r| !co.get(r as u64))
-        .min_by_key(|&r| index.position[r])
+    (0..n).into_par_iter().find_first(|&p| !co.get(p as u64))
 }
 
-/// A shortest path from an initial state to rank `r` over the reverse adjacency, with
-/// `level_starts` the exploration's levels: the states and the labels. It is the path
-/// `Exploration::path_to` finds by running the successors of the levels before it: at each
-/// step the predecessor in the previous level that comes first in state order (the least
-/// exploration position among the sources there), and the first label leading from it.
+/// A shortest path from an initial state to position `p` over the reverse adjacency over
+/// positions, with `level_starts` the exploration's levels: the states and the labels. It is
+/// the path `Exploration::path_to` finds by running the successors of the levels before it:
+/// at each step the predecessor in the previous level that comes first in state order (the
+/// least position among the sources there), and the first label leading from it.
 pub(crate) fn path_to<M: Model>(
     model: &M,
-    index: &Index<M::State>,
+    states: &[M::State],
     rev: &Reverse,
     level_starts: &[usize],
-    r: usize,
+    p: usize,
 ) -> (Vec<M::State>, Vec<u32>) {
-    let position = |q: usize| index.position[q] as usize;
-    let mut level = level_starts.partition_point(|&s| s <= position(r)) - 1;
-    let mut ranks = vec![r];
-    let mut q = r;
+    let mut level = level_starts.partition_point(|&s| s <= p) - 1;
+    let mut path = vec![p];
+    let mut q = p;
     while level > 0 {
         let before = level_starts[level - 1]..level_starts[level];
         q = rev
             .sources(q)
-            .filter(|&p| before.contains(&position(p)))
-            .min_by_key(|&p| position(p))
+            .filter(|p| before.contains(p))
+            .min()
             .expect("a state of level d has a predecessor in level d-1");
-        ranks.push(q);
+        path.push(q);
         level -= 1;
     }
-    ranks.reverse();
-    let states: Vec<M::State> = ranks.iter().map(|&q| index.sorted[q]).collect();
+    path.reverse();
+    let path: Vec<M::State> = path.iter().map(|&q| states[q]).collect();
     let mut buf = Vec::new();
-    let labels = states
+    let labels = path
         .windows(2)
         .map(|w| {
             buf.clear();
@@ -439,41 +483,129 @@ pub(crate) fn path_to<M: Model>(
                 .expect("the predecessor has the state as a successor")
         })
         .collect();
-    (states, labels)
+    (path, labels)
 }
 
-/// The cyclic core of the unmarked states, and which of them have a self-loop whose label is
-/// not exempt, both over ranks of the index.
+/// The cyclic core of the unmarked states over positions, and which of them have a self-loop
+/// whose label is not exempt.
 pub(crate) struct Core {
     pub(crate) alive: BitVec,
     pub(crate) bad_loop: BitVec,
 }
 
-/// The cyclic core of the unmarked reachable states (self-loops count only when their label
-/// was not exempt when `rev` was built). A state with such a self-loop lies on a cycle and is
-/// never peeled.
-pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Reverse) -> Core {
-    let n = index.len();
-    assert!(
-        !rev.degrees_used.swap(true, Ordering::Relaxed),
-        "the cyclic core consumes the out-degrees of its reverse adjacency: one core per build"
+/// The unmarked states (of `states`, in exploration order) that some cycle of unmarked states
+/// leads to, or that lie on one, by peeling the states of in-degree zero among them over the
+/// forward adjacency `forward` (runs covering every position in order): the first half of the
+/// cyclic core ([`cyclic_core`] does the other over the reverse adjacency built from
+/// `forward`), and the bytes it took beside `forward` and the states. A state with a self-loop
+/// whose label was not exempt lies on a cycle and is never peeled.
+pub(crate) fn reached_from_cycles<M: Model>(
+    model: &M,
+    states: &[M::State],
+    forward: &[Forward],
+) -> (BitVec, u64) {
+    let n = states.len();
+    assert_eq!(
+        forward.iter().map(Forward::len).sum::<usize>(),
+        n,
+        "the runs cover every state"
     );
-    // The unmarked states, a word of them at a time.
+    let mut bad_loop = bitvec![0; n];
+    for f in forward {
+        for &r in &f.looped {
+            bad_loop.set(r as usize, true);
+        }
+    }
+    // Where each state's successors start in its run, and each run's first target.
+    let mut starts = Vec::with_capacity(n + 1);
+    let mut total = 0u32;
+    for f in forward {
+        for d in f.degrees() {
+            starts.push(total);
+            total += d as u32;
+        }
+    }
+    starts.push(total);
+    let firsts: Vec<usize> = forward.iter().map(|f| f.first).collect();
+    let successors = |q: usize| -> &[u32] {
+        let c = firsts.partition_point(|&f| f <= q) - 1;
+        let base = starts[forward[c].first];
+        &forward[c].targets[(starts[q] - base) as usize..(starts[q + 1] - base) as usize]
+    };
+    let mut alive = unmarked(model, states);
+    let counters = crate::memory::zeroed::<AtomicU32>(n);
+    // In-degrees inside the unmarked states.
+    {
+        let alive = &alive;
+        forward.par_iter().for_each(|f| {
+            let mut at = 0usize;
+            for (k, d) in f.degrees().enumerate() {
+                if alive[f.first + k] {
+                    for &q in &f.targets[at..at + d] {
+                        if alive[q as usize] {
+                            counters[q as usize].fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                }
+                at += d;
+            }
+        });
+    }
+    let count = |q: usize| counters[q].load(Ordering::Relaxed);
+    let frontier: Vec<usize> = (0..n)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .filter(|&q| alive[q] && count(q) == 0 && !bad_loop[q])
+        .collect();
+    // A state's counter reaches zero once, when the last of its predecessors inside the set
+    // is peeled: each state is pushed once, and the workers peel what the sequential
+    // elimination peels (its result is the unique fixpoint), in parallel.
+    let peeled = peel(n, frontier, |q, next| {
+        for &r in successors(q) {
+            let r = r as usize;
+            if alive[r] && counters[r].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[r] {
+                next.push(r);
+            }
+        }
+    });
+    clear_peeled(&mut alive, &peeled);
+    let bytes = 4 * (starts.len() + counters.len() + firsts.len()) as u64 + 3 * n as u64 / 8;
+    (alive, bytes)
+}
+
+/// The unmarked states of `states`, a word of them at a time.
+fn unmarked<M: Model>(model: &M, states: &[M::State]) -> BitVec {
+    let n = states.len();
     let words: Vec<usize> = (0..n.div_ceil(usize::BITS as usize))
         .into_par_iter()
         .map(|w| {
             let first = w * usize::BITS as usize;
             (first..(first + usize::BITS as usize).min(n))
-                .filter(|&r| !model.is_marked(index.sorted[r]))
-                .fold(0usize, |bits, r| bits | 1 << (r - first))
+                .filter(|&p| !model.is_marked(states[p]))
+                .fold(0usize, |bits, p| bits | 1 << (p - first))
         })
         .collect();
-    let mut alive = BitVec::<usize, Lsb0>::from_vec(words);
-    alive.truncate(n);
+    let mut bits = BitVec::<usize, Lsb0>::from_vec(words);
+    bits.truncate(n);
+    bits
+}
+
+/// The cyclic core of the unmarked reachable states, from `alive`, the states some cycle of
+/// unmarked states leads to ([`reached_from_cycles`]): what is left of them after peeling the
+/// states that lead to no cycle (out-degree zero inside the set, over the reverse adjacency
+/// `rev`). Peeling in either order leaves the same set, the states on or between cycles: a
+/// state some cycle leads to and that leads to one has every state of such paths in the set.
+/// Self-loops count only when their label was not exempt when `rev` was built.
+pub(crate) fn cyclic_core(rev: &Reverse, mut alive: BitVec) -> Core {
+    let n = alive.len();
+    assert!(
+        !rev.degrees_used.swap(true, Ordering::Relaxed),
+        "the cyclic core consumes the out-degrees of its reverse adjacency: one core per build"
+    );
     let bad_loop = &rev.bad_loop;
     let counters = &rev.counters;
-    // Out-degrees inside the unmarked states (the counters hold every state's out-degree: take
-    // away the transitions into marked states), then peel the states that lead to no cycle.
+    // Out-degrees inside the set (the counters hold every state's out-degree: take away the
+    // transitions into the states outside it), then peel the states that lead to no cycle.
     {
         let alive = &alive;
         (0..n)
@@ -494,9 +626,6 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
         .with_min_len(CHUNK)
         .filter(|&q| alive[q] && count(q) == 0 && !bad_loop[q])
         .collect();
-    // A state's counter reaches zero once, when the last of its successors inside the set
-    // is peeled: each state is pushed once, and the workers peel what the sequential
-    // elimination peels (its result is the unique fixpoint), in parallel.
     let peeled = peel(n, frontier, |q, next| {
         for p in rev.sources(q) {
             if alive[p] && counters[p].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[p] {
@@ -505,43 +634,9 @@ pub(crate) fn cyclic_core<M: Model>(model: &M, index: &Index<M::State>, rev: &Re
         }
     });
     clear_peeled(&mut alive, &peeled);
-    rev.clear_counters();
-    // In-degrees inside what is left, then peel the states no cycle leads to (over the model's
-    // successors of each state peeled).
-    {
-        let alive = &alive;
-        (0..n)
-            .into_par_iter()
-            .with_min_len(CHUNK)
-            .filter(|&q| alive[q])
-            .for_each(|q| {
-                let d = rev.sources(q).filter(|&p| alive[p]).count() as u32;
-                counters[q].store(d, Ordering::Relaxed);
-            });
-    }
-    let frontier: Vec<usize> = (0..n)
-        .into_par_iter()
-        .with_min_len(CHUNK)
-        .filter(|&q| alive[q] && count(q) == 0 && !bad_loop[q])
-        .collect();
-    let peeled = peel_with_buffer(n, frontier, |q, buf: &mut Vec<(u32, M::State)>, next| {
-        let s = index.sorted[q];
-        buf.clear();
-        model.successors(s, buf);
-        for &(_, t) in buf.iter() {
-            if t == s {
-                continue;
-            }
-            let r = index
-                .rank(t)
-                .expect("a complete exploration reached every successor");
-            if alive[r] && counters[r].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[r] {
-                next.push(r);
-            }
-        }
-    });
-    clear_peeled(&mut alive, &peeled);
-    rev.clear_counters();
+    counters
+        .par_iter()
+        .for_each(|c| c.store(0, Ordering::Relaxed));
     Core {
         alive,
         bad_loop: bad_loop.clone(),
@@ -618,61 +713,54 @@ fn drain<B: Default + Send>(
     });
 }
 
-/// The successors of `s` other than itself, as ranks, with multiplicity.
-fn successor_ranks<M: Model>(
-    model: &M,
-    index: &Index<M::State>,
-    s: M::State,
-    buf: &mut Vec<(u32, M::State)>,
-    out: &mut Vec<usize>,
-) {
-    buf.clear();
-    out.clear();
-    model.successors(s, buf);
-    out.extend(
-        buf.iter()
-            .filter(|&&(_, t)| t != s)
-            .filter_map(|&(_, t)| index.rank(t)),
-    );
+/// The position of the reachable state `s` in `states`, whose levels (`level_starts`) are each
+/// in increasing order: a binary search of every level (for the few steps of a witness).
+fn position_in_levels<S: Packed>(states: &[S], level_starts: &[usize], s: S) -> Option<usize> {
+    level_starts
+        .windows(2)
+        .find_map(|w| states[w[0]..w[1]].binary_search(&s).ok().map(|i| w[0] + i))
 }
 
 impl Core {
-    /// The rank of the state of the core that comes first in exploration order.
-    pub(crate) fn first<S: Packed>(&self, index: &Index<S>) -> Option<usize> {
-        self.alive.iter_ones().min_by_key(|&r| index.position[r])
+    /// The position of the state of the core that comes first in exploration order.
+    pub(crate) fn first(&self) -> Option<usize> {
+        self.alive.first_one()
     }
 
-    /// A walk inside the core from rank `start` until it closes a cycle: the states visited and
-    /// the index where the cycle begins (the last state repeats that one). At each step it
-    /// takes the successor in the core that comes first in exploration order, as the stored
-    /// graph's walk does.
+    /// A walk inside the core from position `start` until it closes a cycle: the states
+    /// visited and the index where the cycle begins (the last state repeats that one). At each
+    /// step it takes the successor in the core that comes first in exploration order, as the
+    /// stored graph's walk does.
     pub(crate) fn walk_to_cycle<M: Model>(
         &self,
         model: &M,
-        index: &Index<M::State>,
+        states: &[M::State],
+        level_starts: &[usize],
         start: usize,
     ) -> (Vec<M::State>, usize) {
         let mut walk = vec![start];
         let mut at = rustc_hash::FxHashMap::default();
         at.insert(start, 0usize);
-        let (mut buf, mut succ) = (Vec::new(), Vec::new());
+        let mut buf = Vec::new();
         let mut q = start;
         loop {
             if self.bad_loop[q] {
                 let i = walk.len() - 1;
                 walk.push(q);
-                return (walk.iter().map(|&r| index.sorted[r]).collect(), i);
+                return (walk.iter().map(|&p| states[p]).collect(), i);
             }
-            successor_ranks(model, index, index.sorted[q], &mut buf, &mut succ);
-            let next = succ
+            buf.clear();
+            model.successors(states[q], &mut buf);
+            let next = buf
                 .iter()
-                .copied()
+                .filter(|&&(_, t)| t != states[q])
+                .filter_map(|&(_, t)| position_in_levels(states, level_starts, t))
                 .filter(|&t| self.alive[t])
-                .min_by_key(|&t| index.position[t])
+                .min()
                 .expect("a state of the cyclic core has a successor in it");
             walk.push(next);
             if let Some(&i) = at.get(&next) {
-                return (walk.iter().map(|&r| index.sorted[r]).collect(), i);
+                return (walk.iter().map(|&p| states[p]).collect(), i);
             }
             at.insert(next, walk.len() - 1);
             q = next;

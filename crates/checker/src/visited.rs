@@ -5,7 +5,7 @@
 use std::collections::HashSet;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 use crate::model::Packed;
 
@@ -193,218 +193,162 @@ impl<S: Packed> ShardedSet<S> {
     }
 }
 
-/// The most a [`WordSet`] is filled, as a fraction: three quarters of its slots (linear
-/// probing's expected probes for a new state are then 8.5, a cache line or two).
-const WORD_LOAD: (u64, u64) = (3, 4);
+/// The most a [`PositionTable`] is filled, as a fraction: three quarters of its slots.
+const POSITION_LOAD: (u64, u64) = (3, 4);
 
-/// States of a batch whose home slots are loaded together before they are probed.
-const WORD_GROUP: usize = 32;
+/// States whose home slots are loaded together before they are probed.
+const POSITION_GROUP: usize = 32;
 
-/// The fewest slots of a [`WordSet`].
-const WORD_MIN_SLOTS: usize = 1 << 10;
+/// The fewest slots of a [`PositionTable`].
+const POSITION_MIN_SLOTS: usize = 1 << 10;
 
-/// An exact concurrent set of one-word states ([`Packed::WORDS`] = 1): one open-addressing
-/// table of atomic words, probed linearly and filled by compare-and-swap, without locks. The
-/// word itself is stored (never a fingerprint); the word 0, the empty slot, is a flag beside.
+/// An exact table of the states found so far, by their positions in the exploration's state
+/// table (`states`): open addressing over 32-bit slots, probed linearly, each slot holding a
+/// position plus one (0 is the empty slot); a slot is compared by loading the state at its
+/// position, so the whole state is compared (never a fingerprint).
 ///
-/// States go in by batches ([`WordSet::insert_batch`]): a batch first reserves room for all
-/// of its states, and when that would take the table past [`WORD_LOAD`], the table doubles
-/// under a write lock (batches hold the read lock) and is refilled by `threads` threads.
-/// Against [`ShardedSet`] on the formation closed loop's 1.07 M successors, 2 threads: no
-/// sorting of successors by shard, no lock per shard, and one cache miss per probe instead
-/// of a control byte's and a key's.
-pub(crate) struct WordSet<S> {
-    table: std::sync::RwLock<Vec<AtomicU64>>,
-    /// The states in the table, plus those the batches in flight reserved room for.
-    reserved: AtomicU64,
-    /// Whether the state whose word is 0 is in the set.
-    zero: std::sync::atomic::AtomicBool,
-    /// The most bytes both tables held at once during a doubling, since the last
-    /// [`WordSet::take_transient`].
-    transient: AtomicU64,
-    threads: usize,
-    state: std::marker::PhantomData<S>,
+/// A lookup ([`PositionTable::find_all`]) gives the state's position: the exploration records
+/// its transitions by position (the forward adjacency of `crate::implicit`) without a second
+/// pass over the successors. Lookups run while a level is expanded and only read the table;
+/// the level's new states go in between levels, once sorted and numbered
+/// ([`PositionTable::insert_from`]). Half the bytes of a table of one-word keys: 4 bytes per
+/// slot, at most three quarters of the slots filled.
+pub(crate) struct PositionTable {
+    slots: Vec<AtomicU32>,
 }
 
-/// Why a batch was not inserted: the table had to double, and the memory did not allow it.
-#[derive(Debug, PartialEq, Eq)]
-pub(crate) struct NoRoom;
-
-impl<S: Packed> WordSet<S> {
-    /// An empty set with room for `states` states without doubling; `threads` refill it when
-    /// it doubles.
-    pub(crate) fn new(states: usize, threads: usize) -> Self {
-        debug_assert_eq!(S::WORDS, 1);
+impl PositionTable {
+    /// An empty table with room for `states` states.
+    pub(crate) fn new(states: usize) -> Self {
         Self {
-            table: std::sync::RwLock::new(crate::memory::zeroed(Self::slots_for(states as u64))),
-            reserved: AtomicU64::new(0),
-            zero: std::sync::atomic::AtomicBool::new(false),
-            transient: AtomicU64::new(0),
-            threads: threads.max(1),
-            state: std::marker::PhantomData,
+            slots: crate::memory::zeroed(Self::slots_for(states as u64)),
         }
     }
 
-    /// The bytes per state of the table at its emptiest, just after doubling (three eighths
+    /// The bytes per state of the table at its emptiest, just after growing (three eighths
     /// full): for the memory estimate where the resident set cannot be measured.
-    pub(crate) const MAX_BYTES_PER_STATE: u64 = 8 * 2 * WORD_LOAD.1 / WORD_LOAD.0 + 1;
+    pub(crate) const MAX_BYTES_PER_STATE: u64 = 4 * 2 * POSITION_LOAD.1 / POSITION_LOAD.0 + 1;
 
-    /// The fewest slots (a power of two) that hold `states` states within [`WORD_LOAD`].
+    /// The fewest slots (a power of two) that hold `states` states within [`POSITION_LOAD`].
     fn slots_for(states: u64) -> usize {
-        let want = (states * WORD_LOAD.1).div_ceil(WORD_LOAD.0);
-        (want.next_power_of_two() as usize).max(WORD_MIN_SLOTS)
+        let want = (states * POSITION_LOAD.1).div_ceil(POSITION_LOAD.0);
+        (want.next_power_of_two() as usize).max(POSITION_MIN_SLOTS)
     }
 
-    /// The most states a table of `slots` slots holds within [`WORD_LOAD`].
+    /// The most states a table of `slots` slots holds within [`POSITION_LOAD`].
     fn limit(slots: usize) -> u64 {
-        slots as u64 * WORD_LOAD.0 / WORD_LOAD.1
+        slots as u64 * POSITION_LOAD.0 / POSITION_LOAD.1
     }
 
-    /// The slot where the probe for word `w` starts in a table of `mask + 1` slots: the high
-    /// bits of a multiplicative hash (the low bits of the closed loop's bit fields vary least).
+    /// The slot where the probe for `x` starts in a table of `mask + 1` slots: the high bits
+    /// of a multiplicative hash (the low bits of the closed loop's bit fields vary least).
     #[inline]
-    fn home(w: u64, mask: usize) -> usize {
+    fn home<S: Packed>(x: S, mask: usize) -> usize {
         let mut h = MixHasher::default();
-        h.write_u64(w);
+        h.write_u64(x.hash64());
         let bits = (mask + 1).trailing_zeros();
         (h.finish().wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize
     }
 
-    /// Puts word `w` (not 0) into `table`; returns whether it was new.
+    /// The position of `x` in `states`, probing from slot `i`.
     #[inline]
-    fn put(table: &[AtomicU64], w: u64) -> bool {
-        let mask = table.len() - 1;
-        let mut i = Self::home(w, mask);
+    fn probe<S: Packed>(&self, states: &[S], x: S, mut i: usize) -> Option<u32> {
+        let mask = self.slots.len() - 1;
         loop {
-            let slot = &table[i];
-            let mut cur = slot.load(Ordering::Relaxed);
-            if cur == 0 {
-                match slot.compare_exchange(0, w, Ordering::Relaxed, Ordering::Relaxed) {
-                    Ok(_) => return true,
-                    Err(other) => cur = other,
+            match self.slots[i].load(Ordering::Relaxed) {
+                0 => return None,
+                p if states[p as usize - 1] == x => return Some(p - 1),
+                _ => i = (i + 1) & mask,
+            }
+        }
+    }
+
+    /// The position of `x` in `states`, `None` when `x` is not in the table.
+    #[inline]
+    pub(crate) fn find<S: Packed>(&self, states: &[S], x: S) -> Option<u32> {
+        self.probe(states, x, Self::home(x, self.slots.len() - 1))
+    }
+
+    /// The position of every state of `xs` in `states` ([`u32::MAX`] for one not in the
+    /// table), appended to `out`: a group at a time, the home slots loaded first and then the
+    /// states they point to, without a branch between the loads, so that their cache misses
+    /// overlap.
+    pub(crate) fn find_all<S: Packed>(&self, states: &[S], xs: &[S], out: &mut Vec<u32>) {
+        let mask = self.slots.len() - 1;
+        let mut homes = [0usize; POSITION_GROUP];
+        for group in xs.chunks(POSITION_GROUP) {
+            let mut touched = 0u64;
+            for (h, &x) in homes.iter_mut().zip(group) {
+                *h = Self::home(x, mask);
+                let p = self.slots[*h].load(Ordering::Relaxed) as usize;
+                // The state at the slot's position, when the slot is not empty.
+                if let Some(s) = states.get(p.wrapping_sub(1)) {
+                    touched ^= s.hash64();
                 }
             }
-            if cur == w {
-                return false;
+            std::hint::black_box(touched);
+            for (&h, &x) in homes.iter().zip(group) {
+                out.push(self.probe(states, x, h).unwrap_or(u32::MAX));
+            }
+        }
+    }
+
+    /// Puts position `p` (of a state not in the table) into its first empty slot.
+    #[inline]
+    fn put<S: Packed>(slots: &[AtomicU32], states: &[S], p: u32) {
+        let mask = slots.len() - 1;
+        let mut i = Self::home(states[p as usize], mask);
+        loop {
+            if slots[i]
+                .compare_exchange(0, p + 1, Ordering::Relaxed, Ordering::Relaxed)
+                .is_ok()
+            {
+                return;
             }
             i = (i + 1) & mask;
         }
     }
 
-    /// Inserts `x`; returns whether it was new. The caller reserved room for it.
-    #[inline]
-    fn insert_reserved(&self, table: &[AtomicU64], x: S) -> bool {
-        match x.word(0) {
-            0 => !self.zero.load(Ordering::Relaxed) && !self.zero.swap(true, Ordering::Relaxed),
-            w => Self::put(table, w),
-        }
-    }
-
-    /// Inserts the states `xs`, appending the new ones to `new`; returns how many were new.
-    /// When the table must double first and `room` (asked with the bytes of the larger table)
-    /// refuses, nothing is inserted: [`NoRoom`].
-    pub(crate) fn insert_batch(
-        &self,
-        xs: &[S],
-        new: &mut Vec<S>,
+    /// Puts the positions `first..states.len()` into the table (their states distinct and not
+    /// in it yet), in parallel; when they take it past [`POSITION_LOAD`], first rebuilds it
+    /// larger from all of `states`, if `room` allows the larger table's bytes (else
+    /// [`NoRoom`], and nothing changes).
+    pub(crate) fn insert_from<S: Packed>(
+        &mut self,
+        states: &[S],
+        first: usize,
         room: impl Fn(u64) -> bool,
-    ) -> Result<u64, NoRoom> {
-        let k = xs.len() as u64;
-        loop {
-            {
-                let table = self.table.read().unwrap_or_else(|p| p.into_inner());
-                if self.reserved.fetch_add(k, Ordering::Relaxed) + k <= Self::limit(table.len()) {
-                    let before = new.len();
-                    let mask = table.len() - 1;
-                    for group in xs.chunks(WORD_GROUP) {
-                        // Plain loads of every home slot first, without a branch between
-                        // them, so that their cache misses overlap; the probes then hit.
-                        let mut touched = 0u64;
-                        for &x in group {
-                            touched |= table[Self::home(x.word(0), mask)].load(Ordering::Relaxed);
-                        }
-                        std::hint::black_box(touched);
-                        for &x in group {
-                            if self.insert_reserved(&table, x) {
-                                new.push(x);
-                            }
-                        }
-                    }
-                    let fresh = (new.len() - before) as u64;
-                    self.reserved.fetch_sub(k - fresh, Ordering::Relaxed);
-                    return Ok(fresh);
-                }
-                self.reserved.fetch_sub(k, Ordering::Relaxed);
-            }
-            let mut table = self.table.write().unwrap_or_else(|p| p.into_inner());
-            // No batch is in flight under the write lock: `reserved` counts the states.
-            let len = self.reserved.load(Ordering::Relaxed);
-            if len + k > Self::limit(table.len()) {
-                let slots = Self::slots_for(len + k).max(2 * table.len());
-                if !room(8 * slots as u64) {
-                    return Err(NoRoom);
-                }
-                let both = Self::grow(&mut table, slots, self.threads);
-                self.transient.fetch_max(both, Ordering::Relaxed);
-            }
-        }
-    }
-
-    /// Moves every state of `table` into a new table of `slots` slots, on `threads` threads of
-    /// their own (not the pool's: the pool's workers wait on the lock held here); returns the
-    /// bytes both tables held.
-    fn grow(table: &mut Vec<AtomicU64>, slots: usize, threads: usize) -> u64 {
-        let bigger = crate::memory::zeroed(slots);
-        let step = table.len().div_ceil(threads);
-        std::thread::scope(|scope| {
-            for part in table.chunks(step) {
-                let bigger = &bigger;
-                scope.spawn(move || {
-                    for slot in part {
-                        let w = slot.load(Ordering::Relaxed);
-                        if w != 0 {
-                            Self::put(bigger, w);
-                        }
-                    }
-                });
-            }
-        });
-        let both = 8 * (table.len() + slots) as u64;
-        *table = bigger;
-        both
-    }
-
-    /// Inserts the distinct states `xs`, none of which is in the set yet, in parallel, after
-    /// making room for all of them (a model's initial states: millions for the closed loop).
-    pub(crate) fn insert_distinct(&mut self, xs: &[S]) {
+    ) -> Result<(), NoRoom> {
         use rayon::prelude::*;
-        let table = self.table.get_mut().unwrap_or_else(|p| p.into_inner());
-        let len = *self.reserved.get_mut() + xs.len() as u64;
-        if len > Self::limit(table.len()) {
-            let both = Self::grow(table, Self::slots_for(len), self.threads);
-            self.transient.fetch_max(both, Ordering::Relaxed);
-        }
-        let (zero, table) = (&self.zero, &*table);
-        xs.par_iter().for_each(|&x| match x.word(0) {
-            0 => zero.store(true, Ordering::Relaxed),
-            w => {
-                Self::put(table, w);
+        assert!(states.len() < u32::MAX as usize, "positions are 32-bit");
+        let mut from = first;
+        if states.len() as u64 > Self::limit(self.slots.len()) {
+            let slots = Self::slots_for(states.len() as u64).max(2 * self.slots.len());
+            if !room(4 * slots as u64) {
+                return Err(NoRoom);
             }
-        });
-        *self.reserved.get_mut() = len;
-    }
-
-    /// The most bytes both tables held at once while the table doubled since the last call
-    /// (0 when it did not double).
-    pub(crate) fn take_transient(&self) -> u64 {
-        self.transient.swap(0, Ordering::Relaxed)
+            // The old table goes first: the new one is filled from the states alone.
+            self.slots = Vec::new();
+            self.slots = crate::memory::zeroed(slots);
+            from = 0;
+        }
+        let slots = &self.slots;
+        (from..states.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .for_each(|p| Self::put(slots, states, p as u32));
+        Ok(())
     }
 
     /// The memory taken by the table, in bytes.
     pub(crate) fn bytes(&self) -> u64 {
-        8 * self.table.read().unwrap_or_else(|p| p.into_inner()).len() as u64
+        4 * self.slots.len() as u64
     }
 }
+
+/// Why the table did not grow: the memory did not allow the larger table.
+#[derive(Debug, PartialEq, Eq)]
+pub(crate) struct NoRoom;
 
 /// The visited set of one run.
 pub(crate) enum Visited<S: Packed> {
@@ -414,8 +358,8 @@ pub(crate) enum Visited<S: Packed> {
     Dense { seen: AtomicBitmap, known: Vec<u64> },
     /// Exact hash set of keys.
     Sparse(ShardedSet<S>),
-    /// Exact table of one-word keys.
-    Words(WordSet<S>),
+    /// Exact table of the positions of one-word states.
+    Positions(PositionTable),
 }
 
 impl<S: Packed> Visited<S> {
@@ -424,7 +368,7 @@ impl<S: Packed> Visited<S> {
         match self {
             Visited::Dense { seen, known } => seen.bytes() + 8 * known.len() as u64,
             Visited::Sparse(set) => set.bytes(),
-            Visited::Words(set) => set.bytes(),
+            Visited::Positions(table) => table.bytes(),
         }
     }
 }
@@ -471,62 +415,44 @@ mod tests {
         assert!(s.insert(1) && s.insert(7918));
     }
 
-    /// The one-word table stores every state exactly, the word 0 (its empty slot) included,
-    /// across many doublings from its smallest size, batches racing on two threads.
+    /// The position table finds every state inserted, at its position, and nothing else,
+    /// across many rebuilds from its smallest size, and refuses a rebuild without room.
     #[test]
-    fn word_set_is_exact_across_doublings() {
-        let set = WordSet::<u64>::new(0, 2);
-        let xs: Vec<u64> = (0..200_000u64)
+    fn position_table_is_exact_across_growth() {
+        let mut states: Vec<u64> = Vec::new();
+        let mut table = PositionTable::new(0);
+        let mut all: Vec<u64> = (0..200_000u64)
             .map(|x| x.wrapping_mul(0x9E37_79B9) >> 7)
             .collect();
-        let news: Vec<Vec<u64>> = std::thread::scope(|scope| {
-            let hs: Vec<_> = [0, 1]
-                .map(|t| {
-                    let (set, xs) = (&set, &xs);
-                    scope.spawn(move || {
-                        let mut new = Vec::new();
-                        // Both threads insert every state, in batches of 1000 from either end.
-                        let batches: Vec<&[u64]> = xs.chunks(1000).collect();
-                        let order: Vec<_> = if t == 0 {
-                            batches
-                        } else {
-                            batches.into_iter().rev().collect()
-                        };
-                        for b in order {
-                            set.insert_batch(b, &mut new, |_| true).unwrap();
-                        }
-                        new
-                    })
-                })
-                .into();
-            hs.into_iter().map(|h| h.join().unwrap()).collect()
-        });
-        let mut all: Vec<u64> = news.concat();
         all.sort_unstable();
-        let mut want = xs.clone();
-        want.sort_unstable();
-        want.dedup();
-        assert_eq!(all, want, "each state reported new exactly once");
-        assert!(want.contains(&0));
-        assert!(set.bytes() >= 8 * want.len() as u64 * 4 / 3);
-        assert!(set.take_transient() > 0, "it doubled");
-        let mut new = Vec::new();
-        assert_eq!(set.insert_batch(&xs, &mut new, |_| true), Ok(0));
-    }
+        all.dedup();
+        for batch in all.chunks(7_000) {
+            let first = states.len();
+            states.extend_from_slice(batch);
+            table.insert_from(&states, first, |_| true).unwrap();
+        }
+        assert!(table.bytes() >= 4 * states.len() as u64 * 4 / 3);
+        let mut got = Vec::new();
+        table.find_all(&states, &states, &mut got);
+        assert_eq!(got, (0..states.len() as u32).collect::<Vec<_>>());
+        let absent: Vec<u64> = all
+            .iter()
+            .map(|&x| x + 1)
+            .filter(|x| all.binary_search(x).is_err())
+            .take(5_000)
+            .collect();
+        got.clear();
+        table.find_all(&states, &absent, &mut got);
+        assert!(got.iter().all(|&p| p == u32::MAX));
+        assert_eq!(table.find(&states, states[12_345]), Some(12_345));
 
-    /// A doubling the memory does not allow inserts nothing; the initial states go in at once.
-    #[test]
-    fn word_set_refuses_a_doubling_without_room() {
-        let mut set = WordSet::<u64>::new(0, 1);
-        let first: Vec<u64> = (1..=700).collect();
-        set.insert_distinct(&first);
-        let mut new = Vec::new();
-        let more: Vec<u64> = (701..=1000).collect();
-        assert_eq!(set.insert_batch(&more, &mut new, |_| false), Err(NoRoom));
-        assert!(new.is_empty());
-        // A batch reserves room for all of its states, new or not: 50 more fit 1024 slots.
-        assert_eq!(set.insert_batch(&first[..50], &mut new, |_| false), Ok(0));
-        assert_eq!(set.insert_batch(&more, &mut new, |_| true), Ok(300));
-        assert_eq!(new, more);
+        let mut small = PositionTable::new(0);
+        let xs: Vec<u64> = (1..=700).collect();
+        small.insert_from(&xs, 0, |_| false).unwrap();
+        let more: Vec<u64> = (1..=1000).collect();
+        assert_eq!(small.insert_from(&more, 700, |_| false), Err(NoRoom));
+        assert_eq!(small.find(&more, 800), None, "nothing went in");
+        small.insert_from(&more, 700, |_| true).unwrap();
+        assert_eq!(small.find(&more, 800), Some(799));
     }
 }

@@ -401,6 +401,7 @@ pub fn run_on<M: Model>(
         incomplete,
         stats,
         bitmap: None,
+        forward: None,
     };
     // Nonblocking found across the workers: its verdict from its path, by the verdict code.
     let mut checker = checker;

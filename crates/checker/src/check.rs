@@ -327,12 +327,15 @@ impl<'a, M: Model> Checker<'a, M> {
             let forward_bytes: u64 = forward.iter().map(implicit::Forward::bytes).sum();
             // The first half of the cyclic core needs the forward adjacency, which the reverse
             // one replaces.
+            // The in-degrees serve the peel and the reverse adjacency.
+            let counts = implicit::Reverse::count_sources(n, &forward);
             let from_cycles = self.convergence.is_some().then(|| {
-                let (alive, bytes) = implicit::reached_from_cycles(model, &x.states, &forward);
-                peak = peak.max(states_bytes + forward_bytes + bytes);
+                let (alive, bytes) =
+                    implicit::reached_from_cycles(model, &x.states, &forward, &counts);
+                peak = peak.max(states_bytes + forward_bytes + 4 * counts.len() as u64 + bytes);
                 alive
             });
-            let rev = implicit::Reverse::from_forward(n, forward);
+            let rev = implicit::Reverse::from_counts(n, forward, counts);
             let bits = n as u64 / 8 * (1 + from_cycles.is_some() as u64);
             let path = |p| implicit::path_to(model, &x.states, &rev, &x.level_starts, p);
             let first = (self.nonblocking && !backward_done)

@@ -331,13 +331,25 @@ impl Reverse {
     /// The reverse adjacency of the forward adjacency `forward` (runs covering the nodes
     /// `0..n` in order), which it lets go run by run: the sources are counted, then filled in.
     pub(crate) fn from_forward(n: usize, forward: Vec<Forward>) -> Self {
-        // In-degrees first, then (as prefix sums) the fill's cursors, then the offsets.
-        let offsets = crate::memory::zeroed::<AtomicU32>(n + 1);
+        let counts = Self::count_sources(n, &forward);
+        Self::from_counts(n, forward, counts)
+    }
+
+    /// The in-degree of each of the nodes `0..n` in `forward` (and one more, 0), the first
+    /// pass of [`Reverse::from_forward`]; [`Reverse::from_counts`] does the rest.
+    pub(crate) fn count_sources(n: usize, forward: &[Forward]) -> Vec<AtomicU32> {
+        let counts = crate::memory::zeroed::<AtomicU32>(n + 1);
         forward.par_iter().for_each(|f| {
             for &q in &f.targets {
-                offsets[q as usize].fetch_add(1, Ordering::Relaxed);
+                counts[q as usize].fetch_add(1, Ordering::Relaxed);
             }
         });
+        counts
+    }
+
+    /// [`Reverse::from_forward`] after its first pass: `offsets` holds the in-degrees
+    /// ([`Reverse::count_sources`]), which become the fill's cursors and then the offsets.
+    pub(crate) fn from_counts(n: usize, forward: Vec<Forward>, offsets: Vec<AtomicU32>) -> Self {
         let kept: u64 = forward.iter().map(Forward::bytes).sum();
         let mut bad_loop = bitvec![0; n];
         for f in &forward {
@@ -493,16 +505,71 @@ pub(crate) struct Core {
     pub(crate) bad_loop: BitVec,
 }
 
+/// Random access to the successors of the runs of a forward adjacency: where each node's
+/// successors start in its run (4 bytes per node) and the run of every 64th node.
+struct Runs<'a> {
+    forward: &'a [Forward],
+    starts: Vec<u32>,
+    block: Vec<u32>,
+}
+
+impl<'a> Runs<'a> {
+    /// The lookup of `forward` (runs covering the nodes `0..n` in order).
+    fn new(forward: &'a [Forward], n: usize) -> Self {
+        let mut starts = Vec::with_capacity(n);
+        let mut block = Vec::with_capacity(n.div_ceil(64));
+        for (c, f) in forward.iter().enumerate() {
+            let mut at = 0u32;
+            for (k, d) in f.degrees().enumerate() {
+                if (f.first + k) % 64 == 0 {
+                    block.push(c as u32);
+                }
+                starts.push(at);
+                at += d as u32;
+            }
+        }
+        Self {
+            forward,
+            starts,
+            block,
+        }
+    }
+
+    /// The successors of node `q`.
+    #[inline]
+    fn successors(&self, q: usize) -> &'a [u32] {
+        let mut c = self.block[q / 64] as usize;
+        while c + 1 < self.forward.len() && self.forward[c + 1].first <= q {
+            c += 1;
+        }
+        let f = &self.forward[c];
+        let end = if q + 1 < f.first + f.len() {
+            self.starts[q + 1] as usize
+        } else {
+            f.targets.len()
+        };
+        &f.targets[self.starts[q] as usize..end]
+    }
+
+    /// The bytes it takes.
+    fn bytes(&self) -> u64 {
+        4 * (self.starts.capacity() + self.block.capacity()) as u64
+    }
+}
+
 /// The unmarked states (of `states`, in exploration order) that some cycle of unmarked states
 /// leads to, or that lie on one, by peeling the states of in-degree zero among them over the
 /// forward adjacency `forward` (runs covering every position in order): the first half of the
 /// cyclic core ([`cyclic_core`] does the other over the reverse adjacency built from
-/// `forward`), and the bytes it took beside `forward` and the states. A state with a self-loop
-/// whose label was not exempt lies on a cycle and is never peeled.
+/// `forward`), and the bytes it took beside `forward`, the states and `in_degrees`, every
+/// state's in-degree in `forward` ([`Reverse::count_sources`], which the reverse adjacency is
+/// built from afterwards). A state with a self-loop whose label was not exempt lies on a cycle
+/// and is never peeled.
 pub(crate) fn reached_from_cycles<M: Model>(
     model: &M,
     states: &[M::State],
     forward: &[Forward],
+    in_degrees: &[AtomicU32],
 ) -> (BitVec, u64) {
     let n = states.len();
     assert_eq!(
@@ -516,35 +583,22 @@ pub(crate) fn reached_from_cycles<M: Model>(
             bad_loop.set(r as usize, true);
         }
     }
-    // Where each state's successors start in its run, and each run's first target.
-    let mut starts = Vec::with_capacity(n + 1);
-    let mut total = 0u32;
-    for f in forward {
-        for d in f.degrees() {
-            starts.push(total);
-            total += d as u32;
-        }
-    }
-    starts.push(total);
-    let firsts: Vec<usize> = forward.iter().map(|f| f.first).collect();
-    let successors = |q: usize| -> &[u32] {
-        let c = firsts.partition_point(|&f| f <= q) - 1;
-        let base = starts[forward[c].first];
-        &forward[c].targets[(starts[q] - base) as usize..(starts[q + 1] - base) as usize]
-    };
+    let runs = Runs::new(forward, n);
     let mut alive = unmarked(model, states);
-    let counters = crate::memory::zeroed::<AtomicU32>(n);
-    // In-degrees inside the unmarked states.
+    // In-degrees inside the unmarked states: every in-degree, less the transitions from the
+    // marked states.
+    let counters: Vec<AtomicU32> = in_degrees[..n]
+        .par_iter()
+        .map(|d| AtomicU32::new(d.load(Ordering::Relaxed)))
+        .collect();
     {
         let alive = &alive;
         forward.par_iter().for_each(|f| {
             let mut at = 0usize;
             for (k, d) in f.degrees().enumerate() {
-                if alive[f.first + k] {
+                if !alive[f.first + k] {
                     for &q in &f.targets[at..at + d] {
-                        if alive[q as usize] {
-                            counters[q as usize].fetch_add(1, Ordering::Relaxed);
-                        }
+                        counters[q as usize].fetch_sub(1, Ordering::Relaxed);
                     }
                 }
                 at += d;
@@ -561,7 +615,7 @@ pub(crate) fn reached_from_cycles<M: Model>(
     // is peeled: each state is pushed once, and the workers peel what the sequential
     // elimination peels (its result is the unique fixpoint), in parallel.
     let peeled = peel(n, frontier, |q, next| {
-        for &r in successors(q) {
+        for &r in runs.successors(q) {
             let r = r as usize;
             if alive[r] && counters[r].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[r] {
                 next.push(r);
@@ -569,7 +623,7 @@ pub(crate) fn reached_from_cycles<M: Model>(
         }
     });
     clear_peeled(&mut alive, &peeled);
-    let bytes = 4 * (starts.len() + counters.len() + firsts.len()) as u64 + 3 * n as u64 / 8;
+    let bytes = runs.bytes() + 4 * counters.len() as u64 + 3 * n as u64 / 8;
     (alive, bytes)
 }
 

@@ -527,10 +527,12 @@ fn number_level<S: Packed>(
         .into_par_iter()
         .filter_map(|p| {
             let mut f = p.forward?;
+            let mut found = Vec::with_capacity(p.misses.len());
+            table.find_all(states, &p.misses, &mut found);
             for &k in &p.unresolved {
                 let k = k as usize;
-                let t = p.misses[f.targets[k] as usize];
-                f.targets[k] = table.find(states, t).expect("a new state is in the table");
+                f.targets[k] = found[f.targets[k] as usize];
+                debug_assert_ne!(f.targets[k], u32::MAX, "a new state is in the table");
             }
             f.targets.shrink_to_fit();
             Some(f)

@@ -264,25 +264,29 @@ impl PositionTable {
     }
 
     /// The position of `x` in `states`, `None` when `x` is not in the table.
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn find<S: Packed>(&self, states: &[S], x: S) -> Option<u32> {
         self.probe(states, x, Self::home(x, self.slots.len() - 1))
     }
 
     /// The position of every state of `xs` in `states` ([`u32::MAX`] for one not in the
-    /// table), appended to `out`: a group at a time, the home slots loaded first and then the
-    /// states they point to, without a branch between the loads, so that their cache misses
-    /// overlap.
+    /// table), appended to `out`: a group at a time, first the home slots loaded, then the
+    /// states they point to, then the probes, each stage's loads independent of each other so
+    /// that their cache misses overlap (the table and the states are beyond the second-level
+    /// cache on the closed loop).
     pub(crate) fn find_all<S: Packed>(&self, states: &[S], xs: &[S], out: &mut Vec<u32>) {
         let mask = self.slots.len() - 1;
         let mut homes = [0usize; POSITION_GROUP];
+        let mut first = [0u32; POSITION_GROUP];
         for group in xs.chunks(POSITION_GROUP) {
-            let mut touched = 0u64;
-            for (h, &x) in homes.iter_mut().zip(group) {
+            for ((h, f), &x) in homes.iter_mut().zip(&mut first).zip(group) {
                 *h = Self::home(x, mask);
-                let p = self.slots[*h].load(Ordering::Relaxed) as usize;
+                *f = self.slots[*h].load(Ordering::Relaxed);
+            }
+            let mut touched = 0u64;
+            for &f in &first[..group.len()] {
                 // The state at the slot's position, when the slot is not empty.
-                if let Some(s) = states.get(p.wrapping_sub(1)) {
+                if let Some(s) = states.get((f as usize).wrapping_sub(1)) {
                     touched ^= s.hash64();
                 }
             }

@@ -3,14 +3,18 @@
 //!
 //! Every level is expanded by the worker threads in contiguous chunks (small levels by one
 //! worker: waking the others would cost more); new states go into the visited set with an atomic
-//! test-and-set. A level is then numbered in increasing state order (in dense mode, read back as
-//! the bits of the visited bitmap missing from a plain copy taken after the previous level, when
-//! the level is large enough for a scan of the words to cost less than a sort; sorted
-//! otherwise), so state numbers, counts and counterexamples do not depend on the thread count or
-//! on scheduling. No parent link is
-//! stored: a counterexample is rebuilt backwards by finding, level by level, the first state of
-//! the previous level that has the current one as a successor, which is the same predecessor a
-//! sequential search would keep.
+//! test-and-set (the bitmap, the sharded hash set), or, with the position table of one-word
+//! states, the successors are looked up in it and those it lacks are collected. A level is then
+//! numbered in increasing state order (in dense mode, read back as the bits of the visited
+//! bitmap missing from a plain copy taken after the previous level, when the level is large
+//! enough for a scan of the words to cost less than a sort; sorted otherwise, and with the
+//! position table sorted, deduplicated and put into the table), so state numbers, counts and
+//! counterexamples do not depend on the thread count or on scheduling. With the position table,
+//! the chunks also record their successors by position when asked ([`explore_recording`]): the
+//! forward adjacency that `crate::implicit` decides nonblocking and convergence over. No parent
+//! link is stored: a counterexample is rebuilt backwards by finding, level by level, the first
+//! state of the previous level that has the current one as a successor, which is the same
+//! predecessor a sequential search would keep.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;

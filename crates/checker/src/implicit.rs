@@ -1,32 +1,33 @@
-//! Nonblocking and convergence after a sparse exploration, without the forward transition graph
-//! (DESIGN.md section 6): the reachable states are indexed by rank, the model's successors are
-//! run once more to tabulate its *reverse* adjacency (one 32-bit source rank per transition),
-//! and both properties are decided over it; the witnesses' shortest paths are walked back over
-//! it too ([`path_to`]).
+//! Nonblocking and convergence after a sparse exploration, without a stored transition graph
+//! (DESIGN.md section 6), over the reachable states by exploration position: their *forward*
+//! adjacency ([`Forward`], one 32-bit position per transition other than a self-loop), which
+//! the exploration records where its visited set gives positions (`crate::explore`) and
+//! [`forward_pass`] tabulates otherwise (over a rank [`Index`]), is turned into the *reverse*
+//! adjacency ([`Reverse`]), and both properties are decided over them; the witnesses'
+//! shortest paths are walked back over the reverse one ([`path_to`]).
 //!
 //! - [`first_blocking`]: a backward breadth-first search from the marked states over the
 //!   reverse adjacency (the closed loop's predecessors, tabulated: the model's own
 //!   `Model::predecessors` is not needed, and where it confirms every candidate by a forward
 //!   step, as for the closed loop, tabulating is several times cheaper).
-//! - [`cyclic_core`]: the unmarked states that lie on, or between, cycles of unmarked states,
+//! - The cyclic core: the unmarked states that lie on, or between, cycles of unmarked states,
 //!   by peeling in parallel (the Kahn elimination of `crate::graph`'s `cyclic_core`, with
-//!   the same result, its unique fixpoint):
-//!   first the states that lead to no cycle (out-degree zero, over the reverse adjacency), then
-//!   the states no cycle leads to (in-degree zero, over the model's successors of the states
-//!   peeled). What remains is empty exactly when the unmarked part is acyclic, self-loops of
-//!   exempt labels aside.
+//!   the same result, its unique fixpoint): first the states no cycle leads to (in-degree zero,
+//!   over the forward adjacency, [`reached_from_cycles`]), then the states that lead to no
+//!   cycle (out-degree zero, over the reverse adjacency, [`cyclic_core`]). What remains is
+//!   empty exactly when the unmarked part is acyclic, self-loops of exempt labels aside.
 //!
 //! The results are sets (and minima over exploration positions), so they do not depend on the
 //! order in which the parallel passes fill the adjacency: the same for every thread count.
 //!
-//! Memory per reachable state, at the peak (`docs/checker.md` gives the totals): the sorted
-//! index (`8 N` bytes for `N`-word states), its map back to exploration positions (4) and its
-//! directory (4 bytes per bucket of 8 to 32 states on average), the adjacency's offsets (4),
-//! 4 bytes per transition other than a self-loop, and a few bits; then either, while the
-//! adjacency is built, the successors kept from its one pass (4 bytes per transition and one
-//! per state), or, in the searches, one 32-bit counter (4). The states in exploration order are
-//! moved into the index while it lives and rebuilt from it afterwards, so they are not held
-//! twice.
+//! Memory per reachable state, at the peak (`docs/checker.md` gives the totals), beside the
+//! states in exploration order (`8 N` bytes for `N`-word states): the forward adjacency (4
+//! bytes per transition other than a self-loop and one per state) with, during the in-degree
+//! peel, the in-degrees, a copy of them as counters and each state's start in its run (4 + 4 +
+//! 4); or, while the reverse adjacency is filled from the forward one, its offsets (4) and
+//! sources (4 per transition); or, in the searches, the reverse adjacency with one 32-bit
+//! counter (4), and a few bits. The rank index of [`forward_pass`], when the exploration did not
+//! record the adjacency, adds `8 N + 4` and its directory while the pass runs.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 

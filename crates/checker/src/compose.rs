@@ -1963,14 +1963,7 @@ impl<S: Packed> Composition<S> {
                     Kind::Rust(r) => {
                         r.step(t[c], t, le as usize, targets);
                         targets[start..].sort_unstable();
-                        let mut k = start;
-                        for i in start..targets.len() {
-                            if i == start || targets[i] != targets[k - 1] {
-                                targets[k] = targets[i];
-                                k += 1;
-                            }
-                        }
-                        targets.truncate(k);
+                        crate::explore::dedup_from(targets, start);
                     }
                 }
                 if targets.len() == start {

@@ -463,6 +463,18 @@ pub(crate) fn read_new<S: Packed>(seen: &AtomicBitmap, known: &mut [u64], out: &
     }
 }
 
+/// Removes the repetitions from `v[start..]`, which is sorted (`Vec::dedup` on a tail).
+pub(crate) fn dedup_from<T: PartialEq + Copy>(v: &mut Vec<T>, start: usize) {
+    let mut k = start;
+    for i in start..v.len() {
+        if k == start || v[i] != v[k - 1] {
+            v[k] = v[i];
+            k += 1;
+        }
+    }
+    v.truncate(k);
+}
+
 /// Why a level expanded with [`Visited::Positions`] was not numbered.
 enum Unnumbered {
     /// More states than the state budget allows.
@@ -501,14 +513,7 @@ fn number_level<S: Packed>(
     // in every state take no pass).
     radsort::sort_by_key(&mut states[start..], |s| s.word(0));
     let sorted = (states.len() - start) as u64;
-    let mut k = start;
-    for i in start..states.len() {
-        if k == start || states[i] != states[k - 1] {
-            states[k] = states[i];
-            k += 1;
-        }
-    }
-    states.truncate(k);
+    dedup_from(states, start);
     let total = states.len() as u64;
     let why = if total > max_states {
         Some(Unnumbered::Budget)

@@ -259,6 +259,17 @@ impl Forward {
     }
 }
 
+/// The nodes `0..n` of the runs `forward` with a self-loop whose label is not exempt.
+fn looped(n: usize, forward: &[Forward]) -> BitVec {
+    let mut bits = bitvec![0; n];
+    for f in forward {
+        for &r in &f.looped {
+            bits.set(r as usize, true);
+        }
+    }
+    bits
+}
+
 /// Tabulates the forward adjacency of `nodes` (the states in node order) by one parallel pass
 /// over the model's successors, `node` numbering each successor (`None` only for a state never
 /// reached, which a complete exploration never gives); `exempt` labels of self-loops do not
@@ -352,12 +363,7 @@ impl Reverse {
     /// ([`Reverse::count_sources`]), which become the fill's cursors and then the offsets.
     pub(crate) fn from_counts(n: usize, forward: Vec<Forward>, offsets: Vec<AtomicU32>) -> Self {
         let kept: u64 = forward.iter().map(Forward::bytes).sum();
-        let mut bad_loop = bitvec![0; n];
-        for f in &forward {
-            for &r in &f.looped {
-                bad_loop.set(r as usize, true);
-            }
-        }
+        let bad_loop = looped(n, &forward);
         // The cursors: where each state's sources start.
         let mut total = 0u32;
         for o in &offsets {
@@ -578,12 +584,7 @@ pub(crate) fn reached_from_cycles<M: Model>(
         n,
         "the runs cover every state"
     );
-    let mut bad_loop = bitvec![0; n];
-    for f in forward {
-        for &r in &f.looped {
-            bad_loop.set(r as usize, true);
-        }
-    }
+    let bad_loop = looped(n, forward);
     let runs = Runs::new(forward, n);
     let mut alive = unmarked(model, states);
     // In-degrees inside the unmarked states: every in-degree, less the transitions from the
@@ -606,24 +607,9 @@ pub(crate) fn reached_from_cycles<M: Model>(
             }
         });
     }
-    let count = |q: usize| counters[q].load(Ordering::Relaxed);
-    let frontier: Vec<usize> = (0..n)
-        .into_par_iter()
-        .with_min_len(CHUNK)
-        .filter(|&q| alive[q] && count(q) == 0 && !bad_loop[q])
-        .collect();
-    // A state's counter reaches zero once, when the last of its predecessors inside the set
-    // is peeled: each state is pushed once, and the workers peel what the sequential
-    // elimination peels (its result is the unique fixpoint), in parallel.
-    let peeled = peel(n, frontier, |q, next| {
-        for &r in runs.successors(q) {
-            let r = r as usize;
-            if alive[r] && counters[r].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[r] {
-                next.push(r);
-            }
-        }
+    peel(&mut alive, &counters, &bad_loop, |q| {
+        runs.successors(q).iter().map(|&r| r as usize)
     });
-    clear_peeled(&mut alive, &peeled);
     let bytes = runs.bytes() + 4 * counters.len() as u64 + 3 * n as u64 / 8;
     (alive, bytes)
 }
@@ -675,20 +661,7 @@ pub(crate) fn cyclic_core(rev: &Reverse, mut alive: BitVec) -> Core {
                 }
             });
     }
-    let count = |q: usize| counters[q].load(Ordering::Relaxed);
-    let frontier: Vec<usize> = (0..n)
-        .into_par_iter()
-        .with_min_len(CHUNK)
-        .filter(|&q| alive[q] && count(q) == 0 && !bad_loop[q])
-        .collect();
-    let peeled = peel(n, frontier, |q, next| {
-        for p in rev.sources(q) {
-            if alive[p] && counters[p].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[p] {
-                next.push(p);
-            }
-        }
-    });
-    clear_peeled(&mut alive, &peeled);
+    peel(&mut alive, counters, bad_loop, |q| rev.sources(q));
     counters
         .par_iter()
         .for_each(|c| c.store(0, Ordering::Relaxed));
@@ -698,37 +671,40 @@ pub(crate) fn cyclic_core(rev: &Reverse, mut alive: BitVec) -> Core {
     }
 }
 
-/// The states peeled from `frontier` on, as a bitmap over the `n` ranks: `step(q, next)`
-/// pushes the states that `q`'s removal frees, which are peeled in turn ([`drain`]).
-fn peel(
-    n: usize,
-    frontier: Vec<usize>,
-    step: impl Fn(usize, &mut Vec<usize>) + Sync,
-) -> AtomicBitmap {
-    peel_with_buffer(n, frontier, |q, _: &mut Vec<()>, next| step(q, next))
-}
-
-/// Clears in `alive` the states of `peeled`.
-fn clear_peeled(alive: &mut BitVec, peeled: &AtomicBitmap) {
+/// Peels from `alive` every state whose counter is zero and that has no self-loop counted as a
+/// loop (`bad_loop`), and then every state the peeled ones bring to zero: `neighbours(q)` are
+/// the states whose counters `q` counts towards (once per transition). A
+/// state's counter reaches zero once, when the last of the transitions it counts is peeled:
+/// each state is pushed once, and the workers peel what the sequential elimination peels (its
+/// result is the unique fixpoint), in parallel ([`drain`]).
+fn peel<I: Iterator<Item = usize>>(
+    alive: &mut BitVec,
+    counters: &[AtomicU32],
+    bad_loop: &BitVec,
+    neighbours: impl Fn(usize) -> I + Sync,
+) {
     const _: () = assert!(usize::BITS == 64, "a bit vector's words are the bitmap's");
+    let n = alive.len();
+    let set: &BitVec = alive;
+    let count = |q: usize| counters[q].load(Ordering::Relaxed);
+    let frontier: Vec<usize> = (0..n)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .filter(|&q| set[q] && count(q) == 0 && !bad_loop[q])
+        .collect();
+    let peeled = AtomicBitmap::new(n as u64);
+    drain(frontier, |q, _: &mut (), next| {
+        peeled.test_and_set(q as u64);
+        for r in neighbours(q) {
+            if set[r] && counters[r].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[r] {
+                next.push(r);
+            }
+        }
+    });
     // Both keep bit `r` in word `r / 64` at `1 << (r % 64)`: a word at a time.
     for (a, p) in alive.as_raw_mut_slice().iter_mut().zip(peeled.words()) {
         *a &= !(p.load(Ordering::Relaxed) as usize);
     }
-}
-
-/// [`peel`] with a scratch buffer per worker for `step`.
-fn peel_with_buffer<B: Default + Send>(
-    n: usize,
-    frontier: Vec<usize>,
-    step: impl Fn(usize, &mut B, &mut Vec<usize>) + Sync,
-) -> AtomicBitmap {
-    let peeled = AtomicBitmap::new(n as u64);
-    drain(frontier, |q, buf: &mut B, next| {
-        peeled.test_and_set(q as u64);
-        step(q, buf, next);
-    });
-    peeled
 }
 
 /// The fewest states a worker keeps for itself before it shares the rest of its stack.

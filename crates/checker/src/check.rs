@@ -324,24 +324,18 @@ impl<'a, M: Model> Checker<'a, M> {
                     f
                 }
             };
-            let forward_bytes: u64 = forward.iter().map(implicit::Forward::bytes).sum();
-            // The first half of the cyclic core needs the forward adjacency, which the reverse
-            // one replaces.
-            // The in-degrees serve the peel and the reverse adjacency.
             let counts = implicit::Reverse::count_sources(n, &forward);
-            let from_cycles = self.convergence.is_some().then(|| {
-                let (alive, bytes) =
-                    implicit::reached_from_cycles(model, &x.states, &forward, &counts);
-                peak = peak.max(states_bytes + forward_bytes + 4 * counts.len() as u64 + bytes);
-                alive
-            });
             let rev = implicit::Reverse::from_counts(n, forward, counts);
-            let bits = n as u64 / 8 * (1 + from_cycles.is_some() as u64);
+            // The unmarked states, the backward search's bits and the peels' bits.
+            let bits = 3 * n as u64 / 8;
+            let unmarked = implicit::unmarked(model, &x.states);
             let path = |p| implicit::path_to(model, &x.states, &rev, &x.level_starts, p);
             let first = (self.nonblocking && !backward_done)
-                .then(|| implicit::first_blocking(model, &x.states, &rev).map(path));
-            let lasso_parts = from_cycles.map(|alive| {
-                let core = implicit::cyclic_core(&rev, alive);
+                .then(|| implicit::first_blocking(&rev, &unmarked).map(path));
+            let mut core_bytes = 0;
+            let lasso_parts = self.convergence.is_some().then(|| {
+                let core = implicit::cyclic_core(&rev, unmarked);
+                core_bytes = core.bytes;
                 core.first().map(|p| {
                     (
                         path(p),
@@ -349,7 +343,7 @@ impl<'a, M: Model> Checker<'a, M> {
                     )
                 })
             });
-            peak = peak.max(states_bytes + rev.peak_bytes().max(rev.bytes() + 2 * bits));
+            peak = peak.max(states_bytes + rev.peak_bytes().max(rev.bytes() + bits + core_bytes));
             drop(rev);
             if let Some(first) = first {
                 nonblocking = Some(blocking_path_verdict(model, first));

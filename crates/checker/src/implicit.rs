@@ -12,22 +12,23 @@
 //!   step, as for the closed loop, tabulating is several times cheaper).
 //! - The cyclic core: the unmarked states that lie on, or between, cycles of unmarked states,
 //!   by peeling in parallel (the Kahn elimination of `crate::graph`'s `cyclic_core`, with
-//!   the same result, its unique fixpoint): first the states no cycle leads to (in-degree zero,
-//!   over the forward adjacency, [`reached_from_cycles`]), then the states that lead to no
-//!   cycle (out-degree zero, over the reverse adjacency, [`cyclic_core`]). What remains is
-//!   empty exactly when the unmarked part is acyclic, self-loops of exempt labels aside.
+//!   the same result, its unique fixpoint), both over the reverse adjacency ([`cyclic_core`]):
+//!   first the states that lead to no cycle (out-degree zero), then, among the states left,
+//!   the states no cycle leads to (in-degree zero, over their transitions among each other).
+//!   What remains is empty exactly when the unmarked part is acyclic, self-loops of exempt
+//!   labels aside.
 //!
 //! The results are sets (and minima over exploration positions), so they do not depend on the
 //! order in which the parallel passes fill the adjacency: the same for every thread count.
 //!
 //! Memory per reachable state, at the peak (`docs/checker.md` gives the totals), beside the
 //! states in exploration order (`8 N` bytes for `N`-word states): the forward adjacency (4
-//! bytes per transition other than a self-loop and one per state) with, during the in-degree
-//! peel, the in-degrees, a copy of them as counters and each state's start in its run (4 + 4 +
-//! 4); or, while the reverse adjacency is filled from the forward one, its offsets (4) and
-//! sources (4 per transition); or, in the searches, the reverse adjacency with one 32-bit
-//! counter (4), and a few bits. The rank index of [`forward_pass`], when the exploration did not
-//! record the adjacency, adds `8 N + 4` and its directory while the pass runs.
+//! bytes per transition other than a self-loop and one per state) with, while the reverse
+//! adjacency is filled from it, the reverse one's offsets (4) and sources (4 per transition);
+//! or, in the searches, the reverse adjacency with one 32-bit counter (4) and a few bits, and,
+//! for the second half of the cyclic core, 12 bytes per state that leads to a cycle and 4 per
+//! transition among those states. The rank index of [`forward_pass`], when the exploration did
+//! not record the adjacency, adds `8 N + 4` and its directory while the pass runs.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
@@ -161,10 +162,10 @@ impl<S: Packed> Index<S> {
 }
 /// The bytes the searches of this module take at most for `x`, the states included: the
 /// tabulation of the forward adjacency when the exploration did not record it (a rank index
-/// beside the states), the in-degree peel (the forward adjacency, its offsets, a counter and a
-/// few bits per state), the reverse adjacency while it is built from the forward one, or the
-/// searches over it (its offsets and sources, a counter and a few bits per state), whichever
-/// is more.
+/// beside the states), the reverse adjacency while it is built from the forward one, or the
+/// searches over it (its offsets and sources, a counter and a few bits per state, and the
+/// second peel of the cyclic core, for as many states and transitions as there are at
+/// worst), whichever is more.
 pub(crate) fn estimate_bytes<S: Packed>(x: &Exploration<S>) -> u64 {
     let key = std::mem::size_of::<S>() as u64;
     let n = x.states.len() as u64;
@@ -175,10 +176,9 @@ pub(crate) fn estimate_bytes<S: Packed>(x: &Exploration<S>) -> u64 {
         Some(_) => 0,
         None => (key + 5) * n + forward,
     };
-    let peel = forward + 8 * n + n / 2;
     let reverse = forward + 4 * n + 4 * t + n / 8;
-    let searches = 8 * n + 4 * t + n / 2;
-    key * n + tabulate.max(peel).max(reverse).max(searches)
+    let searches = 8 * n + 4 * t + n / 2 + (12 * n + 4 * t);
+    key * n + tabulate.max(reverse).max(searches)
 }
 
 /// Whether the searches apply: a complete exploration whose positions and transitions are
@@ -229,11 +229,6 @@ impl Forward {
         if looped {
             self.looped.push((self.first + k) as u32);
         }
-    }
-
-    /// The nodes of the run.
-    pub(crate) fn len(&self) -> usize {
-        self.degrees.len()
     }
 
     /// The out-degree of each node of the run, in node order.
@@ -438,18 +433,16 @@ impl Reverse {
     }
 }
 
-/// The position of the first reachable state (in exploration order, `states`) that cannot
-/// reach a marked state, by a backward search over the reverse adjacency over positions.
-pub(crate) fn first_blocking<M: Model>(
-    model: &M,
-    states: &[M::State],
-    rev: &Reverse,
-) -> Option<usize> {
-    let n = states.len();
+/// The position of the first reachable state (in exploration order) that cannot reach a marked
+/// state (those not in `unmarked`, [`unmarked`]), by a backward search over the reverse
+/// adjacency over positions.
+pub(crate) fn first_blocking(rev: &Reverse, unmarked: &BitVec) -> Option<usize> {
+    let n = unmarked.len();
     let co = AtomicBitmap::new(n as u64);
     let frontier: Vec<usize> = (0..n)
         .into_par_iter()
-        .filter(|&p| model.is_marked(states[p]) && co.test_and_set(p as u64))
+        .with_min_len(CHUNK)
+        .filter(|&p| !unmarked[p] && co.test_and_set(p as u64))
         .collect();
     // A set, whatever the order: each position is pushed once (test-and-set), by whichever
     // worker finds it first.
@@ -510,112 +503,12 @@ pub(crate) fn path_to<M: Model>(
 pub(crate) struct Core {
     pub(crate) alive: BitVec,
     pub(crate) bad_loop: BitVec,
-}
-
-/// Random access to the successors of the runs of a forward adjacency: where each node's
-/// successors start in its run (4 bytes per node) and the run of every 64th node.
-struct Runs<'a> {
-    forward: &'a [Forward],
-    starts: Vec<u32>,
-    block: Vec<u32>,
-}
-
-impl<'a> Runs<'a> {
-    /// The lookup of `forward` (runs covering the nodes `0..n` in order).
-    fn new(forward: &'a [Forward], n: usize) -> Self {
-        let mut starts = Vec::with_capacity(n);
-        let mut block = Vec::with_capacity(n.div_ceil(64));
-        for (c, f) in forward.iter().enumerate() {
-            let mut at = 0u32;
-            for (k, d) in f.degrees().enumerate() {
-                if (f.first + k) % 64 == 0 {
-                    block.push(c as u32);
-                }
-                starts.push(at);
-                at += d as u32;
-            }
-        }
-        Self {
-            forward,
-            starts,
-            block,
-        }
-    }
-
-    /// The successors of node `q`.
-    #[inline]
-    fn successors(&self, q: usize) -> &'a [u32] {
-        let mut c = self.block[q / 64] as usize;
-        while c + 1 < self.forward.len() && self.forward[c + 1].first <= q {
-            c += 1;
-        }
-        let f = &self.forward[c];
-        let end = if q + 1 < f.first + f.len() {
-            self.starts[q + 1] as usize
-        } else {
-            f.targets.len()
-        };
-        &f.targets[self.starts[q] as usize..end]
-    }
-
-    /// The bytes it takes.
-    fn bytes(&self) -> u64 {
-        4 * (self.starts.capacity() + self.block.capacity()) as u64
-    }
-}
-
-/// The unmarked states (of `states`, in exploration order) that some cycle of unmarked states
-/// leads to, or that lie on one, by peeling the states of in-degree zero among them over the
-/// forward adjacency `forward` (runs covering every position in order): the first half of the
-/// cyclic core ([`cyclic_core`] does the other over the reverse adjacency built from
-/// `forward`), and the bytes it took beside `forward`, the states and `in_degrees`, every
-/// state's in-degree in `forward` ([`Reverse::count_sources`], which the reverse adjacency is
-/// built from afterwards). A state with a self-loop whose label was not exempt lies on a cycle
-/// and is never peeled.
-pub(crate) fn reached_from_cycles<M: Model>(
-    model: &M,
-    states: &[M::State],
-    forward: &[Forward],
-    in_degrees: &[AtomicU32],
-) -> (BitVec, u64) {
-    let n = states.len();
-    assert_eq!(
-        forward.iter().map(Forward::len).sum::<usize>(),
-        n,
-        "the runs cover every state"
-    );
-    let bad_loop = looped(n, forward);
-    let runs = Runs::new(forward, n);
-    let mut alive = unmarked(model, states);
-    // In-degrees inside the unmarked states: every in-degree, less the transitions from the
-    // marked states.
-    let counters: Vec<AtomicU32> = in_degrees[..n]
-        .par_iter()
-        .map(|d| AtomicU32::new(d.load(Ordering::Relaxed)))
-        .collect();
-    {
-        let alive = &alive;
-        forward.par_iter().for_each(|f| {
-            let mut at = 0usize;
-            for (k, d) in f.degrees().enumerate() {
-                if !alive[f.first + k] {
-                    for &q in &f.targets[at..at + d] {
-                        counters[q as usize].fetch_sub(1, Ordering::Relaxed);
-                    }
-                }
-                at += d;
-            }
-        });
-    }
-    peel(&mut alive, &counters, &bad_loop, |q| {
-        runs.successors(q).iter().map(|&r| r as usize)
-    });
-    let bytes = runs.bytes() + 4 * counters.len() as u64 + 3 * n as u64 / 8;
-    (alive, bytes)
+    /// The bytes its second peel took beside the reverse adjacency ([`peel_unreached`]).
+    pub(crate) bytes: u64,
 }
 
 /// The unmarked states of `states`, a word of them at a time.
-fn unmarked<M: Model>(model: &M, states: &[M::State]) -> BitVec {
+pub(crate) fn unmarked<M: Model>(model: &M, states: &[M::State]) -> BitVec {
     let n = states.len();
     let words: Vec<usize> = (0..n.div_ceil(usize::BITS as usize))
         .into_par_iter()
@@ -631,12 +524,15 @@ fn unmarked<M: Model>(model: &M, states: &[M::State]) -> BitVec {
     bits
 }
 
-/// The cyclic core of the unmarked reachable states, from `alive`, the states some cycle of
-/// unmarked states leads to ([`reached_from_cycles`]): what is left of them after peeling the
-/// states that lead to no cycle (out-degree zero inside the set, over the reverse adjacency
-/// `rev`). Peeling in either order leaves the same set, the states on or between cycles: a
-/// state some cycle leads to and that leads to one has every state of such paths in the set.
-/// Self-loops count only when their label was not exempt when `rev` was built.
+/// The cyclic core of the unmarked reachable states `alive` ([`unmarked`]): the states that
+/// lie on, or between, cycles of unmarked states. First the states that lead to no cycle are
+/// peeled (out-degree zero inside the set, over the reverse adjacency `rev`), then, among the
+/// states left (those that lead to a cycle, usually few), the states no cycle leads to
+/// (in-degree zero inside them, over their transitions among each other, inverted from `rev`:
+/// [`peel_unreached`]). Peeling in either order leaves the same set, the unique fixpoint of
+/// both eliminations: a state some cycle leads to and that leads to one has every state of
+/// such paths in the set. Self-loops count only when their label was not exempt when `rev` was
+/// built.
 pub(crate) fn cyclic_core(rev: &Reverse, mut alive: BitVec) -> Core {
     let n = alive.len();
     assert!(
@@ -646,7 +542,8 @@ pub(crate) fn cyclic_core(rev: &Reverse, mut alive: BitVec) -> Core {
     let bad_loop = &rev.bad_loop;
     let counters = &rev.counters;
     // Out-degrees inside the set (the counters hold every state's out-degree: take away the
-    // transitions into the states outside it), then peel the states that lead to no cycle.
+    // transitions into the states outside it, the marked ones), then peel the states that lead
+    // to no cycle.
     {
         let alive = &alive;
         (0..n)
@@ -662,13 +559,83 @@ pub(crate) fn cyclic_core(rev: &Reverse, mut alive: BitVec) -> Core {
             });
     }
     peel(&mut alive, counters, bad_loop, |q| rev.sources(q));
+    let bytes = peel_unreached(rev, &mut alive);
     counters
         .par_iter()
         .for_each(|c| c.store(0, Ordering::Relaxed));
     Core {
         alive,
         bad_loop: bad_loop.clone(),
+        bytes,
     }
+}
+
+/// The second half of [`cyclic_core`]: peels from `alive`, the states that lead to a cycle
+/// (each with its out-degree inside them in `rev`'s counters, as the first half leaves them),
+/// the states no cycle among them leads to. Their transitions among each other are inverted
+/// from `rev` into an adjacency over their ranks in `alive` (the counters hold each one's rank
+/// meanwhile), and peeled by in-degree. Returns the bytes it took: 12 per state of `alive`
+/// and 4 per transition among them, and a few bits.
+fn peel_unreached(rev: &Reverse, alive: &mut BitVec) -> u64 {
+    let members: Vec<u32> = alive.iter_ones().map(|q| q as u32).collect();
+    let m = members.len();
+    if m == 0 {
+        return 0;
+    }
+    let counters = &rev.counters;
+    // Where each member's successors start among the members' transitions (its out-degree
+    // inside them, in the counters): the fill's cursors, shifted into offsets after it.
+    let offsets: Vec<AtomicU32> = std::iter::once(0)
+        .chain(members.iter().scan(0u32, |total, &q| {
+            *total += counters[q as usize].load(Ordering::Relaxed);
+            Some(*total)
+        }))
+        .map(AtomicU32::new)
+        .collect();
+    let edges = offsets[m].load(Ordering::Relaxed) as usize;
+    // The counters hold the members' ranks from here on.
+    members
+        .par_iter()
+        .enumerate()
+        .for_each(|(j, &q)| counters[q as usize].store(j as u32, Ordering::Relaxed));
+    let targets = crate::memory::zeroed::<AtomicU32>(edges);
+    let in_degrees: Vec<AtomicU32> = {
+        let set: &BitVec = alive;
+        members
+            .par_iter()
+            .enumerate()
+            .map(|(j, &q)| {
+                let mut d = 0;
+                for p in rev.sources(q as usize).filter(|&p| set[p]) {
+                    let i = counters[p].load(Ordering::Relaxed) as usize;
+                    let slot = offsets[i].fetch_add(1, Ordering::Relaxed);
+                    targets[slot as usize].store(j as u32, Ordering::Relaxed);
+                    d += 1;
+                }
+                AtomicU32::new(d)
+            })
+            .collect()
+    };
+    // Each cursor stands at the next member's start now.
+    for j in (1..=m).rev() {
+        offsets[j].store(offsets[j - 1].load(Ordering::Relaxed), Ordering::Relaxed);
+    }
+    offsets[0].store(0, Ordering::Relaxed);
+    let mut local = bitvec![1; m];
+    let looped: BitVec = members.iter().map(|&q| rev.bad_loop[q as usize]).collect();
+    peel(&mut local, &in_degrees, &looped, |i| {
+        let (lo, hi) = (
+            offsets[i].load(Ordering::Relaxed) as usize,
+            offsets[i + 1].load(Ordering::Relaxed) as usize,
+        );
+        targets[lo..hi]
+            .iter()
+            .map(|t| t.load(Ordering::Relaxed) as usize)
+    });
+    for j in local.iter_zeros() {
+        alive.set(members[j] as usize, false);
+    }
+    12 * m as u64 + 4 * edges as u64 + 3 * m as u64 / 8
 }
 
 /// Peels from `alive` every state whose counter is zero and that has no self-loop counted as a

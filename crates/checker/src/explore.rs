@@ -11,12 +11,14 @@
 //! position table sorted, deduplicated and put into the table), so state numbers, counts and
 //! counterexamples do not depend on the thread count or on scheduling. With the position table,
 //! the chunks also record their successors by position when asked ([`explore_recording`]): the
-//! forward adjacency that `crate::implicit` decides nonblocking and convergence over. No parent
+//! forward adjacency that `crate::implicit` decides nonblocking and convergence over; the
+//! level's sort then carries each miss's index beside its word, so that the recorded targets
+//! get their positions without a second lookup ([`sort_keyed`]). No parent
 //! link is stored: a counterexample is rebuilt backwards by finding, level by level, the first
 //! state of the previous level that has the current one as a successor, which is the same
 //! predecessor a sequential search would keep.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -330,6 +332,8 @@ struct Part<S> {
     forward: Option<Forward>,
     /// The indices of those targets in `forward`'s targets.
     unresolved: Vec<u32>,
+    /// How many misses there are (also once [`sort_keyed`] has taken them).
+    len: usize,
 }
 
 /// Looks up the successors of one chunk of states (from position `base`) gathered in `acc`
@@ -351,6 +355,7 @@ fn look_up<S: Packed>(
         misses: Vec::new(),
         forward: record.then(|| Forward::new(base, acc.ends.len())),
         unresolved: Vec::new(),
+        len: 0,
     };
     let mut at = 0usize;
     for &(end, looped) in &acc.ends {
@@ -378,6 +383,7 @@ fn look_up<S: Packed>(
     }
     acc.ends.clear();
     acc.pending[0].clear();
+    part.len = part.misses.len();
     part
 }
 
@@ -487,10 +493,11 @@ enum Unnumbered {
 
 /// Numbers the new states of a level expanded with [`Visited::Positions`]: the parts' misses,
 /// sorted and deduplicated, appended to `states` and put into the table, and the recorded
-/// targets among them resolved to their positions. Returns the level's forward adjacency (when
-/// recorded) and the states the sort took a buffer for; on failure `states` is as before the
-/// level. `room(states_bytes, more)` says whether the table may grow by `more` bytes beside the
-/// states' `states_bytes`.
+/// targets among them resolved to their positions ([`sort_keyed`] where the sort can carry
+/// each miss's index, else looked up in the table once it is filled). Returns the level's
+/// forward adjacency (when recorded) and the bytes the sort and the resolution borrowed; on
+/// failure `states` is as before the level. `room(states_bytes, more)` says whether the table
+/// may grow by `more` bytes beside the states' `states_bytes`.
 fn number_level<S: Packed>(
     states: &mut Vec<S>,
     accs: &mut [Acc<S>],
@@ -499,21 +506,31 @@ fn number_level<S: Packed>(
     room: impl Fn(u64, u64) -> bool,
 ) -> (Result<Vec<Forward>, Unnumbered>, u64) {
     let start = states.len();
-    let misses: usize = accs
-        .iter()
-        .flat_map(|a| &a.parts)
-        .map(|p| p.misses.len())
-        .sum();
-    states.reserve_exact(misses);
-    for p in accs.iter().flat_map(|a| &a.parts) {
-        states.extend_from_slice(&p.misses);
-    }
-    // A one-word state is ordered as its word: a radix sort, with a buffer the size of the
-    // level (the closed loop's bit-field words use 34 bits of 64, and bytes that are the same
-    // in every state take no pass).
-    radsort::sort_by_key(&mut states[start..], |s| s.word(0));
-    let sorted = (states.len() - start) as u64;
-    dedup_from(states, start);
+    let key = std::mem::size_of::<S>() as u64;
+    let mut parts: Vec<Part<S>> = accs.iter_mut().flat_map(|a| a.parts.drain(..)).collect();
+    let misses: usize = parts.iter().map(|p| p.misses.len()).sum();
+    let recorded = parts.iter().any(|p| p.forward.is_some());
+    let keyed = if recorded {
+        sort_keyed(states, &mut parts)
+    } else {
+        None
+    };
+    let scratch = match &keyed {
+        // The keys with the sort's buffer, then the keys with the positions.
+        Some(_) => 16 * misses as u64,
+        None => {
+            states.reserve_exact(misses);
+            for p in &parts {
+                states.extend_from_slice(&p.misses);
+            }
+            // A one-word state is ordered as its word: a radix sort, with a buffer the size of
+            // the level (the closed loop's bit-field words use 34 bits of 64, and bytes that
+            // are the same in every state take no pass).
+            radsort::sort_by_key(&mut states[start..], |s| s.word(0));
+            dedup_from(states, start);
+            misses as u64 * key
+        }
+    };
     let total = states.len() as u64;
     let why = if total > max_states {
         Some(Unnumbered::Budget)
@@ -528,26 +545,147 @@ fn number_level<S: Packed>(
     };
     if let Some(why) = why {
         states.truncate(start);
-        return (Err(why), sorted);
+        return (Err(why), scratch);
     }
     let (states, table) = (&*states, &*table);
-    let parts: Vec<Part<S>> = accs.iter_mut().flat_map(|a| a.parts.drain(..)).collect();
+    let offsets: Vec<usize> = parts
+        .iter()
+        .scan(0, |at, p| {
+            let o = *at;
+            *at += p.len;
+            Some(o)
+        })
+        .collect();
     let forward = parts
         .into_par_iter()
-        .filter_map(|p| {
+        .zip(offsets)
+        .filter_map(|(p, offset)| {
             let mut f = p.forward?;
-            let mut found = Vec::with_capacity(p.misses.len());
-            table.find_all(states, &p.misses, &mut found);
-            for &k in &p.unresolved {
-                let k = k as usize;
-                f.targets[k] = found[f.targets[k] as usize];
-                debug_assert_ne!(f.targets[k], u32::MAX, "a new state is in the table");
+            match &keyed {
+                Some(at) => {
+                    for &k in &p.unresolved {
+                        let k = k as usize;
+                        f.targets[k] = at[offset + f.targets[k] as usize].load(Ordering::Relaxed);
+                    }
+                }
+                None => {
+                    let mut found = Vec::with_capacity(p.misses.len());
+                    table.find_all(states, &p.misses, &mut found);
+                    for &k in &p.unresolved {
+                        let k = k as usize;
+                        f.targets[k] = found[f.targets[k] as usize];
+                    }
+                }
             }
+            debug_assert!(
+                p.unresolved
+                    .iter()
+                    .all(|&k| f.targets[k as usize] != u32::MAX),
+                "a new state is in the table"
+            );
             f.targets.shrink_to_fit();
             Some(f)
         })
         .collect();
-    (Ok(forward), sorted)
+    (Ok(forward), scratch)
+}
+
+/// Sorts the parts' misses (one-word states) together with their indices, as keys of one word
+/// each, the state's word above the miss's index among all the parts' misses (when both fit
+/// in 64 bits; else `None`, and nothing changes), appends the distinct states to `states` in
+/// increasing order and returns each miss's position there: the resolution then needs no
+/// lookup. The keys are written part by part and read back in pieces that start at a new
+/// state, on the run's workers; the radix sort between is sequential (`rdst`'s parallel one
+/// was no faster on the closed loop's levels of 191,090 and 195,246 misses). The parts keep
+/// their lengths ([`Part::len`]) but let their misses go.
+fn sort_keyed<S: Packed>(states: &mut Vec<S>, parts: &mut [Part<S>]) -> Option<Vec<AtomicU32>> {
+    if S::WORDS != 1 {
+        return None;
+    }
+    let misses: usize = parts.iter().map(|p| p.len).sum();
+    let used = parts
+        .par_iter()
+        .map(|p| p.misses.iter().fold(0, |a, s| a | s.word(0)))
+        .reduce(|| 0, |a, b| a | b);
+    let index_bits = usize::BITS - misses.leading_zeros();
+    let word_bits = u64::BITS - used.leading_zeros();
+    if misses == 0 || word_bits + index_bits > u64::BITS {
+        return None;
+    }
+    let mut keys = vec![0u64; misses];
+    {
+        let mut rest: &mut [u64] = &mut keys;
+        let mut slices = Vec::with_capacity(parts.len());
+        for p in parts.iter() {
+            let (mine, after) = rest.split_at_mut(p.len);
+            slices.push(mine);
+            rest = after;
+        }
+        let firsts: Vec<u64> = parts
+            .iter()
+            .scan(0u64, |at, p| {
+                let first = *at;
+                *at += p.len as u64;
+                Some(first)
+            })
+            .collect();
+        let jobs: Vec<_> = parts.iter_mut().zip(slices).zip(firsts).collect();
+        jobs.into_par_iter().for_each(|((p, out), first)| {
+            for (i, (k, s)) in out.iter_mut().zip(&p.misses).enumerate() {
+                *k = s.word(0) << index_bits | (first + i as u64);
+            }
+            p.misses = Vec::new();
+        });
+    }
+    radsort::sort(&mut keys);
+    let word = |k: u64| k >> index_bits;
+    // Pieces of about equal size, each starting at a new state.
+    let pieces = 4 * rayon::current_num_threads();
+    let mut bounds = vec![0usize];
+    for c in 1..pieces {
+        let mut b = (c * misses / pieces).max(*bounds.last().expect("nonempty"));
+        while b > 0 && b < misses && word(keys[b]) == word(keys[b - 1]) {
+            b += 1;
+        }
+        if b < misses && b > *bounds.last().expect("nonempty") {
+            bounds.push(b);
+        }
+    }
+    bounds.push(misses);
+    let distinct = |piece: &[u64]| {
+        1 + piece
+            .windows(2)
+            .filter(|w| word(w[0]) != word(w[1]))
+            .count()
+    };
+    let counts: Vec<usize> = bounds
+        .par_windows(2)
+        .map(|w| distinct(&keys[w[0]..w[1]]))
+        .collect();
+    let start = states.len();
+    states.resize(start + counts.iter().sum::<usize>(), S::default());
+    let at = crate::memory::zeroed::<AtomicU32>(misses);
+    let mut rest = &mut states[start..];
+    let mut jobs = Vec::with_capacity(counts.len());
+    let mut first = start;
+    for (w, &c) in bounds.windows(2).zip(&counts) {
+        let (mine, after) = rest.split_at_mut(c);
+        jobs.push((&keys[w[0]..w[1]], mine, first));
+        rest = after;
+        first += c;
+    }
+    let mask = (1u64 << index_bits) - 1;
+    jobs.into_par_iter().for_each(|(piece, out, first)| {
+        let mut k = 0usize;
+        for (i, &key) in piece.iter().enumerate() {
+            if i > 0 && word(key) != word(piece[i - 1]) {
+                k += 1;
+            }
+            out[k] = S::from_index(word(key));
+            at[(key & mask) as usize].store((first + k) as u32, Ordering::Relaxed);
+        }
+    });
+    Some(at)
 }
 
 /// Explores `model` breadth first. Must run inside the thread pool of the run.
@@ -822,8 +960,9 @@ pub(crate) fn explore_recording<M: Model>(
                 let held = fixed_bytes + states_bytes + forward_bytes;
                 !meter.exceeds(held + more, more)
             };
-            let (numbered, sorted) = number_level(&mut states, &mut accs, table, max_states, room);
-            scratch = sorted * key;
+            let (numbered, borrowed) =
+                number_level(&mut states, &mut accs, table, max_states, room);
+            scratch = borrowed;
             match numbered {
                 Ok(parts) => {
                     for f in parts {

@@ -42,6 +42,36 @@ impl Model for GraphOnly<'_> {
     }
 }
 
+/// The model with the top bit set in every state, so that a sparse exploration numbers the same
+/// states in the same order but cannot sort a level's misses keyed with their indices in one
+/// word (it looks them up in its table instead).
+struct HighBit<'a>(&'a Composition);
+
+const TOP: u64 = 1 << 63;
+
+impl Model for HighBit<'_> {
+    type State = u64;
+
+    fn init_states(&self, out: &mut Vec<u64>) {
+        self.0.init_states(out);
+        out.iter_mut().for_each(|s| *s |= TOP);
+    }
+    fn successors(&self, state: u64, out: &mut Vec<(u32, u64)>) {
+        let from = out.len();
+        self.0.successors(state & !TOP, out);
+        out[from..].iter_mut().for_each(|(_, t)| *t |= TOP);
+    }
+    fn is_marked(&self, state: u64) -> bool {
+        self.0.is_marked(state & !TOP)
+    }
+    fn label_name(&self, label: u32) -> String {
+        self.0.label_name(label)
+    }
+    fn state_name(&self, state: u64) -> String {
+        self.0.state_name(state & !TOP)
+    }
+}
+
 fn run<M: Model<State = u64>>(model: &M, threads: usize) -> Report {
     Checker::new(model)
         .config(Config {
@@ -79,6 +109,20 @@ fn fingerprint(r: &Report) -> String {
         r.nonblocking,
         r.convergence
     )
+}
+
+/// [`fingerprint`] with the top bit of every witness state cleared ([`HighBit`]).
+fn fingerprint_low(r: &Report) -> String {
+    let mut r = r.clone();
+    for v in std::iter::once(&mut r.deadlock)
+        .chain(r.nonblocking.iter_mut())
+        .chain(r.convergence.iter_mut())
+    {
+        if let des::Verdict::Violated(c) = v {
+            c.raw_states.iter_mut().for_each(|s| *s &= !TOP);
+        }
+    }
+    fingerprint(&r)
 }
 
 /// Every predecessor of a reachable state has it as a successor, and every transition between
@@ -145,6 +189,19 @@ fn check(automata: Vec<Automaton>) -> bool {
             stored,
             "implicit, {visited:?}"
         );
+    }
+    for threads in [1, 2] {
+        let high = Checker::new(&HighBit(&model))
+            .config(Config {
+                threads,
+                visited: VisitedMode::Sparse,
+                ..Config::default()
+            })
+            .nonblocking()
+            .convergence(Vec::new())
+            .run()
+            .expect("runs");
+        assert_eq!(fingerprint_low(&high), stored, "top bit set, {threads}");
     }
     let product = des::compose::sync(&refs);
     assert_eq!(fast.stats.states as usize, product.num_states());

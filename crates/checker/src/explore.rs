@@ -332,8 +332,6 @@ struct Part<S> {
     forward: Option<Forward>,
     /// The indices of those targets in `forward`'s targets.
     unresolved: Vec<u32>,
-    /// How many misses there are (also once [`sort_keyed`] has taken them).
-    len: usize,
 }
 
 /// Looks up the successors of one chunk of states (from position `base`) gathered in `acc`
@@ -355,7 +353,6 @@ fn look_up<S: Packed>(
         misses: Vec::new(),
         forward: record.then(|| Forward::new(base, acc.ends.len())),
         unresolved: Vec::new(),
-        len: 0,
     };
     let mut at = 0usize;
     for &(end, looped) in &acc.ends {
@@ -383,7 +380,6 @@ fn look_up<S: Packed>(
     }
     acc.ends.clear();
     acc.pending[0].clear();
-    part.len = part.misses.len();
     part
 }
 
@@ -508,10 +504,19 @@ fn number_level<S: Packed>(
     let start = states.len();
     let key = std::mem::size_of::<S>() as u64;
     let mut parts: Vec<Part<S>> = accs.iter_mut().flat_map(|a| a.parts.drain(..)).collect();
+    // Where each part's misses start among the level's.
+    let offsets: Vec<usize> = parts
+        .iter()
+        .scan(0, |at, p| {
+            let first = *at;
+            *at += p.misses.len();
+            Some(first)
+        })
+        .collect();
     let misses: usize = parts.iter().map(|p| p.misses.len()).sum();
     let recorded = parts.iter().any(|p| p.forward.is_some());
     let keyed = if recorded {
-        sort_keyed(states, &mut parts)
+        sort_keyed(states, &mut parts, &offsets, misses)
     } else {
         None
     };
@@ -548,14 +553,6 @@ fn number_level<S: Packed>(
         return (Err(why), scratch);
     }
     let (states, table) = (&*states, &*table);
-    let offsets: Vec<usize> = parts
-        .iter()
-        .scan(0, |at, p| {
-            let o = *at;
-            *at += p.len;
-            Some(o)
-        })
-        .collect();
     let forward = parts
         .into_par_iter()
         .zip(offsets)
@@ -591,18 +588,22 @@ fn number_level<S: Packed>(
 }
 
 /// Sorts the parts' misses (one-word states) together with their indices, as keys of one word
-/// each, the state's word above the miss's index among all the parts' misses (when both fit
-/// in 64 bits; else `None`, and nothing changes), appends the distinct states to `states` in
-/// increasing order and returns each miss's position there: the resolution then needs no
-/// lookup. The keys are written part by part and read back in pieces that start at a new
-/// state, on the run's workers; the radix sort between is sequential (`rdst`'s parallel one
-/// was no faster on the closed loop's levels of 191,090 and 195,246 misses). The parts keep
-/// their lengths ([`Part::len`]) but let their misses go.
-fn sort_keyed<S: Packed>(states: &mut Vec<S>, parts: &mut [Part<S>]) -> Option<Vec<AtomicU32>> {
+/// each, the state's word above the miss's index among all the parts' `misses` (part `i`'s
+/// from `offsets[i]`), when both fit in 64 bits (else `None`, and nothing changes); appends
+/// the distinct states to `states` in increasing order and returns each miss's position
+/// there: the resolution then needs no lookup. The keys are written part by part and read
+/// back in pieces that start at a new state, on the run's workers; the radix sort between is
+/// sequential (`rdst`'s parallel one was no faster on the closed loop's levels of 191,090 and
+/// 195,246 misses). The parts let their misses go.
+fn sort_keyed<S: Packed>(
+    states: &mut Vec<S>,
+    parts: &mut [Part<S>],
+    offsets: &[usize],
+    misses: usize,
+) -> Option<Vec<AtomicU32>> {
     if S::WORDS != 1 {
         return None;
     }
-    let misses: usize = parts.iter().map(|p| p.len).sum();
     let used = parts
         .par_iter()
         .map(|p| p.misses.iter().fold(0, |a, s| a | s.word(0)))
@@ -613,30 +614,19 @@ fn sort_keyed<S: Packed>(states: &mut Vec<S>, parts: &mut [Part<S>]) -> Option<V
         return None;
     }
     let mut keys = vec![0u64; misses];
-    {
-        let mut rest: &mut [u64] = &mut keys;
-        let mut slices = Vec::with_capacity(parts.len());
-        for p in parts.iter() {
-            let (mine, after) = rest.split_at_mut(p.len);
-            slices.push(mine);
-            rest = after;
+    let ends = offsets.iter().skip(1).chain([&misses]);
+    let lengths = offsets.iter().zip(ends).map(|(first, end)| end - first);
+    let jobs: Vec<_> = parts
+        .iter_mut()
+        .zip(split_lengths(&mut keys, lengths))
+        .zip(offsets)
+        .collect();
+    jobs.into_par_iter().for_each(|((p, out), &first)| {
+        for (i, (k, s)) in out.iter_mut().zip(&p.misses).enumerate() {
+            *k = s.word(0) << index_bits | (first + i) as u64;
         }
-        let firsts: Vec<u64> = parts
-            .iter()
-            .scan(0u64, |at, p| {
-                let first = *at;
-                *at += p.len as u64;
-                Some(first)
-            })
-            .collect();
-        let jobs: Vec<_> = parts.iter_mut().zip(slices).zip(firsts).collect();
-        jobs.into_par_iter().for_each(|((p, out), first)| {
-            for (i, (k, s)) in out.iter_mut().zip(&p.misses).enumerate() {
-                *k = s.word(0) << index_bits | (first + i as u64);
-            }
-            p.misses = Vec::new();
-        });
-    }
+        p.misses = Vec::new();
+    });
     radsort::sort(&mut keys);
     let word = |k: u64| k >> index_bits;
     // Pieces of about equal size, each starting at a new state.
@@ -665,17 +655,19 @@ fn sort_keyed<S: Packed>(states: &mut Vec<S>, parts: &mut [Part<S>]) -> Option<V
     let start = states.len();
     states.resize(start + counts.iter().sum::<usize>(), S::default());
     let at = crate::memory::zeroed::<AtomicU32>(misses);
-    let mut rest = &mut states[start..];
-    let mut jobs = Vec::with_capacity(counts.len());
-    let mut first = start;
-    for (w, &c) in bounds.windows(2).zip(&counts) {
-        let (mine, after) = rest.split_at_mut(c);
-        jobs.push((&keys[w[0]..w[1]], mine, first));
-        rest = after;
-        first += c;
-    }
+    let firsts = counts.iter().scan(start, |at, &c| {
+        let first = *at;
+        *at += c;
+        Some(first)
+    });
+    let jobs: Vec<_> = bounds
+        .windows(2)
+        .map(|w| &keys[w[0]..w[1]])
+        .zip(split_lengths(&mut states[start..], counts.iter().copied()))
+        .zip(firsts)
+        .collect();
     let mask = (1u64 << index_bits) - 1;
-    jobs.into_par_iter().for_each(|(piece, out, first)| {
+    jobs.into_par_iter().for_each(|((piece, out), first)| {
         let mut k = 0usize;
         for (i, &key) in piece.iter().enumerate() {
             if i > 0 && word(key) != word(piece[i - 1]) {
@@ -686,6 +678,18 @@ fn sort_keyed<S: Packed>(states: &mut Vec<S>, parts: &mut [Part<S>]) -> Option<V
         }
     });
     Some(at)
+}
+
+/// `v` cut into consecutive pieces of the given `lengths` (which add up to at most its
+/// length), for the workers to fill side by side.
+fn split_lengths<T>(mut v: &mut [T], lengths: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+    let mut pieces = Vec::new();
+    for n in lengths {
+        let (piece, rest) = v.split_at_mut(n);
+        pieces.push(piece);
+        v = rest;
+    }
+    pieces
 }
 
 /// Explores `model` breadth first. Must run inside the thread pool of the run.

@@ -265,6 +265,18 @@ fn looped(n: usize, forward: &[Forward]) -> BitVec {
     bits
 }
 
+/// Turns the cursors of a fill by offsets (`offsets[q]` was where node `q`'s entries start and
+/// stands at the next node's start once they are filled) back into the offsets: each moves up
+/// one, and node 0 starts at 0.
+fn shift_into_offsets(offsets: &[AtomicU32]) {
+    for q in (1..offsets.len()).rev() {
+        offsets[q].store(offsets[q - 1].load(Ordering::Relaxed), Ordering::Relaxed);
+    }
+    if let Some(first) = offsets.first() {
+        first.store(0, Ordering::Relaxed);
+    }
+}
+
 /// Tabulates the forward adjacency of `nodes` (the states in node order) by one parallel pass
 /// over the model's successors, `node` numbering each successor (`None` only for a state never
 /// reached, which a complete exploration never gives); `exempt` labels of self-loops do not
@@ -394,11 +406,7 @@ impl Reverse {
             }
         });
         drop(degrees);
-        // Each cursor stands at the next state's start now: shift them into offsets.
-        for q in (1..=n).rev() {
-            offsets[q].store(offsets[q - 1].load(Ordering::Relaxed), Ordering::Relaxed);
-        }
-        offsets[0].store(0, Ordering::Relaxed);
+        shift_into_offsets(&offsets);
         Self {
             offsets,
             sources,
@@ -446,7 +454,7 @@ pub(crate) fn first_blocking(rev: &Reverse, unmarked: &BitVec) -> Option<usize> 
         .collect();
     // A set, whatever the order: each position is pushed once (test-and-set), by whichever
     // worker finds it first.
-    drain(frontier, |q, _: &mut (), next| {
+    drain(frontier, |q, next| {
         for p in rev.sources(q) {
             if !co.get(p as u64) && co.test_and_set(p as u64) {
                 next.push(p);
@@ -616,14 +624,10 @@ fn peel_unreached(rev: &Reverse, alive: &mut BitVec) -> u64 {
             })
             .collect()
     };
-    // Each cursor stands at the next member's start now.
-    for j in (1..=m).rev() {
-        offsets[j].store(offsets[j - 1].load(Ordering::Relaxed), Ordering::Relaxed);
-    }
-    offsets[0].store(0, Ordering::Relaxed);
+    shift_into_offsets(&offsets);
     let mut local = bitvec![1; m];
-    let looped: BitVec = members.iter().map(|&q| rev.bad_loop[q as usize]).collect();
-    peel(&mut local, &in_degrees, &looped, |i| {
+    let local_loops: BitVec = members.iter().map(|&q| rev.bad_loop[q as usize]).collect();
+    peel(&mut local, &in_degrees, &local_loops, |i| {
         let (lo, hi) = (
             offsets[i].load(Ordering::Relaxed) as usize,
             offsets[i + 1].load(Ordering::Relaxed) as usize,
@@ -660,7 +664,7 @@ fn peel<I: Iterator<Item = usize>>(
         .filter(|&q| set[q] && count(q) == 0 && !bad_loop[q])
         .collect();
     let peeled = AtomicBitmap::new(n as u64);
-    drain(frontier, |q, _: &mut (), next| {
+    drain(frontier, |q, next| {
         peeled.test_and_set(q as u64);
         for r in neighbours(q) {
             if set[r] && counters[r].fetch_sub(1, Ordering::Relaxed) == 1 && !bad_loop[r] {
@@ -684,18 +688,14 @@ const SHARE: usize = 256;
 /// waiting for each other at the end of every level: the level-synchronous rounds this
 /// replaced took 91 levels for the backward search over the paper's phase-1 closed loop and
 /// 118 and 121 for its two peels, and the searches 19.4 against 14.4 ms in all.
-fn drain<B: Default + Send>(
-    frontier: Vec<usize>,
-    step: impl Fn(usize, &mut B, &mut Vec<usize>) + Sync,
-) {
-    fn work<'s, B: Default + Send, F: Fn(usize, &mut B, &mut Vec<usize>) + Sync>(
+fn drain(frontier: Vec<usize>, step: impl Fn(usize, &mut Vec<usize>) + Sync) {
+    fn work<'s, F: Fn(usize, &mut Vec<usize>) + Sync>(
         scope: &rayon::Scope<'s>,
         mut stack: Vec<usize>,
         step: &'s F,
     ) {
-        let mut buf = B::default();
         while let Some(q) = stack.pop() {
-            step(q, &mut buf, &mut stack);
+            step(q, &mut stack);
             if stack.len() >= 2 * SHARE {
                 let shared = stack.split_off(SHARE);
                 scope.spawn(move |scope| work(scope, shared, step));

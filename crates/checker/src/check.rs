@@ -324,8 +324,7 @@ impl<'a, M: Model> Checker<'a, M> {
                     f
                 }
             };
-            let counts = implicit::Reverse::count_sources(n, &forward);
-            let rev = implicit::Reverse::from_counts(n, forward, counts);
+            let rev = implicit::Reverse::from_forward(n, forward);
             // The unmarked states, the backward search's bits and the peels' bits.
             let bits = 3 * n as u64 / 8;
             let unmarked = implicit::unmarked(model, &x.states);

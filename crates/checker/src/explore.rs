@@ -682,7 +682,10 @@ fn sort_keyed<S: Packed>(
 
 /// `v` cut into consecutive pieces of the given `lengths` (which add up to at most its
 /// length), for the workers to fill side by side.
-fn split_lengths<T>(mut v: &mut [T], lengths: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+pub(crate) fn split_lengths<T>(
+    mut v: &mut [T],
+    lengths: impl Iterator<Item = usize>,
+) -> Vec<&mut [T]> {
     let mut pieces = Vec::new();
     for n in lengths {
         let (piece, rest) = v.split_at_mut(n);

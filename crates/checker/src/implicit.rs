@@ -265,6 +265,17 @@ fn looped(n: usize, forward: &[Forward]) -> BitVec {
     bits
 }
 
+/// Runs `fill(a, piece)` on the workers for each piece of `v` from `a` to the next of the
+/// increasing `bounds` (the first 0, the last `v.len()`).
+fn for_ranges<T: Send>(v: &mut [T], bounds: &[usize], fill: impl Fn(usize, &mut [T]) + Sync) {
+    let lengths = bounds.windows(2).map(|w| w[1] - w[0]);
+    let jobs: Vec<_> = crate::explore::split_lengths(v, lengths)
+        .into_iter()
+        .zip(bounds.iter().copied())
+        .collect();
+    jobs.into_par_iter().for_each(|(piece, a)| fill(a, piece));
+}
+
 /// Turns the cursors of a fill by offsets (`offsets[q]` was where node `q`'s entries start and
 /// stands at the next node's start once they are filled) back into the offsets: each moves up
 /// one, and node 0 starts at 0.
@@ -319,8 +330,10 @@ pub(crate) fn forward_pass<M: Model>(
 /// for [`Reverse::build`]): every transition `r -> q` with `q != r` appears once (with
 /// multiplicity) in the sources of `q`; self-loops are summarized by one bit per state.
 pub(crate) struct Reverse {
-    offsets: Vec<AtomicU32>,
-    sources: Vec<AtomicU32>,
+    /// Where each node's sources start in `sources` (and, last, their number).
+    offsets: Vec<u32>,
+    /// The sources of the transitions into each node, node after node, in increasing order.
+    sources: Vec<u32>,
     /// One counter per state (the out-degree peel's): each state's out-degree when built (its
     /// transitions other than self-loops, with multiplicity), which [`cyclic_core`] uses up;
     /// zero after it.
@@ -348,65 +361,90 @@ impl Reverse {
     }
 
     /// The reverse adjacency of the forward adjacency `forward` (runs covering the nodes
-    /// `0..n` in order), which it lets go run by run: the sources are counted, then filled in.
-    pub(crate) fn from_forward(n: usize, forward: Vec<Forward>) -> Self {
-        let counts = Self::count_sources(n, &forward);
-        Self::from_counts(n, forward, counts)
-    }
-
-    /// The in-degree of each of the nodes `0..n` in `forward` (and one more, 0), the first
-    /// pass of [`Reverse::from_forward`]; [`Reverse::from_counts`] does the rest.
-    pub(crate) fn count_sources(n: usize, forward: &[Forward]) -> Vec<AtomicU32> {
-        let counts = crate::memory::zeroed::<AtomicU32>(n + 1);
-        forward.par_iter().for_each(|f| {
-            for &q in &f.targets {
-                counts[q as usize].fetch_add(1, Ordering::Relaxed);
-            }
-        });
-        counts
-    }
-
-    /// [`Reverse::from_forward`] after its first pass: `offsets` holds the in-degrees
-    /// ([`Reverse::count_sources`]), which become the fill's cursors and then the offsets.
-    pub(crate) fn from_counts(n: usize, forward: Vec<Forward>, offsets: Vec<AtomicU32>) -> Self {
+    /// `0..n` in order), which it lets go. The nodes are cut into one range per worker, and
+    /// each worker reads every run's targets and counts, then fills in, only the transitions
+    /// into its own range: plain loads and stores, no atomic read-modify-write (whose locked
+    /// instructions took most of the time of a fill shared by all workers), and the sources
+    /// of each node come in increasing order. Every worker reads all of `forward`, a stream
+    /// of 4 bytes per transition, which costs less than the random writes it saves.
+    pub(crate) fn from_forward(n: usize, mut forward: Vec<Forward>) -> Self {
         let kept: u64 = forward.iter().map(Forward::bytes).sum();
         let bad_loop = looped(n, &forward);
-        // The cursors: where each state's sources start.
+        let workers = rayon::current_num_threads().max(1);
+        // The in-degrees, over ranges of about as many nodes each.
+        let mut offsets = vec![0u32; n + 1];
+        let even: Vec<usize> = (0..=workers).map(|c| c * n / workers).collect();
+        for_ranges(&mut offsets[..n], &even, |a, counts| {
+            for f in &forward {
+                for &q in &f.targets {
+                    if let Some(c) = counts.get_mut((q as usize).wrapping_sub(a)) {
+                        *c += 1;
+                    }
+                }
+            }
+        });
+        // The in-degrees become where each node's sources start (`offsets[n]` the total).
         let mut total = 0u32;
-        for o in &offsets {
-            let d = o.load(Ordering::Relaxed);
-            o.store(total, Ordering::Relaxed);
+        for o in &mut offsets {
+            let d = *o;
+            *o = total;
             total += d;
         }
-        let sources = crate::memory::zeroed::<AtomicU32>(total as usize);
+        let mut sources = vec![0u32; total as usize];
         let held = 4 * (offsets.len() + sources.len()) as u64 + n as u64 / 8;
-        // The successors are let go run by run; their out-degrees stay.
-        let degrees: Vec<Forward> = forward
-            .into_par_iter()
-            .map(|mut f| {
+        // The fill, over ranges of about as many transitions each: each range's offsets are
+        // its cursors, moved back after.
+        let mut cuts: Vec<usize> = (0..=workers)
+            .map(|c| {
+                let want = (c as u64 * total as u64 / workers as u64) as u32;
+                offsets[..n].partition_point(|&o| o < want)
+            })
+            .collect();
+        cuts[workers] = n;
+        let lengths = cuts
+            .windows(2)
+            .map(|w| (offsets[w[1]] - offsets[w[0]]) as usize);
+        let pieces = crate::explore::split_lengths(&mut sources, lengths);
+        let lengths = cuts.windows(2).map(|w| w[1] - w[0]);
+        let jobs: Vec<_> = crate::explore::split_lengths(&mut offsets[..n], lengths)
+            .into_iter()
+            .zip(pieces)
+            .zip(cuts.iter().copied())
+            .collect();
+        jobs.into_par_iter().for_each(|((cursors, piece), a)| {
+            let Some(&base) = cursors.first() else {
+                return;
+            };
+            for f in &forward {
                 let mut at = 0usize;
                 for (k, d) in f.degrees().enumerate() {
                     let r = (f.first + k) as u32;
                     for &q in &f.targets[at..at + d] {
-                        let slot = offsets[q as usize].fetch_add(1, Ordering::Relaxed);
-                        sources[slot as usize].store(r, Ordering::Relaxed);
+                        if let Some(c) = cursors.get_mut((q as usize).wrapping_sub(a)) {
+                            piece[(*c - base) as usize] = r;
+                            *c += 1;
+                        }
                     }
                     at += d;
                 }
-                f.targets = Vec::new();
-                f
-            })
-            .collect();
+            }
+            // Each cursor stands at the next node's start: move them up one.
+            for i in (1..cursors.len()).rev() {
+                cursors[i] = cursors[i - 1];
+            }
+            cursors[0] = base;
+        });
+        // The successors are let go; their out-degrees stay, as the counters.
+        forward.par_iter_mut().for_each(|f| f.targets = Vec::new());
         let counters = crate::memory::zeroed::<AtomicU32>(n);
         let build_peak = (held + kept)
-            .max(held + 4 * n as u64 + degrees.iter().map(Forward::bytes).sum::<u64>());
-        degrees.par_iter().for_each(|f| {
+            .max(held + 4 * n as u64 + forward.iter().map(Forward::bytes).sum::<u64>());
+        forward.par_iter().for_each(|f| {
             for (k, d) in f.degrees().enumerate() {
                 counters[f.first + k].store(d as u32, Ordering::Relaxed);
             }
         });
-        drop(degrees);
-        shift_into_offsets(&offsets);
+        drop(forward);
         Self {
             offsets,
             sources,
@@ -431,13 +469,8 @@ impl Reverse {
     /// The sources of the transitions into node `q` (one per transition).
     #[inline]
     pub(crate) fn sources(&self, q: usize) -> impl Iterator<Item = usize> + '_ {
-        let (lo, hi) = (
-            self.offsets[q].load(Ordering::Relaxed),
-            self.offsets[q + 1].load(Ordering::Relaxed),
-        );
-        self.sources[lo as usize..hi as usize]
-            .iter()
-            .map(|x| x.load(Ordering::Relaxed) as usize)
+        let (lo, hi) = (self.offsets[q] as usize, self.offsets[q + 1] as usize);
+        self.sources[lo..hi].iter().map(|&x| x as usize)
     }
 }
 

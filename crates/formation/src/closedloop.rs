@@ -345,7 +345,9 @@ impl Assembly {
             ));
         }
         let modules = team == 0 || supervisors.is_empty();
+        // The followers' automata side by side.
         let mut automata: Vec<(Automaton, Role)> = (0..n)
+            .into_par_iter()
             .map(|k| {
                 (
                     crate::models::refined_plant(&names, k, &p, &[]),
@@ -356,6 +358,7 @@ impl Assembly {
         let followers: Vec<FollowerModule> = match given {
             _ if !modules => Vec::new(),
             None => (0..n)
+                .into_par_iter()
                 .map(|k| FollowerModule::paper(&names, k, &p))
                 .collect(),
             Some(m) if m.len() == n => m,
@@ -853,13 +856,12 @@ impl<S: Packed> ClosedLoop<S> {
     }
 }
 
-/// The regions of the partition as all tuples of `n` regions that are not collision pairs.
+/// The regions of the partition as all tuples of `n` regions that are not collision pairs, in
+/// lexicographic order (those of each first region on a worker of their own, then joined).
 pub fn all_safe_tuples(g: &Geometry) -> Tuples {
     let p: &Partition = g.partition();
     let n = g.followers();
     let regions: Vec<Region> = p.regions().collect();
-    let mut out = Vec::new();
-    let mut cur = Vec::with_capacity(n);
     fn rec(
         g: &Geometry,
         regions: &[Region],
@@ -880,8 +882,19 @@ pub fn all_safe_tuples(g: &Geometry) -> Tuples {
             }
         }
     }
-    rec(g, &regions, n, &mut cur, &mut out);
-    Tuples::from_flat(n, out)
+    if n == 0 {
+        return Tuples::from_flat(0, Vec::new());
+    }
+    let parts: Vec<Vec<Region>> = regions
+        .par_iter()
+        .map(|&first| {
+            let (mut cur, mut out) = (Vec::with_capacity(n), Vec::new());
+            cur.push(first);
+            rec(g, &regions, n, &mut cur, &mut out);
+            out
+        })
+        .collect();
+    Tuples::from_flat(n, parts.concat())
 }
 
 /// Maps the labels of `b` to the labels of `a` with the same event names.

@@ -8,6 +8,10 @@
 //! just before each of its runs (the shared engine's own rate moves by up to 2x between runs
 //! on this machine); `docs/distributed.md` quotes them.
 
+// The binaries' allocator (`cli`), so that this measures what they run.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::process::{Command, Stdio};
 use std::time::Instant;
 

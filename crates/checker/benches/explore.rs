@@ -5,6 +5,10 @@
 //! Besides criterion's timings, every benchmark prints one line with the model's states,
 //! transitions, states per second (median of the samples) and peak bytes per state.
 
+// The binaries' allocator (`cli`), so that this measures what they run.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use checker::families::{Grid, transfer_line};
 use checker::{Checker, Composition, Model, Report};
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -6,6 +6,10 @@
 //! or `philosophers N`. `--gen DIR` also writes the components as libFAUDES `.gen` files,
 //! `--promela FILE` the Promela export (compositions only).
 
+// The binaries' allocator (`cli`), so that this measures what they run.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::time::Instant;
 
 use checker::families::{Grid, philosophers, transfer_line};

@@ -6,6 +6,10 @@
 //! `IsNonblocking`); `benches/compare_faudes.py` runs both on the same files in one run and prints
 //! the ratio. The counts are pinned here and in `crates/oracle/tests/known_answers.rs`.
 
+// The binaries' allocator (`cli`), so that this measures what they run.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use des::Automaton;
 use des::compose::sync;

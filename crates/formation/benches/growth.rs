@@ -5,6 +5,10 @@
 //! same way (`d_alarm = d_safe + largest region diameter + 1 m`, offsets scaled until the first
 //! circles are `d_alarm + 1 m` apart) and loads them through `Scenario::parse`.
 
+// The binaries' allocator (`cli`), so that this measures what they run.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -7,6 +7,10 @@
 //! the exploration, nonblocking and convergence) of both designs on 1 and 2 threads (issue 10's
 //! target: the paper design's 510,592 states).
 
+// The binaries' allocator (`cli`), so that this measures what they run.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};

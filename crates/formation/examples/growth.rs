@@ -17,6 +17,10 @@
 //! the scenario validation; [`parameters`] says how `d_alarm` and the offsets follow from the
 //! partition.
 
+// The binaries' allocator (`cli`), so that this measures what they run.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::fmt::Write as _;
 use std::process::ExitCode;
 use std::time::Instant;

@@ -6,6 +6,10 @@
 //! `cargo run --release -p formation --example profile_phase1 -- THREADS REPS [corrected]`.
 //! With `REPS` = 1 it also times, per initial state, the successors (`SUCC_REPS` passes, 5 by
 //! default), the collision and controllability invariants and the marking.
+// The binaries' allocator (`cli`), so that this measures what they run.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use formation::closedloop::all_safe_tuples;
 use formation::design::{Design, corrected::Corrected, paper::PAPER};
 use formation::obligations::check_closed_loop;

@@ -276,15 +276,15 @@ fn for_ranges<T: Send>(v: &mut [T], bounds: &[usize], fill: impl Fn(usize, &mut 
     jobs.into_par_iter().for_each(|(piece, a)| fill(a, piece));
 }
 
-/// Turns the cursors of a fill by offsets (`offsets[q]` was where node `q`'s entries start and
+/// Turns the cursors of a fill by offsets (`cursors[q]` was where node `q`'s entries start and
 /// stands at the next node's start once they are filled) back into the offsets: each moves up
-/// one, and node 0 starts at 0.
-fn shift_into_offsets(offsets: &[AtomicU32]) {
-    for q in (1..offsets.len()).rev() {
-        offsets[q].store(offsets[q - 1].load(Ordering::Relaxed), Ordering::Relaxed);
+/// one, and the first node starts at `first`.
+fn shift_into_offsets(cursors: &mut [u32], first: u32) {
+    for q in (1..cursors.len()).rev() {
+        cursors[q] = cursors[q - 1];
     }
-    if let Some(first) = offsets.first() {
-        first.store(0, Ordering::Relaxed);
+    if let Some(c) = cursors.first_mut() {
+        *c = first;
     }
 }
 
@@ -428,11 +428,7 @@ impl Reverse {
                     at += d;
                 }
             }
-            // Each cursor stands at the next node's start: move them up one.
-            for i in (1..cursors.len()).rev() {
-                cursors[i] = cursors[i - 1];
-            }
-            cursors[0] = base;
+            shift_into_offsets(cursors, base);
         });
         // The successors are let go; their out-degrees stay, as the counters.
         forward.par_iter_mut().for_each(|f| f.targets = Vec::new());
@@ -657,14 +653,12 @@ fn peel_unreached(rev: &Reverse, alive: &mut BitVec) -> u64 {
             })
             .collect()
     };
-    shift_into_offsets(&offsets);
+    let mut offsets: Vec<u32> = offsets.into_iter().map(AtomicU32::into_inner).collect();
+    shift_into_offsets(&mut offsets, 0);
     let mut local = bitvec![1; m];
     let local_loops: BitVec = members.iter().map(|&q| rev.bad_loop[q as usize]).collect();
     peel(&mut local, &in_degrees, &local_loops, |i| {
-        let (lo, hi) = (
-            offsets[i].load(Ordering::Relaxed) as usize,
-            offsets[i + 1].load(Ordering::Relaxed) as usize,
-        );
+        let (lo, hi) = (offsets[i] as usize, offsets[i + 1] as usize);
         targets[lo..hi]
             .iter()
             .map(|t| t.load(Ordering::Relaxed) as usize)

@@ -386,10 +386,10 @@ impl Assembly {
             }),
         ))?;
         let mut b = automata.into_iter().fold(
-            // Bit fields (digits read by shift and mask, not division) pad the index
-            // space about tenfold: only where the mixed-radix space is too large for a
-            // bitmap anyway, so that a small closed loop keeps its bitmap.
-            CompositionBuilder::new().bit_fields(checker::largest_auto_bitmap_space(initial.len())),
+            // Bit fields (digits read by shift and mask, not division) on every closed
+            // loop: its checks never take a bitmap (`obligations::closed_loop`), so the
+            // padding of the index space costs nothing.
+            CompositionBuilder::new().bit_fields(0),
             |b, (a, role)| b.automaton(a, role),
         );
         let mut at = if modules { 2 * n } else { n };

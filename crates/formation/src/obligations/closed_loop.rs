@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use checker::{Checker, Config, Counterexample, Invariant, Model, Packed};
+use checker::{Checker, Config, Counterexample, Invariant, Model, Packed, VisitedMode};
 use des::Verdict;
 
 use super::Ctx;
@@ -99,6 +99,12 @@ pub(crate) fn check_model<'a, S: Packed, M: Model<State = S>>(
     let config = Config {
         threads,
         max_states,
+        // Never a bitmap: the closed loop's reachable states are a sliver of its packed index
+        // space (most tuples of regions, modes and supervisor states are unreachable), so a
+        // bitmap over a small partition's space took 2,200-2,650 bytes per reachable state
+        // and its properties the model's predecessors; the position table takes about 27
+        // and records the forward adjacency (`benches/formation/growth.md`).
+        visited: VisitedMode::Sparse,
         ..Config::default()
     };
     let mut c = Checker::new(model)

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
-"""Criterion medians of one benchmark row, each round between two readings of a fixed reference
-workload (and, by default, the 1-thread row beside the 2-thread one), so that the rounds the machine ran at its quiet speed can be told from the others.
+"""Criterion medians of one benchmark row, each round between two readings of a fixed reference.
+
+Each round also runs, by default, the 1-thread row beside the 2-thread one, so that the rounds
+the machine ran at its quiet speed can be told from the others, speed-ups included.
 
 Why: on this shared 2-core VM the speed of the same binary swings by a factor of two within
 minutes (other tenants share the last-level cache), so a single criterion median says little
@@ -87,30 +89,29 @@ def main():
                    check=True, capture_output=True)
     explore = os.path.join("target", "release", "examples", "explore")
     executable = bench_executable("formation", "obligations")
-    rounds = []
-    speedups = []
+    rounds = []  # (grid before, row ms, second row ms or None, grid after)
     with tempfile.TemporaryDirectory() as home:
         for r in range(a.rounds):
             before = reference(explore)
             ms = row(executable, a.bench, home)
             also = row(executable, a.also, home) if a.also else None
             after = reference(explore)
-            rounds.append((before, ms, after))
+            rounds.append((before, ms, also, after))
             extra = f", {a.also} {also:6.1f} ms (speed-up {also / ms:.2f})" if also else ""
-            speedups.append((before, also / ms if also else None, after))
             print(f"round {r + 1:2}: grid {before:5.1f} M/s, {a.bench} {ms:6.1f} ms{extra}, "
                   f"grid {after:5.1f} M/s", flush=True)
-    best = max(max(b, c) for b, _, c in rounds)
+    best = max(max(r[0], r[3]) for r in rounds)
     floor = (1 - a.slack) * best
-    quiet = [ms for b, ms, c in rounds if b >= floor and c >= floor]
-    every = [ms for _, ms, _ in rounds]
+    quiet_rounds = [r for r in rounds if r[0] >= floor and r[3] >= floor]
+    quiet = [r[1] for r in quiet_rounds]
+    every = [r[1] for r in rounds]
     print(f"fastest grid reading {best:.1f} M states/s; quiet: both readings at least "
           f"{floor:.1f}")
     print(summary("quiet", quiet))
     print(summary("all", every))
     if a.also:
-        quiet_up = [u for b, u, c in speedups if b >= floor and c >= floor]
-        every_up = [u for _, u, _ in speedups]
+        quiet_up = [r[2] / r[1] for r in quiet_rounds]
+        every_up = [r[2] / r[1] for r in rounds]
         if quiet_up:
             print(f"speed-up ({a.also} over {a.bench}): quiet median "
                   f"{statistics.median(quiet_up):.2f}, all median {statistics.median(every_up):.2f}")

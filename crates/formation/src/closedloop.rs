@@ -387,8 +387,8 @@ impl Assembly {
         ))?;
         let mut b = automata.into_iter().fold(
             // Bit fields (digits read by shift and mask, not division) on every closed
-            // loop: its checks never take a bitmap (`obligations::closed_loop`), so the
-            // padding of the index space costs nothing.
+            // loop: obligation 6's check never takes a bitmap (`obligations::closed_loop`),
+            // so the padding of the index space costs it nothing.
             CompositionBuilder::new().bit_fields(0),
             |b, (a, role)| b.automaton(a, role),
         );

@@ -101,9 +101,9 @@ pub(crate) fn check_model<'a, S: Packed, M: Model<State = S>>(
         max_states,
         // Never a bitmap: the closed loop's reachable states are a sliver of its packed index
         // space (most tuples of regions, modes and supervisor states are unreachable), so a
-        // bitmap over a small partition's space took 2,200-2,650 bytes per reachable state
-        // and its properties the model's predecessors; the position table takes about 27
-        // and records the forward adjacency (`benches/formation/growth.md`).
+        // bitmap over a small partition's space took 2,200-10,500 bytes per reachable state
+        // and its properties the model's predecessors; the position table of one-word states
+        // takes about 27 and records the forward adjacency (`benches/formation/growth.md`).
         visited: VisitedMode::Sparse,
         ..Config::default()
     };
